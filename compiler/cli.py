@@ -1,0 +1,137 @@
+"""The `tgolc` command line: interpret, check, compile."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from compiler.errors import TgolcError, UsageError
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except TgolcError as e:
+        print(e.render(), file=sys.stderr)
+        return e.exit_status
+    except KeyboardInterrupt:
+        print("tgolc: interrupted", file=sys.stderr)
+        return 130
+    except RecursionError:
+        print("tgolc: error: the program is nested too deeply to process", file=sys.stderr)
+        return 2
+    except Exception as e:  # a bug in tgolc, not bad input
+        if os.environ.get("TGOLC_DEBUG"):
+            raise
+        print(f"tgolc: internal error: {type(e).__name__}: {e}\n    (set TGOLC_DEBUG=1 for a traceback and report it)",
+              file=sys.stderr)
+        return 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tgolc", description="Temporal GOLOG programs: interpret, check, compile to MILP.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    ip = sub.add_parser("interpret", help="run the reference interpreter (the paper's depth-first search)")
+    ip.add_argument("program")
+    ip.add_argument("--all", action="store_true", help="enumerate every execution")
+    ip.add_argument("--max-steps", type=_positive, default=10_000, help="most actions in one execution (default 10000)")
+    ip.add_argument("--max-unfold", type=_positive, default=2_000,
+                    help="most procedure calls and loop iterations between two actions (default 2000)")
+    ip.add_argument("--time-limit", type=float, default=None, help="seconds before the search gives up")
+    _output_args(ip)
+    ip.set_defaults(run=_interpret)
+
+    cp = sub.add_parser("check", help="check that a schedule is an execution of the program")
+    cp.add_argument("program")
+    cp.add_argument("schedule", help="a tgolc-schedule/1 JSON file")
+    cp.set_defaults(run=_check)
+
+    from compiler import commands  # the compiler's subcommands live beside the compiler
+    commands.register(sub, _output_args, _positive)
+    return p
+
+
+def _output_args(p: argparse.ArgumentParser) -> None:
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="write the schedule as JSON on stdout")
+    out.add_argument("-o", "--output", help="write the schedule as JSON to this file")
+    p.add_argument("--force", action="store_true", help="let -o overwrite an existing file")
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{value} must be positive")
+    return value
+
+
+def write_output(args, documents: list[dict], program: str) -> None:
+    """--json to stdout (one object per line), -o to a file that is never silently overwritten."""
+    text = "".join(json.dumps(d) + "\n" for d in documents)
+    if args.json:
+        sys.stdout.write(text)
+        return
+    if args.output:
+        target = Path(args.output)
+        if target.resolve() == Path(program).resolve():
+            raise UsageError(f"refusing to write the schedule over the program {program}")
+        if target.exists() and not args.force:
+            raise UsageError(f"{target} exists; refusing to overwrite it", hint="choose another name or pass --force")
+        target.write_text(text, encoding="utf-8")
+
+
+def _interpret(args) -> int:
+    from compiler.api import load_model
+    from runtime.interpreter import interpret
+    from runtime.semantics import Limits
+
+    model = load_model(args.program)
+    result = interpret(model, all=args.all, limits=Limits(args.max_steps, args.max_unfold), time_limit=args.time_limit)
+    docs = [e.schedule.to_json() for e in result.executions]
+    human = not args.json
+    for i, ex in enumerate(result.executions, 1):
+        if human:
+            if args.all:
+                print(f"execution {i}:")
+            print(ex.schedule.table())
+            for n in ex.notes:
+                print(f"note: {n}")
+    write_output(args, docs, args.program)
+    out = sys.stdout if human else sys.stderr
+    if result.timed_out:
+        print(f"tgolc: the time limit of {args.time_limit}s ran out after {len(docs)} execution(s); there may be more",
+              file=sys.stderr)
+    elif result.cut:
+        print(f"tgolc: the search was cut by its bounds (--max-steps {args.max_steps}, --max-unfold {args.max_unfold}); "
+              + ("there may be more executions" if docs else "no execution was found within them"), file=sys.stderr)
+    if not docs:
+        if result.status == "no-execution":
+            print("no execution: the program cannot be executed from the initial situation", file=out)
+        return 1
+    if args.all and human and result.exhausted and not result.cut:
+        print(f"{len(docs)} execution(s)", file=out)
+    return 0
+
+
+def _check(args) -> int:
+    from compiler.api import load_model
+    from runtime.checker import check_schedule
+    from runtime.trace import load_schedule
+
+    model = load_model(args.program)
+    schedule = load_schedule(args.schedule)
+    result = check_schedule(model, schedule)
+    print(result.render())
+    return 0 if result.valid else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,86 @@
+"""One exception root, one subclass per phase. Errors are values with places: fields, not strings."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from compiler.source import Span
+
+
+@dataclass
+class TgolcError(Exception):
+    """Root of every error tgolc reports to a user."""
+
+    message: str
+    span: Span | None = None
+    hint: str | None = None
+    notes: list[str] = field(default_factory=list)
+
+    exit_status = 2  # bad input or usage
+
+    def __post_init__(self) -> None:
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def render(self) -> str:
+        head = f"{self.span.location}: {self.kind}: {self.message}" if self.span else f"tgolc: {self.kind}: {self.message}"
+        parts = [head]
+        if self.span:
+            parts.append(self.span.excerpt())
+        parts.extend(f"    note: {n}" for n in self.notes)
+        if self.hint:
+            parts.append(f"    hint: {self.hint}")
+        return "\n".join(parts)
+
+    kind = "error"
+
+
+class ParseError(TgolcError):
+    """The text is not in the .gol grammar (or cannot be read)."""
+
+    kind = "syntax error"
+
+
+class ResolveError(TgolcError):
+    """Names, arities, sorts and linearity: the program does not mean anything."""
+
+    kind = "error"
+
+
+class UsageError(TgolcError):
+    """Bad command-line arguments or files given to the tool."""
+
+    kind = "usage"
+
+
+class ScheduleFormatError(TgolcError):
+    """A schedule file that is not a tgolc-schedule/1 document."""
+
+    kind = "schedule error"
+
+
+class ExecutionError(TgolcError):
+    """The domain's axioms contradict themselves while a program runs (e.g. two values for one fluent)."""
+
+    kind = "error"
+
+
+class CompileError(TgolcError):
+    """A construct the MILP backend cannot encode, refused before solving."""
+
+    kind = "unsupported"
+
+
+class SolverError(TgolcError):
+    """The MILP solver failed in a way that is not a status (not installed, crashed)."""
+
+    kind = "solver error"
+    exit_status = 1
+
+
+class InternalError(TgolcError):
+    """A bug in tgolc: the compiler and the reference semantics disagree."""
+
+    kind = "internal error"
+    exit_status = 1

@@ -1,0 +1,306 @@
+"""Text to surface AST: lark (LALR) for the grammar in grammar.lark, includes followed here.
+
+In: a path or a string. Out: a flat tuple of declarations from the file and everything it includes.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import lru_cache
+from pathlib import Path
+
+import lark
+from lark import Lark, Transformer, v_args
+
+from compiler.errors import ParseError
+from compiler.frontend import ast
+from compiler.source import SourceFile, Span, span_of
+
+_READABLE = {
+    "SEMICOLON": "';'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'", "RBRACE": "'}'",
+    "LSQB": "'['", "RSQB": "']'", "NAME": "a name", "NUMBER": "a number", "STRING": "a string",
+    "CMP": "a comparison", "ADDOP": "'+' or '-'", "MULOP": "'*' or '/'", "EQUAL": "'='", "COLON": "':'",
+    "VBAR": "'|'", "STAR": "'*'", "QMARK": "'?'", "MINUS": "'-'", "$END": "end of file",
+}
+
+
+@lru_cache(maxsize=1)
+def _lark() -> Lark:
+    grammar = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+
+
+def _readable(terminal: str) -> str:
+    if terminal in _READABLE:
+        return _READABLE[terminal]
+    return f"'{terminal.lower()}'" if terminal.isupper() else terminal
+
+
+def _expected(names) -> str:
+    shown = sorted({_readable(n) for n in names if not n.startswith("__")})
+    return ", ".join(shown[:12]) + (", ..." if len(shown) > 12 else "")
+
+
+@v_args(meta=True, inline=True)
+class _ToAst(Transformer):
+    def __init__(self, file: SourceFile):
+        super().__init__()
+        self.file = file
+
+    def _s(self, meta) -> Span:
+        return span_of(self.file, meta)
+
+    # -- declarations
+    def start(self, meta, *items):
+        return tuple(items)
+
+    def include(self, meta, path):
+        return ast.Include(self._s(meta), str(path)[1:-1])
+
+    def sort_decl(self, meta, name, *elems):
+        return ast.SortDecl(self._s(meta), str(name), tuple(elems))
+
+    def sort_const(self, meta, name):
+        return ast.SortElem(self._s(meta), str(name), None)
+
+    def sort_ctor(self, meta, name, *sorts):
+        return ast.SortElem(self._s(meta), str(name), tuple(str(s) for s in sorts))
+
+    def sort_list(self, meta, *names):
+        return tuple(str(n) for n in names)
+
+    def relation_decl(self, meta, name, sorts=()):
+        return ast.RelationDecl(self._s(meta), str(name), sorts)
+
+    def function_decl(self, meta, name, *rest):
+        sorts, result = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
+        return ast.FunctionDecl(self._s(meta), str(name), sorts, str(result))
+
+    def fact(self, meta, name, *rest):
+        args = next((r for r in rest if isinstance(r, tuple)), ())
+        value = next((r[1] for r in rest if isinstance(r, list) and r[0] == "value"), None)
+        cond = next((r[1] for r in rest if isinstance(r, list) and r[0] == "cond"), None)
+        return ast.Fact(self._s(meta), str(name), args, value, cond)
+
+    def fact_value(self, meta, expr):
+        return ["value", expr]
+
+    def fact_cond(self, meta, expr):
+        return ["cond", expr]
+
+    def fluent_decl(self, meta, name, *rest):
+        params: tuple = ()
+        sort = None
+        items = []
+        for part in rest:
+            if isinstance(part, tuple) and all(isinstance(p, ast.Param) for p in part):
+                params = part
+            elif isinstance(part, lark.Token):
+                sort = str(part)
+            else:
+                items.append(part)
+        initially = None
+        effects = []
+        for item in items:
+            if isinstance(item, ast.Effect):
+                effects.append(item)
+            else:
+                initially = item[1]
+        return ast.FluentDecl(self._s(meta), str(name), params, sort, initially, tuple(effects))
+
+    def fluent_initially(self, meta, expr):
+        return ("initially", expr)
+
+    def _effect(self, meta, kind, value, call, when=None):
+        return ast.Effect(self._s(meta), kind, value, call, when)
+
+    def effect_true(self, meta, call, when=None):
+        return self._effect(meta, "true", None, call, when)
+
+    def effect_false(self, meta, call, when=None):
+        return self._effect(meta, "false", None, call, when)
+
+    def effect_value(self, meta, value, call, when=None):
+        return self._effect(meta, "value", value, call, when)
+
+    def initially_decl(self, meta, name, *rest):
+        args, rest = (rest[0], rest[1:]) if rest and isinstance(rest[0], tuple) else ((), rest)
+        return ast.InitiallyDecl(self._s(meta), str(name), args, rest[0] if rest else None)
+
+    def action_decl(self, meta, name, params, poss=None):
+        return ast.ActionDecl(self._s(meta), str(name), params, poss)
+
+    def proc_decl(self, meta, name, *rest):
+        params, body = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
+        return ast.ProcDecl(self._s(meta), str(name), params, body)
+
+    def main_decl(self, meta, body):
+        return ast.MainDecl(self._s(meta), body)
+
+    def minimize(self, meta, expr):
+        return ast.ObjectiveDecl(self._s(meta), "minimize", expr)
+
+    def maximize(self, meta, expr):
+        return ast.ObjectiveDecl(self._s(meta), "maximize", expr)
+
+    def params(self, meta, *ps):
+        return tuple(ps)
+
+    def param(self, meta, name, sort=None):
+        return ast.Param(self._s(meta), str(name), str(sort) if sort is not None else None)
+
+    # -- programs
+    def choice(self, meta, *items):
+        return ast.Choice(self._s(meta), tuple(items))
+
+    def seq(self, meta, *items):
+        return items[0] if len(items) == 1 else ast.Seq(self._s(meta), tuple(items))
+
+    def star(self, meta, body):
+        return ast.Star(self._s(meta), body)
+
+    def test(self, meta, cond):
+        return ast.Test(self._s(meta), cond)
+
+    def if_(self, meta, cond, then, orelse=None):
+        return ast.If(self._s(meta), cond, then, orelse)
+
+    def while_(self, meta, cond, body):
+        return ast.While(self._s(meta), cond, body)
+
+    def pi(self, meta, *rest):
+        return ast.Pi(self._s(meta), tuple(rest[:-1]), rest[-1])
+
+    def call(self, meta, name, args=()):
+        return ast.Call(self._s(meta), str(name), args)
+
+    def nil(self, meta):
+        return ast.Nil(self._s(meta))
+
+    # -- expressions
+    def args(self, meta, *exprs):
+        return tuple(exprs)
+
+    def number(self, meta, tok):
+        return ast.Num(self._s(meta), Fraction(str(tok)))
+
+    def app(self, meta, name, args=None):
+        return ast.App(self._s(meta), str(name), args)
+
+    def not_(self, meta, arg):
+        return ast.Not(self._s(meta), arg)
+
+    def conj(self, meta, *args):
+        return ast.And(self._s(meta), tuple(args))
+
+    def disj(self, meta, *args):
+        return ast.Or(self._s(meta), tuple(args))
+
+    def implies(self, meta, left, right):
+        return ast.Implies(self._s(meta), left, right)
+
+    def iff(self, meta, left, right):
+        return ast.Iff(self._s(meta), left, right)
+
+    def some(self, meta, *rest):
+        return ast.Quant(self._s(meta), "some", tuple(rest[:-1]), rest[-1])
+
+    def all(self, meta, *rest):
+        return ast.Quant(self._s(meta), "all", tuple(rest[:-1]), rest[-1])
+
+    def comparison(self, meta, *parts):
+        ops = tuple(_NORMALISE.get(str(p), str(p)) for p in parts[1::2])
+        return ast.Compare(self._s(meta), ops, tuple(parts[0::2]))
+
+    def sum(self, meta, *parts):
+        return self._fold(parts)
+
+    def product(self, meta, *parts):
+        return self._fold(parts)
+
+    def _fold(self, parts):
+        node = parts[0]
+        for op, right in zip(parts[1::2], parts[2::2]):
+            span = Span(self.file, node.span.line, node.span.column, right.span.end_line, right.span.end_column)
+            node = ast.Arith(span, str(op), node, right)
+        return node
+
+    def negate(self, meta, arg):
+        return ast.Negate(self._s(meta), arg)
+
+
+_NORMALISE = {"≤": "<=", "≥": ">=", "≠": "!="}
+
+
+def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
+    """Parse one file's text (no includes followed)."""
+    try:
+        tree = _lark().parse(file.text)
+    except lark.exceptions.UnexpectedCharacters as e:
+        span = Span(file, e.line, e.column, e.line, e.column + 1)
+        char = file.text[e.pos_in_stream] if e.pos_in_stream < len(file.text) else "?"
+        raise ParseError(f"unexpected character {char!r}", span,
+                         hint=f"expected {_expected(e.allowed)}" if e.allowed else None) from None
+    except lark.exceptions.UnexpectedEOF as e:
+        lines = file.text.splitlines() or [""]
+        span = Span(file, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
+        raise ParseError("unexpected end of file", span, hint=f"expected {_expected(e.expected)}") from None
+    except lark.exceptions.UnexpectedToken as e:
+        tok = e.token
+        if tok.type == "$END":
+            lines = file.text.splitlines() or [""]
+            span = Span(file, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
+            raise ParseError("unexpected end of file", span, hint=f"expected {_expected(e.expected)}") from None
+        span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
+        raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
+    except lark.exceptions.VisitError as e:  # pragma: no cover - a transformer bug, not user input
+        raise e.orig_exc from None
+    return _ToAst(file).transform(tree)
+
+
+def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
+    try:
+        return SourceFile.read(path)
+    except FileNotFoundError:
+        raise ParseError(f"no such file: {path}", span) from None
+    except IsADirectoryError:
+        raise ParseError(f"{path} is a directory, not a .gol file", span) from None
+    except UnicodeDecodeError as e:
+        raise ParseError(f"{path} is not UTF-8 text (byte {e.start})", span) from None
+    except OSError as e:
+        raise ParseError(f"cannot read {path}: {e.strerror}", span) from None
+
+
+def parse_file(path: str | Path) -> tuple[ast.Decl, ...]:
+    """Parse a file and, depth first in order, every file it includes (each at most once)."""
+    seen: set[Path] = set()
+    out: list[ast.Decl] = []
+
+    def visit(file: SourceFile, stack: tuple[Path, ...]) -> None:
+        for decl in parse_text(file):
+            if not isinstance(decl, ast.Include):
+                out.append(decl)
+                continue
+            target = (Path(file.path).parent / decl.path).resolve()
+            if target in stack:
+                raise ParseError(f"include cycle: {decl.path} includes itself", decl.span)
+            if target in seen:
+                continue
+            seen.add(target)
+            visit(read_source(target, decl.span), stack + (target,))
+
+    root = read_source(path)
+    seen.add(Path(path).resolve())
+    visit(root, (Path(path).resolve(),))
+    return tuple(out)
+
+
+def parse_string(text: str, name: str = "<string>") -> tuple[ast.Decl, ...]:
+    """Parse a program given as text; includes are resolved relative to the current directory."""
+    file = SourceFile(name, text)
+    out: list[ast.Decl] = []
+    for decl in parse_text(file):
+        if isinstance(decl, ast.Include):
+            out.extend(parse_file(Path(decl.path)))
+        else:
+            out.append(decl)
+    return tuple(out)

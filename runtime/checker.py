@@ -1,0 +1,68 @@
+"""The trace checker: is a timed action sequence an execution of the program from S0?
+
+It runs the same semantics as the interpreter, restricted to the given actions and times, and on
+failure names the first action that no branch of the program could match, and why.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from compiler.semantics import ir
+from runtime.search import explore
+from runtime.semantics import Limits, Semantics, Why
+from runtime.store import Store
+from runtime.trace import Schedule, TimedAction
+
+# at the same depth, the more specific explanation wins
+_PRIORITY = ["time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test", "limit"]
+
+
+@dataclass
+class CheckResult:
+    valid: bool
+    reason: str | None = None
+    kind: str | None = None
+    index: int | None = None  # 1-based index of the first action that cannot be matched (None: the end)
+    action: TimedAction | None = None
+    span: object = None
+
+    def render(self) -> str:
+        if self.valid:
+            return "valid: the schedule is an execution of the program"
+        where = f"action {self.index} ({self.action})" if self.action is not None else "the end of the schedule"
+        loc = f"\n    at {self.span.location}\n{self.span.excerpt()}" if self.span is not None else ""
+        return f"invalid at {where}: {self.reason}{loc}"
+
+
+def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = None) -> CheckResult:
+    bad = _unknown_action(model, schedule)
+    if bad is not None:
+        return bad
+    trace = [(a.name, a.args, a.time) for a in schedule.actions]
+    limits = limits or Limits(max_steps=len(trace) + 1)
+    sem = Semantics(model, Store(), limits, trace)
+    for _ in explore(sem):
+        return CheckResult(True)
+    if not sem.failures:
+        return CheckResult(False, "the program has no execution at all", "test", 1 if trace else None,
+                           schedule.actions[0] if trace else None)
+    depth = max(d for d, _ in sem.failures)
+    at_depth = [w for d, w in sem.failures if d == depth]
+    why: Why = min(at_depth, key=lambda w: _PRIORITY.index(w.kind))
+    index = depth + 1 if depth < len(trace) else None
+    action = schedule.actions[depth] if depth < len(trace) else None
+    return CheckResult(False, why.message, why.kind, index, action, why.span)
+
+
+def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:
+    for i, a in enumerate(schedule.actions, 1):
+        act = model.actions.get(a.name)
+        if act is None:
+            return CheckResult(False, f"`{a.name}` is not an action of the program", "mismatch", i, a)
+        if len(a.args) != len(act.params):
+            return CheckResult(False, f"`{a.name}` takes {len(act.params)} arguments besides the time, given {len(a.args)}",
+                               "mismatch", i, a)
+        for x, p in zip(a.args, act.params):
+            if x not in {str(o) for o in model.domain(p.sort)}:
+                return CheckResult(False, f"`{x}` is not an object of sort {p.sort}", "mismatch", i, a)
+    return None

@@ -1,0 +1,78 @@
+"""The reference interpreter: the paper's Do(program, S0, s) by depth-first search, then
+chooseTimes (earliest first action, then the next, ...), exactly."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Iterator
+
+from compiler.semantics import ir
+from runtime.search import TimeUp, explore
+from runtime.semantics import GroundAction, Limits, Semantics
+from runtime.store import Store
+from runtime.trace import Schedule, TimedAction, fmt_time
+
+
+@dataclass
+class Execution:
+    actions: list[GroundAction]
+    schedule: Schedule
+    notes: list[str] = field(default_factory=list)  # e.g. an infimum that a strict inequality leaves unattained
+
+
+@dataclass
+class InterpretResult:
+    executions: list[Execution]
+    exhausted: bool  # the whole search space was explored (no more executions exist)
+    cut: bool  # a search bound cut some branch
+    timed_out: bool
+    limits: Limits
+    seconds: float
+
+    @property
+    def status(self) -> str:
+        if self.executions:
+            return "execution"
+        if self.exhausted and not self.cut:
+            return "no-execution"
+        return "unknown"
+
+
+def executions(model: ir.Model, limits: Limits | None = None, deadline: float | None = None,
+               sem_out: list | None = None) -> Iterator[Execution]:
+    """Every execution in the paper's search order, each with its times chosen."""
+    store = Store()
+    sem = Semantics(model, store, limits or Limits())
+    if sem_out is not None:
+        sem_out.append(sem)
+    for sit in explore(sem, deadline):
+        actions = sit.actions()
+        chosen = store.choose_times([a.time for a in actions])
+        notes = [f"action {i} ({a.name}): the infimum {fmt_time(c.infimum)} of its time is not attained "
+                 f"(a strict inequality); chose {fmt_time(c.value)}"
+                 for i, (a, c) in enumerate(zip(actions, chosen), 1) if not c.attained and c.infimum is not None]
+        timed = [TimedAction(a.name, tuple(str(x) for x in a.args), c.value) for a, c in zip(actions, chosen)]
+        sched = Schedule(timed, model.path, "execution",
+                         ("makespan", timed[-1].time if timed else model.start))
+        yield Execution(actions, sched, notes)
+
+
+def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = None,
+              time_limit: float | None = None) -> InterpretResult:
+    limits = limits or Limits()
+    start = time.monotonic()
+    deadline = start + time_limit if time_limit else None
+    found: list[Execution] = []
+    holder: list[Semantics] = []
+    exhausted = timed_out = False
+    try:
+        for ex in executions(model, limits, deadline, holder):
+            found.append(ex)
+            if not all:
+                break
+        else:
+            exhausted = True
+    except TimeUp:
+        timed_out = True
+    return InterpretResult(found, exhausted, holder[0].cut if holder else False, timed_out, limits,
+                           time.monotonic() - start)

@@ -1,0 +1,58 @@
+"""Depth-first search over the transitions of `runtime.semantics`, as the paper's Prolog does it.
+
+An explicit stack of choice points (no Python recursion, so long executions do not overflow); each
+choice point remembers the constraint store's level, which is restored when the search backtracks.
+"""
+from __future__ import annotations
+
+import time
+from typing import Iterator
+
+from compiler.semantics import ir
+from runtime.semantics import Config, Semantics, Situation, initial_situation
+
+
+class TimeUp(Exception):
+    pass
+
+
+def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation]:
+    """Every final situation of the main program, in search order. The store holds the path's
+    constraints while the consumer looks at a yielded situation."""
+    store = sem.store
+    root = Config((sem.model.main, None), {}, initial_situation(sem.model))
+    stack = [(iter([(root, (), None)]), store.level)]
+    count = 0
+    while stack:
+        it, level = stack[-1]
+        nxt = next(it, None)
+        if nxt is None:
+            stack.pop()
+            continue
+        store.pop_to(level)
+        cfg, cs, why = nxt
+        if not store.push(cs):
+            if why is not None:
+                sem.fail(cfg.sit if why.kind != "constraint" or cfg.sit.parent is None else cfg.sit.parent, why)
+            continue
+        count += 1
+        if deadline is not None and count % 256 == 0 and time.monotonic() > deadline:
+            raise TimeUp()
+        if cfg.stack is None:
+            if sem.trace is not None and cfg.sit.length < len(sem.trace):
+                name, args, t = sem.trace[cfg.sit.length]
+                sem.fail(cfg.sit, _finished_early(name, args, t))
+                continue
+            yield cfg.sit
+            continue
+        stack.append((sem.successors(cfg), store.level))
+    store.pop_to(0)
+
+
+def _finished_early(name, args, t):
+    from runtime.semantics import Why
+    shown = f"{name}({', '.join([*args, str(t)])})"
+    return Why("finished-early", f"the program has finished, but the schedule goes on with {shown}", None)
+
+
+__all__ = ["explore", "TimeUp", "ir"]

@@ -1,0 +1,615 @@
+"""The one operational semantics of temporal GOLOG (Reiter, KR'98), as its Prolog interpreter runs it.
+
+A configuration is a program continuation, variable bindings and a situation. `successors` gives the
+configurations one transition away, in the paper's search order (left branch of `|` first, `*` and
+`while` try to stop first, relation tuples in source order, sorts in declaration order). Temporal
+constraints are collected as exact linear constraints for the store. Formulas are evaluated the way
+the paper's `holds` does (Lloyd-Topor, negation as failure under the closed world), with negation
+pushed to the atoms so that it is exact also for linear constraints.
+
+The interpreter (search for executions) and the checker (search restricted to a given schedule)
+both drive `Search`, so there is one semantics.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import product
+from typing import Iterator
+
+from compiler.errors import ExecutionError
+from compiler.semantics import ir
+from runtime.linear import Constraint, Lin, constraint, ground_truth
+from runtime.store import Store
+
+Value = ir.Obj | Lin
+Env = dict  # ir.Var -> Value
+
+
+class Undefined(Exception):
+    """A function applied outside its table: the atom containing it is false (as in Prolog)."""
+
+
+@dataclass(frozen=True)
+class GroundAction:
+    action: ir.Action
+    args: tuple[ir.Obj, ...]
+    time: Lin
+
+    @property
+    def name(self) -> str:
+        return self.action.name
+
+
+@dataclass(frozen=True, eq=False)
+class Situation:
+    """do(action, parent) with the fluent values that hold in it (relational: set of true tuples)."""
+
+    parent: "Situation | None"
+    action: GroundAction | None
+    values: dict  # fluent name -> frozenset of tuples | dict tuple -> value
+    length: int
+    start: Lin  # start(s): the time of the last action, or the start of S0
+
+    def actions(self) -> list[GroundAction]:
+        out, s = [], self
+        while s is not None and s.action is not None:
+            out.append(s.action)
+            s = s.parent
+        return out[::-1]
+
+
+def initial_situation(model: ir.Model) -> Situation:
+    values: dict = {}
+    for fl in model.fluents.values():
+        keys = list(product(*(model.domain(v.sort) for v in fl.params)))
+        if fl.relational:
+            values[fl.name] = frozenset(k for k in keys if fl.initial.get(k, fl.default))
+        else:
+            values[fl.name] = {k: _as_value(fl.initial.get(k, fl.default)) for k in keys}
+    return Situation(None, None, values, 0, Lin.num(model.start))
+
+
+def _as_value(v) -> Value:
+    return v if isinstance(v, ir.Obj) else Lin.num(v)
+
+
+# ---------------------------------------------------------------------------------------------
+# reasons a branch fails: the checker reports the one that got furthest through the schedule
+@dataclass(frozen=True)
+class Why:
+    kind: str  # "test", "precondition", "time", "mismatch", "constraint", "unfinished", "finished-early", "limit"
+    message: str
+    span: object = None
+
+
+@dataclass
+class Limits:
+    max_steps: int = 10_000  # actions in one execution
+    max_unfold: int = 2_000  # procedure calls and loop iterations between two actions
+
+
+@dataclass
+class Config:
+    stack: tuple | None  # (prog | ("restore", env), env-or-None, next) linked list
+    env: Env
+    sit: Situation
+    unfold: int = 0
+
+
+def _push(prog, rest):
+    return (prog, rest)
+
+
+# ---------------------------------------------------------------------------------------------
+class Semantics:
+    """Evaluation of terms, formulas, actions and program transitions for one model."""
+
+    def __init__(self, model: ir.Model, store: Store, limits: Limits, trace: list | None = None):
+        self.model = model
+        self.store = store
+        self.limits = limits
+        self.trace = trace  # for checking: [(name, args, time Fraction)], else None
+        self.cut = False  # a limit cut some branch: "no more executions" would be a lie
+        self.failures: list[tuple[int, Why]] = []
+        self._memo: dict[tuple[str, int], tuple[object, object]] = {}
+
+    def memo(self, kind: str, node, compute):
+        """Per-node derived forms (NNF, free variables, ...). The node is kept alive with its entry,
+        so its id cannot be reused by another object."""
+        key = (kind, id(node))
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = (node, compute())
+        return hit[1]
+
+    def fail(self, sit: Situation, why: Why) -> None:
+        if self.trace is not None:
+            self.failures.append((sit.length, why))
+
+    # ----------------------------------------------------------------- terms
+    def value(self, t: ir.Term, env: Env, sit: Situation) -> Value:
+        match t:
+            case ir.Const(value=v):
+                return v
+            case ir.Num(value=v):
+                return Lin.num(v)
+            case ir.VarRef(var=v):
+                if v not in env:
+                    raise ExecutionError(f"`{v.name}` is used before anything binds it", t.span,
+                                         hint="bind it first with a relation atom earlier in the same test, or give it a sort")
+                return env[v]
+            case ir.Now():
+                return sit.start
+            case ir.Ctor(name=n, args=args):
+                return ir.Obj(n, tuple(self.value(a, env, sit) for a in args))
+            case ir.FunApp(function=f, args=args):
+                key = tuple(self.value(a, env, sit) for a in args)
+                if key not in f.table:
+                    raise Undefined()
+                return _as_value(f.table[key])
+            case ir.FluentVal(fluent=f, args=args):
+                return sit.values[f.name][tuple(self.value(a, env, sit) for a in args)]
+            case ir.Add(left=l, right=r):
+                return self.value(l, env, sit) + self.value(r, env, sit)
+            case ir.Neg(arg=a):
+                return -self.value(a, env, sit)
+            case ir.Mul(left=l, right=r):
+                a, b = self.value(l, env, sit), self.value(r, env, sit)
+                if a.is_const:
+                    return b.scale(a.const)
+                if b.is_const:
+                    return a.scale(b.const)
+                raise ExecutionError("non-linear product: both factors are unknown here", t.span)
+            case ir.Div(left=l, right=r):
+                a, b = self.value(l, env, sit), self.value(r, env, sit)
+                if not b.is_const or b.const == 0:
+                    raise ExecutionError("division by zero or by an unknown", t.span)
+                return a.scale(1 / b.const)
+        raise AssertionError(t)  # pragma: no cover
+
+    def free_vars(self, node) -> frozenset:
+        return self.memo("free", node, lambda: frozenset(_free_vars(node)))
+
+    def ground(self, node, env: Env) -> Iterator[Env]:
+        """Env extended, in sort order, with values for the unbound object variables of `node`."""
+        unbound = [v for v in self.free_vars(node) if v not in env and v.sort != ir.NUMBER]
+        if not unbound:
+            yield env
+            return
+        unbound.sort(key=lambda v: v.name)
+        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
+            yield {**env, **dict(zip(unbound, vals))}
+
+    def match(self, t: ir.Term, val, env: Env, sit: Situation) -> tuple[Env, tuple] | None:
+        """Unify a term with a ground value: binds unbound variables; a number against an unknown
+        gives an equality constraint. None: no match."""
+        if isinstance(t, ir.VarRef) and t.var not in env:
+            return {**env, t.var: _as_value(val) if not isinstance(val, Lin) else val}, ()
+        if isinstance(t, ir.Ctor):
+            if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
+                return None
+            cs: tuple = ()
+            for a, v in zip(t.args, val.args):
+                m = self.match(a, v, env, sit)
+                if m is None:
+                    return None
+                env, cs = m[0], cs + m[1]
+            return env, cs
+        mine = self.value(t, env, sit)
+        if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
+            return (env, ()) if mine == val else None
+        c = constraint(mine, "=", val if isinstance(val, Lin) else Lin.num(val))
+        truth = ground_truth(c)
+        if truth is None:
+            return env, (c,)
+        return (env, ()) if truth else None
+
+    # ----------------------------------------------------------------- formulas
+    def nnf(self, f: ir.Formula) -> ir.Formula:
+        return self.memo("nnf", f, lambda: _nnf(f, True))
+
+    def holds(self, f: ir.Formula, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        """Every way the formula holds: bindings and the linear constraints that must hold with them."""
+        yield from self._holds(self.nnf(f), env, sit)
+
+    def _holds(self, f: ir.Formula, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        match f:
+            case ir.TrueF():
+                yield env, ()
+            case ir.FalseF():
+                return
+            case ir.Atom():
+                yield from self.atom(f, env, sit)
+            case ir.NotF(arg=ir.Atom() as a):
+                yield from self.not_atom(a, env, sit)
+            case ir.NotF(arg=ir.Exists() as q):
+                yield from self.none_of(q, env, sit)
+            case ir.Eq():
+                yield from self.eq(f, env, sit)
+            case ir.Cmp(op=op, left=l, right=r):
+                for env2 in self.ground(f, env):
+                    try:
+                        c = constraint(self.value(l, env2, sit), op, self.value(r, env2, sit))
+                    except Undefined:
+                        continue
+                    truth = ground_truth(c)
+                    if truth is None:
+                        yield env2, (c,)
+                    elif truth:
+                        yield env2, ()
+            case ir.AndF(args=args):
+                yield from self.conj(args, 0, env, sit, ())
+            case ir.OrF(args=args):
+                seen = set()
+                for a in args:
+                    for env2, cs in self._holds(a, env, sit):
+                        key = (frozenset(env2.items()), cs)
+                        if key not in seen:
+                            seen.add(key)
+                            yield env2, cs
+            case ir.Exists(vars=vs, body=b):
+                yield from self._holds(b, self.bind_fresh(vs, env), sit)
+            case _:
+                raise AssertionError(f)  # pragma: no cover
+
+    def conj(self, args, i, env, sit, acc) -> Iterator[tuple[Env, tuple]]:
+        if i == len(args):
+            yield env, acc
+            return
+        for env2, cs in self._holds(args[i], env, sit):
+            yield from self.conj(args, i + 1, env2, sit, acc + cs)
+
+    def bind_fresh(self, vs, env: Env) -> Env:
+        env = {k: v for k, v in env.items() if k not in vs}
+        for v in vs:
+            if v.role == "real":
+                env[v] = self.store.new_var(v.name)
+        return env
+
+    def rows(self, a: ir.Atom, sit: Situation):
+        sym = a.symbol
+        return sym.rows if isinstance(sym, ir.Relation) else sit.values[sym.name]
+
+    def atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        rows = self.rows(a, sit)
+        try:
+            if self.free_vars(a) <= env.keys():
+                key = tuple(self.value(t, env, sit) for t in a.args)
+                if all(isinstance(k, ir.Obj) or k.is_const for k in key):
+                    key = tuple(k if isinstance(k, ir.Obj) else k.const for k in key)
+                    if key in (rows if isinstance(rows, frozenset) else set(rows)):
+                        yield env, ()
+                    return
+            for row in rows:
+                m = self.match_row(a.args, row, env, sit)
+                if m is not None:
+                    yield m
+        except Undefined:
+            return
+
+    def match_row(self, args, row, env, sit):
+        cs: tuple = ()
+        for t, v in zip(args, row):
+            m = self.match(t, v, env, sit)
+            if m is None:
+                return None
+            env, cs = m[0], cs + m[1]
+        return env, cs
+
+    def not_atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        for env2 in self.ground(a, env):
+            numbers = [v for v in self.free_vars(a) if v not in env2]
+            if numbers:
+                raise ExecutionError(f"`{numbers[0].name}` must be bound before this negated atom", a.span)
+            alternatives = list(self.atom(a, env2, sit))
+            if not alternatives:
+                yield env2, ()
+            elif all(cs for _, cs in alternatives):
+                if len(alternatives) == 1 and len(alternatives[0][1]) == 1:
+                    lin, op = alternatives[0][1][0]
+                    yield env2, ((lin, "!="),)
+                else:
+                    raise ExecutionError("negation of an atom over unknown numbers is not supported", a.span)
+
+    def eq(self, f: ir.Eq, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        l_free = not (self.free_vars(f.left) <= env.keys())
+        r_free = not (self.free_vars(f.right) <= env.keys())
+        try:
+            if not f.negated and l_free != r_free:
+                pattern, other = (f.left, f.right) if l_free else (f.right, f.left)
+                m = self.match(pattern, self.value(other, env, sit), env, sit)
+                if m is not None:
+                    yield m
+                return
+            for env2 in self.ground(f, env):
+                same = self.value(f.left, env2, sit) == self.value(f.right, env2, sit)
+                if same != f.negated:
+                    yield env2, ()
+        except Undefined:
+            return
+
+    def none_of(self, q: ir.Exists, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        """not (some vs (body)): for every binding of vs that the body's positive atoms allow, the
+        rest of the body must fail. Exact under the closed world: atoms are ground-valued."""
+        guard, rest, negated_rest = self.memo("none_of", q, lambda: _split_guard(q))
+        for env0 in self.ground(q, env):
+            inner = self.bind_fresh(q.vars, env0)
+            cases = []
+            for env1, cs in self.conj(guard, 0, inner, sit, ()):
+                if cs:
+                    raise ExecutionError("a universally quantified atom over unknown numbers is not supported", q.span)
+                for env2 in self.ground(rest, env1):
+                    unbound = [v for v in q.vars if v not in env2]
+                    if unbound:
+                        raise ExecutionError(
+                            f"`{unbound[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
+                            "atom that binds it", q.span, hint="write `all x (r(x) implies ...)`")
+                    cases.append(env2)
+            yield from self.every(cases, negated_rest, 0, env0, sit, ())
+
+    def every(self, cases, f, i, env0, sit, acc):
+        if i == len(cases):
+            yield env0, acc
+            return
+        seen = set()
+        for _, cs in self._holds(f, cases[i], sit):
+            if cs in seen:
+                continue
+            seen.add(cs)
+            yield from self.every(cases, f, i + 1, env0, sit, acc + cs)
+
+
+    # ----------------------------------------------------------------- actions
+    def do_action(self, ga: GroundAction, sit: Situation) -> Situation:
+        """The successor situation under the successor state axioms (effects evaluated in `sit`)."""
+        values = dict(sit.values)
+        for fl in self.model.fluents.values():
+            effects = [e for e in fl.effects if e.action is ga.action]
+            if effects:
+                values[fl.name] = self.apply_effects(fl, effects, ga, sit)
+        return Situation(sit, ga, values, sit.length + 1, ga.time)
+
+    def apply_effects(self, fl: ir.Fluent, effects, ga: GroundAction, sit: Situation):
+        plus, minus, assigned = set(), set(), {}
+        for e in effects:
+            base = {e.time: ga.time}
+            m = self.match_row(e.pattern, ga.args, base, sit)
+            if m is None:
+                continue
+            for env in self.ground(self.memo("params", fl, lambda: _Params(fl.params)), m[0]):
+                if not self.deterministic(e.when, env, sit):
+                    continue
+                key = tuple(env[v] for v in fl.params)
+                if e.kind == "true":
+                    plus.add(key)
+                elif e.kind == "false":
+                    minus.add(key)
+                else:
+                    val = self.value(e.value, env, sit)
+                    if key in assigned and assigned[key][0] != val:
+                        raise ExecutionError(
+                            f"two effects give {fl.name}{_args(key)} different values after {ga.name}", e.span,
+                            notes=[f"the other effect is at {assigned[key][1].location}"])
+                    assigned[key] = (val, e.span)
+        if fl.relational:
+            return frozenset(plus | (sit.values[fl.name] - minus))
+        new = dict(sit.values[fl.name])
+        new.update({k: v for k, (v, _) in assigned.items()})
+        return new
+
+    def deterministic(self, f: ir.Formula, env: Env, sit: Situation) -> bool:
+        for _, cs in self.holds(f, env, sit):
+            if cs:
+                raise ExecutionError("an effect condition may not depend on unknown times", getattr(f, "span", None))
+            return True
+        return False
+
+    # ----------------------------------------------------------------- program transitions
+    def successors(self, cfg: Config) -> Iterator[tuple[Config, tuple, Why | None]]:
+        (prog, rest), env, sit = cfg.stack, cfg.env, cfg.sit
+        match prog:
+            case ("restore", saved):
+                yield Config(rest, saved, sit, cfg.unfold), (), None
+            case ir.Nil():
+                yield Config(rest, env, sit, cfg.unfold), (), None
+            case ir.Seq(items=items):
+                stack = rest
+                for item in reversed(items):
+                    stack = _push(item, stack)
+                yield Config(stack, env, sit, cfg.unfold), (), None
+            case ir.Choice(items=items):
+                for item in items:
+                    yield Config(_push(item, rest), env, sit, cfg.unfold), (), None
+            case ir.Test(cond=c):
+                found = False
+                for env2, cs in self.holds(c, env, sit):
+                    found = True
+                    yield Config(rest, env2, sit, cfg.unfold), cs, Why("constraint", "the times violate this test", prog.span)
+                if not found:
+                    self.fail(sit, Why("test", "this test is false here", prog.span))
+            case ir.If(then=t, orelse=e):
+                yes, no = self.memo("tests", prog, lambda: _tests(prog))
+                yield Config(_push(yes, _push(t, rest)), env, sit, cfg.unfold), (), None
+                yield Config(_push(no, _push(e, rest)), env, sit, cfg.unfold), (), None
+            case ir.While(body=b):
+                yes, no = self.memo("tests", prog, lambda: _tests(prog))
+                yield Config(_push(no, rest), env, sit, cfg.unfold), (), None
+                if self.unfold_ok(cfg):
+                    again = _push(yes, _push(b, _push(prog, rest)))
+                    yield Config(again, env, sit, cfg.unfold + 1), (), None
+            case ir.Star(body=b):
+                yield Config(rest, env, sit, cfg.unfold), (), None
+                if self.unfold_ok(cfg):
+                    yield Config(_push(b, _push(prog, rest)), env, sit, cfg.unfold + 1), (), None
+            case ir.Pi(vars=vs, body=b):
+                inner = self.bind_fresh(vs, env)
+                enum = [v for v in vs if v.role == "enum"]
+                for vals in product(*(self.model.domain(v.sort) for v in enum)):
+                    yield Config(_push(b, rest), {**inner, **dict(zip(enum, vals))}, sit, cfg.unfold), (), None
+            case ir.Call(proc=p, args=args):
+                if not self.unfold_ok(cfg):
+                    return
+                for env2 in self.ground(prog, env):
+                    try:
+                        vals = [self.value(a, env2, sit) for a in args]
+                    except Undefined:
+                        self.fail(sit, Why("test", f"an argument of {p.name} is undefined here", prog.span))
+                        continue
+                    callee = dict(zip(p.params, vals))
+                    yield Config(_push(p.body, _push(("restore", env2), rest)), callee, sit, cfg.unfold + 1), (), None
+            case ir.Act():
+                yield from self.act(prog, rest, env, sit)
+            case _:
+                raise AssertionError(prog)  # pragma: no cover
+
+    def unfold_ok(self, cfg: Config) -> bool:
+        if cfg.unfold >= self.limits.max_unfold:
+            self.cut = True
+            self.fail(cfg.sit, Why("limit", f"more than {self.limits.max_unfold} procedure calls or loop iterations without an action", None))
+            return False
+        return True
+
+    def act(self, prog: ir.Act, rest, env: Env, sit: Situation):
+        if sit.length >= self.limits.max_steps:
+            self.cut = True
+            self.fail(sit, Why("limit", f"the search bound of {self.limits.max_steps} actions", prog.span))
+            return
+        for env2 in self.ground(prog, env):
+            try:
+                args = tuple(self.value(a, env2, sit) for a in prog.args)
+                time = self.value(prog.time, env2, sit)
+            except Undefined:
+                self.fail(sit, Why("test", f"an argument of {prog.action.name} is undefined here", prog.span))
+                continue
+            ga = GroundAction(prog.action, args, time)
+            cs: tuple = ()
+            if self.trace is not None:
+                m = self.trace_match(ga, sit, prog)
+                if m is None:
+                    continue
+                cs = m
+            yield from self.perform(ga, sit, rest, env2, cs, prog)
+
+    def trace_match(self, ga: GroundAction, sit: Situation, prog: ir.Act) -> tuple | None:
+        k = sit.length
+        if k >= len(self.trace):
+            self.fail(sit, Why("unfinished", f"the schedule ends but the program has not finished: it can continue with {_show(ga)}", prog.span))
+            return None
+        name, args, time = self.trace[k]
+        if name != ga.name or args != tuple(map(str, ga.args)):
+            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
+            return None
+        return (constraint(ga.time, "=", Lin.num(time)),)
+
+    def perform(self, ga: GroundAction, sit: Situation, rest, env: Env, cs: tuple, prog: ir.Act):
+        pre = {v: a for v, a in zip(ga.action.params, ga.args)}
+        pre[ga.action.time] = ga.time
+        temporal = constraint(sit.start, "<=", ga.time)
+        if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
+            if self.trace is not None and self.store.feasible_with(cs):
+                self.fail(sit, Why("time", f"time goes backwards: {_show(ga, self.trace[sit.length][2])} starts before now = {_show_lin(sit.start)}", prog.span))
+                return
+            if self.trace is not None:
+                self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
+                return
+            return
+        found = False
+        for _, pcs in self.holds(ga.action.poss, pre, sit):
+            found = True
+            nxt = self.do_action(ga, sit)
+            why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else ga.name}: the time violates the program's temporal constraints or the precondition", prog.span)
+            yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
+        if not found:
+            self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
+
+
+@dataclass(frozen=True)
+class _Params:
+    params: tuple
+
+
+def _tests(prog: ir.If | ir.While) -> tuple[ir.Test, ir.Test]:
+    """`if c` and `while c` as the tests `?(c)` and `?(not c)` (the paper's macro expansions)."""
+    return ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)
+
+
+def _split_guard(q: ir.Exists):
+    """The positive atoms of an existential's body (they enumerate its bindings), the rest, and
+    the rest negated."""
+    parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
+    guard = tuple(p for p in parts if isinstance(p, ir.Atom))
+    rest = ir.AndF(tuple(p for p in parts if not isinstance(p, ir.Atom)), q.span)
+    return guard, rest, _nnf(rest, False)
+
+
+def _show_lin(lin: Lin) -> str:
+    return str(lin.const) if lin.is_const else "an unknown time"
+
+
+def _args(key) -> str:
+    return f"({', '.join(map(str, key))})" if key else ""
+
+
+def _show(ga: GroundAction, time=None) -> str:
+    t = time if time is not None else (ga.time.const if ga.time.is_const else None)
+    parts = [str(a) for a in ga.args] + ([str(t)] if t is not None else [])
+    return f"{ga.name}({', '.join(parts)})" if parts else ga.name
+
+
+# ---------------------------------------------------------------------------------------------
+_COMPLEMENT = {"<=": ">", "<": ">=", ">=": "<", ">": "<=", "=": "!=", "!=": "="}
+
+
+def _nnf(f: ir.Formula, positive: bool) -> ir.Formula:
+    """Negation normal form: NotF only on atoms and on Exists (the universal case)."""
+    match f:
+        case ir.TrueF() | ir.FalseF():
+            if positive:
+                return f
+            return ir.FalseF(f.span) if isinstance(f, ir.TrueF) else ir.TrueF(f.span)
+        case ir.Atom():
+            return f if positive else ir.NotF(f, f.span)
+        case ir.Eq(left=l, right=r, negated=n):
+            return f if positive else ir.Eq(l, r, not n, f.span)
+        case ir.Cmp(op=op, left=l, right=r):
+            return f if positive else ir.Cmp(_COMPLEMENT[op], l, r, f.span)
+        case ir.NotF(arg=a):
+            return _nnf(a, not positive)
+        case ir.AndF(args=args) | ir.OrF(args=args):
+            parts = tuple(_nnf(a, positive) for a in args)
+            conj = isinstance(f, ir.AndF) == positive
+            flat = []
+            for p in parts:
+                flat.extend(p.args if isinstance(p, ir.AndF if conj else ir.OrF) else (p,))
+            return (ir.AndF if conj else ir.OrF)(tuple(flat), f.span)
+        case ir.Exists(vars=vs, body=b):
+            return ir.Exists(vs, _nnf(b, True), f.span) if positive else ir.NotF(ir.Exists(vs, _nnf(b, True), f.span), f.span)
+        case ir.Forall(vars=vs, body=b):
+            inner = ir.Exists(vs, _nnf(b, False), f.span)
+            return ir.NotF(inner, f.span) if positive else inner
+    raise AssertionError(f)  # pragma: no cover
+
+
+def _free_vars(node, bound=frozenset()):
+    if isinstance(node, ir.VarRef):
+        if node.var not in bound:
+            yield node.var
+        return
+    if isinstance(node, _Params):
+        yield from (v for v in node.params if v not in bound)
+        return
+    if isinstance(node, (ir.Exists, ir.Forall, ir.Pi)):
+        bound = bound | set(node.vars)
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from _free_vars(x, bound)
+        return
+    if not hasattr(node, "__dataclass_fields__"):
+        return
+    for name in node.__dataclass_fields__:
+        if name == "span":
+            continue
+        yield from _free_vars(getattr(node, name), bound)

@@ -1,0 +1,124 @@
+"""Schedules: timed action sequences, and the tgolc-schedule/1 JSON format shared by all tools."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from compiler.errors import ScheduleFormatError
+
+FORMAT = "tgolc-schedule/1"
+
+
+@dataclass(frozen=True)
+class TimedAction:
+    name: str
+    args: tuple[str, ...]  # ground terms in .gol syntax, without the time
+    time: Fraction
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join([*self.args, fmt_time(self.time)])})"
+
+
+@dataclass
+class Schedule:
+    actions: list[TimedAction]
+    program: str = ""
+    status: str = "execution"
+    objective: tuple[str, Fraction | None] | None = None
+    extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        doc = {"format": FORMAT, "program": self.program, "status": self.status}
+        if self.objective is not None:
+            name, value = self.objective
+            doc["objective"] = {"name": name, "value": fmt_time(value) if value is not None else None}
+        doc.update(self.extra)
+        doc["actions"] = [{"name": a.name, "args": list(a.args), "time": fmt_time(a.time)} for a in self.actions]
+        return doc
+
+    def dumps(self) -> str:
+        return json.dumps(self.to_json())
+
+    def table(self) -> str:
+        width = max([len(fmt_time(a.time)) for a in self.actions] + [4])
+        lines = [f"{'step':>4}  {'time':>{width}}  action"]
+        for i, a in enumerate(self.actions, 1):
+            args = f"({', '.join(a.args)})" if a.args else ""
+            lines.append(f"{i:>4}  {fmt_time(a.time):>{width}}  {a.name}{args}")
+        return "\n".join(lines)
+
+
+def fmt_time(t: Fraction) -> str:
+    t = Fraction(t)
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
+
+
+def parse_time(text, where: str) -> Fraction:
+    if isinstance(text, bool) or not isinstance(text, (str, int)):
+        raise ScheduleFormatError(f"{where}: a time is a string such as \"80\" or \"161/2\", not {json.dumps(text)}")
+    try:
+        value = Fraction(str(text).strip())
+    except (ValueError, ZeroDivisionError):
+        raise ScheduleFormatError(f"{where}: {json.dumps(text)} is not a rational number") from None
+    if abs(value.numerator) > 10**60 or value.denominator > 10**60:
+        raise ScheduleFormatError(f"{where}: the time {text} is too large")
+    return value
+
+
+def load_schedule(path: str) -> Schedule:
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except OSError as e:
+        raise ScheduleFormatError(f"cannot read schedule {path}: {e.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScheduleFormatError(f"{path}: not UTF-8 text") from None
+    lines = [l for l in text.splitlines() if l.strip()]
+    if not lines:
+        raise ScheduleFormatError(f"{path}: empty file; expected a {FORMAT} JSON object")
+    try:
+        doc = json.loads(lines[0] if len(lines) > 1 and lines[0].strip().startswith("{") and _is_json(lines[0]) else text)
+    except json.JSONDecodeError as e:
+        raise ScheduleFormatError(f"{path}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from None
+    return schedule_from_json(doc, path)
+
+
+def _is_json(line: str) -> bool:
+    try:
+        json.loads(line)
+        return True
+    except json.JSONDecodeError:
+        return False
+
+
+def schedule_from_json(doc, where: str = "schedule") -> Schedule:
+    if not isinstance(doc, dict):
+        raise ScheduleFormatError(f"{where}: expected a JSON object with \"format\": \"{FORMAT}\"")
+    if doc.get("format") != FORMAT:
+        raise ScheduleFormatError(f"{where}: \"format\" must be \"{FORMAT}\", found {json.dumps(doc.get('format'))}")
+    actions = doc.get("actions")
+    if not isinstance(actions, list):
+        raise ScheduleFormatError(f"{where}: \"actions\" must be a list")
+    out = []
+    for i, a in enumerate(actions, 1):
+        at = f"{where}: action {i}"
+        if not isinstance(a, dict) or not isinstance(a.get("name"), str):
+            raise ScheduleFormatError(f"{at}: expected {{\"name\": ..., \"args\": [...], \"time\": ...}}")
+        args = a.get("args", [])
+        if not isinstance(args, list) or not all(isinstance(x, str) for x in args):
+            raise ScheduleFormatError(f"{at}: \"args\" must be a list of strings")
+        if "time" not in a:
+            raise ScheduleFormatError(f"{at}: missing \"time\"")
+        out.append(TimedAction(a["name"], tuple(_normal_term(x) for x in args), parse_time(a["time"], at)))
+    objective = None
+    if isinstance(doc.get("objective"), dict):
+        obj = doc["objective"]
+        objective = (str(obj.get("name")), parse_time(obj["value"], f"{where}: objective") if obj.get("value") is not None else None)
+    return Schedule(out, str(doc.get("program", "")), str(doc.get("status", "")), objective)
+
+
+def _normal_term(text: str) -> str:
+    return "".join(text.split()).replace(",", ", ")
