@@ -15,3 +15,146 @@ def load_model(path: str | Path) -> ir.Model:
 
 def load_model_text(text: str, name: str = "<string>") -> ir.Model:
     return resolve(parse_string(text, name), name)
+
+
+# ---------------------------------------------------------------------------------------------
+# compile -> solve -> decode -> exact times -> check: the pipeline, written once, top to bottom
+import time as _time
+from dataclasses import dataclass, field
+
+from compiler.errors import InternalError, ResolveError, UsageError
+
+OBJECTIVES = ("makespan", "none", "actions")
+MAX_DEEPENING = 1024
+
+
+@dataclass
+class CompileResult:
+    status: str  # optimal | feasible | infeasible | unknown
+    horizon: int
+    objective_name: str
+    objective: object = None  # exact value (Fraction) of the schedule's objective
+    schedule: object = None  # runtime.trace.Schedule
+    gap: float | None = None
+    bound_active: bool = False
+    provably_bounded: bool = False  # every execution has at most `horizon` actions
+    stats: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
+    check: object = None  # runtime.checker.CheckResult
+    message: str = ""
+
+
+def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text: str | None):
+    """('makespan'|'none'|'actions', None) or ('expr', ir.Objective), and the model to use."""
+    if spec is None:
+        return (("expr", model.objective) if model.objective else ("makespan", None)), model
+    spec = spec.strip()
+    if spec in OBJECTIVES:
+        return (spec, None), model
+    sense, _, expr = spec.partition(" ")
+    if sense not in ("minimize", "maximize") or not expr.strip():
+        raise UsageError(f"unknown objective {spec!r}",
+                         hint="use makespan, none, actions, 'minimize EXPR' or 'maximize EXPR'")
+    decls = parse_file(path) if path is not None else parse_string(text or "")
+    from compiler.frontend import ast
+    extra = parse_string(f"{sense} {expr};", "<--objective>")
+    decls = tuple(d for d in decls if not isinstance(d, ast.ObjectiveDecl)) + extra
+    model = resolve(decls, model.path)
+    return ("expr", model.objective), model
+
+
+def compile_file(path: str | Path, **options) -> CompileResult:
+    """Compile a .gol file to one MILP, solve it, and return its schedule checked by the runtime."""
+    return compile_model(load_model(path), path=path, **options)
+
+
+def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str | None = None,
+                  solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
+                  threads: int | None = None, emit_model: str | None = None, check: bool = True,
+                  path: str | Path | None = None, text: str | None = None) -> CompileResult:
+    from compiler.backends.milp import backend
+    from compiler.backends.milp.encode import encode
+    from compiler.passes.ground import ground
+    from compiler.passes.horizon import action_bounds
+
+    seconds: dict[str, float] = {}
+    t0 = _time.monotonic()
+    obj, model = _objective(model, objective, path, text)
+    aut = ground(model)
+    seconds["ground"] = _time.monotonic() - t0
+    shortest, longest = action_bounds(aut)
+    if shortest is None:
+        return CompileResult("infeasible", 0, _obj_name(obj), provably_bounded=True, seconds=seconds,
+                             message="no execution: the program can never finish (no path of its control graph ends)")
+    if horizon is not None:
+        horizons = [horizon]
+    elif longest is not None:
+        horizons = [max(longest, 0)]
+    else:
+        horizons, h = [], max(shortest, 1)
+        while h <= MAX_DEEPENING:
+            horizons.append(h)
+            h *= 2
+    deadline = t0 + time_limit if time_limit else None
+    result = None
+    for h in horizons:
+        t1 = _time.monotonic()
+        milp = encode(aut, h, obj)
+        seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
+        left = max(1.0, deadline - _time.monotonic()) if deadline else None
+        solved = backend.solve(milp, solver, left, gap, threads, emit_model)
+        seconds["solve"] = seconds.get("solve", 0) + solved.seconds
+        result = CompileResult(solved.status, h, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
+                               provably_bounded=longest is not None and h >= longest)
+        if solved.values is not None:
+            result.bound_active = milp.bound_active(solved.values)
+            _finish(result, model, milp.decode(solved.values), obj, path or model.path, check)
+            break
+        if solved.status == "unknown" or (deadline and _time.monotonic() > deadline):
+            break
+    result.message = _message(result, horizons)
+    seconds["total"] = _time.monotonic() - t0
+    return result
+
+
+def _obj_name(obj) -> str:
+    return obj[0] if obj[0] != "expr" else obj[1].sense
+
+
+def _finish(result: CompileResult, model, actions, obj, program, check: bool) -> None:
+    from runtime.checker import check_schedule
+    from runtime.retime import retime
+
+    t = _time.monotonic()
+    seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+    retimed = retime(model, seq, obj, str(program))
+    if retimed is None:
+        shown = ", ".join(str(a) for a in actions)
+        raise InternalError("the MILP chose an action sequence that the reference semantics cannot execute", None,
+                            notes=[f"sequence: {shown}"])
+    sched = retimed.schedule
+    sched.status = result.status
+    result.schedule, result.objective = sched, retimed.objective
+    result.seconds["retime"] = _time.monotonic() - t
+    if check:
+        t = _time.monotonic()
+        verdict = check_schedule(model, sched)
+        result.seconds["check"] = _time.monotonic() - t
+        result.check = verdict
+        if not verdict.valid:
+            raise InternalError("the compiled schedule is rejected by the trace checker (a compiler bug)", None,
+                                notes=["compiler: " + ", ".join(str(a) for a in sched.actions),
+                                       "checker: " + verdict.render()])
+
+
+def _message(r: CompileResult, horizons) -> str:
+    if r.status == "optimal":
+        within = "" if r.provably_bounded else f" among executions of at most {r.horizon} actions"
+        return f"optimal{within}" + (" (the time bound of the model was reached: a better schedule may need later times)" if r.bound_active else "")
+    if r.status == "feasible":
+        return f"feasible, gap {r.gap:.3g}" if r.gap is not None else "feasible (stopped before optimality was proven)"
+    if r.status == "infeasible":
+        if r.provably_bounded:
+            return f"infeasible: the program has no execution (every execution has at most {r.horizon} actions)"
+        return f"no execution within horizon {r.horizon} (tried {', '.join(map(str, horizons[:horizons.index(r.horizon) + 1]))}); longer executions may exist"
+    return "unknown: the time limit was reached before any schedule was found"

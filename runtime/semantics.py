@@ -19,7 +19,8 @@ from typing import Iterator
 
 from compiler.errors import ExecutionError
 from compiler.semantics import ir
-from runtime.linear import Constraint, Lin, constraint, ground_truth
+from compiler.semantics.normal import nnf as _nnf
+from compiler.semantics.linear import Constraint, Lin, constraint, ground_truth
 from runtime.store import Store
 
 Value = ir.Obj | Lin
@@ -500,7 +501,7 @@ class Semantics:
         if name != ga.name or args != tuple(map(str, ga.args)):
             self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
             return None
-        return (constraint(ga.time, "=", Lin.num(time)),)
+        return (constraint(ga.time, "=", Lin.num(time)),) if time is not None else ()
 
     def perform(self, ga: GroundAction, sit: Situation, rest, env: Env, cs: tuple, prog: ir.Act):
         pre = {v: a for v, a in zip(ga.action.params, ga.args)}
@@ -558,39 +559,6 @@ def _show(ga: GroundAction, time=None) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-_COMPLEMENT = {"<=": ">", "<": ">=", ">=": "<", ">": "<=", "=": "!=", "!=": "="}
-
-
-def _nnf(f: ir.Formula, positive: bool) -> ir.Formula:
-    """Negation normal form: NotF only on atoms and on Exists (the universal case)."""
-    match f:
-        case ir.TrueF() | ir.FalseF():
-            if positive:
-                return f
-            return ir.FalseF(f.span) if isinstance(f, ir.TrueF) else ir.TrueF(f.span)
-        case ir.Atom():
-            return f if positive else ir.NotF(f, f.span)
-        case ir.Eq(left=l, right=r, negated=n):
-            return f if positive else ir.Eq(l, r, not n, f.span)
-        case ir.Cmp(op=op, left=l, right=r):
-            return f if positive else ir.Cmp(_COMPLEMENT[op], l, r, f.span)
-        case ir.NotF(arg=a):
-            return _nnf(a, not positive)
-        case ir.AndF(args=args) | ir.OrF(args=args):
-            parts = tuple(_nnf(a, positive) for a in args)
-            conj = isinstance(f, ir.AndF) == positive
-            flat = []
-            for p in parts:
-                flat.extend(p.args if isinstance(p, ir.AndF if conj else ir.OrF) else (p,))
-            return (ir.AndF if conj else ir.OrF)(tuple(flat), f.span)
-        case ir.Exists(vars=vs, body=b):
-            return ir.Exists(vs, _nnf(b, True), f.span) if positive else ir.NotF(ir.Exists(vs, _nnf(b, True), f.span), f.span)
-        case ir.Forall(vars=vs, body=b):
-            inner = ir.Exists(vs, _nnf(b, False), f.span)
-            return ir.NotF(inner, f.span) if positive else inner
-    raise AssertionError(f)  # pragma: no cover
-
-
 def _free_vars(node, bound=frozenset()):
     if isinstance(node, ir.VarRef):
         if node.var not in bound:

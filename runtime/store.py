@@ -11,7 +11,7 @@ from fractions import Fraction
 
 import z3
 
-from runtime.linear import Constraint, Lin, ground_truth
+from compiler.semantics.linear import Constraint, Lin, ground_truth
 
 
 @dataclass
@@ -74,8 +74,12 @@ class Store:
 
     def choose_times(self, times: list[Lin]) -> list[ChosenTime]:
         """chooseTimes: minimise the first time, fix it, then the next, ... (exact)."""
+        return self.choose_times_with(times, [])
+
+    def choose_times_with(self, times: list[Lin], extra: list) -> list[ChosenTime]:
+        """chooseTimes under extra z3 constraints (e.g. the objective fixed at its optimum)."""
         opt = z3.Optimize()
-        opt.add(*self.solver.assertions())
+        opt.add(*self.solver.assertions(), *extra)
         out = []
         for t in times:
             if t.is_const:

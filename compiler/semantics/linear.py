@@ -1,15 +1,16 @@
-"""Exact linear expressions over the unknowns of the constraint store (rational coefficients)."""
+"""Exact linear expressions with rational coefficients over hashable unknowns: the interpreter's
+constraint-store variables (ints) and the compiler's symbols (now, registers, numeric fluents)."""
 from __future__ import annotations
 
 from fractions import Fraction
 
 
 class Lin:
-    """sum(coeff * x_i) + const, immutable and hashable. Unknowns are integers issued by the store."""
+    """sum(coeff * x_i) + const, immutable and hashable. Unknowns are any hashable keys."""
 
     __slots__ = ("coeffs", "const", "_hash")
 
-    def __init__(self, coeffs: dict[int, Fraction] | None = None, const: Fraction | int = 0):
+    def __init__(self, coeffs: dict | None = None, const: Fraction | int = 0):
         self.coeffs = {k: v for k, v in (coeffs or {}).items() if v != 0}
         self.const = Fraction(const)
         self._hash = None
@@ -19,7 +20,7 @@ class Lin:
         return Lin(None, Fraction(value))
 
     @staticmethod
-    def var(index: int) -> "Lin":
+    def var(index) -> "Lin":
         return Lin({index: Fraction(1)})
 
     @property
@@ -58,7 +59,7 @@ class Lin:
     def __repr__(self) -> str:
         if self.is_const:
             return str(self.const)
-        terms = [f"{v}*x{k}" for k, v in sorted(self.coeffs.items())]
+        terms = [f"{v}*{k}" for k, v in self.coeffs.items()]
         return " + ".join(terms) + (f" + {self.const}" if self.const else "")
 
 

@@ -1,0 +1,159 @@
+"""Solve a MilpModel with cvxpy (HiGHS embedded by default, SCIP selectable) and map the solver's
+answer to an honest status.
+
+Known traps handled here: HiGHS reports `optimal` when it stops at its relative gap (we pass the
+gap the user asked for, 0 by default, and report `feasible` with the gap when it is not closed);
+at a time limit HiGHS returns a meaningless vector when it has no incumbent (we look at the primal
+solution status); SCIP raises an error at a time limit with no incumbent; HiGHS prints a banner on
+stdout the first time it starts (fd 1 is silenced while solving).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from compiler.errors import SolverError
+
+SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
+
+
+def available(name: str) -> bool:
+    import importlib.util
+    return importlib.util.find_spec(SOLVERS[name]) is not None
+
+
+@dataclass
+class SolveResult:
+    status: str  # optimal | feasible | infeasible | unknown
+    values: np.ndarray | None
+    objective: float | None
+    bound: float | None
+    gap: float | None
+    seconds: float
+    solver: str
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Solvers that print to fd 1 (the HiGHS banner) would corrupt --json: silence fd 1 while they run."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
+          threads: int | None = None, emit: str | None = None) -> SolveResult:
+    import cvxpy as cp
+
+    solver = solver.upper()
+    if solver not in SOLVERS:
+        raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
+    if not available(solver):
+        raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {SOLVERS[solver]}")
+    n = len(m.names)
+    ints = np.flatnonzero(m.integer)
+    conts = np.flatnonzero(~m.integer)
+    xb = cp.Variable(len(ints), boolean=True) if len(ints) else None
+    xc = cp.Variable(len(conts)) if len(conts) else None
+
+    def full(A):
+        parts = []
+        if xb is not None:
+            parts.append(A[:, ints] @ xb)
+        if xc is not None:
+            parts.append(A[:, conts] @ xc)
+        return sum(parts[1:], parts[0])
+
+    cons = []
+    if m.A_ub.shape[0]:
+        cons.append(full(m.A_ub) <= m.b_ub)
+    if m.A_eq.shape[0]:
+        cons.append(full(m.A_eq) == m.b_eq)
+    if xc is not None:
+        lo, hi = m.lower[conts], m.upper[conts]
+        cons += [xc >= lo, xc <= hi]
+    expr = 0
+    if xb is not None and np.any(m.c[ints]):
+        expr = expr + m.c[ints] @ xb
+    if xc is not None and np.any(m.c[conts]):
+        expr = expr + m.c[conts] @ xc
+    objective = cp.Minimize(expr) if m.sense == "min" else cp.Maximize(expr)
+    prob = cp.Problem(objective, cons)
+    opts: dict = {}
+    if solver == "HIGHS":
+        opts = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
+        if time_limit:
+            opts["time_limit"] = float(time_limit)
+        if threads:
+            opts["threads"] = int(threads)
+        if emit:
+            opts["write_model_file"] = emit
+    else:
+        params = {"limits/gap": gap}
+        if time_limit:
+            params["limits/time"] = float(time_limit)
+        if threads:
+            params["parallel/maxnthreads"] = int(threads)
+        opts = {"scip_params": params}
+    start = time.monotonic()
+    try:
+        with _quiet_stdout():
+            prob.solve(solver=getattr(cp, solver), **opts)
+    except cp.error.SolverError as e:
+        if time_limit and solver == "SCIP":
+            return SolveResult("unknown", None, None, None, None, time.monotonic() - start, solver)
+        raise SolverError(f"{solver} failed: {e}") from None
+    seconds = time.monotonic() - start
+    return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
+
+
+def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResult:
+    import cvxpy as cp
+
+    status = prob.status
+    stats = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
+    if status in (cp.INFEASIBLE, getattr(cp, "INFEASIBLE_OR_UNBOUNDED", "infeasible_or_unbounded")):
+        return SolveResult("infeasible", None, None, None, None, seconds, solver)
+    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.USER_LIMIT):
+        if status == cp.USER_LIMIT or xb is None or xb.value is None:
+            return SolveResult("unknown", None, None, None, None, seconds, solver)
+        raise SolverError(f"{solver} returned status {status}")
+    has_incumbent = (xb is None or xb.value is not None) and (xc is None or xc.value is not None)
+    bound = mip_gap = None
+    if solver == "HIGHS" and stats is not None:
+        has_incumbent = has_incumbent and getattr(stats, "primal_solution_status", 2) == 2
+        bound = getattr(stats, "mip_dual_bound", None)
+        mip_gap = getattr(stats, "mip_gap", None)
+    if not has_incumbent:
+        return SolveResult("unknown", None, None, bound, None, seconds, solver)
+    values = np.zeros(n)
+    if xb is not None:
+        values[ints] = xb.value
+    if xc is not None:
+        values[conts] = xc.value
+    obj = float(prob.value) if prob.value is not None else None
+    closed = status == cp.OPTIMAL and (mip_gap is None or mip_gap <= 1e-9 or abs(obj - (bound or obj)) <= 1e-6)
+    if solver == "SCIP" and status == cp.OPTIMAL and gap > 0:
+        closed = False  # SCIP stops at the requested gap and calls it optimal
+        try:
+            model = prob.solver_stats.extra_stats
+            closed = model.getGap() <= 1e-9
+            mip_gap = model.getGap()
+        except Exception:
+            pass
+    if closed:
+        return SolveResult("optimal", values, obj, obj, 0.0, seconds, solver)
+    return SolveResult("feasible", values, obj, bound, mip_gap, seconds, solver)

@@ -1,0 +1,432 @@
+"""Unroll a control automaton over H steps into one MILP, row by row into sparse arrays.
+
+In: an `Automaton` (compiler.passes.ground), a horizon H and an objective. Out: a `MilpModel`:
+columns (bounds, integrality, readable names), rows (coefficients, sense, right-hand side), an
+objective vector, and the map back from columns to steps and edges (`decode`).
+
+Per boundary k = 0..H (after k actions) and per control state n reachable there with exactly k
+actions and able to finish within the remaining H - k (the `active` sets):
+  y[k,e]  binary, an action-free edge taken at boundary k
+  x[k,e]  binary, the action edge taken as action k+1
+  f[k,n]  binary, the program ends at boundary k in n
+  tau[k]  time of action k (tau[0] = start), nondecreasing, equal across idle steps
+  R[k,r]  value of numeric register r at boundary k
+  s[k,g]  truth of relational fluent instance g (only instances some action changes)
+  v[k,g]  value of numeric fluent instance g (likewise)
+Flow conservation at every (k, n) makes the selected edges one path through the automaton;
+guards, time equations and register bindings are big-M rows on their edge's selector, with M from
+the bounds of the expression (never a blind constant); successor state axioms are 4 rows per
+changed instance and step. See docs/encoding.md for the size formulas.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+import scipy.sparse as sp
+
+from compiler.errors import CompileError
+from compiler.passes.ground import NOW, Automaton, RAnd, RLin, RLit, ROr
+from compiler.semantics import ir
+from compiler.semantics.linear import Lin
+
+EPS = 1e-4  # strict inequalities are encoded with this margin; exact times are recomputed afterwards
+
+
+@dataclass
+class MilpModel:
+    horizon: int
+    bound: float  # |times|, |registers|, |numeric fluents| <= bound (a stated limit of the model)
+    names: list[str]
+    lower: np.ndarray
+    upper: np.ndarray
+    integer: np.ndarray
+    A_ub: sp.csr_matrix
+    b_ub: np.ndarray
+    A_eq: sp.csr_matrix
+    b_eq: np.ndarray
+    c: np.ndarray
+    sense: str  # "min" | "max"
+    x_cols: list[tuple[int, int, object]]  # (column, step, ActEdge)
+    tau_cols: list[int]
+    bound_cols: list[int]  # columns whose reaching `bound` would make the bound active
+    stats: dict = field(default_factory=dict)
+
+    def decode(self, values: np.ndarray):
+        chosen = sorted((k, e) for col, k, e in self.x_cols if values[col] > 0.5)
+        return [e.action for _, e in chosen]
+
+    def bound_active(self, values: np.ndarray) -> bool:
+        return any(abs(values[c]) >= self.bound * (1 - 1e-9) - 1e-6 for c in self.bound_cols)
+
+
+class _Builder:
+    def __init__(self):
+        self.names: list[str] = []
+        self.lower: list[float] = []
+        self.upper: list[float] = []
+        self.integer: list[bool] = []
+        self.ub_rows: list[dict[int, float]] = []
+        self.ub_rhs: list[float] = []
+        self.eq_rows: list[dict[int, float]] = []
+        self.eq_rhs: list[float] = []
+
+    def col(self, name: str, lo: float, hi: float, integer: bool = False) -> int:
+        self.names.append(name)
+        self.lower.append(lo)
+        self.upper.append(hi)
+        self.integer.append(integer)
+        return len(self.names) - 1
+
+    def binary(self, name: str) -> int:
+        return self.col(name, 0.0, 1.0, True)
+
+    def le(self, coeffs: dict[int, float], rhs: float) -> None:
+        coeffs = {k: v for k, v in coeffs.items() if v != 0}
+        if coeffs:
+            self.ub_rows.append(coeffs)
+            self.ub_rhs.append(rhs)
+        elif rhs < -1e-9:
+            self.ub_rows.append({})
+            self.ub_rhs.append(rhs)  # an infeasible constant row: keep it, the model is infeasible
+
+    def eq(self, coeffs: dict[int, float], rhs: float) -> None:
+        self.eq_rows.append({k: v for k, v in coeffs.items() if v != 0})
+        self.eq_rhs.append(rhs)
+
+    @staticmethod
+    def matrix(rows, ncols):
+        data, ri, ci = [], [], []
+        for i, r in enumerate(rows):
+            for c, v in r.items():
+                ri.append(i)
+                ci.append(c)
+                data.append(v)
+        return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+
+
+def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = out.get(k, 0.0) + scale * v
+    return out
+
+
+class Encoder:
+    def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None]):
+        self.aut = aut
+        self.H = horizon
+        self.objective = objective
+        self.b = _Builder()
+        model = aut.model
+        scale = max([Fraction(1)] + aut.constants)
+        self.bound = float(abs(model.start) + (horizon + 2) * scale * 2)
+        self.start = float(model.start)
+        self.rel_inst = sorted({g for e in aut.effects.values() for g in (*e.adds, *e.dels)}, key=str)
+        self.num_inst = sorted({(f, k) for e in aut.effects.values() for f, k, _ in e.numeric}, key=str)
+        self.s: dict[tuple[int, object], int] = {}
+        self.v: dict[tuple[int, object], int] = {}
+        self.R: dict[tuple[int, object], int] = {}
+        self.tau: list[int] = []
+        self.bound_cols: list[int] = []
+
+    # ----------------------------------------------------------------- reachability
+    def active_sets(self) -> list[set[int]]:
+        nodes = self.aut.nodes
+
+        def closure(seeds):
+            seen, stack = set(seeds), list(seeds)
+            while stack:
+                for e in nodes[stack.pop()].eps:
+                    if e.dst not in seen:
+                        seen.add(e.dst)
+                        stack.append(e.dst)
+            return seen
+
+        forward = [closure({self.aut.root})]
+        for _ in range(self.H):
+            forward.append(closure({e.dst for n in forward[-1] for e in nodes[n].acts}))
+        rev_eps: dict[int, list[int]] = {}
+        for n in nodes:
+            for e in n.eps:
+                rev_eps.setdefault(e.dst, []).append(n.index)
+
+        def back_closure(seeds):
+            seen, stack = set(seeds), list(seeds)
+            while stack:
+                for m in rev_eps.get(stack.pop(), ()):
+                    if m not in seen:
+                        seen.add(m)
+                        stack.append(m)
+            return seen
+
+        backward: list[set[int]] = [set()] * (self.H + 1)
+        backward[self.H] = back_closure({n.index for n in nodes if n.final})
+        for k in range(self.H - 1, -1, -1):
+            seeds = {n.index for n in nodes if n.final} | {
+                n.index for n in nodes if any(e.dst in backward[k + 1] for e in n.acts)}
+            backward[k] = back_closure(seeds)
+        return [f & b for f, b in zip(forward, backward)]
+
+    # ----------------------------------------------------------------- symbols to columns
+    def reg(self, k: int, r) -> int:
+        key = (k, r)
+        if key not in self.R:
+            self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", -self.bound, self.bound)
+
+        return self.R[key]
+
+    def rel(self, k: int, g) -> int | bool:
+        if g not in self._rel_set:
+            fl = self.aut.model.fluents[g[0]]
+            return bool(fl.initial.get(g[1], fl.default))
+        return self.s[(k, g)]
+
+    def num(self, k: int, g):
+        if g not in self._num_set:
+            fl = self.aut.model.fluents[g[0]]
+            return float(fl.initial.get(g[1], fl.default))
+        return self.v[(k, g)]
+
+    def lin(self, lin: Lin, k: int) -> tuple[dict[int, float], float]:
+        """Columns and constant of a residual's linear expression evaluated at boundary k."""
+        coeffs: dict[int, float] = {}
+        const = float(lin.const)
+        for sym, c in lin.coeffs.items():
+            c = float(c)
+            if sym == NOW:
+                col = self.tau[k]
+            elif sym == ("time",):
+                col = self.tau[k + 1]
+            elif isinstance(sym, tuple) and sym and sym[0] == "fl":
+                target = self.num(k, (sym[1], sym[2]))
+                if isinstance(target, float):
+                    const += c * target
+                    continue
+                col = target
+            else:
+                col = self.reg(k, sym)
+            coeffs[col] = coeffs.get(col, 0.0) + c
+        return coeffs, const
+
+    def interval(self, coeffs: dict[int, float], const: float) -> tuple[float, float]:
+        lo = hi = const
+        for col, c in coeffs.items():
+            a, b = self.b.lower[col] * c, self.b.upper[col] * c
+            lo += min(a, b)
+            hi += max(a, b)
+        return lo, hi
+
+    # ----------------------------------------------------------------- conditional rows
+    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
+        """sel = 1  ->  coeffs.x + const + margin <= 0."""
+        _, hi = self.interval(coeffs, const + margin)
+        if hi <= 1e-12:
+            return
+        self.b.le(_add(coeffs, {sel: hi}), hi - const - margin)
+
+    def guard(self, sel: int, r, k: int) -> None:
+        match r:
+            case RLit(fluent=f, key=key, positive=pos):
+                val = self.rel(k, (f, key))
+                if isinstance(val, bool):
+                    if val != pos:
+                        self.b.le({sel: 1.0}, 0.0)
+                elif pos:
+                    self.b.le({sel: 1.0, val: -1.0}, 0.0)
+                else:
+                    self.b.le({sel: 1.0, val: 1.0}, 1.0)
+            case RLin(lin=lin, op=op):
+                coeffs, const = self.lin(lin, k)
+                neg = {c: -v for c, v in coeffs.items()}
+                if op in ("<=", "="):
+                    self.implies_le(sel, coeffs, const)
+                if op == "=":
+                    self.implies_le(sel, neg, -const)
+                if op == "<":
+                    self.implies_le(sel, coeffs, const, EPS)
+                if op == "!=":
+                    z1, z2 = self.b.binary(f"neq[{k}]"), self.b.binary(f"neq[{k}]")
+                    self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
+                    self.implies_le(z1, coeffs, const, EPS)
+                    self.implies_le(z2, neg, -const, EPS)
+            case RAnd(args=args):
+                for a in args:
+                    self.guard(sel, a, k)
+            case ROr(args=args):
+                if not args:
+                    self.b.le({sel: 1.0}, 0.0)
+                    return
+                zs = [self.b.binary(f"or[{k}]") for _ in args]
+                self.b.le({**{z: -1.0 for z in zs}, sel: 1.0}, 0.0)
+                for z, a in zip(zs, args):
+                    self.guard(z, a, k)
+
+    def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
+        """sel = 1 -> left + lconst = lin(k)."""
+        coeffs, const = self.lin(lin, k)
+        diff = _add(left, coeffs, -1.0)
+        self.implies_le(sel, diff, lconst - const)
+        self.implies_le(sel, {c: -v for c, v in diff.items()}, const - lconst)
+
+    # ----------------------------------------------------------------- the model
+    def build(self) -> MilpModel:
+        aut, b, H = self.aut, self.b, self.H
+        self._rel_set, self._num_set = set(self.rel_inst), set(self.num_inst)
+        active = self.active_sets()
+        self.tau = [b.col("tau[0]", self.start, self.start)] + [b.col(f"tau[{k}]", self.start, self.bound) for k in range(1, H + 1)]
+        self.bound_cols += self.tau[1:]  # times only: registers of steps not taken are free
+        for k in range(H + 1):
+            for g in self.rel_inst:
+                self.s[(k, g)] = b.binary(f"s[{k},{g[0]}{_args(g[1])}]")
+            for g in self.num_inst:
+                self.v[(k, g)] = b.col(f"v[{k},{g[0]}{_args(g[1])}]", -self.bound, self.bound)
+
+        for g in self.rel_inst:
+            fl = aut.model.fluents[g[0]]
+            b.eq({self.s[(0, g)]: 1.0}, 1.0 if fl.initial.get(g[1], fl.default) else 0.0)
+        for g in self.num_inst:
+            fl = aut.model.fluents[g[0]]
+            b.eq({self.v[(0, g)]: 1.0}, float(fl.initial.get(g[1], fl.default)))
+
+        x_cols, inflow = [], {(0, aut.root): {}}
+        finals: dict[int, float] = {}
+        acts_at: list[dict[object, list[int]]] = []
+        for k in range(H + 1):
+            outflow: dict[int, dict[int, float]] = {n: {} for n in active[k]}
+            into: dict[int, dict[int, float]] = {n: {} for n in active[k]}
+            acts: dict[object, list[int]] = {}
+            for n in sorted(active[k]):
+                node = aut.nodes[n]
+                if node.final:
+                    f = b.binary(f"f[{k},n{n}]")
+                    finals[f] = 1.0
+                    outflow[n][f] = 1.0
+                for e in node.eps:
+                    if e.dst not in active[k]:
+                        continue
+                    y = b.binary(f"y[{k},n{n}->n{e.dst}]")
+                    outflow[n][y] = 1.0
+                    into[e.dst][y] = 1.0
+                    self.guard(y, e.guard, k)
+                    for reg, val in e.binds:
+                        self.equal_if(y, {self.reg(k, reg): 1.0}, 0.0, val, k)
+                if k == H:
+                    continue
+                for e in node.acts:
+                    if e.dst not in active[k + 1]:
+                        continue
+                    x = b.binary(f"x[{k + 1},{e.action}@n{n}->n{e.dst}]")
+                    x_cols.append((x, k, e))
+                    outflow[n][x] = 1.0
+                    inflow.setdefault((k + 1, e.dst), {})[x] = 1.0
+                    acts.setdefault(e.action, []).append(x)
+                    self.guard(x, e.guard, k)
+                    self.equal_if(x, {self.tau[k + 1]: 1.0}, 0.0, e.time, k)
+            for n in active[k]:
+                start = 1.0 if (k == 0 and n == aut.root) else 0.0
+                row = _add(_add(outflow[n], into[n], -1.0), inflow.get((k, n), {}), -1.0)
+                b.eq(row, start)
+            acts_at.append(acts)
+        b.eq(finals, 1.0)
+
+        for k in range(H):
+            step = [c for cols in acts_at[k].values() for c in cols]
+            b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
+            span = self.bound - self.start
+            b.le({self.tau[k + 1]: 1.0, self.tau[k]: -1.0, **{c: -span for c in step}}, 0.0)
+            self.persist_registers(k, active, x_cols)
+            self.successor_state(k, acts_at[k])
+
+        c = np.zeros(len(b.names))
+        sense = "min"
+        kind, obj = self.objective
+        if kind == "makespan":
+            c[self.tau[H]] = 1.0
+        elif kind == "actions":
+            for col, _, _ in x_cols:
+                c[col] = 1.0
+        elif kind == "expr":
+            coeffs, _ = self.lin(_objective_lin(aut, obj), H)
+            for col, v in coeffs.items():
+                c[col] += v
+            sense = "min" if obj.sense == "minimize" else "max"
+        n = len(b.names)
+        A_ub = _Builder.matrix(b.ub_rows, n)
+        A_eq = _Builder.matrix(b.eq_rows, n)
+        integer = np.array(b.integer, dtype=bool)
+        stats = {"horizon": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
+                 "nonzeros": int(A_ub.nnz + A_eq.nnz), "control_states": len(aut.nodes),
+                 "active_states": sum(len(a) for a in active), "time_bound": self.bound}
+        return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
+                         np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
+                         self.bound_cols, stats)
+
+    def persist_registers(self, k: int, active, x_cols) -> None:
+        carried: dict[object, list[int]] = {}
+        for col, step, e in x_cols:
+            if step != k:
+                continue
+            for r in self.aut.nodes[e.dst].registers:
+                carried.setdefault(r, []).append(col)
+        for r, cols in carried.items():
+            now, nxt = self.reg(k, r), self.reg(k + 1, r)
+            big = 2 * self.bound
+            sel = {c: big for c in cols}
+            self.b.le({nxt: 1.0, now: -1.0, **sel}, big)
+            self.b.le({nxt: -1.0, now: 1.0, **sel}, big)
+
+    def successor_state(self, k: int, acts: dict) -> None:
+        """F(do(a,s)) = gamma+ or (F(s) and not gamma-), linearised; numeric: new value or persist."""
+        eff = self.aut.effects
+        plus: dict[object, dict[int, float]] = {}
+        minus: dict[object, dict[int, float]] = {}
+        assigns: dict[object, list[tuple[list[int], Lin]]] = {}
+        for ga, cols in acts.items():
+            e = eff[ga]
+            for g in e.adds:
+                plus.setdefault(g, {}).update({c: 1.0 for c in cols})
+            for g in e.dels:
+                minus.setdefault(g, {}).update({c: 1.0 for c in cols})
+            for f, key, val in e.numeric:
+                assigns.setdefault((f, key), []).append((cols, val))
+        b = self.b
+        for g in self.rel_inst:
+            s0, s1 = self.s[(k, g)], self.s[(k + 1, g)]
+            gp, gm = plus.get(g, {}), minus.get(g, {})
+            b.le(_add({s1: -1.0}, gp), 0.0)                     # s1 >= gamma+
+            b.le(_add({s1: -1.0, s0: 1.0}, gm, -1.0), 0.0)       # s1 >= s0 - gamma-
+            b.le(_add({s1: 1.0, s0: -1.0}, gp, -1.0), 0.0)       # s1 <= s0 + gamma+
+            b.le(_add(_add({s1: 1.0}, gp, -1.0), gm), 1.0)       # s1 <= 1 - gamma- + gamma+
+        for g in self.num_inst:
+            v0, v1 = self.v[(k, g)], self.v[(k + 1, g)]
+            big = 2 * self.bound
+            cols = [c for cs, _ in assigns.get(g, []) for c in cs]
+            sel = {c: -big for c in cols}
+            b.le({v1: 1.0, v0: -1.0, **sel}, 0.0)
+            b.le({v1: -1.0, v0: 1.0, **sel}, 0.0)
+            for cs, val in assigns.get(g, []):
+                for c in cs:
+                    self.equal_if(c, {v1: 1.0}, 0.0, val, k)
+
+
+def _args(key) -> str:
+    return f"({','.join(map(str, key))})" if key else ""
+
+
+def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
+    from compiler.passes.ground import _Grounder
+    g = _Grounder.__new__(_Grounder)
+    g.model = aut.model
+    try:
+        val = g.value(obj.expr, {}, ())
+    except Exception:
+        raise CompileError("an objective may use numbers, numeric fluents and `now` only", obj.span) from None
+    if not isinstance(val, Lin):
+        raise CompileError("an objective must be a number", obj.span)
+    return val
+
+
+def encode(aut: Automaton, horizon: int, objective) -> MilpModel:
+    return Encoder(aut, horizon, objective).build()

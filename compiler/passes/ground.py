@@ -1,0 +1,708 @@
+"""Ground the program into a finite control automaton: the form the MILP encoding unrolls.
+
+In: an `ir.Model`. Out: an `Automaton` whose nodes are program positions (continuation, object
+bindings, numeric registers in scope, and the values of the finite-sorted functional fluents) and
+whose edges are
+  - `Eps`: a move without an action, guarded by a residual formula (what is left of a test once
+    everything static -- relations, functions, object bindings -- is evaluated),
+  - `ActEdge`: a ground action at a linear time, guarded by the residual of its precondition,
+  - final edges (`Node.final`): the program may end here.
+Residual formulas mention only relational-fluent literals and linear constraints over `now`,
+numeric registers (real-valued pi variables and numeric parameters) and numeric fluents.
+
+Procedure calls in tail position become jumps (so tail recursion is finite); other calls push a
+return frame; a program whose grounding does not stay finite within the node limit is refused.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import product
+
+from compiler.errors import CompileError
+from compiler.semantics import ir
+from compiler.semantics.linear import Lin, constraint, ground_truth
+from compiler.semantics.normal import nnf
+
+NOW = ("now",)
+
+
+# ---- residual formulas
+@dataclass(frozen=True)
+class RLit:
+    fluent: str
+    key: tuple
+    positive: bool
+
+
+@dataclass(frozen=True)
+class RLin:
+    lin: Lin  # lin op 0
+    op: str  # <= < = !=
+
+
+@dataclass(frozen=True)
+class RAnd:
+    args: tuple
+
+
+@dataclass(frozen=True)
+class ROr:
+    args: tuple
+
+
+TRUE = RAnd(())
+FALSE = ROr(())
+
+
+def r_and(parts) -> object:
+    flat = []
+    for p in parts:
+        if p == FALSE:
+            return FALSE
+        flat.extend(p.args if isinstance(p, RAnd) else (p,))
+    return flat[0] if len(flat) == 1 else RAnd(tuple(dict.fromkeys(flat)))
+
+
+def r_or(parts) -> object:
+    flat = []
+    for p in parts:
+        if p == TRUE:
+            return TRUE
+        flat.extend(p.args if isinstance(p, ROr) else (p,))
+    return flat[0] if len(flat) == 1 else ROr(tuple(dict.fromkeys(flat)))
+
+
+# ---- the automaton
+@dataclass(frozen=True)
+class GroundAction:
+    name: str
+    args: tuple[ir.Obj, ...]
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join(map(str, self.args))})" if self.args else self.name
+
+
+@dataclass
+class Eps:
+    src: int
+    dst: int
+    guard: object
+    binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
+    span: object = None
+
+
+@dataclass
+class ActEdge:
+    src: int
+    dst: int
+    action: GroundAction
+    time: Lin
+    guard: object
+    span: object = None
+
+
+@dataclass
+class Node:
+    index: int
+    registers: frozenset  # registers in scope (kept across an action into this node)
+    ostate: tuple  # values of the finite-sorted functional fluents
+    final: bool = False
+    eps: list[Eps] = field(default_factory=list)
+    acts: list[ActEdge] = field(default_factory=list)
+    label: str = ""
+
+
+@dataclass
+class Effects:
+    """The successor state axioms instantiated for one ground action."""
+
+    adds: list[tuple[str, tuple]]
+    dels: list[tuple[str, tuple]]
+    numeric: list[tuple[str, tuple, Lin]]  # fluent, key, new value over pre-state symbols and ("time",)
+
+
+@dataclass
+class Automaton:
+    model: ir.Model
+    nodes: list[Node]
+    root: int
+    effects: dict[GroundAction, Effects]
+    registers: dict[object, str]  # register -> readable name
+    constants: list[Fraction]  # every number of the program and its data (for bounds)
+
+
+class _Undefined(Exception):
+    pass
+
+
+def ground(model: ir.Model, max_nodes: int = 200_000) -> Automaton:
+    return _Grounder(model, max_nodes).run()
+
+
+def _freeze(env: dict) -> tuple:
+    return tuple(sorted(((id(k), k, v) for k, v in env.items()), key=lambda x: x[0]))
+
+
+class _Grounder:
+    def __init__(self, model: ir.Model, max_nodes: int):
+        self.model = model
+        self.max_nodes = max_nodes
+        self.nodes: list[Node] = []
+        self.index: dict[tuple, int] = {}
+        self.configs: list[tuple] = []
+        self.effects: dict[GroundAction, Effects] = {}
+        self.registers: dict[object, str] = {}
+        self.memo: dict = {}
+        self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
+        for f in model.fluents.values():
+            for e in f.effects:
+                if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when):
+                    raise CompileError(f"the compiler does not yet encode effect conditions over fluents or times "
+                                       f"(`when` on an effect of {f.name})", e.span)
+
+    def static_formula(self, f) -> bool:
+        return not any(isinstance(x, (ir.FluentVal, ir.Now)) or (isinstance(x, ir.Atom) and isinstance(x.symbol, ir.Fluent))
+                       for x in _walk(f))
+
+    # ------------------------------------------------------------------ driver
+    def run(self) -> Automaton:
+        ostate = tuple((f.name, tuple(sorted(((k, f.initial.get(k, f.default)) for k in product(
+            *(self.model.domain(v.sort) for v in f.params))), key=str))) for f in self.object_fluents)
+        root = self.node(((self.model.main, None), {}, ostate))
+        work = [root]
+        done = set()
+        while work:
+            n = work.pop()
+            if n in done:
+                continue
+            done.add(n)
+            for succ in self.expand(n):
+                if succ not in done:
+                    work.append(succ)
+        self.check_eps_acyclic()
+        constants = sorted({abs(c) for c in _numbers(self.model)})
+        return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
+
+    def node(self, config) -> int:
+        stack, env, ostate = config
+        key = (_stack_key(stack), _freeze(env), ostate)
+        if key in self.index:
+            return self.index[key]
+        if len(self.nodes) >= self.max_nodes:
+            raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
+                               hint="non-tail recursion or loops over unbounded object bindings cannot be unrolled finitely")
+        i = len(self.nodes)
+        self.index[key] = i
+        regs = frozenset(v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, _Reg))
+        self.nodes.append(Node(i, regs, ostate, label=_label(stack)))
+        self.configs.append(config)
+        return i
+
+    def expand(self, n: int) -> list[int]:
+        stack, env, ostate = self.configs[n]
+        node = self.nodes[n]
+        out = []
+        if stack is None:
+            node.final = True
+            return out
+        prog, rest = stack
+        add_eps = lambda st, e, guard=TRUE, binds=(), span=None: out.append(self._eps(n, (st, e, ostate), guard, binds, span))
+        match prog:
+            case ("restore", saved):
+                add_eps(rest, saved)
+            case ir.Nil():
+                add_eps(rest, env)
+            case ir.Seq(items=items):
+                st = rest
+                for item in reversed(items):
+                    st = (item, st)
+                add_eps(st, env)
+            case ir.Choice(items=items):
+                for item in items:
+                    add_eps((item, rest), env)
+            case ir.Test(cond=c):
+                for env2, guard in self.holds(nnf(c), env, ostate):
+                    add_eps(rest, env2, guard, span=prog.span)
+            case ir.If(cond=c, then=t, orelse=e):
+                yes, no = self.tests(prog)
+                add_eps((yes, (t, rest)), env)
+                add_eps((no, (e, rest)), env)
+            case ir.While(body=b):
+                yes, no = self.tests(prog)
+                add_eps((no, rest), env)
+                add_eps((yes, (b, (prog, rest))), env)
+            case ir.Star(body=b):
+                add_eps(rest, env)
+                add_eps((b, (prog, rest)), env)
+            case ir.Pi(vars=vs):
+                inner = {k: v for k, v in env.items() if k not in vs}
+                for v in vs:
+                    if v.role == "real":
+                        inner[v] = self.register(v, prog)
+                enum = [v for v in vs if v.role == "enum"]
+                for vals in product(*(self.model.domain(v.sort) for v in enum)):
+                    add_eps((prog.body, rest), {**inner, **dict(zip(enum, vals))})
+            case ir.Call(proc=p, args=args):
+                for env2 in self.ground_vars(prog, env):
+                    try:
+                        vals = [self.value(a, env2, ostate) for a in args]
+                    except _Undefined:
+                        continue
+                    callee, binds = {}, []
+                    for param, val in zip(p.params, vals):
+                        if isinstance(val, Lin) and not val.is_const:
+                            reg = self.register(param, prog)
+                            callee[param] = reg
+                            binds.append((reg, val))
+                        else:
+                            callee[param] = val.const if isinstance(val, Lin) else val
+                    add_eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
+            case ir.Act():
+                out.extend(self.act(n, prog, rest, env, ostate))
+            case _:
+                raise AssertionError(prog)  # pragma: no cover
+        return out
+
+    def _eps(self, src, config, guard, binds, span) -> int:
+        dst = self.node(config)
+        if guard != FALSE:
+            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span))
+        return dst
+
+    def tests(self, prog):
+        key = ("tests", id(prog))
+        if key not in self.memo:
+            self.memo[key] = (prog, (ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
+        return self.memo[key][1]
+
+    def register(self, var: ir.Var, site) -> "_Reg":
+        reg = _Reg(var, id(site))
+        self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
+        self.memo.setdefault(("site", id(site)), site)
+        return reg
+
+    # ------------------------------------------------------------------ actions
+    def act(self, n, prog: ir.Act, rest, env, ostate) -> list[int]:
+        out = []
+        for env2 in self.ground_vars(prog, env):
+            try:
+                args = tuple(self.value(a, env2, ostate) for a in prog.args)
+                time = self.value(prog.time, env2, ostate)
+            except _Undefined:
+                continue
+            act = prog.action
+            ga = GroundAction(act.name, args)
+            pre = {**dict(zip(act.params, args)), act.time: _TimeSym()}
+            alternatives = [g for _, g in self.holds(nnf(act.poss), pre, ostate, time)]
+            guard = r_or(alternatives)
+            if guard == FALSE:
+                continue
+            new_ostate = self.apply_object_effects(ga, act, ostate)
+            self.effects.setdefault(ga, self.instantiate_effects(ga, act, ostate))
+            dst = self.node((rest, env2, new_ostate))
+            self.nodes[n].acts.append(ActEdge(n, dst, ga, time, guard, prog.span))
+            out.append(dst)
+        return out
+
+    def matches(self, e: ir.Effect, ga: GroundAction):
+        env: dict = {}
+        for t, v in zip(e.pattern, ga.args):
+            m = self.match(t, v, env, ())
+            if m is None:
+                return
+            env = m
+        for env2 in self.ground_params(e.fluent, env):
+            yield env2
+
+    def ground_params(self, fl: ir.Fluent, env):
+        unbound = [v for v in fl.params if v not in env]
+        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
+            yield {**env, **dict(zip(unbound, vals))}
+
+    def apply_object_effects(self, ga, act, ostate) -> tuple:
+        out = []
+        for (name, table), fl in zip(ostate, self.object_fluents):
+            table = dict(table)
+            new = {}
+            for e in fl.effects:
+                if e.action is not act:
+                    continue
+                for env in self.matches(e, ga):
+                    if not self.static_true(e.when, env, ostate):
+                        continue
+                    key = tuple(env[v] for v in fl.params)
+                    val = self.value(e.value, {**env, e.time: _TimeSym()}, ostate)
+                    if not isinstance(val, ir.Obj):
+                        raise CompileError(f"the new value of {fl.name} must be an object known when the action is chosen", e.span)
+                    if key in new and new[key] != val:
+                        raise CompileError(f"two effects give {fl.name} different values after {ga}", e.span)
+                    new[key] = val
+            table.update(new)
+            out.append((name, tuple(sorted(table.items(), key=str))))
+        return tuple(out)
+
+    def instantiate_effects(self, ga, act, ostate) -> Effects:
+        eff = Effects([], [], [])
+        for fl in self.model.fluents.values():
+            if fl in self.object_fluents:
+                continue
+            for e in fl.effects:
+                if e.action is not act:
+                    continue
+                for env in self.matches(e, ga):
+                    if not self.static_true(e.when, env, ostate):
+                        continue
+                    key = tuple(env[v] for v in fl.params)
+                    if e.kind == "true":
+                        eff.adds.append((fl.name, key))
+                    elif e.kind == "false":
+                        eff.dels.append((fl.name, key))
+                    else:
+                        val = self.value(e.value, {**env, e.time: _TimeSym()}, ostate)
+                        eff.numeric.append((fl.name, key, val))
+        return eff
+
+    def static_true(self, f, env, ostate) -> bool:
+        return any(g == TRUE for _, g in self.holds(nnf(f), env, ostate))
+
+    # ------------------------------------------------------------------ terms
+    def value(self, t: ir.Term, env, ostate, time: Lin | None = None):
+        """An object, or a Lin over ("now",), registers, ("time",) and numeric-fluent symbols."""
+        match t:
+            case ir.Const(value=v):
+                return v
+            case ir.Num(value=v):
+                return Lin.num(v)
+            case ir.VarRef(var=v):
+                val = env.get(v, _MISSING)
+                if val is _MISSING:
+                    raise CompileError(f"`{v.name}` is used before anything binds it", t.span)
+                if isinstance(val, _Reg):
+                    return Lin.var(val)
+                if isinstance(val, _TimeSym):
+                    return time if time is not None else Lin.var(("time",))
+                if isinstance(val, Lin):
+                    return val
+                return Lin.num(val) if isinstance(val, (Fraction, int)) else val
+            case ir.Now():
+                return Lin.var(NOW)
+            case ir.Ctor(name=name, args=args):
+                return ir.Obj(name, tuple(self.value(a, env, ostate, time) for a in args))
+            case ir.FunApp(function=f, args=args):
+                key = tuple(self.value(a, env, ostate, time) for a in args)
+                if key not in f.table:
+                    raise _Undefined()
+                v = f.table[key]
+                return v if isinstance(v, ir.Obj) else Lin.num(v)
+            case ir.FluentVal(fluent=f, args=args):
+                key = tuple(self.value(a, env, ostate, time) for a in args)
+                if f.sort == ir.NUMBER:
+                    return Lin.var(("fl", f.name, key))
+                return dict(dict(ostate)[f.name])[key]
+            case ir.Add(left=l, right=r):
+                return self.value(l, env, ostate, time) + self.value(r, env, ostate, time)
+            case ir.Neg(arg=a):
+                return -self.value(a, env, ostate, time)
+            case ir.Mul(left=l, right=r):
+                a, b = self.value(l, env, ostate, time), self.value(r, env, ostate, time)
+                if a.is_const:
+                    return b.scale(a.const)
+                if b.is_const:
+                    return a.scale(b.const)
+                raise CompileError("non-linear product", t.span)
+            case ir.Div(left=l, right=r):
+                a, b = self.value(l, env, ostate, time), self.value(r, env, ostate, time)
+                if not b.is_const or b.const == 0:
+                    raise CompileError("division by zero or by an unknown", t.span)
+                return a.scale(1 / b.const)
+        raise AssertionError(t)  # pragma: no cover
+
+    def ground_vars(self, node, env):
+        unbound = [v for v in _free(node) if v not in env and v.sort != ir.NUMBER]
+        unbound = list(dict.fromkeys(unbound))
+        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
+            yield {**env, **dict(zip(unbound, vals))}
+
+    def match(self, t, val, env, ostate):
+        if isinstance(t, ir.VarRef) and t.var not in env:
+            return {**env, t.var: val.const if isinstance(val, Lin) and val.is_const else val}
+        if isinstance(t, ir.Ctor):
+            if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
+                return None
+            for a, v in zip(t.args, val.args):
+                env = self.match(a, v, env, ostate)
+                if env is None:
+                    return None
+            return env
+        mine = self.value(t, env, ostate)
+        if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
+            return env if mine == val else None
+        other = val if isinstance(val, Lin) else Lin.num(val)
+        if mine.is_const:
+            return env if mine.const == other.const else None
+        return ("constraint", env, constraint(mine, "=", other))
+
+    # ------------------------------------------------------------------ formulas (partial evaluation)
+    def holds(self, f, env, ostate, time: Lin | None = None):
+        """(bindings, residual) for every way f can hold; the residual is what the MILP must enforce."""
+        try:
+            yield from self._holds(f, env, ostate, time)
+        except _Undefined:
+            return
+
+    def _holds(self, f, env, ostate, time):
+        match f:
+            case ir.TrueF():
+                yield env, TRUE
+            case ir.FalseF():
+                return
+            case ir.Atom(symbol=ir.Relation() as rel, args=args):
+                for row in rel.rows:
+                    m = self.match_row(args, row, env, ostate, time)
+                    if m is not None:
+                        yield m
+            case ir.Atom(symbol=ir.Fluent() as fl, args=args):
+                for env2 in self.ground_vars(f, env):
+                    key = tuple(self.value(a, env2, ostate, time) for a in args)
+                    yield env2, RLit(fl.name, key, True)
+            case ir.NotF(arg=ir.Atom(symbol=ir.Fluent() as fl, args=args)):
+                for env2 in self.ground_vars(f, env):
+                    key = tuple(self.value(a, env2, ostate, time) for a in args)
+                    yield env2, RLit(fl.name, key, False)
+            case ir.NotF(arg=ir.Atom(symbol=ir.Relation()) as a):
+                for env2 in self.ground_vars(a, env):
+                    alts = list(self._holds(a, env2, ostate, time))
+                    yield env2, r_and([_negate(g) for _, g in alts])
+            case ir.NotF(arg=ir.Exists() as q):
+                yield from self.none_of(q, env, ostate, time)
+            case ir.Eq(left=l, right=r, negated=neg):
+                lf, rf = not (_free(l) <= env.keys()), not (_free(r) <= env.keys())
+                if not neg and lf != rf:
+                    pattern, other = (l, r) if lf else (r, l)
+                    m = self.match(pattern, self.value(other, env, ostate, time), env, ostate)
+                    if isinstance(m, tuple):
+                        yield m[1], RLin(*m[2])
+                    elif m is not None:
+                        yield m, TRUE
+                    return
+                for env2 in self.ground_vars(f, env):
+                    if (self.value(l, env2, ostate, time) == self.value(r, env2, ostate, time)) != neg:
+                        yield env2, TRUE
+            case ir.Cmp(op=op, left=l, right=r):
+                for env2 in self.ground_vars(f, env):
+                    try:
+                        c = constraint(self.value(l, env2, ostate, time), op, self.value(r, env2, ostate, time))
+                    except _Undefined:
+                        continue
+                    truth = ground_truth(c)
+                    if truth is None:
+                        yield env2, RLin(*c)
+                    elif truth:
+                        yield env2, TRUE
+            case ir.AndF(args=args):
+                yield from self.conj(args, 0, env, ostate, time, [])
+            case ir.OrF(args=args):
+                for a in args:
+                    yield from self._holds(a, env, ostate, time)
+            case ir.Exists(vars=vs, body=b):
+                inner = {k: v for k, v in env.items() if k not in vs}
+                for v in vs:
+                    if v.role == "real":
+                        inner[v] = self.register(v, f)
+                yield from self._holds(b, inner, ostate, time)
+            case _:
+                raise AssertionError(f)  # pragma: no cover
+
+    def match_row(self, args, row, env, ostate, time):
+        guards = []
+        for t, v in zip(args, row):
+            m = self.match(t, v, env, ostate)
+            if m is None:
+                return None
+            if isinstance(m, tuple):
+                _, env, c = m
+                guards.append(RLin(*c))
+            else:
+                env = m
+        return env, r_and(guards)
+
+    def conj(self, args, i, env, ostate, time, acc):
+        if i == len(args):
+            yield env, r_and(acc)
+            return
+        for env2, g in self._holds(args[i], env, ostate, time):
+            if g != FALSE:
+                yield from self.conj(args, i + 1, env2, ostate, time, acc + [g])
+
+    def none_of(self, q: ir.Exists, env, ostate, time):
+        parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
+        guard = tuple(p for p in parts if isinstance(p, ir.Atom) and isinstance(p.symbol, ir.Relation))
+        rest = ir.AndF(tuple(p for p in parts if p not in guard), q.span)
+        negated = nnf(rest, False)
+        for env0 in self.ground_vars(q, env):
+            inner = {k: v for k, v in env0.items() if k not in q.vars}
+            cases = []
+            for env1, g in self.conj(guard, 0, inner, ostate, time, []):
+                if g != TRUE:
+                    raise CompileError("a universally quantified relation atom over unknown numbers", q.span)
+                for env2 in self.ground_vars(rest, env1):
+                    cases.append(r_or([g2 for _, g2 in self._holds(negated, env2, ostate, time)]))
+            yield env0, r_and(cases)
+
+    # ------------------------------------------------------------------ checks
+    def check_eps_acyclic(self) -> None:
+        color = [0] * len(self.nodes)
+        for start in range(len(self.nodes)):
+            if color[start]:
+                continue
+            stack = [(start, iter(self.nodes[start].eps))]
+            color[start] = 1
+            while stack:
+                n, it = stack[-1]
+                e = next(it, None)
+                if e is None:
+                    color[n] = 2
+                    stack.pop()
+                    continue
+                if color[e.dst] == 1:
+                    raise CompileError("a loop or recursion can repeat without performing any action; "
+                                       "the compiler needs every cycle of the program to perform an action",
+                                       e.span or None, hint=f"at {self.nodes[e.dst].label}")
+                if color[e.dst] == 0:
+                    color[e.dst] = 1
+                    stack.append((e.dst, iter(self.nodes[e.dst].eps)))
+
+
+@dataclass(frozen=True)
+class _Reg:
+    var: ir.Var
+    site: int
+
+    def __repr__(self) -> str:
+        return f"{self.var.name}#{self.site % 10007}"
+
+
+class _TimeSym:
+    """Stands for an action's own time argument inside its precondition and effects."""
+
+    def __eq__(self, other):
+        return isinstance(other, _TimeSym)
+
+    def __hash__(self):
+        return 17
+
+
+_MISSING = object()
+
+
+def _negate(g):
+    if g == TRUE:
+        return FALSE
+    if isinstance(g, RLit):
+        return RLit(g.fluent, g.key, not g.positive)
+    if isinstance(g, RLin):
+        comp = {"<=": None, "<": None, "=": "!=", "!=": "="}
+        if g.op in ("=", "!="):
+            return RLin(g.lin, comp[g.op])
+        return RLin(-g.lin, "<" if g.op == "<=" else "<=")
+    if isinstance(g, RAnd):
+        return r_or([_negate(a) for a in g.args])
+    return r_and([_negate(a) for a in g.args])
+
+
+def _restore(env, rest):
+    """Push a return frame, unless the call is in tail position (the caller's bindings are dead)."""
+    if rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore"):
+        return rest
+    return (("restore", env), rest)
+
+
+def _stack_key(stack):
+    out = []
+    while stack is not None:
+        item, stack = stack
+        out.append(("restore", _freeze(item[1])) if isinstance(item, tuple) else id(item))
+    return tuple(out)
+
+
+def _envs(stack, env):
+    yield env
+    while stack is not None:
+        item, stack = stack
+        if isinstance(item, tuple):
+            yield item[1]
+
+
+def _label(stack) -> str:
+    if stack is None:
+        return "end"
+    item = stack[0]
+    if isinstance(item, tuple):
+        return "return"
+    span = getattr(item, "span", None)
+    return f"{type(item).__name__.lower()}@{span}" if span else type(item).__name__.lower()
+
+
+def _walk(node):
+    yield node
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from _walk(x)
+        return
+    if hasattr(node, "__dataclass_fields__"):
+        for name in node.__dataclass_fields__:
+            if name != "span":
+                yield from _walk(getattr(node, name))
+
+
+_FREE: dict = {}
+
+
+def _free(node) -> frozenset:
+    key = id(node)
+    hit = _FREE.get(key)
+    if hit is None or hit[0] is not node:
+        hit = _FREE[key] = (node, frozenset(_free_vars(node)))
+    return hit[1]
+
+
+def _free_vars(node, bound=frozenset()):
+    if isinstance(node, ir.VarRef):
+        if node.var not in bound:
+            yield node.var
+        return
+    if isinstance(node, (ir.Exists, ir.Forall, ir.Pi)):
+        bound = bound | set(node.vars)
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from _free_vars(x, bound)
+        return
+    if hasattr(node, "__dataclass_fields__"):
+        for name in node.__dataclass_fields__:
+            if name != "span":
+                yield from _free_vars(getattr(node, name), bound)
+
+
+def _numbers(model: ir.Model):
+    yield model.start
+    for r in model.relations.values():
+        for row in r.rows:
+            yield from (v for v in row if isinstance(v, Fraction))
+    for f in model.functions.values():
+        yield from (v for v in f.table.values() if isinstance(v, Fraction))
+    for fl in model.fluents.values():
+        if fl.sort == ir.NUMBER:
+            yield from (v for v in fl.initial.values())
+            if fl.default is not None:
+                yield fl.default
+    stack = [model.main] + [p.body for p in model.procs.values()] + [a.poss for a in model.actions.values()]
+    stack += [e.value for f in model.fluents.values() for e in f.effects if e.value is not None]
+    for root in stack:
+        for x in _walk(root):
+            if isinstance(x, ir.Num):
+                yield x.value
