@@ -1,0 +1,419 @@
+"""The shared corpus of temporal GOLOG cases that every layer's tests iterate over.
+
+Each `Case` names a .gol program (in tests/cases/programs/ or examples/) and what is known about it,
+worked out by hand from the program text (and, for coffee, from Section 6.1 of Reiter's KR'98 paper):
+
+* `horizon`: the most actions an execution may have. Every execution of the program within the
+  horizon is counted; the programs are written so that their interesting executions fit in it.
+* `status`: "execution" or "no-execution" (within the horizon).
+* `best_makespan`: the least time of the last action over all executions *and all time
+  assignments* that satisfy the program's constraints (None when there is no execution). This is
+  what a makespan-minimising compiler must find; it is attained by one of `valid`.
+* `executions`: how many answers the paper's depth-first search gives within the horizon (one per
+  derivation; None when unknown).
+* `answers`: those answers, in search order, each with its times fixed by the paper's
+  `chooseTimes` (earliest first action, then the next, ...). `makespans` are their last times.
+  chooseTimes is lexicographic, so min(makespans) may exceed best_makespan (see lex_vs_makespan).
+* `valid`: executions that the trace checker must accept (not necessarily chooseTimes answers).
+* `invalid`: schedules that the checker must reject, with the reason, the checker's `kind`
+  ("time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test") and
+  the 1-based index of the first action no branch of the program can match (None: the end).
+
+A schedule is a list of steps (name, args, time): args is a tuple of ground terms in .gol syntax
+(without the time), time a string such as "80" or "7/3".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import lru_cache
+from pathlib import Path
+
+from runtime.trace import Schedule, TimedAction
+
+ROOT = Path(__file__).resolve().parents[2]
+PROGRAMS = Path(__file__).resolve().parent / "programs"
+EXAMPLES = ROOT / "examples"
+
+Step = tuple[str, tuple[str, ...], str]
+
+KINDS = ("time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test")
+
+
+@dataclass(frozen=True)
+class Invalid:
+    schedule: list[Step]
+    kind: str
+    index: int | None
+    why: str
+
+    def __post_init__(self) -> None:
+        assert self.kind in KINDS, self.kind
+        assert self.index is None or 1 <= self.index <= len(self.schedule) or self.kind == "finished-early"
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    program: Path
+    horizon: int
+    status: str
+    best_makespan: Fraction | None
+    executions: int | None
+    answers: list[list[Step]] | None = None
+    valid: list[list[Step]] = field(default_factory=list)
+    invalid: list[Invalid] = field(default_factory=list)
+    features: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        assert self.status in ("execution", "no-execution")
+        assert (self.status == "no-execution") == (self.best_makespan is None)
+        if self.answers is not None and self.executions is not None:
+            assert len(self.answers) == self.executions
+
+    @property
+    def makespans(self) -> list[Fraction] | None:
+        if self.answers is None:
+            return None
+        return [makespan(a) for a in self.answers]
+
+    def __str__(self) -> str:
+        return self.id
+
+
+def makespan(steps: list[Step], start: Fraction = Fraction(0)) -> Fraction:
+    return Fraction(steps[-1][2]) if steps else start
+
+
+def to_schedule(steps: list[Step], program: str = "") -> Schedule:
+    """A corpus schedule as a runtime.trace.Schedule."""
+    return Schedule([TimedAction(name, tuple(args), Fraction(time)) for name, args, time in steps], program)
+
+
+def from_schedule(schedule: Schedule) -> list[Step]:
+    """The inverse of to_schedule, with times written the way fmt_time writes them."""
+    from runtime.trace import fmt_time
+
+    return [(a.name, tuple(a.args), fmt_time(a.time)) for a in schedule.actions]
+
+
+@lru_cache(maxsize=None)
+def load(path: Path):
+    """The resolved model of a program (cached: models are not modified by the runtime)."""
+    from compiler.api import load_model
+
+    return load_model(path)
+
+
+def replace(steps: list[Step], index: int, step: Step) -> list[Step]:
+    """A copy with the 1-based `index`-th step replaced."""
+    out = list(steps)
+    out[index - 1] = step
+    return out
+
+
+def retime(steps: list[Step], index: int, time: str) -> list[Step]:
+    name, args, _ = steps[index - 1]
+    return replace(steps, index, (name, args, time))
+
+
+def swap(steps: list[Step], i: int, j: int) -> list[Step]:
+    out = list(steps)
+    out[i - 1], out[j - 1] = out[j - 1], out[i - 1]
+    return out
+
+
+def drop(steps: list[Step], index: int) -> list[Step]:
+    return steps[: index - 1] + steps[index:]
+
+
+def duplicate(steps: list[Step], index: int) -> list[Step]:
+    return steps[:index] + [steps[index - 1]] + steps[index:]
+
+
+# ---------------------------------------------------------------------------------------------
+# The coffee robot (Reiter, KR'98, Section 6.1). The first answer is the paper's printed schedule;
+# the second serves joe, bill, mary, sue.
+def _trip(a: str, b: str, t0, t1) -> list[Step]:
+    return [("startGo", (a, b), str(t0)), ("endGo", (a, b), str(t1))]
+
+
+def _delivery(person: str, pickup, travel, back=True) -> list[Step]:
+    office = f"office({person})"
+    arrive = pickup + travel
+    steps = [("pickupCoffee", (), str(pickup)), *_trip("cm", office, pickup, arrive), ("giveCoffee", (person,), str(arrive))]
+    if back:
+        steps += _trip(office, "cm", arrive, arrive + travel)
+    return steps
+
+
+TRAVEL = {"sue": 15, "mary": 10, "bill": 8, "joe": 10}
+
+COFFEE_PAPER: list[Step] = [
+    ("pickupCoffee", (), "80"),
+    ("startGo", ("cm", "office(joe)"), "80"),
+    ("endGo", ("cm", "office(joe)"), "90"),
+    ("giveCoffee", ("joe",), "90"),
+    ("startGo", ("office(joe)", "cm"), "90"),
+    ("endGo", ("office(joe)", "cm"), "100"),
+    ("pickupCoffee", (), "100"),
+    ("startGo", ("cm", "office(bill)"), "100"),
+    ("endGo", ("cm", "office(bill)"), "108"),
+    ("giveCoffee", ("bill",), "108"),
+    ("startGo", ("office(bill)", "cm"), "108"),
+    ("endGo", ("office(bill)", "cm"), "116"),
+    ("pickupCoffee", (), "125"),
+    ("startGo", ("cm", "office(sue)"), "125"),
+    ("endGo", ("cm", "office(sue)"), "140"),
+    ("giveCoffee", ("sue",), "140"),
+    ("startGo", ("office(sue)", "cm"), "140"),
+    ("endGo", ("office(sue)", "cm"), "155"),
+    ("pickupCoffee", (), "155"),
+    ("startGo", ("cm", "office(mary)"), "155"),
+    ("endGo", ("cm", "office(mary)"), "165"),
+    ("giveCoffee", ("mary",), "165"),
+]
+
+COFFEE_SECOND: list[Step] = (
+    _delivery("joe", 80, 10) + _delivery("bill", 100, 8) + _delivery("mary", 120, 10) + _delivery("sue", 140, 15, back=False)
+)
+
+# other executions: bill's pickup 2 later (his window allows it), mary's pickup as late as her window allows
+COFFEE_LATE: list[Step] = (
+    _delivery("joe", 80, 10) + _delivery("bill", 102, 8) + _delivery("sue", 125, 15) + _delivery("mary", 160, 10, back=False)
+)
+COFFEE_SECOND_LATE: list[Step] = (
+    _delivery("joe", 82, 10) + _delivery("bill", 102, 8) + _delivery("mary", 125, 10) + _delivery("sue", 145, 15, back=False)
+)
+
+
+def sing(steps: list[Step]) -> list[Step]:
+    """The singing waiter's version of a coffee schedule (Section 6.2): every trip is
+    startGo(t); startSing(t); endSing(t + d); endGo(t + d)."""
+    out: list[Step] = []
+    for i, step in enumerate(steps):
+        out.append(step)
+        if step[0] == "startGo":
+            end = steps[i + 1]
+            assert end[0] == "endGo"
+            out += [("startSing", (), step[2]), ("endSing", (), end[2])]
+    return out
+
+
+COFFEE = Case(
+    "coffee", EXAMPLES / "coffee.gol", horizon=22, status="execution", best_makespan=Fraction(155), executions=2,
+    answers=[COFFEE_PAPER, COFFEE_SECOND],
+    valid=[COFFEE_PAPER, COFFEE_SECOND, COFFEE_LATE, COFFEE_SECOND_LATE],
+    invalid=[
+        Invalid(retime(COFFEE_PAPER, 3, "91"), "constraint", 3,
+                "time shifted: the trip to joe's office takes exactly travelTime = 10, so endGo is at 90"),
+        Invalid(retime(COFFEE_PAPER, 1, "79"), "constraint", 1,
+                "time shifted: picked up at 79, joe would get his coffee at 89, before his window [90, 100]"),
+        Invalid(swap(COFFEE_PAPER, 2, 3), "mismatch", 2, "two actions swapped: endGo before its startGo"),
+        Invalid(drop(COFFEE_PAPER, 4), "mismatch", 4, "giveCoffee(joe) dropped: the robot leaves with the cup"),
+        Invalid(duplicate(COFFEE_PAPER, 4), "mismatch", 5, "giveCoffee(joe) twice: the program goes back to cm"),
+        Invalid(replace(COFFEE_PAPER, 4, ("giveCoffee", ("sue",), "90")), "mismatch", 4,
+                "wrong argument: the robot is in joe's office"),
+        Invalid(COFFEE_PAPER + [("pickupCoffee", (), "170")], "finished-early", 23,
+                "an action appended after everyone has coffee: the program has finished"),
+        Invalid(retime(COFFEE_PAPER, 7, "95"), "constraint", 7,
+                "time going backwards (95 after 100); the program's own constraint wait >= 0 already excludes it"),
+        Invalid(COFFEE_PAPER[:-1], "unfinished", None, "too short: mary never gets her coffee"),
+        Invalid([], "unfinished", None, "empty: nobody gets coffee"),
+        Invalid(replace(COFFEE_PAPER, 6, ("fly", (), "100")), "mismatch", 6, "fly is not an action"),
+        Invalid(replace(COFFEE_PAPER, 6, ("endGo", ("office(joe)",), "100")), "mismatch", 6,
+                "endGo given one argument besides the time instead of two"),
+        Invalid(replace(COFFEE_PAPER, 6, ("endGo", ("office(joe)", "moon"), "100")), "mismatch", 6,
+                "moon is not a Location"),
+        Invalid(COFFEE_PAPER[:18] + _delivery("mary", 161, 10, back=False), "constraint", 19,
+                "mary's coffee would arrive at 171, after her window [130, 170]"),
+        Invalid(COFFEE_SECOND[:12] + _delivery("sue", 120, 15) + _delivery("mary", 150, 10, back=False), "mismatch", 14,
+                "a pickup at 120 only fits mary (sue would get it at 135, before her window [140, 160]), "
+                "so the robot cannot then head for sue's office"),
+    ],
+    features=("paper", "pi-relation", "real-pi", "if-else", "recursion", "now", "functional-fluent", "universal"),
+)
+
+SINGING = Case(
+    "singing", EXAMPLES / "singing.gol", horizon=36, status="execution", best_makespan=Fraction(155), executions=2,
+    answers=[sing(COFFEE_PAPER), sing(COFFEE_SECOND)],
+    valid=[sing(COFFEE_PAPER), sing(COFFEE_SECOND), sing(COFFEE_LATE)],
+    invalid=[
+        Invalid(drop(sing(COFFEE_PAPER), 3), "mismatch", 3, "the robot does not sing on its first trip"),
+        Invalid(retime(sing(COFFEE_PAPER), 4, "89"), "constraint", 4, "the song must last the whole trip (10)"),
+        Invalid(COFFEE_PAPER, "mismatch", 3, "the plain robot's schedule: the singing waiter sings after startGo"),
+        Invalid(swap(sing(COFFEE_PAPER), 4, 5), "mismatch", 4, "endGo before endSing"),
+    ],
+    features=("paper", "interleaving"),
+)
+
+
+def _p(name: str) -> Path:
+    return PROGRAMS / name
+
+
+SEQUENCE_ANSWER = [("a", (), "2"), ("b", (), "4"), ("c", (), "4")]
+CHOICE_ANSWERS = [
+    [("slow", (), "5"), ("finish", (), "6")],
+    [("prepare", (), "1"), ("fast", (), "2"), ("finish", (), "3")],
+]
+PI_SORT_ANSWERS = [
+    [("lift", ("medium",), "3"), ("rest", (), "4")],
+    [("lift", ("large",), "5"), ("rest", (), "6")],
+]
+PI_RELATION_ANSWERS = [
+    [("begin", ("j1",), "4"), ("end", ("j1",), "7")],
+    [("begin", ("j2",), "1"), ("end", ("j2",), "3")],
+]
+IF_ELSE_ANSWER = [("knock", (), "2"), ("open", (), "3"), ("walk", (), "6")]
+WHILE_ANSWER = [("tick", (), "2"), ("tick", (), "4"), ("tick", (), "6"), ("ring", (), "7")]
+
+
+def _ticks(n: int) -> list[Step]:
+    return [("tick", (), str(2 * i)) for i in range(1, n + 1)] + [("stop", (), str(2 * n))]
+
+
+RECURSION_ANSWER = [("step", (), "3"), ("step", (), "5"), ("step", (), "6"), ("done", (), "6")]
+
+SMALL = [
+    Case("sequence", _p("sequence.gol"), horizon=3, status="execution", best_makespan=Fraction(4), executions=1,
+         answers=[SEQUENCE_ANSWER], valid=[SEQUENCE_ANSWER],
+         invalid=[
+             Invalid(swap(SEQUENCE_ANSWER, 2, 3), "mismatch", 2, "b and c swapped"),
+             Invalid(duplicate(SEQUENCE_ANSWER, 2), "mismatch", 3, "b twice"),
+             Invalid(SEQUENCE_ANSWER + [("a", (), "4")], "finished-early", 4, "an action appended"),
+             Invalid(retime(SEQUENCE_ANSWER, 1, "1"), "constraint", 1, "a is at now + 1 = 2 (start is 1)"),
+             Invalid(drop(SEQUENCE_ANSWER, 1), "mismatch", 1, "a dropped"),
+         ],
+         features=("sequence", "now", "start")),
+    Case("choice", _p("choice.gol"), horizon=3, status="execution", best_makespan=Fraction(3), executions=2,
+         answers=CHOICE_ANSWERS, valid=CHOICE_ANSWERS,
+         invalid=[
+             Invalid([("fast", (), "3"), ("finish", (), "4")], "precondition", 1, "fast needs ready, which only prepare makes true"),
+             Invalid([("slow", (), "5"), ("finish", (), "7")], "constraint", 2, "finish is at now + 1 = 6"),
+             Invalid([("prepare", (), "1"), ("fast", (), "3"), ("finish", (), "4")], "constraint", 2, "fast is at now + 1 = 2"),
+             Invalid([("slow", (), "5")], "unfinished", None, "finish missing"),
+         ],
+         features=("choice", "precondition")),
+    Case("pi_sort", _p("pi_sort.gol"), horizon=2, status="execution", best_makespan=Fraction(4), executions=2,
+         answers=PI_SORT_ANSWERS, valid=PI_SORT_ANSWERS,
+         invalid=[
+             Invalid([("lift", ("small",), "1"), ("rest", (), "2")], "mismatch", 1, "small weighs 1 < 3: the test excludes it"),
+             Invalid([("lift", ("big",), "1"), ("rest", (), "2")], "mismatch", 1, "big is not a Box"),
+             Invalid([("lift", ("large",), "5"), ("lift", ("large",), "10")], "mismatch", 2, "the program rests after one lift"),
+             Invalid([("lift", ("large",), "3"), ("rest", (), "4")], "constraint", 1, "large is lifted at now + weight = 5"),
+         ],
+         features=("pi-sort", "function")),
+    Case("pi_relation", _p("pi_relation.gol"), horizon=2, status="execution", best_makespan=Fraction(3), executions=2,
+         answers=PI_RELATION_ANSWERS, valid=PI_RELATION_ANSWERS,
+         invalid=[
+             Invalid([("begin", ("j3",), "2"), ("end", ("j3",), "11")], "mismatch", 1, "j3 ends at 11 > 8: the test excludes it"),
+             Invalid([("begin", ("j1",), "4"), ("end", ("j2",), "7")], "mismatch", 2, "ends a job it did not begin"),
+             Invalid(PI_RELATION_ANSWERS[1] + [("end", ("j2",), "3")], "finished-early", 3, "ends j2 twice"),
+             Invalid([("begin", ("j2",), "2"), ("end", ("j2",), "4")], "constraint", 1, "j2 begins at its release time 1"),
+         ],
+         features=("pi-relation",)),
+    Case("real_pi", _p("real_pi.gol"), horizon=2, status="execution", best_makespan=Fraction(6), executions=1,
+         answers=[[("load", (), "7/3"), ("ship", (), "6")]],
+         valid=[[("load", (), "7/3"), ("ship", (), "6")], [("load", (), "5"), ("ship", (), "6")],
+                [("load", (), "10"), ("ship", (), "21/2")], [("load", (), "7/3"), ("ship", (), "100")]],
+         invalid=[
+             Invalid([("load", (), "2"), ("ship", (), "6")], "constraint", 1, "3x >= 2 now + 7 needs x >= 7/3"),
+             Invalid([("load", (), "3"), ("ship", (), "3")], "constraint", 2, "ship needs y >= 6"),
+             Invalid([("load", (), "11"), ("ship", (), "12")], "constraint", 1, "x <= 10"),
+             Invalid([("load", (), "10"), ("ship", (), "10")], "constraint", 2, "y - x >= 1/2"),
+             Invalid([("load", (), "3"), ("ship", (), "6"), ("ship", (), "7")], "finished-early", 3, "ships twice"),
+         ],
+         features=("real-pi", "linear", "rational")),
+    Case("lex_vs_makespan", _p("lex_vs_makespan.gol"), horizon=2, status="execution", best_makespan=Fraction(10), executions=1,
+         answers=[[("a", (), "0"), ("b", (), "20")]],
+         valid=[[("a", (), "0"), ("b", (), "20")], [("a", (), "10"), ("b", (), "10")], [("a", (), "5"), ("b", (), "15")],
+                [("a", (), "19/2"), ("b", (), "21/2")]],
+         invalid=[
+             Invalid([("a", (), "15"), ("b", (), "5")], "time", 2,
+                     "time goes backwards: b = 20 - x = 5 is what the program says, but 5 < 15"),
+             Invalid([("a", (), "-1"), ("b", (), "21")], "constraint", 1, "x >= 0"),
+             Invalid([("a", (), "4"), ("b", (), "15")], "constraint", 2, "b is at 20 - x = 16"),
+         ],
+         features=("real-pi", "lexicographic")),
+    Case("if_else", _p("if_else.gol"), horizon=3, status="execution", best_makespan=Fraction(6), executions=1,
+         answers=[IF_ELSE_ANSWER], valid=[IF_ELSE_ANSWER],
+         invalid=[
+             Invalid([("close", (), "1"), ("open", (), "2"), ("walk", (), "5")], "mismatch", 1, "the door is closed: else branch"),
+             Invalid(replace(IF_ELSE_ANSWER, 3, ("knock", (), "3")), "mismatch", 3, "the door is open: then branch"),
+             Invalid(retime(IF_ELSE_ANSWER, 3, "7"), "constraint", 3, "walk is at now + 3 = 6"),
+         ],
+         features=("if-else", "relational-fluent")),
+    Case("while_counter", _p("while_counter.gol"), horizon=4, status="execution", best_makespan=Fraction(7), executions=1,
+         answers=[WHILE_ANSWER], valid=[WHILE_ANSWER],
+         invalid=[
+             Invalid(drop(WHILE_ANSWER, 3), "mismatch", 3, "only two ticks: the loop needs count = 3"),
+             Invalid(WHILE_ANSWER[:3] + [("tick", (), "8"), ("ring", (), "9")], "mismatch", 4, "four ticks: the loop stops at 3"),
+             Invalid(retime(WHILE_ANSWER, 4, "6"), "constraint", 4, "ring is at now + 1 = 7"),
+         ],
+         features=("while", "numeric-fluent")),
+    Case("star", _p("star.gol"), horizon=5, status="execution", best_makespan=Fraction(4), executions=3,
+         answers=[_ticks(2), _ticks(3), _ticks(4)], valid=[_ticks(2), _ticks(3), _ticks(4)],
+         invalid=[
+             Invalid([("tick", (), "2"), ("stop", (), "2")], "mismatch", 2,
+                     "one tick: the test count >= 2 fails, and the program can only tick again"),
+             Invalid([("tick", (), "2"), ("tick", (), "4")], "unfinished", None, "stop missing"),
+             Invalid([("tick", (), "2"), ("tick", (), "4"), ("stop", (), "5")], "constraint", 3, "stop is at now = 4"),
+             Invalid([("tick", (), "2"), ("tick", (), "3"), ("stop", (), "3")], "constraint", 2, "a tick is 2 after the last one"),
+             Invalid([("stop", (), "0")], "mismatch", 1, "no tick at all: count = 0"),
+         ],
+         features=("star", "numeric-fluent", "test")),
+    Case("recursion", _p("recursion.gol"), horizon=4, status="execution", best_makespan=Fraction(6), executions=1,
+         answers=[RECURSION_ANSWER], valid=[RECURSION_ANSWER],
+         invalid=[
+             Invalid(RECURSION_ANSWER[:3], "unfinished", None, "done missing"),
+             Invalid(swap(RECURSION_ANSWER, 2, 3), "constraint", 2, "the second step is at 3 + 2 = 5"),
+         ],
+         features=("recursion", "now")),
+    Case("no_execution", _p("no_execution.gol"), horizon=2, status="no-execution", best_makespan=None, executions=0,
+         answers=[], valid=[],
+         invalid=[
+             Invalid([("work", ("t1",), "5"), ("work", ("t2",), "3")], "time", 2,
+                     "t2's window [3, 4] lies before t1's [5, 6]: time would go backwards"),
+             Invalid([("work", ("t2",), "3"), ("work", ("t1",), "5")], "precondition", 1, "t2 needs t1 finished first"),
+             Invalid([], "unfinished", None, "nothing done"),
+             Invalid([("work", ("t1",), "7"), ("work", ("t2",), "8")], "constraint", 1, "t1's window is [5, 6]"),
+         ],
+         features=("no-execution", "pi-relation", "universal", "implies")),
+    Case("strict", _p("strict.gol"), horizon=2, status="execution", best_makespan=Fraction(5), executions=1,
+         answers=[[("a", (), "3"), ("b", (), "5")]],
+         valid=[[("a", (), "3"), ("b", (), "5")], [("a", (), "201/100"), ("b", (), "5")], [("a", (), "4"), ("b", (), "5")]],
+         invalid=[
+             Invalid([("a", (), "2"), ("b", (), "5")], "constraint", 1, "x > 2 is strict"),
+             Invalid([("a", (), "5"), ("b", (), "5")], "constraint", 1, "x < 5 is strict"),
+         ],
+         features=("strict", "real-pi")),
+    Case("fluent_time", _p("fluent_time.gol"), horizon=3, status="execution", best_makespan=Fraction(5), executions=1,
+         answers=[[("buy", ("p",), "1"), ("buy", ("q",), "5"), ("use", (), "5")]],
+         valid=[[("buy", ("p",), "1"), ("buy", ("q",), "5"), ("use", (), "5")],
+                [("buy", ("p",), "2"), ("buy", ("q",), "5"), ("use", (), "5")],
+                [("buy", ("p",), "1"), ("buy", ("q",), "7"), ("use", (), "7")]],
+         invalid=[
+             Invalid([("buy", ("q",), "1"), ("buy", ("q",), "5"), ("use", (), "5")], "precondition", 2,
+                     "after q (6) the budget is 4 < cost(q)"),
+             Invalid([("buy", ("p",), "1"), ("buy", ("q",), "3"), ("use", (), "3")], "constraint", 2,
+                     "the last purchase must be at 5 or later"),
+             Invalid([("buy", ("p",), "1/2"), ("buy", ("q",), "5"), ("use", (), "5")], "constraint", 1, "w >= 1"),
+             Invalid([("buy", ("p",), "1"), ("buy", ("q",), "5"), ("use", (), "6")], "constraint", 3, "use is at last = 5"),
+         ],
+         features=("numeric-fluent", "functional-fluent", "pi-sort", "real-pi")),
+    Case("guarded", _p("guarded.gol"), horizon=2, status="execution", best_makespan=Fraction(2), executions=1,
+         answers=[[("arm", (), "1"), ("fire", (), "2")]], valid=[[("arm", (), "1"), ("fire", (), "2")]],
+         invalid=[
+             Invalid([("wait", (), "1"), ("fire", (), "2")], "test", 2, "after wait the test armed fails"),
+             Invalid([("wait", (), "1")], "test", None, "after wait the test armed fails, at the end of the schedule"),
+             Invalid([("arm", (), "1"), ("fire", (), "2"), ("fire", (), "3")], "finished-early", 3, "fires twice"),
+         ],
+         features=("choice", "test")),
+]
+
+CASES: list[Case] = [COFFEE, SINGING, *SMALL]
+BY_ID = {c.id: c for c in CASES}
+
+__all__ = ["Case", "Invalid", "CASES", "BY_ID", "KINDS", "to_schedule", "from_schedule", "load", "makespan",
+           "COFFEE_PAPER", "COFFEE_SECOND", "sing"]

@@ -1,0 +1,312 @@
+"""The trace checker, and the tgolc-schedule/1 JSON format it reads."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from fractions import Fraction
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from compiler.errors import ScheduleFormatError
+from runtime.checker import check_schedule
+from runtime.trace import FORMAT, Schedule, TimedAction, fmt_time, load_schedule, parse_time, schedule_from_json
+from tests.cases import BY_ID, CASES, KINDS, Invalid, load, makespan, to_schedule
+from tests.support import interpreted
+
+ANSWERS = [(c, i) for c in CASES for i in range(c.executions or 0)]
+VALID = [(c, i) for c in CASES for i in range(len(c.valid))]
+INVALID = [(c, i) for c in CASES for i in range(len(c.invalid))]
+
+
+def _ids(pairs):
+    return [f"{c.id}-{i + 1}" for c, i in pairs]
+
+
+# ---------------------------------------------------------------------------------------------- the corpus
+@pytest.mark.parametrize("case, i", ANSWERS, ids=_ids(ANSWERS))
+def test_checker_accepts_every_interpreter_answer(case, i):
+    schedule = interpreted(case).executions[i].schedule
+    result = check_schedule(load(case.program), schedule)
+    assert result.valid, result.render()
+    assert result.kind is None and result.index is None
+
+
+@pytest.mark.parametrize("case, i", VALID, ids=_ids(VALID))
+def test_checker_accepts_valid_schedules(case, i):
+    result = check_schedule(load(case.program), to_schedule(case.valid[i]))
+    assert result.valid, result.render()
+    assert result.render() == "valid: the schedule is an execution of the program"
+
+
+@pytest.mark.parametrize("case, i", INVALID, ids=_ids(INVALID))
+def test_checker_rejects_invalid_schedules(case, i):
+    bad: Invalid = case.invalid[i]
+    schedule = to_schedule(bad.schedule)
+    result = check_schedule(load(case.program), schedule)
+    assert not result.valid, bad.why
+    assert (result.kind, result.index) == (bad.kind, bad.index), f"{bad.why}: {result.render()}"
+    assert result.reason
+    if bad.index is None:
+        assert result.action is None
+        assert "the end of the schedule" in result.render()
+    else:
+        assert result.action == schedule.actions[bad.index - 1]
+        assert result.render().startswith(f"invalid at action {bad.index} (")
+
+
+def test_corpus_covers_every_kind_and_feature():
+    invalid = [bad for c in CASES for bad in c.invalid]
+    assert len(invalid) >= 12
+    assert {bad.kind for bad in invalid} == set(KINDS)
+    features = {f for c in CASES for f in c.features}
+    for needed in ("sequence", "choice", "pi-sort", "pi-relation", "real-pi", "if-else", "while", "star", "recursion",
+                   "now", "numeric-fluent", "functional-fluent", "no-execution", "strict"):
+        assert needed in features, needed
+    own = [c for c in CASES if "programs" in c.program.parts]
+    assert len(own) >= 8
+    assert all(c.program.exists() for c in CASES)
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c.best_makespan is not None], ids=lambda c: c.id)
+def test_best_makespan_is_attained_by_a_valid_schedule(case):
+    # the acceptance of every `valid` schedule is tested above
+    assert case.best_makespan in {makespan(v) for v in case.valid}
+    assert all(makespan(v) >= case.best_makespan for v in case.valid)
+
+
+def test_checker_on_a_program_without_any_execution():
+    result = check_schedule(load(BY_ID["no_execution"].program), to_schedule([("work", ("t1",), "5")]))
+    assert not result.valid and result.kind == "unfinished" and result.index is None
+
+
+def test_time_failure_names_the_culprit():
+    case = BY_ID["lex_vs_makespan"]
+    result = check_schedule(load(case.program), to_schedule([("a", (), "15"), ("b", (), "5")]))
+    assert result.kind == "time" and "backwards" in result.reason
+    assert result.span is not None  # points into the program
+    assert "at " + result.span.location in result.render()
+
+
+def test_check_does_not_depend_on_an_earlier_check():
+    """The checker keeps no state between schedules (the store is restored)."""
+    case = BY_ID["coffee"]
+    model = load(case.program)
+    first = check_schedule(model, to_schedule(case.invalid[0].schedule))
+    assert check_schedule(model, to_schedule(case.valid[0])).valid
+    again = check_schedule(model, to_schedule(case.invalid[0].schedule))
+    assert (first.kind, first.index) == (again.kind, again.index)
+
+
+# ---------------------------------------------------------------------------------------------- JSON round trip
+def _write(tmp_path, text, name="s.json"):
+    path = tmp_path / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def test_json_document_shape():
+    schedule = interpreted(BY_ID["real_pi"]).executions[0].schedule
+    doc = json.loads(schedule.dumps())
+    assert doc["format"] == FORMAT == "tgolc-schedule/1"
+    assert doc["status"] == "execution"
+    assert doc["objective"] == {"name": "makespan", "value": "6"}
+    assert doc["actions"] == [{"name": "load", "args": [], "time": "7/3"}, {"name": "ship", "args": [], "time": "6"}]
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c.executions], ids=lambda c: c.id)
+def test_interpreter_answers_round_trip_through_a_file_and_stay_valid(case, tmp_path):
+    for i, ex in enumerate(interpreted(case).executions):
+        path = _write(tmp_path, ex.schedule.dumps() + "\n", f"{i}.json")
+        back = load_schedule(path)
+        assert back.actions == ex.schedule.actions
+        assert back.program == ex.schedule.program
+        assert back.status == ex.schedule.status
+        assert back.objective == ex.schedule.objective
+        assert back.to_json() == ex.schedule.to_json()
+    assert check_schedule(load(case.program), back).valid
+
+
+def test_load_schedule_reads_the_first_document_of_an_all_file(tmp_path):
+    docs = [e.schedule.dumps() for e in interpreted(BY_ID["coffee"]).executions]
+    back = load_schedule(_write(tmp_path, "\n".join(docs) + "\n"))
+    assert back.objective == ("makespan", 165)
+
+
+def test_load_schedule_accepts_pretty_printed_json_and_normalises_terms(tmp_path):
+    doc = {"format": FORMAT, "actions": [{"name": "giveCoffee", "args": [" joe "], "time": "90"},
+                                         {"name": "move", "args": ["f( a,g(b ,c) )", "cm"], "time": 161},
+                                         {"name": "endGo", "args": ["office(joe)", "cm"], "time": " 80.5 "}]}
+    back = load_schedule(_write(tmp_path, json.dumps(doc, indent=2)))
+    assert [a.args for a in back.actions] == [("joe",), ("f(a, g(b, c))", "cm"), ("office(joe)", "cm")]
+    assert [a.time for a in back.actions] == [90, 161, Fraction(161, 2)]
+    assert back.objective is None
+
+
+_names = st.text(st.sampled_from("abcxyz_"), min_size=1, max_size=6)
+_terms = st.recursive(_names, lambda inner: st.builds(lambda f, xs: f"{f}({', '.join(xs)})", _names,
+                                                      st.lists(inner, min_size=1, max_size=3)), max_leaves=5)
+_times = st.fractions(min_value=-10**6, max_value=10**9, max_denominator=10**6)
+_actions = st.builds(TimedAction, _names, st.lists(_terms, max_size=3).map(tuple), _times)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(_actions, max_size=8), st.sampled_from(["execution", "no-execution"]),
+       st.none() | st.tuples(_names, st.none() | _times))
+def test_schedule_json_round_trip_property(actions, status, objective):
+    schedule = Schedule(actions, "p.gol", status, objective)
+    text = schedule.dumps()
+    back = schedule_from_json(json.loads(text))
+    assert back.actions == schedule.actions
+    assert (back.program, back.status, back.objective) == ("p.gol", status, objective)
+    assert back.dumps() == text
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "s.json")
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+        assert load_schedule(path).actions == schedule.actions
+
+
+@pytest.mark.parametrize("text", ["0", "80", "-3", "161/2", "7/3", "-1/3", "10/4"])
+def test_fmt_and_parse_time_are_inverse(text):
+    value = parse_time(text, "here")
+    assert parse_time(fmt_time(value), "here") == value
+    assert fmt_time(value) == fmt_time(Fraction(text))
+
+
+# ---------------------------------------------------------------------------------------------- malformed schedules
+_A = '{"name": "a", "args": [], "time": "1"}'
+MALFORMED = {
+    "empty": "",
+    "blank": "  \n\n",
+    "not-json": "hello",
+    "truncated": '{"format": "tgolc-schedule/1", "actions": [',
+    "array": "[]",
+    "string": '"tgolc-schedule/1"',
+    "number": "42",
+    "null": "null",
+    "no-format": '{"actions": []}',
+    "wrong-format": '{"format": "tgolc-schedule/2", "actions": []}',
+    "format-not-string": '{"format": 1, "actions": []}',
+    "no-actions": '{"format": "tgolc-schedule/1"}',
+    "actions-object": '{"format": "tgolc-schedule/1", "actions": {}}',
+    "action-not-object": '{"format": "tgolc-schedule/1", "actions": [1]}',
+    "action-no-name": '{"format": "tgolc-schedule/1", "actions": [{"args": [], "time": "1"}]}',
+    "name-not-string": '{"format": "tgolc-schedule/1", "actions": [{"name": 3, "args": [], "time": "1"}]}',
+    "args-not-list": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": "x", "time": "1"}]}',
+    "args-null": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": null, "time": "1"}]}',
+    "arg-not-string": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [1], "time": "1"}]}',
+    "no-time": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": []}]}',
+    "time-null": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": null}]}',
+    "time-bool": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": true}]}',
+    "time-float": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": 1.5}]}',
+    "time-list": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": ["1"]}]}',
+    "time-word": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "soon"}]}',
+    "time-empty": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": ""}]}',
+    "time-div-zero": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1/0"}]}',
+    "time-nan": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "nan"}]}',
+    "time-inf": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "inf"}]}',
+    "time-NaN-literal": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": NaN}]}',
+    "time-huge": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1e100"}]}',
+    "time-tiny": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1e-100"}]}',
+    "time-5000-digit-string": '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "'
+                              + "9" * 5000 + '"}]}',
+    "objective-bad-value": '{"format": "tgolc-schedule/1", "actions": [], "objective": {"name": "m", "value": "x"}}',
+    "second-action-bad": '{"format": "tgolc-schedule/1", "actions": [' + _A + ', {"name": "b"}]}',
+    "bom": "\ufeff" + '{"format": "tgolc-schedule/1", "actions": []}',
+    "latin-1": b'{"format": "tgolc-schedule/1", "actions": [{"name": "caf\xe9", "args": [], "time": "1"}]}',
+    "binary": bytes(range(256)),
+}
+
+
+@pytest.mark.parametrize("name", list(MALFORMED))
+def test_load_schedule_rejects_malformed_documents(name, tmp_path):
+    path = _write(tmp_path, MALFORMED[name])
+    with pytest.raises(ScheduleFormatError) as info:
+        load_schedule(path)
+    assert info.value.exit_status == 2
+    assert str(info.value).startswith("tgolc: schedule error: ")
+
+
+def test_load_schedule_missing_file_and_directory(tmp_path):
+    for path in (tmp_path / "absent.json", tmp_path):
+        with pytest.raises(ScheduleFormatError):
+            load_schedule(str(path))
+
+
+def test_invalid_json_error_has_a_position(tmp_path):
+    path = _write(tmp_path, '{"format": "tgolc-schedule/1",\n "actions": [,]}')
+    with pytest.raises(ScheduleFormatError, match=r"s\.json:2:\d+: invalid JSON"):
+        load_schedule(path)
+
+
+@pytest.mark.xfail(reason="BUG: load_schedule lets json's ValueError escape for an integer literal of more "
+                          "than 4300 digits (Python's int conversion limit)", strict=True)
+def test_load_schedule_rejects_a_huge_integer_literal(tmp_path):
+    path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": '
+                  + "9" * 5000 + "}]}")
+    with pytest.raises(ScheduleFormatError):
+        load_schedule(path)
+
+
+@pytest.mark.xfail(reason="BUG: load_schedule lets json's RecursionError escape for deeply nested JSON",
+                   strict=True)
+def test_load_schedule_rejects_deeply_nested_json(tmp_path):
+    path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [], "x": ' + "[" * 100000 + "]" * 100000 + "}")
+    with pytest.raises(ScheduleFormatError):
+        load_schedule(path)
+
+
+@pytest.mark.xfail(reason="BUG: a time such as \"1e100000000\" makes Fraction build 10**100000000 before the size "
+                          "check: loading a 90-byte schedule takes minutes instead of failing at once", strict=True)
+def test_load_schedule_rejects_a_huge_exponent_quickly(tmp_path):
+    path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1e100000000"}]}')
+    code = ("import sys\nfrom runtime.trace import load_schedule\nfrom compiler.errors import ScheduleFormatError\n"
+            "try:\n    load_schedule(sys.argv[1])\nexcept ScheduleFormatError:\n    sys.exit(0)\nsys.exit(3)\n")
+    try:
+        done = subprocess.run([sys.executable, "-c", code, path], timeout=3, capture_output=True)
+    except subprocess.TimeoutExpired:
+        pytest.fail("load_schedule did not return within 3 seconds")
+    assert done.returncode == 0
+
+
+_json = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6), inner, max_size=4),
+    max_leaves=12)
+_entry = st.dictionaries(st.sampled_from(["name", "args", "time", "x"]),
+                         _json | st.sampled_from(["a", "80", "1/2", "-3", "1/0", "x"]) | st.lists(st.text(max_size=5)),
+                         max_size=4)
+_docs = st.fixed_dictionaries({"format": st.just(FORMAT) | _json}, optional={
+    "actions": st.lists(_entry, max_size=3) | _json, "objective": _json, "status": _json, "program": _json})
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_json | _docs)
+def test_schedule_from_json_raises_only_schedule_format_error(doc):
+    try:
+        schedule = schedule_from_json(doc)
+    except ScheduleFormatError:
+        return
+    assert isinstance(schedule, Schedule)
+    assert all(isinstance(a.time, Fraction) for a in schedule.actions)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=200) | st.text(max_size=200).map(lambda s: s.encode("utf-8")))
+def test_load_schedule_raises_only_schedule_format_error(data):
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "s.json")
+        with open(path, "wb") as fh:
+            fh.write(data)
+        try:
+            load_schedule(path)
+        except ScheduleFormatError:
+            pass

@@ -1,0 +1,228 @@
+"""Bad .gol input: every error is reported as FILE:LINE:COL: message, then the source line and a caret,
+with exit status 2 and never a Python traceback."""
+from __future__ import annotations
+
+import re
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from tests.support import TGOLC, run_cli
+
+
+@dataclass(frozen=True)
+class Bad:
+    id: str
+    files: dict  # name -> text (str) or raw bytes; the first one is given to the CLI
+    line: int | None  # None: any position in the file will do (there is no single right one)
+    col: int | None
+    message: str  # a regular expression the message (after "FILE:LINE:COL: ") must match
+    where: str | None = None  # the file the error is in, if not the first
+    marks: tuple = field(default=())
+
+
+def xfail(reason: str):
+    return (pytest.mark.xfail(reason="BUG: " + reason, strict=True),)
+
+
+BAD = [
+    Bad("syntax-error", {"p.gol": "action a(t);\nmain { a(1) ;; }\n"}, 2, 14, r"syntax error: unexpected ';'"),
+    Bad("unexpected-character", {"p.gol": "action a(t);\nmain { a(1) $ }\n"}, 2, 13,
+        r"syntax error: unexpected character '\$'"),
+    Bad("unexpected-eof", {"p.gol": "action a(t);\nmain { a(1)\n"}, 2, 12, r"syntax error: unexpected end of file"),
+    Bad("unexpected-eof-no-newline", {"p.gol": "action a(t);\nmain { a(1);"}, 2, 13,
+        r"syntax error: unexpected end of file"),
+    Bad("misplaced-keyword", {"p.gol": "action a(t);\nmain { a(1) endproc }\n"}, 2, 13,
+        r"syntax error: unexpected 'endproc'"),
+    Bad("unknown-name", {"p.gol": "action a(t);\nmain { a(foo) }\n"}, 2, 10, r"error: unknown name `foo`"),
+    Bad("unknown-action", {"p.gol": "action go(t);\nmain { og(1) }\n"}, 2, 8,
+        r"error: unknown action or procedure `og`"),
+    Bad("unknown-sort", {"p.gol": "action a(s: Colour, t);\nmain { a(1) }\n"}, 1, 10, r"error: unknown sort `Colour`"),
+    Bad("unknown-fluent-in-initially", {"p.gol": "action a(t);\ninitially lit;\nmain { a(1) }\n"}, 2, 1,
+        r"error: unknown fluent `lit`"),
+    Bad("wrong-arity", {"p.gol": "action a(t);\nmain { a(1, 2) }\n"}, 2, 8, r"error: `a` takes 1 argument, given 2"),
+    Bad("wrong-arity-relation", {"p.gol": "sort S = {x};\nrelation r(S);\naction a(t);\nmain { ?(r(x, x)); a(1) }\n"},
+        4, 10, r"error: `r` takes 1 argument, given 2"),
+    Bad("sort-mismatch", {"p.gol": "sort S = {x, y};\naction a(s: S, t);\nmain { a(3, 2) }\n"}, 3, 10,
+        r"error: sort mismatch: expected a S, found `3` \(a number\)"),
+    Bad("sort-mismatch-objects", {"p.gol": "sort S = {x};\nsort T = {y};\naction a(t);\nmain { ?(x = y); a(1) }\n"},
+        4, 10, r"error: sort mismatch: `x` is a S, `y` is a T"),
+    Bad("relational-fluent-as-value", {"p.gol": "fluent f { true after a(t); }\naction a(t);\nmain { a(f) }\n"},
+        3, 10, r"error: `f` is a relational fluent: it is true or false, not a value"),
+    Bad("functional-fluent-as-formula", {"p.gol": "fluent g: number { initially 0; }\naction a(t);\nmain { ?(g); a(1) }\n"},
+        3, 10, r"error: `g` is a functional fluent: it has a value, not a truth value"),
+    Bad("number-as-formula", {"p.gol": "action a(t);\nmain { ?(1 + 2); a(1) }\n"}, 2, 10,
+        r"error: expected a formula .*found a number"),
+    Bad("non-linear-product", {"p.gol": "action a(t);\nmain { pi x, y [ ?(x >= 0 and y >= 0); a(x * y) ] }\n"},
+        2, 42, r"error: non-linear term: both factors of this product may vary"),
+    Bad("non-linear-division", {"p.gol": "action a(t);\nmain { pi x [ ?(x >= 1); a(1 / x) ] }\n"}, 2, 28,
+        r"error: non-linear term: division by a quantity that may vary"),
+    Bad("division-by-zero", {"p.gol": "action a(t);\nmain { a(1 / 0) }\n"}, 2, 14, r"error: division by zero"),
+    Bad("action-without-time", {"p.gol": "sort S = {x, y};\naction a(s: S);\nmain { a(x) }\n"}, 2, 1,
+        r"error: action `a` has no time argument"),
+    Bad("untyped-action-parameter", {"p.gol": "action a(s, t);\nmain { a(1, 2) }\n"}, 1, 10,
+        r"error: action parameter `s` needs a sort"),
+    Bad("untyped-fluent-parameter", {"p.gol": "fluent f(x) { true after a(t); }\naction a(t);\nmain { a(1) }\n"},
+        1, 10, r"error: fluent parameter `x` needs a sort"),
+    Bad("duplicate-declaration", {"p.gol": "action a(t);\naction a(t);\nmain { a(1) }\n"}, 2, 1,
+        r"error: `a` is declared twice"),
+    Bad("duplicate-object", {"p.gol": "sort S = {x};\nsort T = {x};\naction a(t);\nmain { a(1) }\n"}, 2, 11,
+        r"error: `x` is declared twice"),
+    Bad("duplicate-parameter", {"p.gol": "action a(t);\nproc p(x, x) a(x) endproc\nmain { p(1, 2) }\n"}, 2, 11,
+        r"error: parameter `x` is named twice"),
+    Bad("reserved-name", {"p.gol": "action now(t);\nmain { now(1) }\n"}, 1, 1, r"error: `now` is reserved"),
+    Bad("second-main", {"p.gol": "action a(t);\nmain { a(1) }\nmain { a(2) }\n"}, 3, 1, r"error: a second main program"),
+    Bad("fluent-given-a-table", {"p.gol": "fluent f { true after a(t); }\naction a(t);\nf;\nmain { a(1) }\n"}, 3, 1,
+        r"error: `f` is a fluent; only relations and functions have tables"),
+    Bad("no-initial-value", {"p.gol": "fluent g: number { = 1 after a(t); }\naction a(t);\nmain { a(1) }\n"}, 1, 1,
+        r"error: no initial value for g"),
+    Bad("value-effect-on-relational-fluent", {"p.gol": "fluent f { = 1 after a(t); }\naction a(t);\nmain { a(1) }\n"},
+        1, 12, r"error: `f` is a relational fluent: its effects are `true after \.\.\.`"),
+    Bad("effect-time-not-a-variable", {"p.gol": "fluent f { true after a(1); }\naction a(t);\nmain { a(1) }\n"},
+        1, 25, r"error: the time argument of an effect's action is a new variable"),
+    Bad("start-without-value", {"p.gol": "action a(t);\ninitially start;\nmain { a(1) }\n"}, 2, 1,
+        r"error: give the start time"),
+    Bad("variable-of-two-sorts",
+        {"p.gol": "sort S = {x};\nsort T = {y};\nrelation r(S);\nrelation q(T);\naction a(t);\n"
+                  "main { ?(some v (r(v) and q(v))); a(1) }\n"}, 6, 15, r"error: variable `v` is used both as S and as T"),
+    Bad("function-table-conflict",
+        {"p.gol": "sort S = {x, y};\nfunction f(S): number;\nf(x) = 1;\nf(x) = 2;\naction a(t);\nmain { a(1) }\n"},
+        4, 1, r"error: f\(x\) is 1 already; this gives 2"),
+    Bad("function-rule-conflict",
+        {"p.gol": "sort S = {x, y};\nfunction f(S, S): number;\nf(x, y) = 1;\nf(y, x) = 2;\nf(l, l') = f(l', l);\n"
+                  "action a(t);\nmain { a(1) }\n"}, 5, 1, r"error: f\(.*\) is [12] already; this gives [12]"),
+    Bad("include-missing-file", {"p.gol": 'include "missing.gol";\naction a(t);\nmain { a(1) }\n'}, 1, 1,
+        r"syntax error: no such file: .*missing\.gol"),
+    Bad("include-directory", {"p.gol": 'include "sub";\naction a(t);\nmain { a(1) }\n', "sub/x.gol": "action b(t);\n"},
+        1, 1, r"syntax error: .*sub is a directory"),
+    Bad("include-self", {"p.gol": 'include "p.gol";\naction a(t);\nmain { a(1) }\n'}, 1, 1, r"syntax error: include cycle"),
+    Bad("include-cycle", {"p.gol": 'include "q.gol";\naction a(t);\nmain { a(1) }\n', "q.gol": 'include "p.gol";\n'},
+        1, 1, r"syntax error: include cycle", where="q.gol"),
+    Bad("error-in-included-file", {"p.gol": 'include "sub/inc.gol";\nmain { a(1) }\n',
+                                   "sub/inc.gol": "action a(t);\naction b(t) poss zzz;\n"},
+        2, 18, r"error: unknown name `zzz`", where="sub/inc.gol"),
+    Bad("runtime-unbound-variable", {"p.gol": "relation job(number);\njob(3);\naction a(t);\n"
+                                              "main { pi d [ ?(d > 2 and job(d)); a(d) ] }\n"},
+        4, 17, r"error: `d` is used before anything binds it"),
+    Bad("tab-before-error", {"p.gol": "action a(t);\nmain {\n\ta(1);\n\ta(x)\n}\n"}, 4, 4, r"error: unknown name `x`"),
+    Bad("non-ascii-before-error", {"p.gol": "action a(t);\nmain { ?(1 ≤ 2); b(1) }\n"}, 2, 18,
+        r"error: unknown action or procedure `b`"),
+    Bad("crlf-line-ends", {"p.gol": "action a(t);\r\nmain { b(1) }\r\n"}, 2, 8, r"error: unknown action or procedure `b`"),
+    # ---- no location today
+    Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main",
+        marks=xfail("a program without `main` is reported as `tgolc: error: ...` without FILE:LINE:COL "
+                    "(ResolveError with span None)")),
+    Bad("empty-file", {"p.gol": ""}, 1, 1, r"error: .*(main|empty)",
+        marks=xfail("an empty file is reported as `tgolc: error: the program has no main program`, without FILE:1:1")),
+    Bad("non-utf8-file", {"p.gol": b"action a(t);\n% caf\xe9\nmain { a(1) }\n"}, 2, 6, r"syntax error: .*UTF-8",
+        marks=xfail("a non-UTF-8 file is reported as `tgolc: syntax error: FILE is not UTF-8 text (byte 18)`, "
+                    "without the line and column of the bad byte")),
+    Bad("rule-variable-over-numbers", {"p.gol": "relation r(number);\nr(x);\naction a(t);\nmain { a(1) }\n"}, 2, 1,
+        r"error: a rule variable must range over a finite sort",
+        marks=xfail("`r(x);` for a relation over numbers is reported without a location "
+                    "(Resolver.domain raises ResolveError with span None)")),
+    Bad("keyword-declared-as-name", {"p.gol": "action if(t);\nmain { if(1) }\n"}, 1, 8,
+        r"(syntax error: unexpected 'if'|error: `if` is (reserved|a keyword))",
+        marks=xfail("keywords are not reserved: `action if(t);` is accepted, and then the call `if(1)` is parsed "
+                    "as an if statement (`syntax error: unexpected '}'` at 2:14); `proc endif ... main { endif }` "
+                    "even runs")),
+    # ---- wrong source line in the excerpt
+    Bad("form-feed-before-error", {"p.gol": "action a(t);\n\f\nmain { b(1) }\n"}, 3, 8,
+        r"error: unknown action or procedure `b`",
+        marks=xfail("SourceFile.line uses str.splitlines, which also splits at \\f, \\v, \\x1c-\\x1e, \\x85, "
+                    "U+2028 and U+2029, while lark counts only \\n: after a form feed the excerpt shows "
+                    "the wrong source line")),
+    Bad("line-separator-in-comment", {"p.gol": "% note\u2028more\naction a(t);\nmain { b(1) }\n"}, 3, 8,
+        r"error: unknown action or procedure `b`",
+        marks=xfail("a U+2028 inside a comment shifts the excerpt by one line (str.splitlines vs lark's \\n)")),
+    Bad("form-feed-then-eof", {"p.gol": "action a(t);\n\f\nmain { a(1)"}, 3, 12, r"syntax error: unexpected end of file",
+        marks=xfail("the end-of-file position is computed with str.splitlines: after a form feed it is "
+                    "reported one line too far (4:12 for a 3-line file)")),
+]
+
+
+def _materialise(bad: Bad, tmp_path: Path) -> tuple[Path, Path]:
+    for name, text in bad.files.items():
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        else:
+            path.write_bytes(text.encode("utf-8"))
+    main = tmp_path / next(iter(bad.files))
+    where = tmp_path / (bad.where or next(iter(bad.files)))
+    return main, where
+
+
+def _source_line(path: Path, number: int) -> str:
+    lines = path.read_bytes().decode("utf-8", errors="replace").split("\n")
+    return lines[number - 1].rstrip("\r") if number <= len(lines) else ""
+
+
+def _assert_report(err: str, where: Path, bad: Bad) -> None:
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert lines, "nothing on stderr"
+    head = re.match(r"^(.*):(\d+):(\d+): (.*)$", lines[0])
+    assert head, f"first line is not FILE:LINE:COL: ...: {lines[0]!r}"
+    shown, line, col, message = head.group(1), int(head.group(2)), int(head.group(3)), head.group(4)
+    assert Path(shown).resolve() == where.resolve()
+    if bad.line is not None:
+        assert (line, col) == (bad.line, bad.col), lines[0]
+    assert re.match(bad.message, message), message
+    source = _source_line(where, line)
+    assert len(lines) >= 3, err
+    assert lines[1] == "    " + source
+    caret = lines[2]
+    assert caret.startswith("    ") and caret[4:].lstrip(" \t").startswith("^")
+    assert caret.index("^") == 4 + col - 1
+    assert caret[4:4 + col - 1] == "".join(ch if ch == "\t" else " " for ch in source[:col - 1])
+
+
+@pytest.mark.parametrize("bad", [pytest.param(b, id=b.id, marks=b.marks) for b in BAD])
+def test_bad_input_is_reported_with_file_line_column(bad, tmp_path):
+    main, where = _materialise(bad, tmp_path)
+    run = run_cli("interpret", main)
+    assert run.status == 2, run.err
+    assert run.out == ""
+    _assert_report(run.err, where, bad)
+
+
+@pytest.mark.parametrize("bad", [pytest.param(b, id=b.id, marks=b.marks) for b in BAD
+                                 if b.id in ("syntax-error", "sort-mismatch", "include-cycle", "empty-file")])
+def test_bad_input_through_the_installed_command(bad, tmp_path):
+    main, where = _materialise(bad, tmp_path)
+    done = subprocess.run([str(TGOLC), "interpret", str(main)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr + done.stdout
+    _assert_report(done.stderr, where, bad)
+
+
+def test_check_command_reports_program_errors_the_same_way(tmp_path):
+    bad = next(b for b in BAD if b.id == "wrong-arity")
+    main, where = _materialise(bad, tmp_path)
+    schedule = tmp_path / "s.json"
+    schedule.write_text('{"format": "tgolc-schedule/1", "actions": []}', encoding="utf-8")
+    run = run_cli("check", main, schedule)
+    assert run.status == 2
+    _assert_report(run.err, where, bad)
+
+
+def test_at_least_fifteen_kinds_of_bad_input():
+    assert len({b.id for b in BAD}) == len(BAD) >= 15
+
+
+def test_missing_program_file(tmp_path):
+    run = run_cli("interpret", tmp_path / "absent.gol")
+    assert run.status == 2
+    assert "no such file" in run.err and "Traceback" not in run.err
+
+
+def test_deeply_nested_program_does_not_crash(tmp_path):
+    path = tmp_path / "deep.gol"
+    path.write_text("action a(t);\nmain { ?(" + "not " * 3000 + "true); a(1) }\n", encoding="utf-8")
+    run = run_cli("interpret", path)
+    assert run.status in (0, 2)
+    assert "Traceback" not in run.err and "internal error" not in run.err
