@@ -17,9 +17,21 @@ class SourceFile:
         data = Path(path).read_bytes()
         return SourceFile(str(path), data.decode("utf-8", errors="strict"))
 
+    def lines(self) -> list[str]:
+        """Lines as the parser counts them: split at newlines only (not at form feeds, U+2028, ...)."""
+        return [l.rstrip("\r") for l in self.text.split("\n")]
+
     def line(self, number: int) -> str:
-        lines = self.text.splitlines()
+        lines = self.lines()
         return lines[number - 1] if 0 < number <= len(lines) else ""
+
+    def end(self) -> "Span":
+        """The position just after the last character (for errors at the end of the file)."""
+        lines = self.lines()
+        return Span(self, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
+
+    def beginning(self) -> "Span":
+        return Span(self, 1, 1, 1, 2)
 
 
 @dataclass(frozen=True)

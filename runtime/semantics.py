@@ -19,7 +19,7 @@ from typing import Iterator
 
 from compiler.errors import ExecutionError
 from compiler.semantics import ir
-from compiler.semantics.normal import nnf as _nnf
+from compiler.semantics.normal import COMPLEMENT, nnf as _nnf
 from compiler.semantics.linear import Constraint, Lin, constraint, ground_truth
 from runtime.store import Store
 
@@ -228,17 +228,19 @@ class Semantics:
                 yield from self.none_of(q, env, sit)
             case ir.Eq():
                 yield from self.eq(f, env, sit)
-            case ir.Cmp(op=op, left=l, right=r):
-                for env2 in self.ground(f, env):
+            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
+                for env2 in self.ground(e, env):
                     try:
-                        c = constraint(self.value(l, env2, sit), op, self.value(r, env2, sit))
+                        same = self.value(l, env2, sit) == self.value(r, env2, sit)
                     except Undefined:
+                        yield env2, ()  # the atom fails, so its negation holds
                         continue
-                    truth = ground_truth(c)
-                    if truth is None:
-                        yield env2, (c,)
-                    elif truth:
+                    if same == neg:
                         yield env2, ()
+            case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
+                yield from self.compare(c, COMPLEMENT[op], l, r, env, sit, undefined=True)
+            case ir.Cmp(op=op, left=l, right=r):
+                yield from self.compare(f, op, l, r, env, sit, undefined=False)
             case ir.AndF(args=args):
                 yield from self.conj(args, 0, env, sit, ())
             case ir.OrF(args=args):
@@ -253,6 +255,21 @@ class Semantics:
                 yield from self._holds(b, self.bind_fresh(vs, env), sit)
             case _:
                 raise AssertionError(f)  # pragma: no cover
+
+    def compare(self, node, op, l, r, env, sit, undefined: bool):
+        """l op r; `undefined` is the truth value when a function in it has no entry."""
+        for env2 in self.ground(node, env):
+            try:
+                c = constraint(self.value(l, env2, sit), op, self.value(r, env2, sit))
+            except Undefined:
+                if undefined:
+                    yield env2, ()
+                continue
+            truth = ground_truth(c)
+            if truth is None:
+                yield env2, (c,)
+            elif truth:
+                yield env2, ()
 
     def conj(self, args, i, env, sit, acc) -> Iterator[tuple[Env, tuple]]:
         if i == len(args):
@@ -269,20 +286,29 @@ class Semantics:
         return env
 
     def rows(self, a: ir.Atom, sit: Situation):
+        """A relation's tuples in source order; a fluent's true tuples in declaration order of its sorts."""
         sym = a.symbol
-        return sym.rows if isinstance(sym, ir.Relation) else sit.values[sym.name]
+        if isinstance(sym, ir.Relation):
+            return sym.rows
+        true = sit.values[sym.name]
+        if len(true) <= 1:
+            return true
+        order = self.memo("order", sym, lambda: {k: i for i, k in enumerate(
+            product(*(self.model.domain(v.sort) for v in sym.params)))})
+        return sorted(true, key=order.__getitem__)
 
     def atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        rows = self.rows(a, sit)
         try:
             if self.free_vars(a) <= env.keys():
                 key = tuple(self.value(t, env, sit) for t in a.args)
                 if all(isinstance(k, ir.Obj) or k.is_const for k in key):
                     key = tuple(k if isinstance(k, ir.Obj) else k.const for k in key)
-                    if key in (rows if isinstance(rows, frozenset) else set(rows)):
+                    members = sit.values[a.symbol.name] if isinstance(a.symbol, ir.Fluent) else self.memo(
+                        "rowset", a.symbol, lambda: set(a.symbol.rows))
+                    if key in members:
                         yield env, ()
                     return
-            for row in rows:
+            for row in self.rows(a, sit):
                 m = self.match_row(a.args, row, env, sit)
                 if m is not None:
                     yield m
@@ -333,6 +359,10 @@ class Semantics:
     def none_of(self, q: ir.Exists, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
         """not (some vs (body)): for every binding of vs that the body's positive atoms allow, the
         rest of the body must fail. Exact under the closed world: atoms are ground-valued."""
+        real = [v for v in q.vars if v.role == "real"]
+        if real:
+            raise ExecutionError(f"`{real[0].name}` is real-valued: a universal quantifier (or `not some`) over the reals "
+                                 "is not supported", q.span, hint="quantify over a sort or a relation's tuples")
         guard, rest, negated_rest = self.memo("none_of", q, lambda: _split_guard(q))
         for env0 in self.ground(q, env):
             inner = self.bind_fresh(q.vars, env0)

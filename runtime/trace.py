@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -57,13 +58,19 @@ def fmt_time(t: Fraction) -> str:
 def parse_time(text, where: str) -> Fraction:
     if isinstance(text, bool) or not isinstance(text, (str, int)):
         raise ScheduleFormatError(f"{where}: a time is a string such as \"80\" or \"161/2\", not {json.dumps(text)}")
+    text = str(text).strip()
+    if len(text) > 200 or not _RATIONAL.match(text):
+        raise ScheduleFormatError(f"{where}: {json.dumps(text[:40])} is not a rational number such as \"80\", \"-1.5\" or \"161/2\"")
     try:
-        value = Fraction(str(text).strip())
+        value = Fraction(text)
     except (ValueError, ZeroDivisionError):
         raise ScheduleFormatError(f"{where}: {json.dumps(text)} is not a rational number") from None
     if abs(value.numerator) > 10**60 or value.denominator > 10**60:
         raise ScheduleFormatError(f"{where}: the time {text} is too large")
     return value
+
+
+_RATIONAL = re.compile(r"^[+-]?\d+(\.\d+)?([eE][+-]?\d{1,3})?(/\d+)?$")
 
 
 def load_schedule(path: str) -> Schedule:
@@ -83,6 +90,8 @@ def load_schedule(path: str) -> Schedule:
         doc = json.loads(lines[0] if len(lines) > 1 and lines[0].strip().startswith("{") and _is_json(lines[0]) else text)
     except json.JSONDecodeError as e:
         raise ScheduleFormatError(f"{path}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from None
+    except (ValueError, RecursionError) as e:
+        raise ScheduleFormatError(f"{path}: invalid JSON: {str(e)[:100] or type(e).__name__}") from None
     return schedule_from_json(doc, path)
 
 
@@ -90,7 +99,7 @@ def _is_json(line: str) -> bool:
     try:
         json.loads(line)
         return True
-    except json.JSONDecodeError:
+    except (ValueError, RecursionError):
         return False
 
 

@@ -18,8 +18,8 @@ from compiler.source import SourceFile, Span, span_of
 _READABLE = {
     "SEMICOLON": "';'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'", "RBRACE": "'}'",
     "LSQB": "'['", "RSQB": "']'", "NAME": "a name", "NUMBER": "a number", "STRING": "a string",
-    "CMP": "a comparison", "ADDOP": "'+' or '-'", "MULOP": "'*' or '/'", "EQUAL": "'='", "COLON": "':'",
-    "VBAR": "'|'", "STAR": "'*'", "QMARK": "'?'", "MINUS": "'-'", "$END": "end of file",
+    "CMP": "a comparison", "EQ": "'='", "ADDOP": "'+' or '-'", "MULOP": "'*' or '/'", "EQUAL": "'='", "COLON": "':'",
+    "VBAR": "'|'", "_IFF_ARROW": "'<=>'", "_IMPLIES_ARROW": "'=>'", "STAR": "'*'", "QMARK": "'?'", "MINUS": "'-'", "$END": "end of file",
 }
 
 
@@ -57,7 +57,7 @@ class _ToAst(Transformer):
         return ast.Include(self._s(meta), str(path)[1:-1])
 
     def sort_decl(self, meta, name, *elems):
-        return ast.SortDecl(self._s(meta), str(name), tuple(elems))
+        return ast.SortDecl(self._s(meta), str(name), tuple(_syntax_free(elems)))
 
     def sort_const(self, meta, name):
         return ast.SortElem(self._s(meta), str(name), None)
@@ -81,7 +81,7 @@ class _ToAst(Transformer):
         cond = next((r[1] for r in rest if isinstance(r, list) and r[0] == "cond"), None)
         return ast.Fact(self._s(meta), str(name), args, value, cond)
 
-    def fact_value(self, meta, expr):
+    def fact_value(self, meta, eq, expr):
         return ["value", expr]
 
     def fact_cond(self, meta, expr):
@@ -119,10 +119,11 @@ class _ToAst(Transformer):
     def effect_false(self, meta, call, when=None):
         return self._effect(meta, "false", None, call, when)
 
-    def effect_value(self, meta, value, call, when=None):
+    def effect_value(self, meta, eq, value, call, when=None):
         return self._effect(meta, "value", value, call, when)
 
     def initially_decl(self, meta, name, *rest):
+        rest = tuple(_syntax_free(rest))
         args, rest = (rest[0], rest[1:]) if rest and isinstance(rest[0], tuple) else ((), rest)
         return ast.InitiallyDecl(self._s(meta), str(name), args, rest[0] if rest else None)
 
@@ -228,6 +229,11 @@ class _ToAst(Transformer):
         return ast.Negate(self._s(meta), arg)
 
 
+def _syntax_free(items):
+    """Drop the `=` tokens that are punctuation, not operators."""
+    return [i for i in items if not (isinstance(i, lark.Token) and i.type == "EQ")]
+
+
 _NORMALISE = {"≤": "<=", "≥": ">=", "≠": "!="}
 
 
@@ -241,15 +247,11 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
         raise ParseError(f"unexpected character {char!r}", span,
                          hint=f"expected {_expected(e.allowed)}" if e.allowed else None) from None
     except lark.exceptions.UnexpectedEOF as e:
-        lines = file.text.splitlines() or [""]
-        span = Span(file, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
-        raise ParseError("unexpected end of file", span, hint=f"expected {_expected(e.expected)}") from None
+        raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
     except lark.exceptions.UnexpectedToken as e:
         tok = e.token
         if tok.type == "$END":
-            lines = file.text.splitlines() or [""]
-            span = Span(file, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
-            raise ParseError("unexpected end of file", span, hint=f"expected {_expected(e.expected)}") from None
+            raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
         raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
     except lark.exceptions.VisitError as e:  # pragma: no cover - a transformer bug, not user input

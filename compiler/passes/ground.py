@@ -22,7 +22,7 @@ from itertools import product
 from compiler.errors import CompileError
 from compiler.semantics import ir
 from compiler.semantics.linear import Lin, constraint, ground_truth
-from compiler.semantics.normal import nnf
+from compiler.semantics.normal import COMPLEMENT, nnf
 
 NOW = ("now",)
 
@@ -489,17 +489,19 @@ class _Grounder:
                 for env2 in self.ground_vars(f, env):
                     if (self.value(l, env2, ostate, time) == self.value(r, env2, ostate, time)) != neg:
                         yield env2, TRUE
-            case ir.Cmp(op=op, left=l, right=r):
-                for env2 in self.ground_vars(f, env):
+            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
+                for env2 in self.ground_vars(e, env):
                     try:
-                        c = constraint(self.value(l, env2, ostate, time), op, self.value(r, env2, ostate, time))
+                        same = self.value(l, env2, ostate, time) == self.value(r, env2, ostate, time)
                     except _Undefined:
+                        yield env2, TRUE  # the atom fails, so its negation holds
                         continue
-                    truth = ground_truth(c)
-                    if truth is None:
-                        yield env2, RLin(*c)
-                    elif truth:
+                    if same == neg:
                         yield env2, TRUE
+            case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
+                yield from self.compare(c, COMPLEMENT[op], l, r, env, ostate, time, undefined=True)
+            case ir.Cmp(op=op, left=l, right=r):
+                yield from self.compare(f, op, l, r, env, ostate, time, undefined=False)
             case ir.AndF(args=args):
                 yield from self.conj(args, 0, env, ostate, time, [])
             case ir.OrF(args=args):
@@ -513,6 +515,20 @@ class _Grounder:
                 yield from self._holds(b, inner, ostate, time)
             case _:
                 raise AssertionError(f)  # pragma: no cover
+
+    def compare(self, node, op, l, r, env, ostate, time, undefined: bool):
+        for env2 in self.ground_vars(node, env):
+            try:
+                c = constraint(self.value(l, env2, ostate, time), op, self.value(r, env2, ostate, time))
+            except _Undefined:
+                if undefined:
+                    yield env2, TRUE
+                continue
+            truth = ground_truth(c)
+            if truth is None:
+                yield env2, RLin(*c)
+            elif truth:
+                yield env2, TRUE
 
     def match_row(self, args, row, env, ostate, time):
         guards = []
@@ -536,6 +552,8 @@ class _Grounder:
                 yield from self.conj(args, i + 1, env2, ostate, time, acc + [g])
 
     def none_of(self, q: ir.Exists, env, ostate, time):
+        if any(v.role == "real" for v in q.vars):
+            raise CompileError("a universal quantifier (or `not some`) over a real-valued variable is not supported", q.span)
         parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
         guard = tuple(p for p in parts if isinstance(p, ir.Atom) and isinstance(p.symbol, ir.Relation))
         rest = ir.AndF(tuple(p for p in parts if p not in guard), q.span)

@@ -1,13 +1,15 @@
 """Negation normal form of IR formulas, shared by the reference semantics and the compiler.
 
-In: any formula. Out: NotF only directly above an Atom or an Exists (the universal case); Eq and
-Cmp negated in place (disequality, complemented comparison); And/Or flattened.
+In: any formula. Out: NotF only directly above an Atom, an Eq, a Cmp or an Exists (the universal
+case); And/Or flattened. A negated Eq or Cmp stays a negation (rather than a disequality or the
+complemented comparison) because an atom over an undefined function entry is false, so its
+negation is true (negation as failure), while the complemented atom would be false too.
 """
 from __future__ import annotations
 
 from compiler.semantics import ir
 
-_COMPLEMENT = {"<=": ">", "<": ">=", ">=": "<", ">": "<=", "=": "!=", "!=": "="}
+COMPLEMENT = {"<=": ">", "<": ">=", ">=": "<", ">": "<=", "=": "!=", "!=": "="}
 
 
 def nnf(f: ir.Formula, positive: bool = True) -> ir.Formula:
@@ -19,10 +21,8 @@ def nnf(f: ir.Formula, positive: bool = True) -> ir.Formula:
             return ir.FalseF(f.span) if isinstance(f, ir.TrueF) else ir.TrueF(f.span)
         case ir.Atom():
             return f if positive else ir.NotF(f, f.span)
-        case ir.Eq(left=l, right=r, negated=n):
-            return f if positive else ir.Eq(l, r, not n, f.span)
-        case ir.Cmp(op=op, left=l, right=r):
-            return f if positive else ir.Cmp(_COMPLEMENT[op], l, r, f.span)
+        case ir.Eq() | ir.Cmp():
+            return f if positive else ir.NotF(f, f.span)
         case ir.NotF(arg=a):
             return nnf(a, not positive)
         case ir.AndF(args=args) | ir.OrF(args=args):

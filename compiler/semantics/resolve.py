@@ -17,6 +17,10 @@ from compiler.semantics import ir, tables
 NUMBER = ir.NUMBER
 _TIME_SORTS = (None, "time")
 _NUMERIC_SORTS = ("number", "real", "time")
+KEYWORDS = frozenset(
+    "include sort relation function fluent action proc endproc main initially minimize maximize poss after "
+    "when true false if then else endif while do endwhile pi nil some all not and or implies iff now start "
+    "number real time".split())
 
 
 def resolve(decls: tuple[ast.Decl, ...], path: str) -> ir.Model:
@@ -57,6 +61,7 @@ class _Resolver:
         self.procs: dict[str, ir.Proc] = {}
         self.declared_at: dict[str, object] = {}
         self.start = Fraction(0)
+        self.start_decl: ast.InitiallyDecl | None = None
 
     # ------------------------------------------------------------------ driver
     def run(self, decls: tuple[ast.Decl, ...]) -> ir.Model:
@@ -90,7 +95,7 @@ class _Resolver:
             proc.body = self.prog(d.body, _Scope({v.name: v for v in proc.params}))
         mains = by_kind(ast.MainDecl)
         if not mains:
-            raise ResolveError("the program has no main program", None,
+            raise ResolveError("the program has no main program", self.file_start(decls),
                                hint=f"add `main {{ ... }}` to {self.path}")
         if len(mains) > 1:
             raise ResolveError("a second main program", mains[1].span, notes=[f"the first is at {mains[0].span.location}"])
@@ -103,6 +108,17 @@ class _Resolver:
         return ir.Model(self.path, self.sorts, self.objects, self.relations, self.functions, self.fluents,
                         self.actions, self.procs, main, self.start, objective)
 
+    def file_start(self, decls):
+        """A span at the start of the root file, for errors about the program as a whole."""
+        from compiler.source import SourceFile
+        for d in decls:
+            if d.span.file.path == self.path:
+                return d.span.file.beginning()
+        try:
+            return SourceFile.read(self.path).beginning()
+        except (OSError, UnicodeDecodeError):
+            return None
+
     def objective(self, d: ast.ObjectiveDecl) -> ir.Objective:
         term, sort = self.term(d.expr, _Scope())
         if sort != NUMBER:
@@ -111,8 +127,8 @@ class _Resolver:
 
     # ------------------------------------------------------------------ declarations
     def declare(self, name: str, decl) -> None:
-        if name in ("now", "true", "false", "start"):
-            raise ResolveError(f"`{name}` is reserved and cannot be declared", decl.span)
+        if name in KEYWORDS:
+            raise ResolveError(f"`{name}` is a keyword and cannot be declared", decl.span, hint="choose another name")
         if name in self.declared_at:
             first = self.declared_at[name]
             raise ResolveError(f"`{name}` is declared twice", decl.span,
@@ -172,9 +188,10 @@ class _Resolver:
     def action_decl(self, d: ast.ActionDecl) -> None:
         self.declare(d.name, d)
         if not d.params or d.params[-1].sort not in _TIME_SORTS:
+            shown = [f"{p.name}: {p.sort}" for p in d.params if p.sort not in _NUMERIC_SORTS and p.sort is not None]
             raise ResolveError(f"action `{d.name}` has no time argument", d.span,
-                               hint="the last parameter of every action is its occurrence time: write it untyped, e.g. "
-                                    f"`action {d.name}({', '.join(f'{p.name}: {p.sort}' for p in d.params)}{', ' if d.params else ''}t)`")
+                               hint="the last parameter of every action is its occurrence time, written untyped: "
+                                    f"`action {d.name}({', '.join(shown + ['t'])})`")
         params = []
         for p in d.params[:-1]:
             if p.sort is None:
@@ -225,12 +242,27 @@ class _Resolver:
             frozen = _Scope(dict(auto))
             value = self.typed_term(f.value, sym.result, frozen) if is_fn else None
             cond = self.formula(f.cond, frozen) if f.cond is not None else ir.TrueF(f.span)
+            self.check_rule_variables(f, auto, sym)
             if not auto and f.cond is None and self.is_data(value):
                 self.add_row(sym, tuple(tables.term_value(a, {}, self.domain) for a in args),
                              tables.term_value(value, {}, self.domain) if is_fn else None, f)
             else:
                 rules.append((sym, args, value, cond, list(auto.values()), f))
         self.run_rules(rules)
+
+    def check_rule_variables(self, f: ast.Fact, auto: dict, sym) -> None:
+        """A name that is not an object makes a fact a rule over the whole sort: refuse numbers, and
+        refuse a name that looks like a misspelt object."""
+        for var in auto.values():
+            if var.sort == NUMBER:
+                raise ResolveError(f"`{var.name}` is not a number; a rule variable must range over a finite sort",
+                                   var.span, hint=f"`{sym.name}` has a number column here: write the number")
+            names = [str(o) for o in self.sorts[var.sort].elems if not o.args]
+            close = difflib.get_close_matches(var.name, names, n=1, cutoff=0.75)
+            if close and f.cond is None:
+                raise ResolveError(f"`{var.name}` is not an object of sort {var.sort}", var.span,
+                                   hint=f"did you mean `{close[0]}`? (to state the fact for every {var.sort}, "
+                                        "add a condition: `... if true;`)")
 
     def is_data(self, value) -> bool:
         return value is None or isinstance(value, (ir.Num, ir.Const, ir.Ctor)) or (
@@ -319,6 +351,10 @@ class _Resolver:
         if d.name == "start" and not d.args:
             if d.value is None:
                 raise ResolveError("give the start time: `initially start = 0;`", d.span)
+            if self.start_decl is not None:
+                raise ResolveError("the start time is given twice", d.span,
+                                   notes=[f"first given at {self.start_decl.span.location}"])
+            self.start_decl = d
             self.start = self.ground_value(d.value, NUMBER)
             return
         fl = self.fluents.get(d.name)
