@@ -79,6 +79,23 @@ def test_best_makespan_is_attained_by_a_valid_schedule(case):
     assert all(makespan(v) >= case.best_makespan for v in case.valid)
 
 
+@pytest.mark.xfail(reason="BUG: check_schedule looks for unknown actions, wrong arities and unknown objects in the "
+                          "whole schedule before running the program, so it reports such a step even when an earlier "
+                          "step already cannot be matched (index must be the first unmatchable action)", strict=True)
+@pytest.mark.parametrize("earlier, kind, index", [
+    (("retime", 3, "91"), "constraint", 3),
+    (("replace", 2, ("pickupCoffee", (), "80")), "mismatch", 2),
+])
+def test_first_failure_wins_over_a_later_unknown_action(earlier, kind, index):
+    from tests.cases import COFFEE_PAPER, replace, retime
+
+    op, at, arg = earlier
+    steps = retime(COFFEE_PAPER, at, arg) if op == "retime" else replace(COFFEE_PAPER, at, arg)
+    steps = replace(steps, 6, ("fly", (), "100"))
+    result = check_schedule(load(BY_ID["coffee"].program), to_schedule(steps))
+    assert (result.valid, result.kind, result.index) == (False, kind, index)
+
+
 def test_checker_on_a_program_without_any_execution():
     result = check_schedule(load(BY_ID["no_execution"].program), to_schedule([("work", ("t1",), "5")]))
     assert not result.valid and result.kind == "unfinished" and result.index is None
@@ -247,8 +264,7 @@ def test_invalid_json_error_has_a_position(tmp_path):
         load_schedule(path)
 
 
-@pytest.mark.xfail(reason="BUG: load_schedule lets json's ValueError escape for an integer literal of more "
-                          "than 4300 digits (Python's int conversion limit)", strict=True)
+# regression (142a2d9): json's ValueError escaped for an integer literal of more than 4300 digits
 def test_load_schedule_rejects_a_huge_integer_literal(tmp_path):
     path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": '
                   + "9" * 5000 + "}]}")
@@ -256,16 +272,15 @@ def test_load_schedule_rejects_a_huge_integer_literal(tmp_path):
         load_schedule(path)
 
 
-@pytest.mark.xfail(reason="BUG: load_schedule lets json's RecursionError escape for deeply nested JSON",
-                   strict=True)
+# regression (142a2d9): json's RecursionError escaped for deeply nested JSON
 def test_load_schedule_rejects_deeply_nested_json(tmp_path):
     path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [], "x": ' + "[" * 100000 + "]" * 100000 + "}")
     with pytest.raises(ScheduleFormatError):
         load_schedule(path)
 
 
-@pytest.mark.xfail(reason="BUG: a time such as \"1e100000000\" makes Fraction build 10**100000000 before the size "
-                          "check: loading a 90-byte schedule takes minutes instead of failing at once", strict=True)
+# regression (142a2d9): a time such as "1e100000000" made Fraction build 10**100000000 before the size check,
+# so loading a 90-byte schedule took minutes instead of failing at once
 def test_load_schedule_rejects_a_huge_exponent_quickly(tmp_path):
     path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1e100000000"}]}')
     code = ("import sys\nfrom runtime.trace import load_schedule\nfrom compiler.errors import ScheduleFormatError\n"
@@ -310,3 +325,60 @@ def test_load_schedule_raises_only_schedule_format_error(data):
             load_schedule(path)
         except ScheduleFormatError:
             pass
+
+
+# ---------------------------------------------------------------------------------------------- mutations
+RIGID = [c for c in CASES if "rigid" in c.features]
+
+
+def _objects(case) -> list[str]:
+    model = load(case.program)
+    return sorted({str(o) for sort in model.sorts.values() for o in sort.elems})
+
+
+@st.composite
+def _mutated(draw):
+    case = draw(st.sampled_from(RIGID))
+    steps = list(draw(st.sampled_from(case.answers)))
+    names = sorted(load(case.program).actions)
+    for _ in range(draw(st.integers(1, 3))):
+        op = draw(st.sampled_from(["drop", "dup", "swap", "retime", "rename", "reargue", "append"]))
+        if op == "append" or not steps:
+            name = draw(st.sampled_from(names))
+            arity = len(load(case.program).actions[name].params)
+            args = tuple(draw(st.sampled_from(_objects(case) or ["x"])) for _ in range(arity))
+            steps.insert(draw(st.integers(0, len(steps))), (name, args, draw(st.sampled_from(["0", "3", "6", "10"]))))
+            continue
+        i = draw(st.integers(0, len(steps) - 1))
+        name, args, time = steps[i]
+        if op == "drop":
+            del steps[i]
+        elif op == "dup":
+            steps.insert(i, steps[i])
+        elif op == "swap" and len(steps) > 1:
+            j = draw(st.integers(0, len(steps) - 1))
+            steps[i], steps[j] = steps[j], steps[i]
+        elif op == "retime":
+            steps[i] = (name, args, str(Fraction(time) + draw(st.sampled_from([-2, -1, Fraction(-1, 2), Fraction(1, 3), 1]))))
+        elif op == "rename":
+            steps[i] = (draw(st.sampled_from(names)), args, time)
+        elif op == "reargue" and args:
+            k = draw(st.integers(0, len(args) - 1))
+            steps[i] = (name, args[:k] + (draw(st.sampled_from(_objects(case))),) + args[k + 1:], time)
+    return case, steps
+
+
+@settings(max_examples=int(os.environ.get("TGOLC_MUTATIONS", 200)), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(_mutated())
+def test_on_rigid_programs_the_checker_accepts_exactly_the_interpreter_answers(mutation):
+    """Where the program fixes every time, a schedule is an execution iff it is one of the answers."""
+    case, steps = mutation
+    result = check_schedule(load(case.program), to_schedule(steps))
+    if len(steps) <= case.horizon:
+        assert result.valid == (steps in case.answers), (steps, result.render())
+    if not result.valid:
+        assert result.kind in KINDS
+        assert result.index is None or 1 <= result.index <= len(steps)
+        if result.index is not None:
+            assert (result.action.name, result.action.args) == steps[result.index - 1][:2]

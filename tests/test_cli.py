@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cases import BY_ID, COFFEE_PAPER, COFFEE_SECOND, from_schedule
+from tests.cases import BY_ID, COFFEE_PAPER, COFFEE_SECOND
 from tests.support import ROOT, TGOLC, copy_examples, run_cli
 
 COFFEE = ROOT / "examples" / "coffee.gol"

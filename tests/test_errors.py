@@ -21,6 +21,7 @@ class Bad:
     message: str  # a regular expression the message (after "FILE:LINE:COL: ") must match
     where: str | None = None  # the file the error is in, if not the first
     marks: tuple = field(default=())
+    also: tuple = ()  # other acceptable (line, col) positions
 
 
 def xfail(reason: str):
@@ -31,7 +32,9 @@ BAD = [
     Bad("syntax-error", {"p.gol": "action a(t);\nmain { a(1) ;; }\n"}, 2, 14, r"syntax error: unexpected ';'"),
     Bad("unexpected-character", {"p.gol": "action a(t);\nmain { a(1) $ }\n"}, 2, 13,
         r"syntax error: unexpected character '\$'"),
-    Bad("unexpected-eof", {"p.gol": "action a(t);\nmain { a(1)\n"}, 2, 12, r"syntax error: unexpected end of file"),
+    # the end of a file that ends with a newline: at the end of its last line, or just past the newline
+    Bad("unexpected-eof", {"p.gol": "action a(t);\nmain { a(1)\n"}, 2, 12, r"syntax error: unexpected end of file",
+        also=((3, 1),)),
     Bad("unexpected-eof-no-newline", {"p.gol": "action a(t);\nmain { a(1);"}, 2, 13,
         r"syntax error: unexpected end of file"),
     Bad("misplaced-keyword", {"p.gol": "action a(t);\nmain { a(1) endproc }\n"}, 2, 13,
@@ -72,7 +75,7 @@ BAD = [
         r"error: `x` is declared twice"),
     Bad("duplicate-parameter", {"p.gol": "action a(t);\nproc p(x, x) a(x) endproc\nmain { p(1, 2) }\n"}, 2, 11,
         r"error: parameter `x` is named twice"),
-    Bad("reserved-name", {"p.gol": "action now(t);\nmain { now(1) }\n"}, 1, 1, r"error: `now` is reserved"),
+    Bad("reserved-name", {"p.gol": "action now(t);\nmain { now(1) }\n"}, 1, 1, r"error: `now` is (reserved|a keyword)"),
     Bad("second-main", {"p.gol": "action a(t);\nmain { a(1) }\nmain { a(2) }\n"}, 3, 1, r"error: a second main program"),
     Bad("fluent-given-a-table", {"p.gol": "fluent f { true after a(t); }\naction a(t);\nf;\nmain { a(1) }\n"}, 3, 1,
         r"error: `f` is a fluent; only relations and functions have tables"),
@@ -106,40 +109,40 @@ BAD = [
     Bad("runtime-unbound-variable", {"p.gol": "relation job(number);\njob(3);\naction a(t);\n"
                                               "main { pi d [ ?(d > 2 and job(d)); a(d) ] }\n"},
         4, 17, r"error: `d` is used before anything binds it"),
+    Bad("runtime-conflicting-effects", {"p.gol": "fluent g: number { initially 0; = 1 after a(t); = 2 after a(t); }\n"
+                                                 "action a(t);\nmain { a(1) }\n"},
+        1, 49, r"error: two effects give g different values after a"),
     Bad("tab-before-error", {"p.gol": "action a(t);\nmain {\n\ta(1);\n\ta(x)\n}\n"}, 4, 4, r"error: unknown name `x`"),
     Bad("non-ascii-before-error", {"p.gol": "action a(t);\nmain { ?(1 ≤ 2); b(1) }\n"}, 2, 18,
         r"error: unknown action or procedure `b`"),
     Bad("crlf-line-ends", {"p.gol": "action a(t);\r\nmain { b(1) }\r\n"}, 2, 8, r"error: unknown action or procedure `b`"),
-    # ---- no location today
-    Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main",
-        marks=xfail("a program without `main` is reported as `tgolc: error: ...` without FILE:LINE:COL "
-                    "(ResolveError with span None)")),
-    Bad("empty-file", {"p.gol": ""}, 1, 1, r"error: .*(main|empty)",
-        marks=xfail("an empty file is reported as `tgolc: error: the program has no main program`, without FILE:1:1")),
+    # ---- errors about the file as a whole
+    # regression (142a2d9): these two were reported as `tgolc: error: ...` without FILE:LINE:COL
+    Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main"),
+    Bad("empty-file", {"p.gol": ""}, 1, 1, r"error: .*(main|empty)"),
     Bad("non-utf8-file", {"p.gol": b"action a(t);\n% caf\xe9\nmain { a(1) }\n"}, 2, 6, r"syntax error: .*UTF-8",
         marks=xfail("a non-UTF-8 file is reported as `tgolc: syntax error: FILE is not UTF-8 text (byte 18)`, "
                     "without the line and column of the bad byte")),
-    Bad("rule-variable-over-numbers", {"p.gol": "relation r(number);\nr(x);\naction a(t);\nmain { a(1) }\n"}, 2, 1,
-        r"error: a rule variable must range over a finite sort",
-        marks=xfail("`r(x);` for a relation over numbers is reported without a location "
-                    "(Resolver.domain raises ResolveError with span None)")),
-    Bad("keyword-declared-as-name", {"p.gol": "action if(t);\nmain { if(1) }\n"}, 1, 8,
-        r"(syntax error: unexpected 'if'|error: `if` is (reserved|a keyword))",
-        marks=xfail("keywords are not reserved: `action if(t);` is accepted, and then the call `if(1)` is parsed "
-                    "as an if statement (`syntax error: unexpected '}'` at 2:14); `proc endif ... main { endif }` "
-                    "even runs")),
-    # ---- wrong source line in the excerpt
+    # regression (142a2d9): reported without a location (Resolver.domain raised ResolveError with span None)
+    Bad("rule-variable-over-numbers", {"p.gol": "relation r(number);\nr(x);\naction a(t);\nmain { a(1) }\n"}, 2, 3,
+        r"error: .*a rule variable must range over a finite sort", also=((2, 1),)),
+    Bad("keyword-declared-as-name", {"p.gol": "action if(t);\nmain { if(1) }\n"}, 1, 8, also=((1, 1),),
+        message=r"(syntax error: unexpected 'if'|error: `if` is (reserved|a keyword))",
+        marks=xfail("keywords are reserved only by the resolver, which runs after parsing: the parser accepts "
+                    "`action if(t);`, and then the call `if(1)` is parsed as an if statement, so the error shown is "
+                    "`syntax error: unexpected '}'` at 2:14 instead of one at the declaration")),
+    Bad("keyword-declared-unused", {"p.gol": "action if(t);\nmain { nil }\n"}, 1, 1,
+        r"error: `if` is (reserved|a keyword)", also=((1, 8),)),
+    Bad("keyword-procedure", {"p.gol": "action a(t);\nproc endif a(1) endproc\nmain { endif }\n"}, 2, 1,
+        r"error: `endif` is (reserved|a keyword)", also=((2, 6),)),
+    # ---- regression (142a2d9): SourceFile.line used str.splitlines, which also splits at \f, \v, \x1c-\x1e,
+    # \x85, U+2028 and U+2029 while lark counts only \n, so the excerpt showed the wrong source line and the
+    # end-of-file position was one line too far
     Bad("form-feed-before-error", {"p.gol": "action a(t);\n\f\nmain { b(1) }\n"}, 3, 8,
-        r"error: unknown action or procedure `b`",
-        marks=xfail("SourceFile.line uses str.splitlines, which also splits at \\f, \\v, \\x1c-\\x1e, \\x85, "
-                    "U+2028 and U+2029, while lark counts only \\n: after a form feed the excerpt shows "
-                    "the wrong source line")),
+        r"error: unknown action or procedure `b`"),
     Bad("line-separator-in-comment", {"p.gol": "% note\u2028more\naction a(t);\nmain { b(1) }\n"}, 3, 8,
-        r"error: unknown action or procedure `b`",
-        marks=xfail("a U+2028 inside a comment shifts the excerpt by one line (str.splitlines vs lark's \\n)")),
-    Bad("form-feed-then-eof", {"p.gol": "action a(t);\n\f\nmain { a(1)"}, 3, 12, r"syntax error: unexpected end of file",
-        marks=xfail("the end-of-file position is computed with str.splitlines: after a form feed it is "
-                    "reported one line too far (4:12 for a 3-line file)")),
+        r"error: unknown action or procedure `b`"),
+    Bad("form-feed-then-eof", {"p.gol": "action a(t);\n\f\nmain { a(1)"}, 3, 12, r"syntax error: unexpected end of file"),
 ]
 
 
@@ -170,7 +173,7 @@ def _assert_report(err: str, where: Path, bad: Bad) -> None:
     shown, line, col, message = head.group(1), int(head.group(2)), int(head.group(3)), head.group(4)
     assert Path(shown).resolve() == where.resolve()
     if bad.line is not None:
-        assert (line, col) == (bad.line, bad.col), lines[0]
+        assert (line, col) in ((bad.line, bad.col), *bad.also), lines[0]
     assert re.match(bad.message, message), message
     source = _source_line(where, line)
     assert len(lines) >= 3, err

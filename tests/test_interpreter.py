@@ -11,7 +11,7 @@ import pytest
 from compiler.api import load_model_text
 from runtime.interpreter import interpret
 from runtime.semantics import Limits
-from tests.cases import BY_ID, CASES, COFFEE_PAPER, COFFEE_SECOND, from_schedule, load, makespan, sing
+from tests.cases import BY_ID, COFFEE_PAPER, COFFEE_SECOND, from_schedule, load, sing
 from tests.support import answers, interpreted
 
 COFFEE = BY_ID["coffee"]
@@ -267,10 +267,9 @@ def test_linear_tests_over_a_real_variable(test, first):
     assert _run(f"action a(t);\nmain {{ pi x [ ?({test}); a(x) ] }}\n") == [[f"a({first})"]]
 
 
-@pytest.mark.xfail(reason="BUG: negation is pushed into a comparison with an undefined function value "
-                          "(f(a2) <= 3 becomes f(a2) > 3), so both the test and its negation are false: "
-                          "an `if` on it runs neither branch; negation as failure makes the else branch run",
-                   strict=True)
+# regression (142a2d9): negation was pushed into a comparison with an undefined function value
+# (f(a2) <= 3 became f(a2) > 3), so the test and its negation were both false and an `if` on it ran
+# neither branch; under negation as failure the else branch runs
 def test_negation_of_an_atom_with_an_undefined_function_is_true():
     src = """
     sort S = {a1, a2};
@@ -286,3 +285,28 @@ def test_negation_of_an_atom_with_an_undefined_function_is_true():
 def test_an_atom_with_an_undefined_function_is_false():
     src = "sort S = {a1, a2};\nfunction f(S): number;\nf(a1) = 1;\naction a(t);\nmain { ?(f(a2) <= 3); a(1) }\n"
     assert _run(src) == []
+
+
+def test_a_true_effect_wins_over_a_false_one():
+    # successor state axiom: F(do(a, s)) == gamma+ or (F(s) and not gamma-)
+    src = "fluent f { true after a(t); false after a(t); }\naction a(t);\naction b(t) poss f;\nmain { a(1); b(2) }\n"
+    assert _run(src) == [["a(1)", "b(2)"]]
+
+
+def test_effects_are_evaluated_in_the_situation_before_the_action():
+    src = """
+    fluent n: number { initially 1; = n * 2 after dbl(t); = n + 10 after add(t); }
+    fluent m: number { initially 0; = n after dbl(t); }
+    action dbl(t);
+    action add(t);
+    action at(t);
+    main { dbl(0); add(0); dbl(0); at(n + m) }
+    """
+    # n: 1 -> 2 -> 12 -> 24; m takes n's value before each dbl: 1, then 12
+    assert _run(src) == [["dbl(0)", "add(0)", "dbl(0)", "at(36)"]]
+
+
+def test_an_execution_without_actions():
+    result = interpret(load_model_text("action a(t);\ninitially start = 3;\nmain { nil }\n"))
+    (ex,) = result.executions
+    assert ex.schedule.actions == [] and ex.schedule.objective == ("makespan", 3)

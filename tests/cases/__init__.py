@@ -14,6 +14,8 @@ worked out by hand from the program text (and, for coffee, from Section 6.1 of R
 * `answers`: those answers, in search order, each with its times fixed by the paper's
   `chooseTimes` (earliest first action, then the next, ...). `makespans` are their last times.
   chooseTimes is lexicographic, so min(makespans) may exceed best_makespan (see lex_vs_makespan).
+* `features`: what the program exercises. "rigid": every action time is determined by the actions
+  before it, so the executions within the horizon are exactly `answers`.
 * `valid`: executions that the trace checker must accept (not necessarily chooseTimes answers).
 * `invalid`: schedules that the checker must reject, with the reason, the checker's `kind`
   ("time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test") and
@@ -285,7 +287,7 @@ SMALL = [
              Invalid(retime(SEQUENCE_ANSWER, 1, "1"), "constraint", 1, "a is at now + 1 = 2 (start is 1)"),
              Invalid(drop(SEQUENCE_ANSWER, 1), "mismatch", 1, "a dropped"),
          ],
-         features=("sequence", "now", "start")),
+         features=("sequence", "now", "start", "rigid")),
     Case("choice", _p("choice.gol"), horizon=3, status="execution", best_makespan=Fraction(3), executions=2,
          answers=CHOICE_ANSWERS, valid=CHOICE_ANSWERS,
          invalid=[
@@ -294,7 +296,7 @@ SMALL = [
              Invalid([("prepare", (), "1"), ("fast", (), "3"), ("finish", (), "4")], "constraint", 2, "fast is at now + 1 = 2"),
              Invalid([("slow", (), "5")], "unfinished", None, "finish missing"),
          ],
-         features=("choice", "precondition")),
+         features=("choice", "precondition", "rigid")),
     Case("pi_sort", _p("pi_sort.gol"), horizon=2, status="execution", best_makespan=Fraction(4), executions=2,
          answers=PI_SORT_ANSWERS, valid=PI_SORT_ANSWERS,
          invalid=[
@@ -303,7 +305,7 @@ SMALL = [
              Invalid([("lift", ("large",), "5"), ("lift", ("large",), "10")], "mismatch", 2, "the program rests after one lift"),
              Invalid([("lift", ("large",), "3"), ("rest", (), "4")], "constraint", 1, "large is lifted at now + weight = 5"),
          ],
-         features=("pi-sort", "function")),
+         features=("pi-sort", "function", "rigid")),
     Case("pi_relation", _p("pi_relation.gol"), horizon=2, status="execution", best_makespan=Fraction(3), executions=2,
          answers=PI_RELATION_ANSWERS, valid=PI_RELATION_ANSWERS,
          invalid=[
@@ -312,7 +314,7 @@ SMALL = [
              Invalid(PI_RELATION_ANSWERS[1] + [("end", ("j2",), "3")], "finished-early", 3, "ends j2 twice"),
              Invalid([("begin", ("j2",), "2"), ("end", ("j2",), "4")], "constraint", 1, "j2 begins at its release time 1"),
          ],
-         features=("pi-relation",)),
+         features=("pi-relation", "rigid")),
     Case("real_pi", _p("real_pi.gol"), horizon=2, status="execution", best_makespan=Fraction(6), executions=1,
          answers=[[("load", (), "7/3"), ("ship", (), "6")]],
          valid=[[("load", (), "7/3"), ("ship", (), "6")], [("load", (), "5"), ("ship", (), "6")],
@@ -343,7 +345,7 @@ SMALL = [
              Invalid(replace(IF_ELSE_ANSWER, 3, ("knock", (), "3")), "mismatch", 3, "the door is open: then branch"),
              Invalid(retime(IF_ELSE_ANSWER, 3, "7"), "constraint", 3, "walk is at now + 3 = 6"),
          ],
-         features=("if-else", "relational-fluent")),
+         features=("if-else", "relational-fluent", "rigid")),
     Case("while_counter", _p("while_counter.gol"), horizon=4, status="execution", best_makespan=Fraction(7), executions=1,
          answers=[WHILE_ANSWER], valid=[WHILE_ANSWER],
          invalid=[
@@ -351,7 +353,7 @@ SMALL = [
              Invalid(WHILE_ANSWER[:3] + [("tick", (), "8"), ("ring", (), "9")], "mismatch", 4, "four ticks: the loop stops at 3"),
              Invalid(retime(WHILE_ANSWER, 4, "6"), "constraint", 4, "ring is at now + 1 = 7"),
          ],
-         features=("while", "numeric-fluent")),
+         features=("while", "numeric-fluent", "rigid")),
     Case("star", _p("star.gol"), horizon=5, status="execution", best_makespan=Fraction(4), executions=3,
          answers=[_ticks(2), _ticks(3), _ticks(4)], valid=[_ticks(2), _ticks(3), _ticks(4)],
          invalid=[
@@ -362,14 +364,14 @@ SMALL = [
              Invalid([("tick", (), "2"), ("tick", (), "3"), ("stop", (), "3")], "constraint", 2, "a tick is 2 after the last one"),
              Invalid([("stop", (), "0")], "mismatch", 1, "no tick at all: count = 0"),
          ],
-         features=("star", "numeric-fluent", "test")),
+         features=("star", "numeric-fluent", "test", "rigid")),
     Case("recursion", _p("recursion.gol"), horizon=4, status="execution", best_makespan=Fraction(6), executions=1,
          answers=[RECURSION_ANSWER], valid=[RECURSION_ANSWER],
          invalid=[
              Invalid(RECURSION_ANSWER[:3], "unfinished", None, "done missing"),
              Invalid(swap(RECURSION_ANSWER, 2, 3), "constraint", 2, "the second step is at 3 + 2 = 5"),
          ],
-         features=("recursion", "now")),
+         features=("recursion", "now", "rigid")),
     Case("no_execution", _p("no_execution.gol"), horizon=2, status="no-execution", best_makespan=None, executions=0,
          answers=[], valid=[],
          invalid=[
@@ -409,7 +411,7 @@ SMALL = [
              Invalid([("wait", (), "1")], "test", None, "after wait the test armed fails, at the end of the schedule"),
              Invalid([("arm", (), "1"), ("fire", (), "2"), ("fire", (), "3")], "finished-early", 3, "fires twice"),
          ],
-         features=("choice", "test")),
+         features=("choice", "test", "rigid")),
 ]
 
 CASES: list[Case] = [COFFEE, SINGING, *SMALL]

@@ -1,0 +1,219 @@
+"""The front end on good input: the grammar's structure, and what the resolver makes of it."""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import pytest
+
+from compiler.api import load_model, load_model_text
+from compiler.frontend.parser import parse_file
+from compiler.semantics import ir
+from runtime.interpreter import interpret
+from tests.cases import BY_ID, CASES, load
+
+ACTIONS = "action a(t);\naction b(t);\naction c(t);\n"
+
+
+def shape(p):
+    """A program's structure with the actions by name."""
+    match p:
+        case ir.Act(action=act):
+            return act.name
+        case ir.Seq(items=items):
+            return ("seq", *map(shape, items))
+        case ir.Choice(items=items):
+            return ("choice", *map(shape, items))
+        case ir.Star(body=b):
+            return ("star", shape(b))
+        case ir.If(then=t, orelse=e):
+            return ("if", shape(t), shape(e))
+        case ir.While(body=b):
+            return ("while", shape(b))
+        case ir.Pi(vars=vs, body=b):
+            return ("pi", tuple((v.name, v.sort, v.role) for v in vs), shape(b))
+        case ir.Test():
+            return "?"
+        case ir.Nil():
+            return "nil"
+        case ir.Call(proc=proc):
+            return ("call", proc.name)
+    raise AssertionError(p)
+
+
+def main_shape(body: str, decls: str = ACTIONS):
+    return shape(load_model_text(decls + "main { " + body + " }\n").main)
+
+
+@pytest.mark.parametrize("body, expected", [
+    ("a(1); b(2) | c(3)", ("choice", ("seq", "a", "b"), "c")),               # ';' binds tighter than '|'
+    ("a(1); { b(2) | c(3) }", ("seq", "a", ("choice", "b", "c"))),
+    ("a(1); [ b(2) | c(3) ]", ("seq", "a", ("choice", "b", "c"))),          # [ ] is a block too
+    ("a(1); b(2)*", ("seq", "a", ("star", "b"))),                           # '*' applies to one statement
+    ("{ a(1); b(2) }*", ("star", ("seq", "a", "b"))),
+    ("a(1);", "a"),                                                          # a trailing ';' is allowed
+    ("if true then a(1) endif", ("if", "a", "nil")),                         # no else: nil
+    ("if true then a(1) else b(1); c(1) endif", ("if", "a", ("seq", "b", "c"))),
+    ("while true do a(now) endwhile", ("while", "a")),
+    ("nil", "nil"),
+    ("?(true); a(1)", ("seq", "?", "a")),
+    ("a(1) | b(1) | c(1)", ("choice", "a", "b", "c")),
+])
+def test_program_structure(body, expected):
+    assert main_shape(body) == expected
+
+
+def test_pi_variable_roles():
+    decls = ACTIONS + "sort S = {x, y};\nrelation r(S, number);\nr(x, 1);\naction d(s: S, t);\n"
+    got = main_shape("pi s: S, u, v, w [ ?(r(u, v) and w >= v); d(s, w) ]", decls)
+    assert got[0] == "pi"
+    assert got[1] == (("s", "S", "enum"), ("u", "S", "bound"), ("v", "number", "bound"), ("w", "number", "real"))
+    assert main_shape("pi z: real [ a(z) ]")[1] == (("z", "number", "real"),)
+
+
+def test_comments_names_numbers_and_start():
+    model = load_model_text("""
+        // a comment
+        % another comment
+        action a'(t);        % primes in names
+        initially start = 2.5;
+        main { a'(now + 0.25) }
+    """)
+    assert "a'" in model.actions
+    assert model.start == Fraction(5, 2)
+    (ex,) = interpret(model).executions
+    assert ex.schedule.actions[0].time == Fraction(11, 4)
+
+
+def test_unicode_and_ascii_operators_mean_the_same():
+    decls = "sort S = {x, y};\nrelation r(S);\nr(y);\naction a(s: S, t);\n"
+    ascii_ = decls + "main { pi s: S [ ?((r(s) and not (s = x) or false) implies r(s)); ?(r(s) iff true); " \
+                     "?(some u (r(u))); ?(all u (r(u) implies u != x)); ?(r(y) <=> true); a(s, 1) ] ; " \
+                     "?(1 <= 2 and 2 >= 1 and 1 != 2) }\n"
+    uni = decls + "main { pi s: S [ ?((r(s) ∧ ¬ (s = x) ∨ false) ⊃ r(s)); ?(r(s) ≡ true); " \
+                  "?(∃ u (r(u))); ?(∀ u (r(u) ⊃ u ≠ x)); ?(r(y) ≡ true); a(s, 1) ] ; " \
+                  "?(1 ≤ 2 ∧ 2 ≥ 1 ∧ 1 ≠ 2) }\n"
+    runs = [[str(a) for e in interpret(load_model_text(src), all=True).executions for a in e.schedule.actions]
+            for src in (ascii_, uni)]
+    assert runs[0] == runs[1] == ["a(y, 1)"]
+
+
+def test_coffee_model():
+    model = load(BY_ID["coffee"].program)
+    assert [str(o) for o in model.domain("Person")] == ["sue", "mary", "bill", "joe"]
+    assert [str(o) for o in model.domain("Location")] == ["cm", "office(sue)", "office(mary)", "office(bill)", "office(joe)"]
+    assert [(str(p), lo, hi) for p, lo, hi in model.relations["wantsCoffee"].rows] == [
+        ("sue", 140, 160), ("bill", 100, 110), ("joe", 90, 100), ("mary", 130, 170)]
+    table = {(str(a), str(b)): v for (a, b), v in model.functions["travelTime"].table.items()}
+    assert len(table) == 4 * 2 + 5  # both directions of every given time, and every location to itself
+    for (a, b), v in table.items():
+        assert table[(b, a)] == v
+    assert table[("office(bill)", "cm")] == 8 and table[("cm", "cm")] == 0
+    assert ("office(bill)", "office(joe)") not in table  # only what the rules derive
+    assert model.start == 0
+    assert set(model.actions) == {"pickupCoffee", "giveCoffee", "startGo", "endGo"}
+    assert [v.sort for v in model.actions["startGo"].params] == ["Location", "Location"]
+    loc = model.fluents["robotLocation"]
+    assert not loc.relational and loc.sort == "Location" and str(loc.default) == "cm"
+    assert model.fluents["going"].relational and model.fluents["going"].default is False
+    assert set(model.procs) == {"deliverCoffee", "deliverOneCoffee", "goto", "goBetween"}
+
+
+def test_includes_are_read_once_in_order():
+    decls = parse_file(BY_ID["coffee"].program)
+    files = []
+    for d in decls:
+        name = d.span.file.path.rsplit("/", 1)[-1]
+        if not files or files[-1] != name:
+            files.append(name)
+    assert files == ["coffee_robot.gol", "coffee_domain.gol", "coffee.gol"]
+
+
+def test_conditional_facts_and_rules():
+    model = load_model_text("""
+        sort S = {x, y, z};
+        relation r(S);
+        r(x); r(z);
+        relation q(S, S);
+        q(u, v) if r(u) and not r(v);
+        function f(S): number;
+        f(s) = 1 if r(s);
+        f(s) = 2 if not r(s);
+        action a(t);
+        main { a(f(y)) }
+    """)
+    assert {(str(a), str(b)) for a, b in model.relations["q"].rows} == {("x", "y"), ("z", "y")}
+    assert {str(k[0]): v for k, v in model.functions["f"].table.items()} == {"x": 1, "y": 2, "z": 1}
+    assert interpret(model).executions[0].schedule.actions[0].time == 2
+
+
+def test_objective():
+    model = load_model_text("action a(t);\nminimize now;\nmain { a(1) }\n")
+    assert model.objective.sense == "minimize" and isinstance(model.objective.expr, ir.Now)
+    assert load_model_text("action a(t);\nmain { a(1) }\n").objective is None
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_every_corpus_program_loads(case):
+    model = load_model(case.program)
+    assert model.main is not None and model.path == str(case.program)
+
+
+# regression: at 142a2d9 `=` right after a function application (`f(x) = 1`) was a syntax error in every
+# formula (the LALR state after `)` also accepts the `=` of a fact, and the lexer took the literal EQUAL)
+@pytest.mark.parametrize("formula", ["f(x) = 1", "g(x) = l1", "not (g(x) = l2)", "true and f(x) = 1"])
+def test_equality_after_a_function_application_parses(formula):
+    model = load_model_text(f"""
+        sort S = {{x}};
+        sort L = {{l1, l2}};
+        function f(S): number;
+        function g(S): L;
+        f(x) = 1;
+        g(x) = l1;
+        action a(t);
+        main {{ ?({formula}); a(1) }}
+    """)
+    assert len(interpret(model).executions) == 1
+
+
+@pytest.mark.parametrize("formula", ["f(x) <= 1", "f(x) != 2", "(f(x)) = 1", "1 = f(x)", "f(x) + 0 = 1", "g(x) != l2"])
+def test_other_comparisons_after_a_function_application_parse(formula):
+    model = load_model_text(f"""
+        sort S = {{x}};
+        sort L = {{l1, l2}};
+        function f(S): number;
+        function g(S): L;
+        f(x) = 1;
+        g(x) = l1;
+        action a(t);
+        main {{ ?({formula}); a(1) }}
+    """)
+    assert len(interpret(model).executions) == 1
+
+
+# regression: at 142a2d9 the implication `=>` never parsed (the lexer split it into `=` and `>`)
+@pytest.mark.parametrize("formula", ["true => true", "r(x) => r(x)", "(r(x)) => r(x)"])
+def test_ascii_implication_parses(formula):
+    model = load_model_text(f"sort S = {{x}};\nrelation r(S);\nr(x);\naction a(t);\nmain {{ ?({formula}); a(1) }}\n")
+    assert len(interpret(model).executions) == 1
+
+
+@pytest.mark.parametrize("formula", ["true implies true", "r(x) implies r(x)", "r(x) ⊃ r(x)", "r(x) <=> r(x)",
+                                     "r(x) ≡ r(x)", "r(x) iff r(x)"])
+def test_other_implications_parse(formula):
+    model = load_model_text(f"sort S = {{x}};\nrelation r(S);\nr(x);\naction a(t);\nmain {{ ?({formula}); a(1) }}\n")
+    assert len(interpret(model).executions) == 1
+
+
+@pytest.mark.parametrize("formula", ["f(x) = 2", "g(x) = l2", "not (g(x) = l1)", "f(x) = 1 and g(x) = l2"])
+def test_false_equalities_after_a_function_application(formula):
+    model = load_model_text(f"""
+        sort S = {{x}};
+        sort L = {{l1, l2}};
+        function f(S): number;
+        function g(S): L;
+        f(x) = 1;
+        g(x) = l1;
+        action a(t);
+        main {{ ?({formula}); a(1) }}
+    """)
+    assert interpret(model).executions == []
