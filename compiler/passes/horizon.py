@@ -1,53 +1,139 @@
 """Bounds on the number of actions of an execution, read off the control automaton.
 
-In: an Automaton. Out: (shortest, longest) numbers of actions on a path from the root to a final
-node; longest is None when a cycle through actions makes executions unbounded, shortest is None
-when no final node is reachable at all.
+In: an Automaton. Out: (shortest, longest): the fewest actions on a path from the root to a final
+state, and an upper bound on the actions of any execution, or None when executions may be
+arbitrarily long. shortest is None when no final state is reachable at all.
+
+The upper bound is sound for the semantics, not just for the graph: an edge whose guard requires
+a relational-fluent instance g to be false, where no action ever makes g false again and every
+cycle through the edge passes an action that makes g true, is taken at most once (a *once-edge*:
+`deliverOneCoffee` serving person p requires `not hasCoffee(p)`, and `giveCoffee(p)` makes it
+true for good). If the automaton without its once-edges has no cycle, every execution has at most
+k + (k + 1) L actions, k once-edges and L the longest path of actions between them.
 """
 from __future__ import annotations
 
-from compiler.passes.ground import Automaton
+from compiler.passes.ground import Automaton, RAnd, RLit
+
+INF = float("inf")
 
 
 def action_bounds(aut: Automaton) -> tuple[int | None, int | None]:
-    nodes = aut.nodes
-    succ = {n.index: [(e.dst, 0) for e in n.eps] + [(e.dst, 1) for e in n.acts] for n in nodes}
-    order, state = [], {}
-    cyclic = False
-    for start in [aut.root]:
-        stack = [(start, iter(succ[start]))]
-        state[start] = 1
+    shortest = _shortest(aut)
+    if shortest is None:
+        return None, None
+    once, groups = _once_edges(aut)
+    L = _longest_without(aut, once)
+    if L is None:
+        return shortest, None
+    k = groups
+    return shortest, k + (k + 1) * L
+
+
+def _edges(aut: Automaton):
+    for n in aut.nodes:
+        for e in n.eps:
+            yield e, 0
+        for e in n.acts:
+            yield e, 1
+
+
+def _shortest(aut: Automaton) -> int | None:
+    """Fewest actions from the root to a final state (0-1 breadth first search)."""
+    from collections import deque
+    dist = {aut.root: 0}
+    queue = deque([aut.root])
+    best = INF
+    while queue:
+        n = queue.popleft()
+        d = dist[n]
+        if aut.nodes[n].final:
+            best = min(best, d)
+        for e, w in [(e, 0) for e in aut.nodes[n].eps] + [(e, 1) for e in aut.nodes[n].acts]:
+            if dist.get(e.dst, INF) > d + w:
+                dist[e.dst] = d + w
+                (queue.appendleft if w == 0 else queue.append)(e.dst)
+    return None if best == INF else int(best)
+
+
+def _required_false(guard) -> list:
+    if isinstance(guard, RLit) and not guard.positive:
+        return [(guard.fluent, guard.key)]
+    if isinstance(guard, RAnd):
+        return [g for a in guard.args for g in _required_false(a)]
+    return []
+
+
+def _once_edges(aut: Automaton) -> tuple[set[int], int]:
+    """The once-edges, and how many of them an execution can take at most: the once-edges that
+    require the same instance g false, none reaching another without making g true, count once."""
+    deleted = {g for eff in aut.effects.values() for g in eff.dels}
+    adders: dict[tuple, set] = {}
+    for ga, eff in aut.effects.items():
+        for g in eff.adds:
+            adders.setdefault(g, set()).add(ga)
+    by_instance: dict[tuple, list] = {}
+    for e, _ in _edges(aut):
+        for g in _required_false(e.guard):
+            if g not in deleted and g in adders:
+                by_instance.setdefault(g, []).append(e)
+    once: set[int] = set()
+    groups = 0
+    for g, edges in by_instance.items():
+        sources = {e.src for e in edges}
+        if not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
+            once.update(id(e) for e in edges)
+            groups += 1
+            continue
+        for e in edges:  # not as a group: each edge on its own
+            if id(e) not in once and not _reaches(aut, {e.dst}, {e.src}, adders[g]):
+                once.add(id(e))
+                groups += 1
+    return once, groups
+
+
+def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
+    seen, stack = set(starts), list(starts)
+    while stack:
+        n = stack.pop()
+        if n in goals:
+            return True
+        node = aut.nodes[n]
+        for e in node.eps:
+            if e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+        for e in node.acts:
+            if e.action not in blocked and e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return False
+
+
+def _longest_without(aut: Automaton, once: set[int]) -> int | None:
+    """The most actions on any path avoiding the once-edges, or None if such a path can cycle."""
+    succ = {n.index: [(e.dst, w) for e, w in
+                      [(e, 0) for e in n.eps] + [(e, 1) for e in n.acts] if id(e) not in once]
+            for n in aut.nodes}
+    longest: dict[int, int] = {}
+    state: dict[int, int] = {}
+    for root in succ:
+        if root in state:
+            continue
+        stack = [(root, iter(succ[root]))]
+        state[root] = 1
         while stack:
             n, it = stack[-1]
             nxt = next(it, None)
             if nxt is None:
+                longest[n] = max([longest[m] + w for m, w in succ[n]], default=0)
                 state[n] = 2
-                order.append(n)
                 stack.pop()
                 continue
             m, _ = nxt
             if state.get(m) == 1:
-                cyclic = True
-            elif m not in state:
+                return None
+            if m not in state:
                 state[m] = 1
                 stack.append((m, iter(succ[m])))
-    INF = float("inf")
-    shortest = {n: (0 if nodes[n].final else INF) for n in order}
-    longest = {n: (0 if nodes[n].final else -INF) for n in order}
-    # Bellman-Ford style relaxation for shortest (handles cycles); longest only when acyclic
-    changed = True
-    while changed:
-        changed = False
-        for n in order:
-            for m, w in succ[n]:
-                if shortest.get(m, INF) + w < shortest[n]:
-                    shortest[n] = shortest[m] + w
-                    changed = True
-    if not cyclic:
-        for n in order:  # reverse topological order: successors first
-            for m, w in succ[n]:
-                longest[n] = max(longest[n], longest.get(m, -INF) + w)
-    s = shortest[aut.root]
-    if s == INF:
-        return None, None
-    return int(s), (int(longest[aut.root]) if not cyclic else None)
+    return max(longest.values(), default=0)
