@@ -31,7 +31,7 @@ MAX_DEEPENING = 1024
 @dataclass
 class CompileResult:
     status: str  # optimal | feasible | infeasible | unknown
-    horizon: int
+    horizon: int | None  # the most actions considered; None: every execution (the bound is provable)
     objective_name: str
     objective: object = None  # exact value (Fraction) of the schedule's objective
     schedule: object = None  # runtime.trace.Schedule
@@ -74,38 +74,40 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
                   path: str | Path | None = None, text: str | None = None) -> CompileResult:
     from compiler.backends.milp import backend
     from compiler.backends.milp.encode import encode
+    from compiler.passes.chains import compress
     from compiler.passes.ground import ground
     from compiler.passes.horizon import action_bounds
 
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
     obj, model = _objective(model, objective, path, text)
-    aut = ground(model)
+    aut = compress(ground(model))
     seconds["ground"] = _time.monotonic() - t0
-    shortest, longest = action_bounds(aut)
+    shortest, longest = action_bounds(aut)  # in steps: one step is a chain of actions between choices
+    _, most_actions = action_bounds(aut, "actions")
     if shortest is None:
-        return CompileResult("infeasible", 0, _obj_name(obj), provably_bounded=True, seconds=seconds,
+        return CompileResult("infeasible", None, _obj_name(obj), provably_bounded=True, seconds=seconds,
                              message="no execution: the program can never finish (no path of its control graph ends)")
     if horizon is not None:
-        horizons = [horizon]
+        horizons = [(horizon, horizon)]  # (steps, most actions)
     elif longest is not None:
-        horizons = [max(longest, 0)]
+        horizons = [(max(longest, 0), None)]
     else:
         horizons, h = [], max(shortest, 1)
         while h <= MAX_DEEPENING:
-            horizons.append(h)
+            horizons.append((h, h))
             h *= 2
     deadline = t0 + time_limit if time_limit else None
     result = None
-    for h in horizons:
+    for h, most in horizons:
         t1 = _time.monotonic()
-        milp = encode(aut, h, obj)
+        milp = encode(aut, h, obj, most)
         seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
         left = max(1.0, deadline - _time.monotonic()) if deadline else None
         solved = backend.solve(milp, solver, left, gap, threads, emit_model)
         seconds["solve"] = seconds.get("solve", 0) + solved.seconds
-        result = CompileResult(solved.status, h, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
-                               provably_bounded=longest is not None and h >= longest)
+        result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
+                               provably_bounded=most is None or (most_actions is not None and most >= most_actions))
         if solved.values is not None:
             result.bound_active = milp.bound_active(solved.values)
             _finish(result, model, milp.decode(solved.values), obj, path or model.path, check)
@@ -155,6 +157,8 @@ def _message(r: CompileResult, horizons) -> str:
         return f"feasible, gap {r.gap:.3g}" if r.gap is not None else "feasible (stopped before optimality was proven)"
     if r.status == "infeasible":
         if r.provably_bounded:
-            return f"infeasible: the program has no execution (every execution has at most {r.horizon} actions)"
-        return f"no execution within horizon {r.horizon} (tried {', '.join(map(str, horizons[:horizons.index(r.horizon) + 1]))}); longer executions may exist"
+            return "infeasible: the program has no execution (its executions are provably bounded, and none fits)"
+        tried = [m for _, m in horizons if m is not None and m <= (r.horizon or 0)]
+        return (f"no execution within horizon {r.horizon} (at most {r.horizon} actions; tried {', '.join(map(str, tried))}); "
+                "longer executions may exist")
     return "unknown: the time limit was reached before any schedule was found"

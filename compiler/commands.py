@@ -1,4 +1,5 @@
-"""Subcommands provided by the compiler (registered into the CLI): `tgolc compile`."""
+"""Subcommands provided by the compiler (registered into the CLI): `tgolc compile`, `tgolc plot`,
+`tgolc monitor`."""
 from __future__ import annotations
 
 import json
@@ -16,8 +17,36 @@ def register(sub, output_args, positive) -> None:
     cp.add_argument("--threads", type=positive)
     cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps", help="write the MILP (HiGHS only)")
     cp.add_argument("--no-check", action="store_true", help="skip the trace checker")
+    cp.add_argument("--times", choices=TIMES, default="earliest",
+                    help="same actions, times chosen earliest (the paper's chooseTimes, default), latest, or robust "
+                         "(each window-constrained time near its window's centre)")
+    cp.add_argument("--slack", action="store_true",
+                    help="each action's earliest and latest time for this action sequence and objective (table and JSON)")
+    cp.add_argument("--gantt", metavar="FILE.png|FILE.svg", help="draw the schedule as a Gantt chart")
     output_args(cp)
     cp.set_defaults(run=_compile)
+
+    pp = sub.add_parser("plot", help="draw a schedule as a Gantt chart (PNG, SVG or PDF)")
+    pp.add_argument("program")
+    pp.add_argument("schedule", help="a tgolc-schedule/1 JSON file")
+    pp.add_argument("-o", "--output", required=True, metavar="FILE.png|FILE.svg")
+    pp.add_argument("--title", help="the chart's title (default: the program and the objective)")
+    pp.add_argument("--force", action="store_true", help="let -o overwrite an existing file")
+    pp.set_defaults(run=_plot)
+
+    mp = sub.add_parser("monitor", help="execute a schedule: read observed actions from stdin, re-time, re-plan or fail")
+    mp.add_argument("program")
+    mp.add_argument("schedule", help="a tgolc-schedule/1 JSON file: the schedule to execute")
+    mp.add_argument("--times", choices=TIMES, default="earliest", help="how to time the rest (default earliest)")
+    mp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
+    mp.add_argument("--time-limit", type=float, default=10.0, help="seconds for one re-planning search (default 10)")
+    mp.add_argument("--max-extra", type=positive, default=200, help="most actions a re-planned continuation may add (default 200)")
+    mp.add_argument("--check-every", action="store_true", help="re-check every new schedule with the checker (default: re-plans only)")
+    mp.add_argument("--json", action="store_true", help="one JSON object per observation")
+    mp.set_defaults(run=_monitor)
+
+
+TIMES = ("earliest", "latest", "robust")
 
 
 def _compile(args) -> int:
@@ -29,18 +58,29 @@ def _compile(args) -> int:
         raise UsageError("--emit-model needs a file name ending in .lp or .mps")
     if args.emit_model and args.solver != "HIGHS":
         raise UsageError("--emit-model is available with --solver HIGHS")
+    from compiler import schedules
+    gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
     r = compile_file(args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
                      time_limit=args.time_limit, gap=args.gap, threads=args.threads, emit_model=args.emit_model,
                      check=not args.no_check)
+    ranges, notes = None, []
+    if r.schedule is not None and (args.times != "earliest" or args.slack or gantt):
+        objective, model = schedules.resolve_objective(args.program, args.objective)
+        r.schedule, notes = schedules.with_times(model, r.schedule, objective, args.times)
+        ranges = schedules.with_slack(model, r.schedule, objective) if args.slack else None
     doc = {"format": "tgolc-schedule/1", "program": args.program, "status": r.status, "horizon": r.horizon,
            "message": r.message, "model": r.stats}
     if r.schedule is not None:
         doc = r.schedule.to_json() | {"horizon": r.horizon, "message": r.message, "gap": r.gap, "model": r.stats}
         doc["status"] = r.status
+        doc["times"] = args.times
+        doc = schedules.schedule_doc(doc, ranges)
     human = not args.json
     if human:
         if r.schedule is not None:
-            print(r.schedule.table())
+            print(schedules.table(r.schedule, ranges))
+            for n in notes:
+                print(f"note: {n}")
             name, value = r.schedule.objective
             print(f"{r.status}: {name} = {value}  ({r.message})")
         else:
@@ -51,4 +91,18 @@ def _compile(args) -> int:
                   f"solved in {r.seconds.get('solve', 0):.2f}s" + ("; checked: valid" if r.check is not None and r.check.valid else ""))
     if r.schedule is not None or args.json:
         write_output(args, [doc], args.program)
+    if gantt is not None and r.schedule is not None:
+        name, value = r.schedule.objective
+        schedules.draw(model, r.schedule, gantt, f"{args.program}: {r.status}, {name} = {value}")
+        print(f"wrote {gantt}", file=sys.stdout if human else sys.stderr)
     return 0 if r.schedule is not None else 1
+
+
+def _plot(args) -> int:
+    from compiler import schedules
+    return schedules.plot(args)
+
+
+def _monitor(args) -> int:
+    from compiler import schedules
+    return schedules.monitor(args)

@@ -94,12 +94,21 @@ class Eps:
 
 @dataclass
 class ActEdge:
+    """One action (as grounded) or, after `chains.compress`, a chain of actions taken in one step."""
+
     src: int
     dst: int
-    action: GroundAction
-    time: Lin
+    action: GroundAction  # the first action
+    time: Lin  # the time of the last action
     guard: object
     span: object = None
+    chain: tuple = ()  # all actions, in order (compressed edges)
+    effects: "Effects | None" = None  # net effects of the chain (compressed edges)
+    binds: tuple = ()  # register bindings made along the chain (compressed edges)
+
+    @property
+    def actions(self) -> tuple:
+        return self.chain or (self.action,)
 
 
 @dataclass
@@ -253,6 +262,8 @@ class _Grounder:
                     for param, val in zip(p.params, vals):
                         if isinstance(val, Lin) and not val.is_const:
                             reg = self.register(param, prog)
+                            if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
+                                reg = self.register(param, prog, alternate=not reg.alternate)
                             callee[param] = reg
                             binds.append((reg, val))
                         else:
@@ -276,8 +287,8 @@ class _Grounder:
             self.memo[key] = (prog, (ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
         return self.memo[key][1]
 
-    def register(self, var: ir.Var, site) -> "_Reg":
-        reg = _Reg(var, id(site))
+    def register(self, var: ir.Var, site, alternate: bool = False) -> "_Reg":
+        reg = _Reg(var, id(site), alternate)
         self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
         self.memo.setdefault(("site", id(site)), site)
         return reg
@@ -596,6 +607,7 @@ class _Grounder:
 class _Reg:
     var: ir.Var
     site: int
+    alternate: bool = False
 
     def __repr__(self) -> str:
         return f"{self.var.name}#{self.site % 10007}"

@@ -18,16 +18,26 @@ from compiler.passes.ground import Automaton, RAnd, RLit
 INF = float("inf")
 
 
-def action_bounds(aut: Automaton) -> tuple[int | None, int | None]:
-    shortest = _shortest(aut)
+def action_bounds(aut: Automaton, count: str = "steps") -> tuple[int | None, int | None]:
+    """(shortest, longest) in steps (one per action edge, a chain counting one) or in actions."""
+    weight = (lambda e: 1) if count == "steps" else (lambda e: len(e.actions))
+    shortest = _shortest(aut, weight)
     if shortest is None:
         return None, None
-    once, groups = _once_edges(aut)
-    L = _longest_without(aut, once)
+    groups = once_groups(aut)
+    L = _longest_without(aut, set().union(*groups) if groups else set(), weight)
     if L is None:
         return shortest, None
-    k = groups
-    return shortest, k + (k + 1) * L
+    edges = {id(e): e for n in aut.nodes for e in (*n.eps, *n.acts)}
+    heaviest = sum(max(weight(edges[i]) if i in {id(a) for a in aut.nodes[edges[i].src].acts} else 0
+                       for i in group) for group in groups)
+    return shortest, heaviest + (len(groups) + 1) * L
+
+
+def once_groups(aut: Automaton) -> list[set[int]]:
+    """Sets of action-edge ids of which an execution takes at most one edge, at most once (valid
+    inequalities for the MILP, and the k of the length bound)."""
+    return _once_edges(aut)[1]
 
 
 def _edges(aut: Automaton):
@@ -38,8 +48,8 @@ def _edges(aut: Automaton):
             yield e, 1
 
 
-def _shortest(aut: Automaton) -> int | None:
-    """Fewest actions from the root to a final state (0-1 breadth first search)."""
+def _shortest(aut: Automaton, weight) -> int | None:
+    """Least weight from the root to a final state (label-correcting search)."""
     from collections import deque
     dist = {aut.root: 0}
     queue = deque([aut.root])
@@ -49,10 +59,10 @@ def _shortest(aut: Automaton) -> int | None:
         d = dist[n]
         if aut.nodes[n].final:
             best = min(best, d)
-        for e, w in [(e, 0) for e in aut.nodes[n].eps] + [(e, 1) for e in aut.nodes[n].acts]:
+        for e, w in [(e, 0) for e in aut.nodes[n].eps] + [(e, weight(e)) for e in aut.nodes[n].acts]:
             if dist.get(e.dst, INF) > d + w:
                 dist[e.dst] = d + w
-                (queue.appendleft if w == 0 else queue.append)(e.dst)
+                queue.append(e.dst)
     return None if best == INF else int(best)
 
 
@@ -64,31 +74,34 @@ def _required_false(guard) -> list:
     return []
 
 
-def _once_edges(aut: Automaton) -> tuple[set[int], int]:
+def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
     """The once-edges, and how many of them an execution can take at most: the once-edges that
     require the same instance g false, none reaching another without making g true, count once."""
     deleted = {g for eff in aut.effects.values() for g in eff.dels}
-    adders: dict[tuple, set] = {}
-    for ga, eff in aut.effects.items():
-        for g in eff.adds:
-            adders.setdefault(g, set()).add(ga)
+    adders: dict[tuple, set] = {}  # instance -> ids of the action edges (chains) with an action making it true
+    for n in aut.nodes:
+        for e in n.acts:
+            for ga in e.actions:
+                for g in aut.effects[ga].adds:
+                    adders.setdefault(g, set()).add(id(e))
     by_instance: dict[tuple, list] = {}
     for e, _ in _edges(aut):
         for g in _required_false(e.guard):
             if g not in deleted and g in adders:
                 by_instance.setdefault(g, []).append(e)
     once: set[int] = set()
-    groups = 0
+    groups: list[set[int]] = []
     for g, edges in by_instance.items():
         sources = {e.src for e in edges}
-        if not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
+        # after an edge that itself makes g true, or whose every way back makes it true, g stays true
+        if all(id(e) in adders[g] for e in edges) or not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
             once.update(id(e) for e in edges)
-            groups += 1
+            groups.append({id(e) for e in edges})
             continue
         for e in edges:  # not as a group: each edge on its own
-            if id(e) not in once and not _reaches(aut, {e.dst}, {e.src}, adders[g]):
+            if id(e) not in once and (id(e) in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])):
                 once.add(id(e))
-                groups += 1
+                groups.append({id(e)})
     return once, groups
 
 
@@ -104,16 +117,16 @@ def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
                 seen.add(e.dst)
                 stack.append(e.dst)
         for e in node.acts:
-            if e.action not in blocked and e.dst not in seen:
+            if id(e) not in blocked and e.dst not in seen:
                 seen.add(e.dst)
                 stack.append(e.dst)
     return False
 
 
-def _longest_without(aut: Automaton, once: set[int]) -> int | None:
-    """The most actions on any path avoiding the once-edges, or None if such a path can cycle."""
+def _longest_without(aut: Automaton, once: set[int], weight) -> int | None:
+    """The most weight on any path avoiding the once-edges, or None if such a path can cycle."""
     succ = {n.index: [(e.dst, w) for e, w in
-                      [(e, 0) for e in n.eps] + [(e, 1) for e in n.acts] if id(e) not in once]
+                      [(e, 0) for e in n.eps] + [(e, weight(e)) for e in n.acts] if id(e) not in once]
             for n in aut.nodes}
     longest: dict[int, int] = {}
     state: dict[int, int] = {}

@@ -54,8 +54,8 @@ class MilpModel:
     stats: dict = field(default_factory=dict)
 
     def decode(self, values: np.ndarray):
-        chosen = sorted((k, e) for col, k, e in self.x_cols if values[col] > 0.5)
-        return [e.action for _, e in chosen]
+        chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
+        return [a for _, _, e in chosen for a in e.actions]
 
     def bound_active(self, values: np.ndarray) -> bool:
         return any(abs(values[c]) >= self.bound * (1 - 1e-9) - 1e-6 for c in self.bound_cols)
@@ -114,17 +114,22 @@ def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
 
 
 class Encoder:
-    def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None]):
+    def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
+                 max_actions: int | None = None):
         self.aut = aut
         self.H = horizon
+        self.max_actions = max_actions
+        from compiler.passes.horizon import once_groups
+        self.once = once_groups(aut)
         self.objective = objective
         self.b = _Builder()
         model = aut.model
         scale = max([Fraction(1)] + aut.constants)
         self.bound = float(abs(model.start) + (horizon + 2) * scale * 2)
         self.start = float(model.start)
-        self.rel_inst = sorted({g for e in aut.effects.values() for g in (*e.adds, *e.dels)}, key=str)
-        self.num_inst = sorted({(f, k) for e in aut.effects.values() for f, k, _ in e.numeric}, key=str)
+        effects = list(aut.effects.values()) + [e.effects for n in aut.nodes for e in n.acts if e.effects]
+        self.rel_inst = sorted({g for e in effects for g in (*e.adds, *e.dels)}, key=str)
+        self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
@@ -292,11 +297,11 @@ class Encoder:
 
         x_cols, inflow = [], {(0, aut.root): {}}
         finals: dict[int, float] = {}
-        acts_at: list[dict[object, list[int]]] = []
+        acts_at: list[list[tuple[int, object]]] = []
         for k in range(H + 1):
             outflow: dict[int, dict[int, float]] = {n: {} for n in active[k]}
             into: dict[int, dict[int, float]] = {n: {} for n in active[k]}
-            acts: dict[object, list[int]] = {}
+            acts: list[tuple[int, object]] = []
             for n in sorted(active[k]):
                 node = aut.nodes[n]
                 if node.final:
@@ -317,13 +322,16 @@ class Encoder:
                 for e in node.acts:
                     if e.dst not in active[k + 1]:
                         continue
-                    x = b.binary(f"x[{k + 1},{e.action}@n{n}->n{e.dst}]")
+                    shown = ";".join(map(str, e.actions))
+                    x = b.binary(f"x[{k + 1},{shown}@n{n}->n{e.dst}]")
                     x_cols.append((x, k, e))
                     outflow[n][x] = 1.0
                     inflow.setdefault((k + 1, e.dst), {})[x] = 1.0
-                    acts.setdefault(e.action, []).append(x)
+                    acts.append((x, e))
                     self.guard(x, e.guard, k)
                     self.equal_if(x, {self.tau[k + 1]: 1.0}, 0.0, e.time, k)
+                    for reg, val in e.binds:
+                        self.equal_if(x, {self.reg(k, reg): 1.0}, 0.0, val, k)
             for n in active[k]:
                 start = 1.0 if (k == 0 and n == aut.root) else 0.0
                 row = _add(_add(outflow[n], into[n], -1.0), inflow.get((k, n), {}), -1.0)
@@ -331,8 +339,17 @@ class Encoder:
             acts_at.append(acts)
         b.eq(finals, 1.0)
 
+        by_edge: dict[int, list[int]] = {}
+        for col, _, e in x_cols:
+            by_edge.setdefault(id(e), []).append(col)
+        for group in self.once:  # valid inequalities: such an edge is taken at most once in all
+            cols = [c for i in group for c in by_edge.get(i, ())]
+            if len(cols) > 1:
+                b.le({c: 1.0 for c in cols}, 1.0)
+        if self.max_actions is not None:
+            b.le({col: float(len(e.actions)) for col, _, e in x_cols}, float(self.max_actions))
         for k in range(H):
-            step = [c for cols in acts_at[k].values() for c in cols]
+            step = [c for c, _ in acts_at[k]]
             b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
             span = self.bound - self.start
             b.le({self.tau[k + 1]: 1.0, self.tau[k]: -1.0, **{c: -span for c in step}}, 0.0)
@@ -377,18 +394,20 @@ class Encoder:
             self.b.le({nxt: 1.0, now: -1.0, **sel}, big)
             self.b.le({nxt: -1.0, now: 1.0, **sel}, big)
 
-    def successor_state(self, k: int, acts: dict) -> None:
-        """F(do(a,s)) = gamma+ or (F(s) and not gamma-), linearised; numeric: new value or persist."""
-        eff = self.aut.effects
+    def successor_state(self, k: int, acts: list) -> None:
+        """F(do(a,s)) = gamma+ or (F(s) and not gamma-), linearised; numeric: new value or persist.
+        A step's edge is one action or a chain of them (then its effects are the chain's net effects)."""
         plus: dict[object, dict[int, float]] = {}
         minus: dict[object, dict[int, float]] = {}
         assigns: dict[object, list[tuple[list[int], Lin]]] = {}
-        for ga, cols in acts.items():
-            e = eff[ga]
+        for col, edge in acts:
+            e = edge.effects or self.aut.effects[edge.action]
+            cols = [col]
             for g in e.adds:
-                plus.setdefault(g, {}).update({c: 1.0 for c in cols})
+                plus.setdefault(g, {})[col] = 1.0
             for g in e.dels:
-                minus.setdefault(g, {}).update({c: 1.0 for c in cols})
+                if g not in e.adds:
+                    minus.setdefault(g, {})[col] = 1.0
             for f, key, val in e.numeric:
                 assigns.setdefault((f, key), []).append((cols, val))
         b = self.b
@@ -428,5 +447,6 @@ def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     return val
 
 
-def encode(aut: Automaton, horizon: int, objective) -> MilpModel:
-    return Encoder(aut, horizon, objective).build()
+def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None) -> MilpModel:
+    """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions)."""
+    return Encoder(aut, horizon, objective, max_actions).build()

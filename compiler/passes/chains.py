@@ -1,0 +1,184 @@
+"""Compress the control automaton: every path between two choice points becomes one edge.
+
+In: an Automaton from `ground` (one action per action edge, effects per ground action, times
+over `now` and the action's own time). Out: an Automaton whose action edges are *chains*: one or
+more actions between two choice points (states with several ways on, final states, the root),
+with one guard, one time expression, register bindings and net effects, all over the variables of
+the boundary where the chain starts (`now` is the time of the last action before it, numeric
+fluents their values there). Action-free paths become single action-free edges.
+
+Inside a chain every intermediate `now` is the time of the previous action, substituted; an
+intermediate test on a relational fluent that an earlier action of the chain changed is decided
+now; numeric effects compose linearly. So the MILP needs one step per chain, not per action:
+coffee delivery becomes two steps per person (fetch and serve; return) instead of seven, with
+the same executions. A chain is cut where a register would be bound after being read in it (its
+one value per step could not serve both) and after MAX_CHAIN edges.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from compiler.passes.ground import (FALSE, NOW, TRUE, ActEdge, Automaton, Effects, Eps, Node, RAnd, RLin, RLit,
+                                    ROr, r_and, r_or)
+from compiler.semantics.linear import Lin, ground_truth
+
+MAX_CHAIN = 64
+TIME = ("time",)
+
+
+def compress(aut: Automaton) -> Automaton:
+    anchors = _anchors(aut)
+    while True:
+        try:
+            return _Compressor(aut, anchors).run()
+        except _Split as s:
+            anchors.add(s.node)
+
+
+class _Split(Exception):
+    def __init__(self, node: int):
+        self.node = node
+
+
+def _anchors(aut: Automaton) -> set[int]:
+    return {aut.root} | {n.index for n in aut.nodes if n.final or len(n.eps) + len(n.acts) != 1}
+
+
+@dataclass
+class _Walk:
+    now: Lin
+    rel: dict  # (fluent, key) -> bool, set by an earlier action of the chain
+    num: dict  # (fluent, key) -> Lin, composed numeric values
+    guards: list
+    binds: list
+    chain: list
+    bound: set
+    read: set
+
+
+class _Compressor:
+    def __init__(self, aut: Automaton, anchors: set[int]):
+        self.aut = aut
+        self.anchors = anchors
+
+    def run(self) -> Automaton:
+        old = self.aut.nodes
+        index = {n: i for i, n in enumerate(sorted(self.anchors))}
+        nodes = [Node(index[n], old[n].registers, old[n].ostate, old[n].final, label=old[n].label)
+                 for n in sorted(self.anchors)]
+        for a in sorted(self.anchors):
+            for first in [*old[a].eps, *old[a].acts]:
+                edge = self.segment(a, first)
+                if edge is None:
+                    continue
+                end, walk = edge
+                self.emit(nodes, index[a], index[end], walk)
+        return Automaton(self.aut.model, nodes, index[self.aut.root], self.aut.effects, self.aut.registers,
+                         self.aut.constants)
+
+    def segment(self, start: int, first):
+        walk = _Walk(Lin.var(NOW), {}, {}, [], [], [], set(), set())
+        edge, steps = first, 0
+        while True:
+            if not self.step(walk, edge):
+                return None
+            steps += 1
+            node = edge.dst
+            if node in self.anchors:
+                return node, walk
+            if steps >= MAX_CHAIN:
+                raise _Split(node)
+            nxt = [*self.aut.nodes[node].eps, *self.aut.nodes[node].acts]
+            edge = nxt[0]
+            if any(r in walk.read or r in walk.bound for r, _ in getattr(edge, "binds", ())):
+                raise _Split(node)
+
+    # ----------------------------------------------------------------- one edge of the chain
+    def step(self, w: _Walk, e) -> bool:
+        """Add an edge to the walk; False if its guard is already known to be false."""
+        guard = self.residual(e.guard, w)
+        if guard == FALSE:
+            return False
+        w.guards.append(guard)
+        self.note_reads(e.guard, w)
+        if isinstance(e, Eps):
+            for r, val in e.binds:
+                self.note_lin(val, w)
+                w.binds.append((r, self.lin(val, w)))
+                w.bound.add(r)
+            return True
+        time = self.lin(e.time, w)
+        self.note_lin(e.time, w)
+        if w.chain:
+            monotone = RLin(w.now - time, "<=")
+            c = ground_truth((monotone.lin, "<="))
+            if c is False:
+                return False
+            if c is None:
+                w.guards.append(monotone)
+        eff = self.aut.effects[e.action]
+        new_num = {(f, key): self.lin(val, w, time) for f, key, val in eff.numeric}
+        for g in eff.dels:
+            w.rel[g] = False
+        for g in eff.adds:
+            w.rel[g] = True
+        w.num.update(new_num)
+        w.now = time
+        w.chain.append(e.action)
+        return True
+
+    def note_reads(self, r, w: _Walk) -> None:
+        if isinstance(r, RLin):
+            self.note_lin(r.lin, w)
+        elif isinstance(r, (RAnd, ROr)):
+            for a in r.args:
+                self.note_reads(a, w)
+
+    def note_lin(self, lin: Lin, w: _Walk) -> None:
+        for sym in lin.coeffs:
+            if not isinstance(sym, tuple):
+                w.read.add(sym)
+
+    def lin(self, lin: Lin, w: _Walk, time: Lin | None = None) -> Lin:
+        """The expression over the chain's starting boundary."""
+        out = Lin.num(lin.const)
+        for sym, c in lin.coeffs.items():
+            if sym == NOW:
+                out = out + w.now.scale(c)
+            elif sym == TIME:
+                out = out + (time if time is not None else Lin.var(TIME)).scale(c)
+            elif isinstance(sym, tuple) and sym and sym[0] == "fl" and (sym[1], sym[2]) in w.num:
+                out = out + w.num[(sym[1], sym[2])].scale(c)
+            else:
+                out = out + Lin({sym: c})
+        return out
+
+    def residual(self, r, w: _Walk):
+        match r:
+            case RLit(fluent=f, key=key, positive=pos):
+                if (f, key) in w.rel:
+                    return TRUE if w.rel[(f, key)] == pos else FALSE
+                return r
+            case RLin(lin=lin, op=op):
+                new = self.lin(lin, w)
+                truth = ground_truth((new, op))
+                if truth is None:
+                    return RLin(new, op)
+                return TRUE if truth else FALSE
+            case RAnd(args=args):
+                return r_and([self.residual(a, w) for a in args])
+            case ROr(args=args):
+                return r_or([self.residual(a, w) for a in args])
+        raise AssertionError(r)  # pragma: no cover
+
+    # ----------------------------------------------------------------- the compressed edge
+    def emit(self, nodes: list[Node], src: int, dst: int, w: _Walk) -> None:
+        guard = r_and(w.guards)
+        if not w.chain:
+            nodes[src].eps.append(Eps(src, dst, guard, tuple(w.binds)))
+            return
+        adds = [g for g, v in w.rel.items() if v]
+        dels = [g for g, v in w.rel.items() if not v]
+        numeric = [(f, key, val) for (f, key), val in w.num.items()]
+        nodes[src].acts.append(ActEdge(src, dst, w.chain[0], w.now, guard, None, tuple(w.chain),
+                                       Effects(adds, dels, numeric), tuple(w.binds)))

@@ -1,0 +1,196 @@
+"""Schedules to look at and to execute, for the command line: times to taste, slack, Gantt charts
+and the execution monitor, composed from the runtime (runtime/slack.py, gantt.py, plot.py,
+monitor.py) around a compiled or given schedule."""
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+from compiler.errors import InternalError, UsageError
+from compiler.semantics import ir
+from runtime.trace import Schedule, TimedAction, fmt_time
+
+
+def resolve_objective(program: str, spec: str | None) -> tuple[tuple, ir.Model]:
+    """The objective as the compiler resolves it ((kind, ir.Objective | None)) and its model."""
+    from compiler.api import _objective, load_model
+
+    return _objective(load_model(program), spec, program, None)
+
+
+def image_target(path: str, force: bool, program: str) -> Path:
+    from runtime.plot import check_target
+
+    target = check_target(path)
+    if target.resolve() == Path(program).resolve():
+        raise UsageError(f"refusing to write the chart over the program {program}")
+    if target.exists() and not force:
+        raise UsageError(f"{target} exists; refusing to overwrite it", hint="choose another name or pass --force")
+    return target
+
+
+def draw(model: ir.Model, schedule: Schedule, target: Path, title: str) -> None:
+    from runtime.gantt import chart
+    from runtime.plot import render
+
+    render(chart(model, schedule, title), target)
+
+
+# ---------------------------------------------------------------------------------------------
+def with_times(model: ir.Model, schedule: Schedule, objective: tuple, policy: str) -> tuple[Schedule, list[str]]:
+    """The schedule re-timed by policy, checked by the checker (a rejection is a bug)."""
+    from runtime.checker import check_schedule
+    from runtime.slack import retimed
+
+    if policy == "earliest":
+        return schedule, []
+    new, notes = retimed(model, schedule, objective, policy)
+    new.status = schedule.status
+    verdict = check_schedule(model, new)
+    if not verdict.valid:
+        raise InternalError(f"the --times {policy} schedule is rejected by the checker", None, notes=[verdict.render()])
+    return new, notes
+
+
+def with_slack(model: ir.Model, schedule: Schedule, objective: tuple):
+    from runtime.slack import slack
+
+    return slack(model, schedule, objective)
+
+
+def schedule_doc(base: dict, ranges) -> dict:
+    if ranges is not None:
+        from runtime.slack import slack_json
+
+        for action, extra in zip(base["actions"], slack_json(ranges)):
+            action.update(extra)
+    return base
+
+
+def table(schedule: Schedule, ranges) -> str:
+    if ranges is None:
+        return schedule.table()
+    from runtime.slack import slack_table
+
+    return slack_table(schedule, ranges)
+
+
+# ---------------------------------------------------------------------------------------------
+def monitor(args) -> int:
+    """`tgolc monitor`: observations from stdin, one per line; an update after each."""
+    from runtime.continuations import Search
+    from runtime.monitor import Monitor
+    from runtime.trace import load_schedule
+
+    objective, model = resolve_objective(args.program, args.objective)
+    schedule = load_schedule(args.schedule)
+    search = Search(time_limit=args.time_limit, max_extra=args.max_extra)
+    mon = Monitor(model, schedule, objective=objective, times=args.times, search=search,
+                  check="always" if args.check_every else "replan")
+    out = _Printer(args.json, mon)
+    out.start(schedule)
+    rejected = False
+    for lineno, line in enumerate(sys.stdin, 1):
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            continue
+        update = mon.observe_text(text, lineno)
+        rejected |= update.status == "rejected"
+        out.update(update, text)
+    out.finish()
+    return 1 if mon.failed else (2 if rejected else 0)
+
+
+class _Printer:
+    def __init__(self, as_json: bool, mon):
+        self.json = as_json
+        self.mon = mon
+
+    def start(self, schedule: Schedule) -> None:
+        if self.json:
+            return
+        name, value = self.mon.objective_value()
+        shown = f", {name} = {fmt_time(value)}" if value is not None else ""
+        print(f"monitoring {self.mon.model.path}: {len(schedule.actions)} actions{shown}; "
+              "one observed action per line on stdin (ACTION TIME)")
+
+    def update(self, u, text: str) -> None:
+        if self.json:
+            print(json.dumps(update_json(u)), flush=True)
+            return
+        what = str(u.observation) if u.observation is not None else text
+        print(f"{u.executed if u.status != 'rejected' else '-':>3} {what}: {_status(u.status)}: {_plain(u.message)}")
+        for r in u.reasons:
+            print(f"      - {_plain(r)}")
+        if u.status in ("retimed", "replanned"):
+            print(rest_table(u.rest, u.executed))
+            if u.objective is not None and u.objective[1] is not None:
+                print(f"      {u.objective[0]} = {fmt_time(u.objective[1])}")
+        if u.verdict is not None:
+            print(f"      checked: {'valid' if u.verdict.valid else 'INVALID: ' + u.verdict.render()}"
+                  + (" (given the executed prefix, with its deviations)" if u.verdict.valid and u.verdict.reason else ""))
+        sys.stdout.flush()
+
+    def finish(self) -> None:
+        if self.json:
+            return
+        if self.mon.failed:
+            print("the monitor has failed: no continuation of the program exists", file=sys.stderr)
+
+
+def _status(status: str) -> str:
+    return {"on-schedule": "on schedule", "retimed": "re-timed", "replanned": "re-planned"}.get(status, status)
+
+
+def _plain(message: str) -> str:
+    """Messages with source paths shown relative to the working directory when that is shorter."""
+    cwd = os.getcwd() + os.sep
+    return message.replace(cwd, "")
+
+
+def rest_table(rest: list[TimedAction], done: int) -> str:
+    width = max([len(fmt_time(a.time)) for a in rest] + [4])
+    lines = [f"      {'step':>4}  {'time':>{width}}  action"]
+    for i, a in enumerate(rest, done + 1):
+        args = f"({', '.join(a.args)})" if a.args else ""
+        lines.append(f"      {i:>4}  {fmt_time(a.time):>{width}}  {a.name}{args}")
+    return "\n".join(lines)
+
+
+def update_json(u) -> dict:
+    def action(a: TimedAction) -> dict:
+        return {"name": a.name, "args": list(a.args), "time": fmt_time(a.time)}
+
+    doc = {"status": u.status, "message": _plain(u.message), "executed": u.executed,
+           "observation": None if u.observation is None else action(u.observation.action()),
+           "deviation": None if u.deviation is None else {"expected": fmt_time(u.deviation.expected),
+                                                          "observed": fmt_time(u.deviation.observed)},
+           "reasons": [_plain(r) for r in u.reasons], "rest": [action(a) for a in u.rest],
+           "ms": round(u.seconds * 1000, 3)}
+    if u.objective is not None:
+        doc["objective"] = {"name": u.objective[0], "value": None if u.objective[1] is None else fmt_time(u.objective[1])}
+    if u.verdict is not None:
+        doc["checked"] = bool(u.verdict.valid)
+    return doc
+
+
+def plot(args) -> int:
+    """`tgolc plot PROGRAM SCHEDULE.json -o OUT`."""
+    from compiler.api import load_model
+    from runtime.checker import check_schedule
+    from runtime.trace import load_schedule
+
+    target = image_target(args.output, args.force, args.program)
+    model = load_model(args.program)
+    schedule = load_schedule(args.schedule)
+    verdict = check_schedule(model, schedule)
+    if not verdict.valid:
+        print(f"tgolc: warning: the schedule is not an execution of the program ({_plain(verdict.render())}); "
+              "plotting it anyway", file=sys.stderr)
+    name, value = schedule.objective or ("makespan", None)
+    title = args.title or f"{args.program}" + (f": {name} {fmt_time(value)}" if value is not None else "")
+    draw(model, schedule, target, title)
+    print(f"wrote {target}")
+    return 0 if verdict.valid else 1
