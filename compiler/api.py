@@ -104,7 +104,10 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
         milp = encode(aut, h, obj, most)
         seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
         left = max(1.0, deadline - _time.monotonic()) if deadline else None
-        solved = backend.solve(milp, solver, left, gap, threads, emit_model)
+        if milp.stats["active_states"] == 0:  # no control state can finish within h steps: nothing to solve
+            solved = backend.SolveResult("infeasible", None, None, None, None, 0.0, solver)
+        else:
+            solved = backend.solve(milp, solver, left, gap, threads, emit_model)
         seconds["solve"] = seconds.get("solve", 0) + solved.seconds
         result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                                provably_bounded=most is None or (most_actions is not None and most >= most_actions))

@@ -36,8 +36,13 @@ class CheckResult:
 
 def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = None) -> CheckResult:
     bad = _unknown_action(model, schedule)
-    if bad is not None:
-        return bad
+    result = _run(model, schedule, limits)
+    if bad is not None and not result.valid and (result.index is None or bad.index <= result.index):
+        return bad  # the schedule is fine up to an action the program does not even have
+    return result
+
+
+def _run(model: ir.Model, schedule: Schedule, limits: Limits | None) -> CheckResult:
     trace = [(a.name, a.args, a.time) for a in schedule.actions]
     limits = limits or Limits(max_steps=len(trace) + 1)
     sem = Semantics(model, Store(), limits, trace)

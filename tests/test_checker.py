@@ -79,9 +79,7 @@ def test_best_makespan_is_attained_by_a_valid_schedule(case):
     assert all(makespan(v) >= case.best_makespan for v in case.valid)
 
 
-@pytest.mark.xfail(reason="BUG: check_schedule looks for unknown actions, wrong arities and unknown objects in the "
-                          "whole schedule before running the program, so it reports such a step even when an earlier "
-                          "step already cannot be matched (index must be the first unmatchable action)", strict=True)
+# regression: the pre-scan for unknown actions used to win over an earlier unmatchable step
 @pytest.mark.parametrize("earlier, kind, index", [
     (("retime", 3, "91"), "constraint", 3),
     (("replace", 2, ("pickupCoffee", (), "80")), "mismatch", 2),

@@ -75,7 +75,7 @@ BAD = [
         r"error: `x` is declared twice"),
     Bad("duplicate-parameter", {"p.gol": "action a(t);\nproc p(x, x) a(x) endproc\nmain { p(1, 2) }\n"}, 2, 11,
         r"error: parameter `x` is named twice"),
-    Bad("reserved-name", {"p.gol": "action now(t);\nmain { now(1) }\n"}, 1, 1, r"error: `now` is (reserved|a keyword)"),
+    Bad("reserved-name", {"p.gol": "action now(t);\nmain { now(1) }\n"}, 1, 1, r"(syntax )?error: `now` is (reserved|a keyword)", also=((1, 8),)),
     Bad("second-main", {"p.gol": "action a(t);\nmain { a(1) }\nmain { a(2) }\n"}, 3, 1, r"error: a second main program"),
     Bad("fluent-given-a-table", {"p.gol": "fluent f { true after a(t); }\naction a(t);\nf;\nmain { a(1) }\n"}, 3, 1,
         r"error: `f` is a fluent; only relations and functions have tables"),
@@ -120,21 +120,18 @@ BAD = [
     # regression (142a2d9): these two were reported as `tgolc: error: ...` without FILE:LINE:COL
     Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main"),
     Bad("empty-file", {"p.gol": ""}, 1, 1, r"error: .*(main|empty)"),
-    Bad("non-utf8-file", {"p.gol": b"action a(t);\n% caf\xe9\nmain { a(1) }\n"}, 2, 6, r"syntax error: .*UTF-8",
-        marks=xfail("a non-UTF-8 file is reported as `tgolc: syntax error: FILE is not UTF-8 text (byte 18)`, "
-                    "without the line and column of the bad byte")),
+    # regression: reported without the line and column of the bad byte
+    Bad("non-utf8-file", {"p.gol": b"action a(t);\n% caf\xe9\nmain { a(1) }\n"}, 2, 6, r"syntax error: .*UTF-8"),
     # regression (142a2d9): reported without a location (Resolver.domain raised ResolveError with span None)
     Bad("rule-variable-over-numbers", {"p.gol": "relation r(number);\nr(x);\naction a(t);\nmain { a(1) }\n"}, 2, 3,
         r"error: .*a rule variable must range over a finite sort", also=((2, 1),)),
     Bad("keyword-declared-as-name", {"p.gol": "action if(t);\nmain { if(1) }\n"}, 1, 8, also=((1, 1),),
-        message=r"(syntax error: unexpected 'if'|error: `if` is (reserved|a keyword))",
-        marks=xfail("keywords are reserved only by the resolver, which runs after parsing: the parser accepts "
-                    "`action if(t);`, and then the call `if(1)` is parsed as an if statement, so the error shown is "
-                    "`syntax error: unexpected '}'` at 2:14 instead of one at the declaration")),
+        # regression: keywords were reserved only after parsing, so the error was shown at 2:14
+        message=r"(syntax error: unexpected 'if'|(syntax )?error: `if` is (reserved|a keyword))"),
     Bad("keyword-declared-unused", {"p.gol": "action if(t);\nmain { nil }\n"}, 1, 1,
-        r"error: `if` is (reserved|a keyword)", also=((1, 8),)),
+        r"(syntax )?error: `if` is (reserved|a keyword)", also=((1, 8),)),
     Bad("keyword-procedure", {"p.gol": "action a(t);\nproc endif a(1) endproc\nmain { endif }\n"}, 2, 1,
-        r"error: `endif` is (reserved|a keyword)", also=((2, 6),)),
+        r"(syntax )?error: `endif` is (reserved|a keyword)", also=((2, 6),)),
     # ---- regression (142a2d9): SourceFile.line used str.splitlines, which also splits at \f, \v, \x1c-\x1e,
     # \x85, U+2028 and U+2029 while lark counts only \n, so the excerpt showed the wrong source line and the
     # end-of-file position was one line too far

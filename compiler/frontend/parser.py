@@ -23,10 +23,28 @@ _READABLE = {
 }
 
 
+# words the grammar itself uses: never a name (number, real, time, now, true, false are names it gives meaning)
+GRAMMAR_KEYWORDS = frozenset(
+    "include sort relation function fluent action proc endproc main initially minimize maximize poss after when "
+    "if then else endif while do endwhile pi nil some all not and or implies iff".split())
+
+
+class _KeywordAsName(Exception):
+    def __init__(self, token):
+        self.token = token
+
+
+def _check_name(token):
+    if str(token) in GRAMMAR_KEYWORDS:
+        raise _KeywordAsName(token)
+    return token
+
+
 @lru_cache(maxsize=1)
 def _lark() -> Lark:
     grammar = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False,
+                lexer_callbacks={"NAME": _check_name})
 
 
 def _readable(terminal: str) -> str:
@@ -49,6 +67,15 @@ class _ToAst(Transformer):
     def _s(self, meta) -> Span:
         return span_of(self.file, meta)
 
+    def _declared(self, tok) -> str:
+        """A name being declared: keywords are refused here, where the user wrote them."""
+        from compiler.semantics.resolve import KEYWORDS
+        name = str(tok)
+        if name in KEYWORDS:
+            span = Span(self.file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(name))
+            raise ParseError(f"`{name}` is a keyword and cannot be declared", span, hint="choose another name")
+        return name
+
     # -- declarations
     def start(self, meta, *items):
         return tuple(items)
@@ -57,23 +84,23 @@ class _ToAst(Transformer):
         return ast.Include(self._s(meta), str(path)[1:-1])
 
     def sort_decl(self, meta, name, *elems):
-        return ast.SortDecl(self._s(meta), str(name), tuple(_syntax_free(elems)))
+        return ast.SortDecl(self._s(meta), self._declared(name), tuple(_syntax_free(elems)))
 
     def sort_const(self, meta, name):
-        return ast.SortElem(self._s(meta), str(name), None)
+        return ast.SortElem(self._s(meta), self._declared(name), None)
 
     def sort_ctor(self, meta, name, *sorts):
-        return ast.SortElem(self._s(meta), str(name), tuple(str(s) for s in sorts))
+        return ast.SortElem(self._s(meta), self._declared(name), tuple(str(s) for s in sorts))
 
     def sort_list(self, meta, *names):
         return tuple(str(n) for n in names)
 
     def relation_decl(self, meta, name, sorts=()):
-        return ast.RelationDecl(self._s(meta), str(name), sorts)
+        return ast.RelationDecl(self._s(meta), self._declared(name), sorts)
 
     def function_decl(self, meta, name, *rest):
         sorts, result = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
-        return ast.FunctionDecl(self._s(meta), str(name), sorts, str(result))
+        return ast.FunctionDecl(self._s(meta), self._declared(name), sorts, str(result))
 
     def fact(self, meta, name, *rest):
         args = next((r for r in rest if isinstance(r, tuple)), ())
@@ -105,7 +132,7 @@ class _ToAst(Transformer):
                 effects.append(item)
             else:
                 initially = item[1]
-        return ast.FluentDecl(self._s(meta), str(name), params, sort, initially, tuple(effects))
+        return ast.FluentDecl(self._s(meta), self._declared(name), params, sort, initially, tuple(effects))
 
     def fluent_initially(self, meta, expr):
         return ("initially", expr)
@@ -128,11 +155,11 @@ class _ToAst(Transformer):
         return ast.InitiallyDecl(self._s(meta), str(name), args, rest[0] if rest else None)
 
     def action_decl(self, meta, name, params, poss=None):
-        return ast.ActionDecl(self._s(meta), str(name), params, poss)
+        return ast.ActionDecl(self._s(meta), self._declared(name), params, poss)
 
     def proc_decl(self, meta, name, *rest):
         params, body = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
-        return ast.ProcDecl(self._s(meta), str(name), params, body)
+        return ast.ProcDecl(self._s(meta), self._declared(name), params, body)
 
     def main_decl(self, meta, body):
         return ast.MainDecl(self._s(meta), body)
@@ -241,6 +268,10 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
     """Parse one file's text (no includes followed)."""
     try:
         tree = _lark().parse(file.text)
+    except _KeywordAsName as e:
+        tok = e.token
+        span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
+        raise ParseError(f"`{tok}` is a keyword and cannot be used as a name", span, hint="choose another name") from None
     except lark.exceptions.UnexpectedCharacters as e:
         span = Span(file, e.line, e.column, e.line, e.column + 1)
         char = file.text[e.pos_in_stream] if e.pos_in_stream < len(file.text) else "?"
@@ -254,9 +285,10 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
         raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
-    except lark.exceptions.VisitError as e:  # pragma: no cover - a transformer bug, not user input
+    try:
+        return _ToAst(file).transform(tree)
+    except lark.exceptions.VisitError as e:
         raise e.orig_exc from None
-    return _ToAst(file).transform(tree)
 
 
 def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
@@ -267,7 +299,13 @@ def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
     except IsADirectoryError:
         raise ParseError(f"{path} is a directory, not a .gol file", span) from None
     except UnicodeDecodeError as e:
-        raise ParseError(f"{path} is not UTF-8 text (byte {e.start})", span) from None
+        data = Path(path).read_bytes()
+        line = data[: e.start].count(b"\n") + 1
+        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        shown = SourceFile(str(path), data.decode("utf-8", errors="replace"))
+        raise ParseError(f"the file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
+                         Span(shown, line, column, line, column + 1),
+                         hint="save the file as UTF-8") from None
     except OSError as e:
         raise ParseError(f"cannot read {path}: {e.strerror}", span) from None
 
