@@ -1,0 +1,86 @@
+"""A fast subset of the benchmarks (benchmarks/README.md): statuses and objectives, never times.
+
+Runs `python -m benchmarks paper tsptw reference` end to end on the paper's two programs and the
+smallest TSPTW instance (Potvin-Bengio rc_206.1, 3 customers), both objectives, and checks the
+results against the interpreter and best_known.csv. Also checks the instance converter on every
+saved file and the best-known verdict rules.
+"""
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from benchmarks import run
+from benchmarks.report import verdict
+from benchmarks.suites import DATA
+from benchmarks.tsptw.convert import parse, to_gol
+from benchmarks.tsptw.reference_milp import evaluate
+
+needs_data = pytest.mark.skipif(not (DATA / "best_known.csv").exists(), reason=f"TSPTW data not found at {DATA}")
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> dict[str, list[dict]]:
+    if not (DATA / "best_known.csv").exists():
+        pytest.skip(f"TSPTW data not found at {DATA}")
+    out = tmp_path_factory.mktemp("bench")
+    run.main(["paper", "tsptw", "reference", "--sets", "solomon_potvin_bengio", "--instances", "rc_206.1.txt",
+              "--time-limit", "60", "--out", str(out), "--quiet"])
+    return {s: json.loads((out / f"{s}.json").read_text())["rows"] for s in ("paper", "tsptw", "reference")} | \
+        {"files": sorted(p.name for p in out.iterdir())}
+
+
+def test_paper_suite_compiler_beats_first_answer(results):
+    rows = {(r["program"], r["tool"]): r for r in results["paper"]}
+    for prog in ("examples/coffee.gol", "examples/singing.gol"):
+        first, every, comp = (rows[prog, t] for t in ("interpreter (first)", "interpreter (all)", "compiler"))
+        assert first["status"] == "execution" and first["first_makespan"] == "165"
+        assert every["executions"] == 2 and every["exhausted"] and every["best_makespan"] == "155"
+        assert comp["status"] == "optimal" and Fraction(comp["objective"]) == 155 and comp["valid"] is True
+
+
+def test_tsptw_smallest_instance_matches_best_known(results):
+    assert {r["objective_kind"] for r in results["tsptw"]} == {"makespan", "travel_time"}
+    for r in results["tsptw"] + results["reference"]:
+        assert r["status"] == "optimal", r
+        assert r["verdict"] == "match", r
+    for r in results["tsptw"]:
+        assert r["valid"] is True
+        assert Fraction(r["objective"]) == Fraction(r["ref_value"])  # the same optimum, exactly
+
+
+def test_outputs_written(results):
+    files = set(results["files"])
+    assert {"summary.md", "paper.csv", "tsptw.csv", "reference.json", "tsptw_time.png"} <= files
+
+
+@needs_data
+def test_converter_reads_every_saved_instance():
+    files = [f for f in DATA.glob("*/*") if not f.name.endswith((".md", ".csv")) and not f.name.startswith("best_known")]
+    assert len(files) >= 300
+    for f in files:
+        inst = parse(f)
+        assert inst.nodes == len(inst.dist) and all(len(row) == inst.nodes for row in inst.dist)
+        assert all(inst.d(i, j) >= 0 for i in range(inst.nodes) for j in range(inst.nodes))
+
+
+@needs_data
+def test_converter_keeps_numbers_exact():
+    inst = parse(DATA / "solomon_potvin_bengio" / "rc_206.1.txt")
+    text = to_gol(inst)
+    assert "dist(depot, c1) = 43.0116;" in text and "window(c3, 33, 273);" in text
+    assert evaluate(inst, [0, 3, 1, 2]) == (Fraction("117.8479"), Fraction("117.8479"), True)
+
+
+def test_verdict_rules():
+    assert verdict("optimal", "1178479/10000", "117.85", True) == "match"
+    assert verdict("optimal", "378", "378", True) == "match"
+    assert verdict("optimal", "379", "378", True).startswith("BUG")  # worse than a known tour
+    assert verdict("optimal", "377", "378", True).startswith("BUG")  # below a proven optimum
+    assert verdict("optimal", "377", "378", False).startswith("improves")
+    assert verdict("feasible", "377", "378", True).startswith("BUG")
+    assert verdict("feasible", "400", "378", True) == "worse than best known"
+    assert verdict("unknown", None, "378", True) == "no result"
