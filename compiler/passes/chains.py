@@ -90,7 +90,8 @@ class _Compressor:
                 raise _Split(node)
             nxt = [*self.aut.nodes[node].eps, *self.aut.nodes[node].acts]
             edge = nxt[0]
-            if any(r in walk.read or r in walk.bound for r, _ in getattr(edge, "binds", ())):
+            defs = [r for r, _ in getattr(edge, "binds", ())] + list(getattr(edge, "fresh", ()))
+            if any(r in walk.read or r in walk.bound for r in defs):
                 raise _Split(node)
 
     # ----------------------------------------------------------------- one edge of the chain
@@ -102,6 +103,7 @@ class _Compressor:
         w.guards.append(guard)
         self.note_reads(e.guard, w)
         if isinstance(e, Eps):
+            w.bound.update(e.fresh)
             for r, val in e.binds:
                 self.note_lin(val, w)
                 w.binds.append((r, self.lin(val, w)))

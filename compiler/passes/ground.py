@@ -90,6 +90,7 @@ class Eps:
     guard: object
     binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
     span: object = None
+    fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
 
 
 @dataclass
@@ -190,6 +191,7 @@ class _Grounder:
                 if succ not in done:
                     work.append(succ)
         self.check_eps_acyclic()
+        _liveness(self.nodes)
         constants = sorted({abs(c) for c in _numbers(self.model)})
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
 
@@ -250,8 +252,11 @@ class _Grounder:
                     if v.role == "real":
                         inner[v] = self.register(v, prog)
                 enum = [v for v in vs if v.role == "enum"]
+                fresh = tuple(inner[v] for v in vs if v.role == "real")
                 for vals in product(*(self.model.domain(v.sort) for v in enum)):
-                    add_eps((prog.body, rest), {**inner, **dict(zip(enum, vals))})
+                    dst = self.node(((prog.body, rest), {**inner, **dict(zip(enum, vals))}, ostate))
+                    self.nodes[n].eps.append(Eps(n, dst, TRUE, (), prog.span, fresh))
+                    out.append(dst)
             case ir.Call(proc=p, args=args):
                 for env2 in self.ground_vars(prog, env):
                     try:
@@ -639,6 +644,44 @@ def _negate(g):
     if isinstance(g, RAnd):
         return r_or([_negate(a) for a in g.args])
     return r_and([_negate(a) for a in g.args])
+
+
+def _lin_regs(lin: Lin) -> set:
+    return {s for s in lin.coeffs if isinstance(s, _Reg)}
+
+
+def _reads(r) -> set:
+    if isinstance(r, RLin):
+        return _lin_regs(r.lin)
+    if isinstance(r, (RAnd, ROr)):
+        return set().union(*(_reads(a) for a in r.args)) if r.args else set()
+    return set()
+
+
+def _liveness(nodes: list[Node]) -> None:
+    """Node.registers := the registers live there: read on some way on before anything rebinds them.
+    Only live registers are carried from one step to the next."""
+    uses, defs = {}, {}
+    for n in nodes:
+        for e in n.eps:
+            uses[id(e)] = _reads(e.guard) | set().union(*(_lin_regs(v) for _, v in e.binds)) if e.binds else _reads(e.guard)
+            defs[id(e)] = {r for r, _ in e.binds} | set(e.fresh)
+        for e in n.acts:
+            uses[id(e)] = _reads(e.guard) | _lin_regs(e.time)
+            defs[id(e)] = set()
+    live = {n.index: set() for n in nodes}
+    changed = True
+    while changed:
+        changed = False
+        for n in reversed(nodes):
+            new = set()
+            for e in (*n.eps, *n.acts):
+                new |= uses[id(e)] | (live[e.dst] - defs[id(e)])
+            if new != live[n.index]:
+                live[n.index] = new
+                changed = True
+    for n in nodes:
+        n.registers = frozenset(live[n.index])
 
 
 def _restore(env, rest):
