@@ -21,6 +21,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tgolc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `tgolc ... | head`: the reader has gone, nothing more to say
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
     except RecursionError:
         print("tgolc: error: the program is nested too deeply to process", file=sys.stderr)
         return 2
@@ -53,6 +59,8 @@ def _parser() -> argparse.ArgumentParser:
 
     from compiler import commands  # the compiler's subcommands live beside the compiler
     commands.register(sub, _output_args, _positive)
+    from benchmarks.cli import add_parser as add_bench  # `tgolc bench`: the batch benchmark runner
+    add_bench(sub)
     return p
 
 

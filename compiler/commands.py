@@ -82,7 +82,8 @@ def _compile(args) -> int:
             for n in notes:
                 print(f"note: {n}")
             name, value = r.schedule.objective
-            print(f"{r.status}: {name} = {value}  ({r.message})")
+            shown = f"{name} = {value}" if r.objective_name != "none" else "any execution"
+            print(f"{r.status}: {shown}  ({r.message})")
         else:
             print(f"{r.status}: {r.message}")
         s = r.stats

@@ -109,8 +109,11 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
             params["parallel/maxnthreads"] = int(threads)
         opts = {"scip_params": params}
     start = time.monotonic()
+    import warnings
+
     try:
-        with _quiet_stdout():
+        with _quiet_stdout(), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "solution may be inaccurate": every schedule is re-timed exactly and checked
             prob.solve(solver=getattr(cp, solver), **opts)
     except cp.error.SolverError as e:
         if time_limit and solver == "SCIP":
