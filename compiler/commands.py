@@ -2,6 +2,8 @@
 `tgolc monitor`."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import json
 import sys
 
@@ -56,8 +58,8 @@ def _compile(args) -> int:
 
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
         raise UsageError("--emit-model needs a file name ending in .lp or .mps")
-    if args.emit_model and args.solver != "HIGHS":
-        raise UsageError("--emit-model is available with --solver HIGHS")
+    if args.emit_model and Path(args.emit_model).exists() and not args.force:
+        raise UsageError(f"{args.emit_model} exists; refusing to overwrite it", hint="choose another name or pass --force")
     from compiler import schedules
     gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
     r = compile_file(args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,

@@ -54,10 +54,46 @@ def _quiet_stdout():
         os.close(devnull)
 
 
+def write_model(m, path: str) -> None:
+    """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
+    step, control state, edge and action every column stands for."""
+    import highspy
+    import scipy.sparse as sp
+
+    A = sp.vstack([m.A_ub, m.A_eq]).tocsc()
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_cost_ = m.c if m.sense == "min" else -m.c
+    lp.col_lower_, lp.col_upper_ = m.lower, m.upper
+    lp.row_lower_ = np.concatenate([np.full(m.A_ub.shape[0], -np.inf), m.b_eq])
+    lp.row_upper_ = np.concatenate([m.b_ub, m.b_eq])
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+    lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    with _quiet_stdout():
+        h.passModel(lp)
+        for i, name in enumerate(m.names):
+            h.passColName(i, _lp_name(name, i))
+        for i in range(A.shape[0]):
+            h.passRowName(i, f"r{i}")
+        h.writeModel(path)
+
+
+def _lp_name(name: str, index: int) -> str:
+    """LP-file-safe names (letters, digits, underscores), unique by their column index:
+    x[3,giveCoffee(sue)@n4->n17] becomes x_3_giveCoffee_sue__n4_n17__c12."""
+    safe = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
+    return f"{safe}_c{index}"
+
+
 def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
           threads: int | None = None, emit: str | None = None) -> SolveResult:
     import cvxpy as cp
 
+    if emit:
+        write_model(m, emit)
     solver = solver.upper()
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
@@ -99,8 +135,6 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
             opts["time_limit"] = float(time_limit)
         if threads:
             opts["threads"] = int(threads)
-        if emit:
-            opts["write_model_file"] = emit
     else:
         params = {"limits/gap": gap}
         if time_limit:

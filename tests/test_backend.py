@@ -1,0 +1,72 @@
+"""Solver statuses mapped honestly (compiler/backends/milp/backend.py), and the model file."""
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from compiler.api import compile_file
+from compiler.backends.milp import backend
+
+ROOT = Path(__file__).resolve().parent.parent
+COFFEE = ROOT / "examples" / "coffee.gol"
+
+
+def _prob(status, value=10.0, gap=0.0, bound=10.0, primal=2):
+    info = SimpleNamespace(mip_gap=gap, mip_dual_bound=bound, primal_solution_status=primal)
+    return SimpleNamespace(status=status, value=value, solver_stats=SimpleNamespace(extra_stats=info))
+
+
+def _map(prob, gap=0.0):
+    xb = SimpleNamespace(value=np.array([1.0]))
+    xc = SimpleNamespace(value=np.array([2.0]))
+    return backend._result(prob, None, xb, xc, np.array([0]), np.array([1]), 2, "HIGHS", 0.1, gap)
+
+
+def test_time_limit_with_an_incumbent_is_feasible_with_its_gap():
+    r = _map(_prob(cp.USER_LIMIT, value=12.0, gap=0.25, bound=9.0))
+    assert (r.status, r.objective, r.gap, r.bound) == ("feasible", 12.0, 0.25, 9.0)
+    assert r.values is not None
+
+
+def test_time_limit_without_an_incumbent_is_unknown_and_its_vector_is_not_used():
+    r = _map(_prob(cp.USER_LIMIT, value=0.0, gap=float("inf"), bound=-np.inf, primal=0))
+    assert r.status == "unknown" and r.values is None
+
+
+def test_optimal_at_the_requested_gap_is_only_feasible():
+    r = _map(_prob(cp.OPTIMAL, value=12.0, gap=0.05, bound=11.4), gap=0.1)
+    assert r.status == "feasible" and r.gap == 0.05
+
+
+def test_optimal_with_the_gap_closed_is_optimal():
+    assert _map(_prob(cp.OPTIMAL, value=12.0, gap=0.0, bound=12.0)).status == "optimal"
+
+
+def test_infeasible_is_infeasible():
+    assert _map(_prob(cp.INFEASIBLE, value=None)).status == "infeasible"
+
+
+def test_a_real_time_limit_never_reports_infeasible_or_a_schedule_without_one():
+    r = compile_file(COFFEE, time_limit=1e-6)
+    assert r.status in ("optimal", "feasible", "unknown")
+    assert (r.schedule is None) == (r.status == "unknown")
+    if r.schedule is not None:
+        assert r.check.valid
+
+
+def test_the_emitted_model_has_readable_names_and_the_same_optimum(tmp_path):
+    import highspy
+
+    path = tmp_path / "coffee.lp"
+    compile_file(COFFEE, emit_model=str(path))
+    text = path.read_text()
+    assert "giveCoffee_sue" in text and "tau_" in text
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.readModel(str(path))
+    h.run()
+    assert h.getInfo().objective_function_value == pytest.approx(155)
