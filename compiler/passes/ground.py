@@ -25,6 +25,7 @@ from compiler.semantics.linear import Lin, constraint, ground_truth
 from compiler.semantics.normal import COMPLEMENT, nnf
 
 NOW = ("now",)
+MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
 
 
 # ---- residual formulas
@@ -197,7 +198,15 @@ class _Grounder:
 
     def node(self, config) -> int:
         stack, env, ostate = config
-        key = (_stack_key(stack), _freeze(env), ostate)
+        skey = _stack_key(stack)
+        depth = sum(1 for item in skey if isinstance(item, tuple))
+        if depth > MAX_RETURN_FRAMES:
+            raise CompileError(f"a procedure call that is not in tail position recurses more than {MAX_RETURN_FRAMES} "
+                               "levels deep: the compiler cannot unroll a growing return stack",
+                               getattr(stack[0], "span", None) if stack else None,
+                               hint=f"at {_label(stack)}; make the recursive call the last statement of its procedure "
+                                    "(tail recursion), or use the interpreter")
+        key = (skey, _freeze(env), ostate)
         if key in self.index:
             return self.index[key]
         if len(self.nodes) >= self.max_nodes:
