@@ -183,7 +183,11 @@ class _ToAst(Transformer):
     def seq(self, meta, *items):
         return items[0] if len(items) == 1 else ast.Seq(self._s(meta), tuple(items))
 
-    def star(self, meta, body):
+    def star(self, meta, body, op):
+        # `*` is one terminal for products and iteration (LALR merges the states after an argument list)
+        if str(op) != "*":
+            raise ParseError(f"unexpected {str(op)!r}", Span(self.file, op.line, op.column, op.line, op.column + 1),
+                             hint="`*` after a statement repeats it; `/` divides terms only")
         return ast.Star(self._s(meta), body)
 
     def test(self, meta, cond):
@@ -209,6 +213,8 @@ class _ToAst(Transformer):
         return tuple(exprs)
 
     def number(self, meta, tok):
+        if len(tok) > 400:
+            raise ParseError(f"a number of {len(tok)} digits is too long", self._s(meta), hint="at most 400 digits")
         return ast.Num(self._s(meta), Fraction(str(tok)))
 
     def app(self, meta, name, args=None):

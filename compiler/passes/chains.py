@@ -111,13 +111,12 @@ class _Compressor:
             return True
         time = self.lin(e.time, w)
         self.note_lin(e.time, w)
-        if w.chain:
-            monotone = RLin(w.now - time, "<=")
-            c = ground_truth((monotone.lin, "<="))
-            if c is False:
-                return False
-            if c is None:
-                w.guards.append(monotone)
+        monotone = RLin(w.now - time, "<=")  # start(s) <= time(a), for every action of the chain
+        c = ground_truth((monotone.lin, "<="))
+        if c is False:
+            return False
+        if c is None:
+            w.guards.append(monotone)
         eff = self.aut.effects[e.action]
         new_num = {(f, key): self.lin(val, w, time) for f, key, val in eff.numeric}
         for g in eff.dels:

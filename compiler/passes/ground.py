@@ -609,9 +609,11 @@ class _Grounder:
                     stack.pop()
                     continue
                 if color[e.dst] == 1:
+                    stack = self.configs[e.dst][0]
+                    span = e.span or (getattr(stack[0], "span", None) if stack else None)
                     raise CompileError("a loop or recursion can repeat without performing any action; "
-                                       "the compiler needs every cycle of the program to perform an action",
-                                       e.span or None, hint=f"at {self.nodes[e.dst].label}")
+                                       "the compiler needs every cycle of the program to perform an action", span,
+                                       hint="the interpreter can run it; for the compiler, let every repetition act")
                 if color[e.dst] == 0:
                     color[e.dst] = 1
                     stack.append((e.dst, iter(self.nodes[e.dst].eps)))

@@ -419,3 +419,78 @@ BY_ID = {c.id: c for c in CASES}
 
 __all__ = ["Case", "Invalid", "CASES", "BY_ID", "KINDS", "to_schedule", "from_schedule", "load", "makespan",
            "COFFEE_PAPER", "COFFEE_SECOND", "sing"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Cases added with the differential tests (tests/test_differential.py, tests/generators): programs in the
+# shapes the generator draws, and in tests/cases/found/ the minimised failures it found. A found case whose
+# bug is still open is listed in OPEN_BUGS; tests/test_differential.py runs the compiler on every found case
+# (strict xfail while the bug is open), and every other layer's tests iterate over them like any case.
+FOUND = Path(__file__).resolve().parent / "found"
+
+
+def _move(place: str, time) -> Step:
+    return ("move", (place,), str(time))
+
+
+WINDOWS_ANSWERS = [
+    [_move("at(a1)", 2), _move("at(a2)", 2), _move("home", 6)],
+    [_move("at(a1)", 2), _move("home", 6)],
+    [_move("at(a2)", 1), _move("at(a1)", 2), _move("home", 6)],
+    [_move("at(a2)", 1), _move("home", 6)],
+]
+
+WINDOWS = Case(
+    "windows", _p("windows.gol"), horizon=3, status="execution", best_makespan=Fraction(6), executions=4,
+    answers=WINDOWS_ANSWERS,
+    valid=WINDOWS_ANSWERS + [[_move("at(a2)", 3), _move("at(a1)", 4), _move("home", 8)],
+                             [_move("at(a1)", 2), _move("at(a2)", 3), _move("home", 6)]],
+    invalid=[
+        Invalid([_move("at(a1)", 5), _move("home", 6)], "constraint", 1, "at(a1)'s window is [2, 4]"),
+        Invalid([_move("home", 6)], "precondition", 1, "the robot is at home already (o != loc)"),
+        Invalid([_move("at(a2)", 1), _move("at(a1)", 0), _move("home", 6)], "constraint", 2,
+                "at(a1) at 0: before its window and before now = 1"),
+        Invalid([_move("at(a2)", 1)], "unfinished", None, "the robot must end at home"),
+        Invalid([_move("at(a2)", 1), _move("at(a2)", 2), _move("home", 6)], "precondition", 2,
+                "at(a2) twice: each place is visited at most once (not seen(o))"),
+        Invalid([_move("at(a1)", 3), _move("at(a2)", 2), _move("home", 6)], "time", 2,
+                "both inside their windows, but time goes backwards from 3 to 2"),
+    ],
+    features=("pi-relation", "window", "real-pi", "constructor", "functional-fluent", "recursion", "negative-start"),
+)
+
+START_CHAIN = Case(
+    "start_chain", FOUND / "start_chain.gol", horizon=2, status="execution", best_makespan=Fraction(2), executions=1,
+    answers=[[("c", (), "2")]], valid=[[("c", (), "2")]],
+    invalid=[
+        Invalid([("a", (), "0"), ("b", (), "1")], "time", 1, "a(0) is before start(S0) = 1"),
+        Invalid([("c", (), "1")], "constraint", 1, "c is at 2"),
+        Invalid([], "unfinished", None, "nothing done"),
+        Invalid([("c", (), "2"), ("a", (), "3")], "finished-early", 2, "the program ends after c"),
+    ],
+    features=("choice", "start", "rigid", "found"),
+)
+
+BACKWARDS_CHAIN = Case(
+    "backwards_chain", FOUND / "backwards_chain.gol", horizon=3, status="execution", best_makespan=Fraction(5),
+    executions=1, answers=[[("a", (), "1"), ("b", (), "5")]], valid=[[("a", (), "1"), ("b", (), "5")]],
+    invalid=[
+        Invalid([("a", (), "1"), ("a", (), "0"), ("a", (), "2")], "time", 2, "a(0) after a(1): time goes backwards"),
+        Invalid([("a", (), "1"), ("b", (), "6")], "constraint", 2, "b is at 5"),
+        Invalid([("a", (), "1")], "unfinished", None, "one of the branches must follow"),
+        Invalid([("a", (), "1"), ("b", (), "5"), ("a", (), "6")], "finished-early", 3, "the program ends after b"),
+    ],
+    features=("choice", "rigid", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN]
+_CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
+              "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
+              "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
+              "execute). Expected {}")
+OPEN_BUGS: dict[str, str] = {}  # fixed: every action of a chain, the first too, is no earlier than now
+_FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
+
+CASES += [WINDOWS, *FOUND_CASES]  # noqa: the corpus, appended
+BY_ID.update({c.id: c for c in (WINDOWS, *FOUND_CASES)})
+__all__ += ["FOUND_CASES", "OPEN_BUGS"]

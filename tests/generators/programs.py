@@ -1,0 +1,724 @@
+"""Random domains and GOLOG programs, drawn as surface syntax trees and printed as .gol text.
+
+A `Domain` is drawn first (sorts and objects, static relations and a time-window table, a total
+numeric function, relational fluents, a counter, a clock and an object-valued fluent, actions with
+random preconditions and effects); then procedures and `main` over it. Everything is well sorted
+by construction, so every case resolves; the generator also keeps to what both the interpreter and
+the compiler can run:
+
+* every loop acts: `while count < K do BODY; tick(...) endwhile` (tick counts up), `*` and
+  recursive calls only around programs that perform an action on every path (`acting`), so no
+  cycle is action-free and the interpreter's search is finite within a horizon;
+* recursion is in tail position, or else bounded by a constant argument (the compiler refuses a
+  return stack that grows beyond 64 frames);
+* function tables are total, numeric relation columns are bound by their atom before any other
+  use, and `all`/negation never range over real-valued variables;
+* open bugs are steered around until they are fixed (each is pinned by a strict xfail test): a
+  quantifier's body always mentions its variable (tests/test_differential.py), and an action whose
+  time may lie before now is guarded by `?(time >= now)` (`GUARD_TIMES`, tests/cases/found/).
+
+Shrinking goes towards the first alternative of every choice, which is always the simplest.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
+
+from hypothesis import strategies as st
+
+from compiler.frontend import ast
+from compiler.frontend.printer import program_text
+from compiler.source import SourceFile, Span
+
+SPAN = Span(SourceFile("<generated>", ""), 1, 1, 1, 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# tiny builders for the surface tree
+def num(v) -> ast.Num:
+    return ast.Num(SPAN, Fraction(v))
+
+
+def name(n: str) -> ast.App:
+    return ast.App(SPAN, n, None)
+
+
+def app(n: str, *args) -> ast.App:
+    return ast.App(SPAN, n, tuple(args)) if args else name(n)
+
+
+def plus(e: ast.Expr, k) -> ast.Expr:
+    k = Fraction(k)
+    if k == 0:
+        return e
+    return ast.Arith(SPAN, "+" if k > 0 else "-", e, num(abs(k)))
+
+
+def compare(op: str, left: ast.Expr, right: ast.Expr) -> ast.Compare:
+    return ast.Compare(SPAN, (op,), (left, right))
+
+
+def conj(*fs) -> ast.Expr:
+    return fs[0] if len(fs) == 1 else ast.And(SPAN, tuple(fs))
+
+
+def param(n: str, sort: str | None = None) -> ast.Param:
+    return ast.Param(SPAN, n, sort)
+
+
+def call(n: str, *args) -> ast.Call:
+    return ast.Call(SPAN, n, tuple(args))
+
+
+def test(f: ast.Expr) -> ast.Test:
+    return ast.Test(SPAN, f)
+
+
+def seq(*ps) -> ast.Prog:
+    return ps[0] if len(ps) == 1 else ast.Seq(SPAN, tuple(ps))
+
+
+TRUE, FALSE = name("true"), name("false")
+
+
+def pick(draw, options):
+    """One of the options; shrinks towards the first. (Cheaper than a new sampled_from per draw.)"""
+    options = list(options)
+    return options[draw(st.integers(0, len(options) - 1))]
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Domain:
+    sorts: dict[str, list[ast.Expr]]  # object sort -> its objects as terms, in declaration order
+    relations: dict[str, str]  # static unary relation -> its sort
+    window: str | None  # the sort of `win(S, number, number)`, if declared
+    cost: str | None  # the sort of the total table `cost(S): number`, if declared
+    flags: dict[str, str | None]  # relational fluent -> its parameter's sort (None: no parameter)
+    counter: bool  # `count: number`, initially 0, one more after every `tick` (and maybe changed by one other action)
+    clock: bool  # `last: number`, the time of the last `mark`
+    place: str | None  # the sort of `loc`, the object fluent set by `move(o, t)`
+    actions: dict[str, str | None]  # action -> its object parameter's sort (None: only the time)
+    decls: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Scope:
+    """What a formula or program may mention besides the domain's symbols."""
+
+    objects: tuple[tuple[str, str], ...] = ()  # (variable, sort)
+    numbers: tuple[str, ...] = ()  # real-valued variables and numeric parameters
+    time: str | None = None  # inside a precondition: the action's own time
+    depth: int = 0  # nesting depth: keeps variable names unique along every path
+    now: bool = True  # `now` allowed (not in effect conditions)
+
+    def with_object(self, var: str, sort: str) -> "Scope":
+        return replace(self, objects=self.objects + ((var, sort),), depth=self.depth + 1)
+
+    def with_number(self, var: str) -> "Scope":
+        return replace(self, numbers=self.numbers + (var,), depth=self.depth + 1)
+
+    def deeper(self) -> "Scope":
+        return replace(self, depth=self.depth + 1)
+
+
+@dataclass
+class Case:
+    """A generated program: its declarations, text, horizon and objective (None: the file's own)."""
+
+    decls: list
+    text: str
+    horizon: int
+    objective: str | None
+    features: frozenset[str]
+
+    def __repr__(self) -> str:  # what hypothesis prints for a failing example
+        return f"Case(horizon={self.horizon}, objective={self.objective!r}, text=\n{self.text})"
+
+    def _repr_pretty_(self, printer, cycle) -> None:  # hypothesis' pretty printer would list every field
+        printer.text(repr(self))
+
+
+# ---------------------------------------------------------------------------------------------
+# domains
+CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
+
+
+@st.composite
+def domains(draw) -> Domain:
+    sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
+    decls: list = [_sort_decl("A", sorts["A"])]
+    if draw(st.booleans()):
+        sorts["B"] = [name(c) for c in CONSTANTS["B"][: draw(st.integers(1, 2))]]
+        decls.append(_sort_decl("B", sorts["B"]))
+    if draw(st.booleans()):  # a sort with a constructor: {home, at(a1), at(a2), ...}
+        sorts["L"] = [name("home")] + [app("at", o) for o in sorts["A"]]
+        decls.append(ast.SortDecl(SPAN, "L", (ast.SortElem(SPAN, "home", None), ast.SortElem(SPAN, "at", ("A",)))))
+    sort_names = st.sampled_from(sorted(sorts))
+    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls)
+    for i in range(draw(st.integers(0, 2))):
+        _relation(draw, dom, f"r{i}", draw(sort_names))
+    if draw(st.booleans()):
+        _window(draw, dom, draw(sort_names))
+    if draw(st.booleans()):
+        _cost(draw, dom, draw(sort_names))
+    for i in range(draw(st.integers(1, 2))):
+        dom.flags[f"on{i}"] = draw(st.none() | sort_names)
+    dom.counter, dom.clock = draw(st.booleans()), draw(st.booleans())
+    dom.place = draw(st.none() | sort_names)
+    for i in range(draw(st.integers(1, 3))):
+        dom.actions[f"act{i}"] = draw(st.none() | sort_names)
+    if dom.counter:
+        dom.actions["tick"] = None
+    if dom.clock:
+        dom.actions["mark"] = None
+    if dom.place:
+        dom.actions["move"] = dom.place
+    _fluents(draw, dom)
+    _actions(draw, dom)
+    if draw(st.integers(0, 3)) == 0:
+        start = pick(draw, [1, 2, -1, -2])
+        dom.decls.append(ast.InitiallyDecl(SPAN, "start", (), num(start) if start > 0 else ast.Negate(SPAN, num(-start))))
+    return dom
+
+
+def _sort_decl(sort: str, objects) -> ast.SortDecl:
+    return ast.SortDecl(SPAN, sort, tuple(ast.SortElem(SPAN, o.name, None) for o in objects))
+
+
+def _relation(draw, dom: Domain, rel: str, sort: str) -> None:
+    dom.relations[rel] = sort
+    dom.decls.append(ast.RelationDecl(SPAN, rel, (sort,)))
+    for o in draw(st.lists(st.sampled_from(dom.sorts[sort]), max_size=3, unique_by=str)):
+        dom.decls.append(ast.Fact(SPAN, rel, (o,), None, None))
+
+
+def _window(draw, dom: Domain, sort: str) -> None:
+    """win(o, lo, hi): o may act at a time in [lo, hi]."""
+    dom.window = sort
+    dom.decls.append(ast.RelationDecl(SPAN, "win", (sort, "number", "number")))
+    for o in draw(st.lists(st.sampled_from(dom.sorts[sort]), min_size=1, max_size=2, unique_by=str)):
+        lo = draw(st.integers(0, 5))
+        hi = lo + draw(st.integers(0, 3))
+        dom.decls.append(ast.Fact(SPAN, "win", (o, num(lo), num(hi)), None, None))
+
+
+def _cost(draw, dom: Domain, sort: str) -> None:
+    dom.cost = sort
+    dom.decls.append(ast.FunctionDecl(SPAN, "cost", (sort,), "number"))
+    for o in dom.sorts[sort]:
+        dom.decls.append(ast.Fact(SPAN, "cost", (o,), num(draw(st.integers(0, 3))), None))
+
+
+def _fluents(draw, dom: Domain) -> None:
+    for flag, sort in dom.flags.items():
+        effects = tuple(_flag_effect(draw, dom, flag, sort) for _ in range(draw(st.integers(1, 2))))
+        initially = pick(draw, [None, FALSE, TRUE])
+        params = (param("o", sort),) if sort else ()
+        dom.decls.append(ast.FluentDecl(SPAN, flag, params, None, initially, effects))
+        if draw(st.integers(0, 3)) == 0:  # a top-level `initially` for one instance
+            args = (pick(draw, dom.sorts[sort]),) if sort else ()
+            dom.decls.append(ast.InitiallyDecl(SPAN, flag, args, None))
+    if dom.counter:  # one more after every tick; sometimes another action changes it too (up or down)
+        extra = []
+        if draw(st.integers(0, 2)) == 0:
+            action = pick(draw, sorted(a for a in dom.actions if a != "tick"))
+            args = [name("z")] if dom.actions[action] else []
+            value = plus(name("count"), pick(draw, [-1, 2]))
+            if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
+                value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
+            extra.append(ast.Effect(SPAN, "value", value, call(action, *args, name("t")), None))
+        decl = _numeric_fluent("count", plus(name("count"), 1), "tick")
+        dom.decls.append(replace(decl, effects=decl.effects + tuple(extra)))
+    if dom.clock:
+        dom.decls.append(_numeric_fluent("last", name("t"), "mark"))
+    if dom.place:
+        first = dom.sorts[dom.place][0]
+        effect = ast.Effect(SPAN, "value", name("o"), call("move", name("o"), name("t")), None)
+        dom.decls.append(ast.FluentDecl(SPAN, "loc", (), dom.place, first, (effect,)))
+
+
+def _numeric_fluent(fluent: str, value: ast.Expr, action: str) -> ast.FluentDecl:
+    effect = ast.Effect(SPAN, "value", value, call(action, name("t")), None)
+    return ast.FluentDecl(SPAN, fluent, (), "number", num(0), (effect,))
+
+
+def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
+    """`true|false after act(PATTERN, t) [when r(o)]`: the pattern names the fluent's parameter
+    (this instance), a constant (only for that argument) or a fresh variable (every instance)."""
+    action = pick(draw, sorted(dom.actions))
+    asort = dom.actions[action]
+    args: list[ast.Expr] = []
+    if asort is not None:
+        choices = [name("z")] + dom.sorts[asort] + ([name("o")] if asort == sort else [])
+        args.append(pick(draw, choices))
+    kind = pick(draw, ["true", "false"])
+    when = None
+    rels = [r for r, s in dom.relations.items() if s == sort]
+    if sort and rels and draw(st.integers(0, 3)) == 0:  # static conditions only (the compiler's limit)
+        when = app(pick(draw, rels), name("o"))
+    elif sort and dom.cost == sort and draw(st.integers(0, 4)) == 0:
+        when = compare(pick(draw, [">=", "<"]), app("cost", name("o")), num(draw(st.integers(0, 3))))
+    return ast.Effect(SPAN, kind, None, call(action, *args, name("t")), when)
+
+
+def _actions(draw, dom: Domain) -> None:
+    for action, sort in dom.actions.items():
+        scope = Scope(objects=(("o", sort),) if sort else (), time="t")
+        poss = draw(st.none() | formulas(dom, scope, 1)) if action not in ("tick", "mark") else None
+        params = ((param("o", sort),) if sort else ()) + (param("t"),)
+        dom.decls.append(ast.ActionDecl(SPAN, action, params, poss))
+
+
+# ---------------------------------------------------------------------------------------------
+# terms and formulas
+def objects_of(dom: Domain, scope: Scope, sort: str) -> list[ast.Expr]:
+    out = list(dom.sorts[sort]) + [name(v) for v, s in scope.objects if s == sort]
+    return out + ([name("loc")] if dom.place == sort else [])
+
+
+def numbers(dom: Domain, scope: Scope) -> list[ast.Expr]:
+    """Numeric terms: `now`, variables, the action's time, fluents, function entries."""
+    out = ([name("now")] if scope.now else []) + [name(x) for x in scope.numbers]
+    out += [name(scope.time)] if scope.time else []
+    out += ([name("count")] if dom.counter else []) + ([name("last")] if dom.clock else [])
+    if dom.cost:
+        out += [app("cost", o) for o in objects_of(dom, scope, dom.cost)]
+    return out
+
+
+CMP = ["<=", ">=", "=", "<", ">", "!="]
+
+
+@st.composite
+def comparisons(draw, dom: Domain, scope: Scope) -> ast.Expr:
+    terms = numbers(dom, scope)
+    left = pick(draw, terms)
+    right = pick(draw, [None] + terms)
+    k = draw(st.integers(0, 6)) if right is None else draw(st.integers(-2, 3))
+    right = num(k) if right is None else plus(right, k)
+    return compare(pick(draw, CMP), left, right)
+
+
+@st.composite
+def atoms(draw, dom: Domain, scope: Scope) -> ast.Expr:
+    kinds = ["flag", "compare"] + (["relation"] if dom.relations else []) + ["equal", "constant"]
+    kind = pick(draw, kinds)
+    if kind == "flag":
+        flag = pick(draw, sorted(dom.flags))
+        sort = dom.flags[flag]
+        return app(flag, pick(draw, objects_of(dom, scope, sort))) if sort else name(flag)
+    if kind == "compare":
+        return draw(comparisons(dom, scope))
+    if kind == "relation":
+        rel = pick(draw, sorted(dom.relations))
+        return app(rel, pick(draw, objects_of(dom, scope, dom.relations[rel])))
+    if kind == "equal":
+        sort = pick(draw, sorted(dom.sorts))
+        terms = objects_of(dom, scope, sort)
+        return compare(pick(draw, ["=", "!="]), pick(draw, terms), pick(draw, terms))
+    return pick(draw, [TRUE, FALSE])
+
+
+@st.composite
+def formulas(draw, dom: Domain, scope: Scope, depth: int = 2) -> ast.Expr:
+    if depth <= 0:
+        return draw(atoms(dom, scope))
+    kind = pick(draw, ["atom", "and", "or", "not", "implies", "some", "all", "iff"])
+    sub = lambda s=scope: formulas(dom, s, depth - 1)
+    match kind:
+        case "atom":
+            return draw(atoms(dom, scope))
+        case "and" | "or":
+            parts = tuple(draw(st.lists(sub(), min_size=2, max_size=3)))
+            return ast.And(SPAN, parts) if kind == "and" else ast.Or(SPAN, parts)
+        case "not":
+            return ast.Not(SPAN, draw(sub()))
+        case "implies":
+            return ast.Implies(SPAN, draw(sub()), draw(sub()))
+        case "iff":
+            return ast.Iff(SPAN, draw(sub()), draw(sub()))
+    sort = pick(draw, sorted(dom.sorts))
+    var = f"v{scope.depth}"
+    inner = scope.with_object(var, sort)
+    # the body always mentions the variable (tests/test_differential.py pins the bug a vacuous one shows)
+    body = draw(_mentioning(dom, inner, var, sort))
+    shape = pick(draw, ["atom", "and", "implies"])
+    if shape != "atom":
+        body = ast.And(SPAN, (body, draw(sub(inner)))) if shape == "and" else ast.Implies(SPAN, body, draw(sub(inner)))
+    return ast.Quant(SPAN, kind, (param(var, sort),), body)
+
+
+@st.composite
+def _mentioning(draw, dom: Domain, scope: Scope, var: str, sort: str) -> ast.Expr:
+    """An atom about the object variable `var`: a fluent or relation of it, or an equality."""
+    options = [("flag", f) for f, s in sorted(dom.flags.items()) if s == sort]
+    options += [("relation", r) for r, s in sorted(dom.relations.items()) if s == sort] + [("equal", None)]
+    kind, symbol = pick(draw, options)
+    if kind != "equal":
+        return app(symbol, name(var))
+    other = pick(draw, objects_of(dom, scope, sort))
+    return compare(pick(draw, ["=", "!="]), name(var), other)
+
+
+@st.composite
+def times(draw, dom: Domain, scope: Scope) -> ast.Expr:
+    """An action's time: `now + k`, a constant, a variable (+ k) or the clock."""
+    bases = [name("now")] + [name(x) for x in scope.numbers] + ([name("last")] if dom.clock else [])
+    base = pick(draw, [bases[0], None] + bases[1:])
+    if base is None:
+        return num(draw(st.integers(0, 6)))
+    return plus(base, draw(st.integers(0, 3)))
+
+
+# ---------------------------------------------------------------------------------------------
+# programs
+@dataclass
+class Procs:
+    """The procedures drawn so far: name -> (parameters as (name, sort or None), acts on every path)."""
+
+    table: dict[str, tuple[tuple[tuple[str, str | None], ...], bool]] = field(default_factory=dict)
+    decls: list = field(default_factory=list)
+
+
+# The open compiler bug of tests/cases/found/backwards_chain.gol: the MILP does not require the first action
+# of a chain (actions without a choice point between them) to be no earlier than now. Until it is fixed, an
+# action whose time may lie before now is preceded by the test `?(time >= now)`, which the temporal rule
+# `start(s) <= time(a)` implies anyway: the programs mean the same, and the MILP gets the constraint it lacks.
+GUARD_TIMES = True
+
+
+def timed(action: ast.Call) -> ast.Prog:
+    time = action.args[-1]
+    if not GUARD_TIMES or _not_before_now(time):
+        return action
+    return seq(test(compare(">=", time, name("now"))), action)
+
+
+def _not_before_now(time: ast.Expr) -> bool:
+    return (isinstance(time, ast.App) and time.name == "now") or (
+        isinstance(time, ast.Arith) and time.op == "+" and _not_before_now(time.left))
+
+
+@st.composite
+def actions(draw, dom: Domain, scope: Scope) -> ast.Prog:
+    action = pick(draw, sorted(dom.actions))
+    sort = dom.actions[action]
+    args = [pick(draw, objects_of(dom, scope, sort))] if sort else []
+    return timed(call(action, *args, draw(times(dom, scope))))
+
+
+@st.composite
+def tests(draw, dom: Domain, scope: Scope) -> ast.Test:
+    return test(draw(formulas(dom, scope, draw(st.integers(0, 2)))))
+
+
+PROGRAM_KINDS = ["action", "seq", "choice", "test", "if", "pi-sort", "pi-relation", "pi-real", "pi-window",
+                 "while", "star", "call", "nil"]
+NOT_ACTING = {"test", "nil", "while", "star"}
+
+
+@st.composite
+def programs(draw, dom: Domain, procs: Procs, scope: Scope, depth: int, acting: bool) -> ast.Prog:
+    """A program of nesting depth at most `depth`; with `acting`, one that performs at least one
+    action on every path (the body of a loop or a recursion)."""
+    kinds = ["action"] if depth <= 0 else [k for k in PROGRAM_KINDS if _available(k, dom, procs, acting)]
+    if depth <= 0 and not acting:
+        kinds += ["test", "nil"]
+    kind = pick(draw, kinds)
+    return draw(_BUILD[kind](dom, procs, scope, depth - 1, acting))
+
+
+def _available(kind: str, dom: Domain, procs: Procs, acting: bool) -> bool:
+    if acting and kind in NOT_ACTING:
+        return False
+    if kind == "pi-relation":
+        return bool(dom.relations)
+    if kind == "pi-window":
+        return dom.window is not None and any(s in (None, dom.window) for s in dom.actions.values())
+    if kind == "while":
+        return dom.counter
+    if kind == "call":
+        return any(a or not acting for _, a in procs.table.values())
+    return True
+
+
+@st.composite
+def _action_prog(draw, dom, procs, scope, depth, acting):
+    return draw(actions(dom, scope))
+
+
+@st.composite
+def _seq(draw, dom, procs, scope, depth, acting):
+    n = draw(st.integers(2, 3))
+    actor = draw(st.integers(0, n - 1)) if acting else -1
+    return seq(*(draw(programs(dom, procs, scope, depth, i == actor)) for i in range(n)))
+
+
+@st.composite
+def _choice(draw, dom, procs, scope, depth, acting):
+    n = draw(st.integers(2, 3))
+    return ast.Choice(SPAN, tuple(draw(programs(dom, procs, scope, depth, acting)) for _ in range(n)))
+
+
+@st.composite
+def _test_prog(draw, dom, procs, scope, depth, acting):
+    return draw(tests(dom, scope))
+
+
+@st.composite
+def _if(draw, dom, procs, scope, depth, acting):
+    cond = draw(formulas(dom, scope, 1))
+    then = draw(programs(dom, procs, scope, depth, acting))
+    orelse = draw(programs(dom, procs, scope, depth, acting)) if acting or draw(st.booleans()) else None
+    return ast.If(SPAN, cond, then, orelse)
+
+
+@st.composite
+def _pi_sort(draw, dom, procs, scope, depth, acting):
+    sort = pick(draw, sorted(dom.sorts))
+    var = f"o{scope.depth}"
+    body = draw(programs(dom, procs, scope.with_object(var, sort), depth, acting))
+    return ast.Pi(SPAN, (param(var, sort),), body)
+
+
+@st.composite
+def _pi_relation(draw, dom, procs, scope, depth, acting):
+    """`pi o { ?(r(o) ...); ... }`: an untyped variable bound by a relation's rows."""
+    rel = pick(draw, sorted(dom.relations))
+    var = f"o{scope.depth}"
+    inner = scope.with_object(var, dom.relations[rel])
+    guard = app(rel, name(var))
+    if draw(st.booleans()):
+        guard = conj(guard, draw(formulas(dom, inner, 0)))
+    body = draw(programs(dom, procs, inner, depth, acting))
+    return ast.Pi(SPAN, (param(var),), seq(test(guard), body))
+
+
+@st.composite
+def _pi_real(draw, dom, procs, scope, depth, acting):
+    """`pi x { ?(x >= now + k ...); ... }`: a real-valued unknown under linear constraints."""
+    var = f"x{scope.depth}"
+    inner = scope.with_number(var)
+    bounds = [compare(">=", name(var), plus(name("now"), draw(st.integers(0, 2))))]
+    if draw(st.booleans()):
+        bounds.append(compare("<=", name(var), plus(name("now"), draw(st.integers(0, 4)))))
+    if draw(st.booleans()):
+        bounds.append(draw(comparisons(dom, inner)))
+    body = draw(programs(dom, procs, inner, depth, acting))
+    return ast.Pi(SPAN, (param(var),), seq(test(conj(*bounds)), body))
+
+
+@st.composite
+def _pi_window(draw, dom, procs, scope, depth, acting):
+    """`pi o, lo, hi { ?(win(o, lo, hi)); pi x { ?(lo <= x <= hi); act(o, x) } ... }`: a time window
+    from a relation's number columns."""
+    d = scope.depth
+    o, lo, hi, x = f"o{d}", f"lo{d}", f"hi{d}", f"x{d}"
+    inner = scope.with_object(o, dom.window).with_number(lo).with_number(hi)
+    window = ast.Compare(SPAN, ("<=", "<="), (name(lo), name(x), name(hi)))
+    acts = [a for a, s in sorted(dom.actions.items()) if s in (None, dom.window)]
+    act = pick(draw, acts)
+    step = timed(call(act, *([name(o)] if dom.actions[act] else []), name(x)))
+    in_window = ast.Pi(SPAN, (param(x),), seq(test(window), step))
+    rest = draw(programs(dom, procs, inner, depth, False)) if draw(st.booleans()) else None
+    body = seq(test(app("win", name(o), name(lo), name(hi))), in_window, *([rest] if rest else []))
+    return ast.Pi(SPAN, (param(o), param(lo), param(hi)), body)
+
+
+@st.composite
+def _while(draw, dom, procs, scope, depth, acting):
+    """`while count < K [and φ] do BODY; tick(...) endwhile`: every iteration counts one up."""
+    cond = compare("<", name("count"), num(draw(st.integers(0, 3))))
+    if draw(st.integers(0, 2)) == 0:
+        cond = conj(cond, draw(formulas(dom, scope, 0)))
+    body = draw(programs(dom, procs, scope, depth, False))
+    tick = timed(call("tick", draw(times(dom, scope))))
+    return ast.While(SPAN, cond, seq(body, tick) if draw(st.booleans()) else seq(tick, body))
+
+
+@st.composite
+def _star(draw, dom, procs, scope, depth, acting):
+    return ast.Star(SPAN, draw(programs(dom, procs, scope, depth, True)))
+
+
+@st.composite
+def _call(draw, dom, procs, scope, depth, acting):
+    name_ = pick(draw, sorted(p for p, (_, a) in procs.table.items() if a or not acting))
+    return call(name_, *(draw(_argument(dom, scope, s)) for _, s in procs.table[name_][0]))
+
+
+CONSTANT = "#"  # the "sort" of a numeric parameter that is always passed a constant (a bounded recursion depth)
+
+
+@st.composite
+def _argument(draw, dom, scope, sort):
+    if sort == CONSTANT:
+        return num(draw(st.integers(0, 3)))
+    if sort is not None:
+        return pick(draw, objects_of(dom, scope, sort))
+    return pick(draw, [num(draw(st.integers(0, 3)))] + [plus(name("now"), draw(st.integers(0, 2)))]
+                                + [name(x) for x in scope.numbers])
+
+
+def _nil(dom, procs, scope, depth, acting):
+    return st.just(ast.Nil(SPAN))
+
+
+_BUILD = {"action": _action_prog, "seq": _seq, "choice": _choice, "test": _test_prog, "if": _if,
+          "pi-sort": _pi_sort, "pi-relation": _pi_relation, "pi-real": _pi_real, "pi-window": _pi_window,
+          "while": _while, "star": _star, "call": _call, "nil": _nil}
+
+
+# ---------------------------------------------------------------------------------------------
+# procedures: plain ones, tail recursion of four shapes, and bounded non-tail recursion
+RECURSION = ["none", "countdown", "counter", "optional", "mutual", "nested"]
+
+
+@st.composite
+def procedures(draw, dom: Domain) -> Procs:
+    procs = Procs()
+    for i in range(draw(st.integers(0, 2))):
+        shape = pick(draw, [s for s in RECURSION if s != "counter" or dom.counter])
+        _PROC[shape](draw, dom, procs, f"p{i}")
+    return procs
+
+
+def _add_proc(procs: Procs, proc: str, params, body: ast.Prog, acting: bool) -> None:
+    procs.table[proc] = (tuple(params), acting)
+    ast_params = tuple(param(n, s if s != CONSTANT else None) for n, s in params)
+    procs.decls.append(ast.ProcDecl(SPAN, proc, ast_params, body))
+
+
+def _scope_of(params) -> Scope:
+    scope = Scope()
+    for n, s in params:
+        scope = scope.with_object(n, s) if s not in (None, CONSTANT) else scope.with_number(n)
+    return scope
+
+
+def _plain_proc(draw, dom, procs, proc):
+    params = tuple(draw(st.lists(st.sampled_from([("u", "A"), ("n", None)]), max_size=2, unique=True)))
+    acting = draw(st.booleans())
+    body = draw(programs(dom, procs, _scope_of(params), draw(st.integers(1, 2)), acting))
+    _add_proc(procs, proc, params, body, acting)
+
+
+def _countdown_proc(draw, dom, procs, proc):
+    """`proc p(n) if n > 0 then ACT; p(n - 1) else BASE endif endproc`."""
+    params = (("n", None),)
+    step = draw(programs(dom, procs, _scope_of(params), 1, True))  # drawn before `proc` exists: no inner call
+    base = draw(programs(dom, procs, _scope_of(params), 1, False))
+    recur = call(proc, plus(name("n"), -1))
+    body = ast.If(SPAN, compare(">", name("n"), num(0)), seq(step, recur), base)
+    _add_proc(procs, proc, params, body, False)
+
+
+def _counter_proc(draw, dom, procs, proc):
+    """`proc p {?(count < K); BODY; tick(...); p} | ?(count >= K) endproc`."""
+    k = draw(st.integers(0, 3))
+    body = draw(programs(dom, procs, Scope(), 1, False))
+    again = seq(test(compare("<", name("count"), num(k))), body, call("tick", plus(name("now"), 1)), call(proc))
+    _add_proc(procs, proc, (), ast.Choice(SPAN, (again, test(compare(">=", name("count"), num(k))))), False)
+
+
+def _optional_proc(draw, dom, procs, proc):
+    """`proc p nil | ACT; p endproc`: like `ACT*`, by tail recursion."""
+    step = draw(programs(dom, procs, Scope(), 1, True))
+    _add_proc(procs, proc, (), ast.Choice(SPAN, (ast.Nil(SPAN), seq(step, call(proc)))), False)
+
+
+def _mutual_proc(draw, dom, procs, proc):
+    """`proc pA ACT; {nil | pB} endproc  proc pB ACT; pA endproc`: mutual tail recursion."""
+    other = proc + "b"
+    first = draw(programs(dom, procs, Scope(), 1, True))
+    second = draw(programs(dom, procs, Scope(), 1, True))
+    _add_proc(procs, proc, (), seq(first, ast.Choice(SPAN, (ast.Nil(SPAN), call(other)))), True)
+    _add_proc(procs, other, (), seq(second, call(proc)), True)
+
+
+def _nested_proc(draw, dom, procs, proc):
+    """`proc p(n) if n > 0 then ACT; p(n - 1); AFTER else BASE endif endproc`, always called with a
+    constant: recursion that is not in tail position, with a return stack at most n deep."""
+    params = (("n", CONSTANT),)
+    step = draw(programs(dom, procs, _scope_of(params), 1, True))
+    after = draw(programs(dom, procs, _scope_of(params), 1, False))
+    base = draw(programs(dom, procs, _scope_of(params), 1, False))
+    body = ast.If(SPAN, compare(">", name("n"), num(0)), seq(step, call(proc, plus(name("n"), -1)), after), base)
+    _add_proc(procs, proc, params, body, False)
+
+
+_PROC = {"none": _plain_proc, "countdown": _countdown_proc, "counter": _counter_proc,
+         "optional": _optional_proc, "mutual": _mutual_proc, "nested": _nested_proc}
+
+
+# ---------------------------------------------------------------------------------------------
+@st.composite
+def mains(draw, dom: Domain, procs: Procs, depth: int) -> ast.Prog:
+    """One to three statements, and a call of a procedure if there is one."""
+    parts = [draw(programs(dom, procs, Scope(), draw(st.integers(1, depth)), False))
+             for _ in range(draw(st.integers(1, 3)))]
+    if procs.table and draw(st.integers(0, 3)) > 0:
+        parts.insert(draw(st.integers(0, len(parts))), draw(_call(dom, procs, Scope(), 0, False)))
+    return seq(*parts)
+
+
+OBJECTIVES = ["makespan", "actions", "none", "minimize count", "maximize count", "minimize last",
+              "maximize count - now", "minimize last + count"]
+
+
+@st.composite
+def cases(draw, max_horizon: int = 4, depth: int = 3) -> Case:
+    dom = draw(domains())
+    procs = draw(procedures(dom))
+    body = draw(mains(dom, procs, depth))
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, body)]
+    objective = pick(draw, [o for o in OBJECTIVES if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    text = program_text(decls)
+    return Case(decls, text, draw(st.integers(1, max_horizon)), objective, features(decls))
+
+
+def _objective_ok(objective: str, dom: Domain) -> bool:
+    return ("count" not in objective or dom.counter) and ("last" not in objective or dom.clock)
+
+
+# ---------------------------------------------------------------------------------------------
+def features(decls) -> frozenset[str]:
+    """The constructs a program exercises (for coverage statistics)."""
+    seen: set[str] = set()
+    for node in _walk(tuple(decls)):
+        seen.add(type(node).__name__)
+        if isinstance(node, ast.Pi):
+            seen.add("pi-typed" if node.params[0].sort else "pi-untyped")
+        if isinstance(node, ast.Quant):
+            seen.add(f"quant-{node.kind}")
+        if isinstance(node, ast.App) and node.name == "now":
+            seen.add("now")
+        if isinstance(node, ast.Compare) and len(node.ops) > 1:
+            seen.add("window")
+        if isinstance(node, ast.Effect) and node.when is not None:
+            seen.add("when")
+    procs = {d.name: d for d in decls if isinstance(d, ast.ProcDecl)}
+    if any(_calls(d.body) & {p, p + "b"} for p, d in procs.items()):
+        seen.add("recursion")
+    return frozenset(seen)
+
+
+def _calls(p) -> set[str]:
+    return {n.name for n in _walk(p) if isinstance(n, ast.Call)}
+
+
+def _walk(node):
+    yield node
+    if isinstance(node, tuple):
+        for x in node:
+            yield from _walk(x)
+    elif isinstance(node, ast.Node):
+        for f in node.__dataclass_fields__:
+            if f != "span":
+                yield from _walk(getattr(node, f))

@@ -1,0 +1,317 @@
+"""The compiler against the reference interpreter and checker, on random programs (tests/generators).
+
+For every generated case (a domain, a program, a horizon H and an objective):
+* the compiler finds an execution within H iff the interpreter finds one of at most H actions;
+* every compiled schedule is accepted by the checker;
+* the compiled optimum (makespan, fewest actions, a numeric objective) equals the best value over
+  every interpreter execution and every time assignment it allows (tests/generators/oracle.py);
+* HiGHS and SCIP agree on the status and the optimal value;
+* the checker accepts every interpreter answer;
+* the checker rejects a mutated schedule (time shifted, actions swapped, dropped, duplicated,
+  argument changed, action appended) unless the mutant is itself an execution.
+
+A CompileError (a construct the compiler refuses) skips the example for the compiler; refusals are
+counted and must stay rare. Settings: tests/generators/__init__.py (fixed seed, TGOLC_LONG_TESTS).
+"""
+from __future__ import annotations
+
+from collections import Counter
+from fractions import Fraction
+
+import pytest
+from hypothesis import assume, given, note
+from hypothesis import strategies as st
+
+from compiler.api import compile_file, compile_model, load_model_text
+from compiler.errors import CompileError
+from runtime.checker import check_schedule
+from runtime.interpreter import interpret
+from runtime.semantics import Limits
+from runtime.trace import Schedule, TimedAction
+from tests.cases import FOUND_CASES, OPEN_BUGS
+from tests.generators import examples, fixed
+from tests.generators.oracle import best_value, is_execution, objective_of
+from tests.generators.programs import cases
+
+INTERPRET_SECONDS = 20
+REFUSALS_ALLOWED = 0.05  # of the examples
+
+
+def _model(case):
+    return load_model_text(case.text, "generated.gol")
+
+
+def _compile(model, case, tally: Counter, solver: str = "HIGHS"):
+    """The compiled result, or None when the compiler refuses the program (counted)."""
+    try:
+        return compile_model(model, horizon=case.horizon, objective=case.objective, solver=solver, time_limit=120)
+    except CompileError as e:
+        tally["refused"] += 1
+        note(f"refused: {e.render()}")
+        return None
+
+
+def examples_run(tally: Counter) -> int:
+    return sum(tally.values())
+
+
+def _assert_refusals_rare(tally: Counter, n: int) -> None:
+    assert tally["refused"] <= REFUSALS_ALLOWED * examples(n), tally
+
+
+def _assert_checked(model, result, horizon: int) -> None:
+    assert result.check is not None and result.check.valid
+    assert check_schedule(model, result.schedule).valid
+    assert len(result.schedule.actions) <= horizon
+
+
+# ---------------------------------------------------------------------------------------------
+N_EXISTS = 300
+
+
+def test_compiler_finds_an_execution_within_the_horizon_iff_the_interpreter_does():
+    tally: Counter = Counter()
+
+    @fixed(N_EXISTS)
+    @given(cases())
+    def exists(case):
+        model = _model(case)
+        truth = interpret(model, limits=Limits(max_steps=case.horizon), time_limit=INTERPRET_SECONDS)
+        assume(not truth.timed_out)
+        result = _compile(model, case, tally)
+        if result is None:
+            return
+        tally[result.status] += 1
+        if truth.executions:
+            assert result.status == "optimal", result.message
+            _assert_checked(model, result, case.horizon)
+        else:
+            assert result.status == "infeasible", result.message
+            assert result.schedule is None
+
+    exists()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_EXISTS)
+    assert tally["optimal"] >= 0.2 * examples(N_EXISTS) and tally["infeasible"] >= 0.1 * examples(N_EXISTS), tally
+
+
+N_OPTIMUM = 300
+
+
+def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions():
+    tally: Counter = Counter()
+
+    @fixed(N_OPTIMUM)
+    @given(cases())
+    def optimum(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        assume(truth.complete)
+        result = _compile(model, case, tally)
+        if result is None:
+            return
+        if truth.value is None:
+            assert result.status == "infeasible", result.message
+            tally["no execution"] += 1
+            return
+        assert result.status == "optimal", result.message
+        _assert_checked(model, result, case.horizon)
+        best = truth.value
+        note(f"best over {truth.executions} executions: {best}; compiled: {result.objective}")
+        if best.value is None or objective[0] == "none":  # unbounded, or nothing to compare
+            tally["unbounded" if best.value is None else "none"] += 1
+            return
+        # the compiled action sequence has the same optimum (or infimum) ...
+        trace = [(a.name, a.args, None) for a in result.schedule.actions]
+        mine = best_value(model, objective, case.horizon, trace=trace).value
+        assert mine.value == best.value
+        # ... and the compiled schedule attains it when it can be attained
+        if best.attained:
+            assert result.objective == best.value
+            tally["attained"] += 1
+        else:
+            maximize = objective[0] == "expr" and objective[1].sense == "maximize"
+            assert (result.objective < best.value) if maximize else (result.objective > best.value)
+            tally["infimum"] += 1
+
+    optimum()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_OPTIMUM)
+    assert tally["attained"] >= 0.2 * examples(N_OPTIMUM), tally
+
+
+N_SOLVERS = 100
+
+
+def test_highs_and_scip_agree_on_status_and_optimal_value():
+    pytest.importorskip("pyscipopt")
+    tally: Counter = Counter()
+
+    @fixed(N_SOLVERS)
+    @given(cases())
+    def agree(case):
+        model = _model(case)
+        highs = _compile(model, case, tally)
+        if highs is None:
+            return
+        scip = _compile(model, case, tally, solver="SCIP")
+        assert scip.status == highs.status
+        assert scip.objective == highs.objective
+        tally[highs.status] += 1
+        if scip.schedule is not None:
+            _assert_checked(model, scip, case.horizon)
+
+    agree()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_SOLVERS)
+
+
+N_ANSWERS = 150
+
+
+@fixed(N_ANSWERS)
+@given(cases(max_horizon=5))
+def test_checker_accepts_every_interpreter_answer(case):
+    model = _model(case)
+    run = interpret(model, all=True, limits=Limits(max_steps=case.horizon), time_limit=INTERPRET_SECONDS)
+    for ex in run.executions[:30]:
+        verdict = check_schedule(model, ex.schedule)
+        assert verdict.valid, (ex.schedule.table(), verdict.render())
+
+
+# ---------------------------------------------------------------------------------------------
+# mutation tests for the checker
+Step = tuple[str, tuple[str, ...], Fraction]
+MUTATIONS = ["shift", "swap", "drop", "duplicate", "argument", "append"]
+
+
+@st.composite
+def mutants(draw, model, steps: list[Step]) -> tuple[str, list[Step]]:
+    """One mutation that changes the schedule (an append when no other one can)."""
+    kinds = [k for k in MUTATIONS if _applicable(k, model, steps)]
+    kind = draw(st.sampled_from(kinds))
+    steps = list(steps)
+    i = draw(st.sampled_from([i for i in range(len(steps)) if _applicable(kind, model, steps[i:i + 1] + steps)]
+                             or [0]))
+    if kind == "shift":
+        delta = draw(st.sampled_from([Fraction(-1), Fraction(1), Fraction(-1, 2), Fraction(1, 3), Fraction(2)]))
+        steps[i] = (steps[i][0], steps[i][1], steps[i][2] + delta)
+    elif kind == "swap":
+        j = draw(st.sampled_from([j for j in range(len(steps)) if steps[j] != steps[i]]))
+        steps[i], steps[j] = steps[j], steps[i]
+    elif kind == "drop":
+        del steps[i]
+    elif kind == "duplicate":
+        steps.insert(i, steps[i])
+    elif kind == "argument":
+        name, args, t = steps[i]
+        others = [str(o) for o in model.domain(model.actions[name].params[0].sort) if str(o) != args[0]]
+        steps[i] = (name, (draw(st.sampled_from(others)),) + args[1:], t)
+    else:
+        steps.insert(draw(st.integers(0, len(steps))), draw(_some_step(model, steps)))
+    return kind, steps
+
+
+def _applicable(kind: str, model, steps: list[Step]) -> bool:
+    """Can this mutation change the schedule? (For argument and swap: of its first step.)"""
+    if kind == "append":
+        return True
+    if not steps:
+        return False
+    if kind == "swap":
+        return any(s != steps[0] for s in steps)
+    if kind == "argument":
+        name, args, _ = steps[0]
+        return bool(args) and len(model.domain(model.actions[name].params[0].sort)) > 1
+    return True
+
+
+@st.composite
+def _some_step(draw, model, steps) -> Step:
+    name = draw(st.sampled_from(sorted(model.actions)))
+    args = tuple(draw(st.sampled_from([str(o) for o in model.domain(p.sort)])) for p in model.actions[name].params)
+    last = steps[-1][2] if steps else model.start
+    return name, args, last + draw(st.sampled_from([0, 1, 2, Fraction(1, 2)]))
+
+
+N_MUTANTS = 250
+
+
+def test_checker_rejects_every_mutant_that_is_not_an_execution():
+    tally: Counter = Counter()
+
+    @fixed(N_MUTANTS)
+    @given(cases(), st.data())
+    def mutated(case, data):
+        model = _model(case)
+        run = interpret(model, all=True, limits=Limits(max_steps=case.horizon), time_limit=INTERPRET_SECONDS)
+        assume(run.executions)
+        valid = [ex.schedule for ex in run.executions[:10]]
+        if data.draw(st.booleans(), label="mutate the compiled schedule"):  # optimal times, not chooseTimes'
+            compiled = _compile(model, case, tally)
+            valid = [compiled.schedule] if compiled is not None and compiled.schedule is not None else valid
+        schedule = data.draw(st.sampled_from(valid), label="valid schedule")
+        original = [(a.name, a.args, a.time) for a in schedule.actions]
+        kind, steps = data.draw(mutants(model, original), label="mutant")
+        verdict = check_schedule(model, Schedule([TimedAction(*s) for s in steps]))
+        truth = is_execution(model, steps)
+        tally[f"{kind}-{'execution' if truth else 'rejected'}"] += 1
+        assert verdict.valid == truth, verdict.render()
+        if not verdict.valid:
+            assert verdict.index is None or 1 <= verdict.index <= len(steps)
+
+    mutated()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    rejected = sum(n for key, n in tally.items() if key.endswith("rejected"))
+    assert rejected >= 0.3 * examples(N_MUTANTS), tally
+
+
+# ---------------------------------------------------------------------------------------------
+# bugs the properties found, minimised (each one is avoided by the generator until it is fixed)
+@pytest.mark.xfail(strict=True, reason="BUG: a quantified object variable that the body does not mention, under "
+                   "`all` or `not some`, stops the interpreter (and `tgolc compile`, whose exact re-timing runs the same "
+                   "semantics) with \"`v` ranges over numbers: a universal quantifier over it needs a relation atom "
+                   "that binds it\" once the body's atoms hold: runtime/semantics.py none_of enumerates only the free "
+                   "variables of the rest of the body, so v stays unbound. v is an object of sort A; the formulas "
+                   "mean `not on`, `on` and `true`")
+@pytest.mark.parametrize("formula, holds", [("not some v: A (on)", False), ("all v: A (on)", True),
+                                            ("all v: A (true)", True)])
+def test_a_quantified_object_variable_the_body_does_not_mention(formula, holds):
+    text = f"sort A = {{a1}};\nfluent on {{ initially true; }}\naction go(t);\nmain {{ ?({formula}); go(1) }}\n"
+    model = load_model_text(text, "q.gol")
+    assert bool(interpret(model, all=True).executions) == holds
+    assert compile_model(model, horizon=1).status == ("optimal" if holds else "infeasible")
+
+
+# regression (found by test_highs_and_scip_agree..., fixed in 252f5b3): when no control state could finish within
+# the horizon, the flow row `sum f = 1` had no variables left (`0 = 1`); HiGHS called that infeasible, but cvxpy's
+# SCIP interface dropped the empty row and answered `optimal` with every selector 0 (internal error: the MILP chose
+# an action sequence the reference semantics cannot execute), or raised `ValueError: cannot reshape array of size 1
+# into shape (2,)` when it was the only equality row
+@pytest.mark.parametrize("program", [
+    "action a(t);\nfluent f { true after a(t); }\nproc p a(1); {nil | p} endproc\nmain { p; a(1) }\n",
+    "action a(t);\nproc p a(1); {nil | p} endproc\nmain { p; a(1) }\n",
+], ids=["with-a-fluent", "without-fluents"])
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_nothing_can_finish_within_the_horizon(program, solver):
+    pytest.importorskip("pyscipopt")
+    model = load_model_text(program, "p.gol")
+    assert compile_model(model, horizon=1, solver=solver).status == "infeasible"
+    result = compile_model(model, horizon=2, solver=solver)
+    assert result.status == "optimal" and result.objective == 1
+
+
+# ---------------------------------------------------------------------------------------------
+# the corpus' found cases (tests/cases/found/): the compiler must reach each one's known optimum
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(strict=True, reason=OPEN_BUGS[c.id])]
+                                               if c.id in OPEN_BUGS else []) for c in FOUND_CASES])
+def test_found_case_compiles_to_its_best_makespan(case):
+    result = compile_file(case.program, horizon=case.horizon)
+    if case.status == "no-execution":
+        assert result.status == "infeasible"
+        return
+    assert result.status == "optimal" and result.objective == case.best_makespan
+    assert result.check.valid
