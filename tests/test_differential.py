@@ -315,3 +315,28 @@ def test_found_case_compiles_to_its_best_makespan(case):
         return
     assert result.status == "optimal" and result.objective == case.best_makespan
     assert result.check.valid
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: with a strict inequality the least makespan is an infimum that no "
+                   "schedule attains, yet `tgolc compile` reports `optimal: makespan = 1` for "
+                   "`action a(t); main { pi x { ?(x > now); a(x) } }` (chooseTimes' infimum + 1) while a(1/2) is a "
+                   "valid, better schedule. Expected a status or message that says the infimum 0 is not attained "
+                   "(as the interpreter's note does), not a claim of optimality")
+def test_an_unattained_infimum_is_not_called_optimal():
+    model = load_model_text("action a(t);\nmain { pi x { ?(x > now); a(x) } }\n", "inf.gol")
+    result = compile_model(model, horizon=1)
+    better = Schedule([TimedAction("a", (), Fraction(1, 2))])
+    assert check_schedule(model, better).valid
+    honest = result.status != "optimal" or "infimum" in result.message or "attain" in result.message
+    assert honest, result.message
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: the checker's verdict says `time goes backwards: b(2) starts before now = "
+                   "an unknown time` for the schedule a(3), b(2) of `main { pi x { ?(x >= 0); a(x) }; b(2) }`: the "
+                   "schedule fixes now = 3, but the message shows start(s) as the store's unknown (runtime/semantics.py "
+                   "_show_lin) instead of its value under the schedule's times")
+def test_a_time_going_backwards_names_the_time_it_goes_back_from():
+    model = load_model_text("action a(t);\naction b(t);\nmain { pi x { ?(x >= 0); a(x) }; b(2) }\n", "back.gol")
+    verdict = check_schedule(model, Schedule([TimedAction("a", (), Fraction(3)), TimedAction("b", (), Fraction(2))]))
+    assert (verdict.kind, verdict.index) == ("time", 2)
+    assert "now = 3" in verdict.reason, verdict.reason

@@ -72,10 +72,7 @@ def expr(e: ast.Expr) -> str:
             return " ".join(parts)
         case ast.Arith(op=op, left=l, right=r):
             tight = SUM if op in "+-" else PRODUCT
-            left = _at(l, tight)
-            if op == "*" and level(l) >= tight and _ends_in_application(l):
-                left = f"({left})"  # `f(a) * 2` does not parse (the `*` lexes as a program's star); `(f(a)) * 2` does
-            return f"{left} {op} {_at(r, tight + 1)}"
+            return f"{_at(l, tight)} {op} {_at(r, tight + 1)}"
         case ast.Negate(arg=a):
             return f"-{_at(a, UNARY)}"
     raise TypeError(f"not an expression: {e!r}")
@@ -85,18 +82,6 @@ def _at(e: ast.Expr, least: int) -> str:
     """e as an operand that must bind at least as tightly as `least`; parenthesised if not."""
     text = expr(e)
     return text if level(e) >= least else f"({text})"
-
-
-def _ends_in_application(e: ast.Expr) -> bool:
-    """Does the text of e (printed without parentheses of its own) end with an argument list?"""
-    match e:
-        case ast.App(args=args):
-            return args is not None
-        case ast.Negate(arg=a):
-            return level(a) >= UNARY and _ends_in_application(a)
-        case ast.Arith(op=op, right=r):
-            return level(r) > (SUM if op in "+-" else PRODUCT) and _ends_in_application(r)
-    return False
 
 
 def number(v: Fraction) -> str:

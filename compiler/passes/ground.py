@@ -192,6 +192,7 @@ class _Grounder:
                 if succ not in done:
                     work.append(succ)
         self.check_eps_acyclic()
+        _simplify_static(self.nodes, self.effects, self.model)
         _liveness(self.nodes)
         constants = sorted({abs(c) for c in _numbers(self.model)})
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
@@ -319,7 +320,8 @@ class _Grounder:
             act = prog.action
             ga = GroundAction(act.name, args)
             pre = {**dict(zip(act.params, args)), act.time: _TimeSym()}
-            alternatives = [g for _, g in self.holds(nnf(act.poss), pre, ostate, time)]
+            poss = self.memo.setdefault(("poss", id(act)), (act, nnf(act.poss)))[1]  # one formula per action: memo keys
+            alternatives = [g for _, g in self.holds(poss, pre, ostate, time)]
             guard = r_or(alternatives)
             if guard == FALSE:
                 continue
@@ -577,6 +579,23 @@ class _Grounder:
                 yield from self.conj(args, i + 1, env2, ostate, time, acc + [g])
 
     def none_of(self, q: ir.Exists, env, ostate, time):
+        """`not some vs (body)`: one residual per binding of q's free variables (memoised: preconditions such
+        as `not some l, l' (going(l, l'))` are met at every step and have (locations)^2 cases)."""
+        try:
+            free = tuple((id(v), env[v]) for v in _free(q) if v in env)
+            timed = any(isinstance(val, _TimeSym) for _, val in free)
+            key = ("none_of", id(q), free, ostate, time if timed else None)
+            hash(key)
+        except TypeError:
+            yield from self._none_of(q, env, ostate, time)
+            return
+        if key not in self.memo:
+            self.memo[key] = [({k: v for k, v in env0.items() if k not in env or env[k] is not v}, g)
+                              for env0, g in self._none_of(q, env, ostate, time)]
+        for delta, g in self.memo[key]:
+            yield {**env, **delta}, g
+
+    def _none_of(self, q: ir.Exists, env, ostate, time):
         if any(v.role == "real" for v in q.vars):
             raise CompileError("a universal quantifier (or `not some`) over a real-valued variable is not supported", q.span)
         parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
@@ -640,6 +659,37 @@ class _TimeSym:
 
 
 _MISSING = object()
+
+
+def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model) -> None:
+    """Decide the literals of fluent instances that no ground action changes (they keep their initial
+    values in every execution: `not some l, l' (going(l, l'))` leaves only the pairs the robot can
+    travel between), and drop the edges whose guard becomes false."""
+    changed = {g for eff in effects.values() for g in (*eff.adds, *eff.dels)}
+    memo: dict[int, tuple] = {}
+
+    def simplify(r):
+        hit = memo.get(id(r))
+        if hit is not None and hit[0] is r:
+            return hit[1]
+        match r:
+            case RLit(fluent=f, key=key, positive=pos) if (f, key) not in changed:
+                fl = model.fluents[f]
+                out = TRUE if bool(fl.initial.get(key, fl.default)) == pos else FALSE
+            case RAnd(args=args):
+                out = r_and([simplify(a) for a in args])
+            case ROr(args=args):
+                out = r_or([simplify(a) for a in args])
+            case _:
+                out = r
+        memo[id(r)] = (r, out)
+        return out
+
+    for n in nodes:
+        for e in (*n.eps, *n.acts):
+            e.guard = simplify(e.guard)
+        n.eps = [e for e in n.eps if e.guard != FALSE]
+        n.acts = [e for e in n.acts if e.guard != FALSE]
 
 
 def _negate(g):

@@ -14,8 +14,8 @@ the compiler can run:
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
 * open bugs are steered around until they are fixed (each is pinned by a strict xfail test): a
-  quantifier's body always mentions its variable (tests/test_differential.py), and an action whose
-  time may lie before now is guarded by `?(time >= now)` (`GUARD_TIMES`, tests/cases/found/).
+  quantifier's body always mentions its variable (tests/test_differential.py); `GUARD_TIMES`
+  guards action times against a bug of the backwards_chain kind (off: that one is fixed).
 
 Shrinking goes towards the first alternative of every choice, which is always the simplest.
 """
@@ -381,11 +381,11 @@ class Procs:
     decls: list = field(default_factory=list)
 
 
-# The open compiler bug of tests/cases/found/backwards_chain.gol: the MILP does not require the first action
-# of a chain (actions without a choice point between them) to be no earlier than now. Until it is fixed, an
-# action whose time may lie before now is preceded by the test `?(time >= now)`, which the temporal rule
-# `start(s) <= time(a)` implies anyway: the programs mean the same, and the MILP gets the constraint it lacks.
-GUARD_TIMES = True
+# The compiler bug of tests/cases/found/backwards_chain.gol (fixed in 8b3e77e) let the first action of a chain
+# (actions without a choice point between them) lie before now. While such a bug is open, GUARD_TIMES = True
+# puts the test `?(time >= now)` before every action whose time may lie before now: the temporal rule
+# `start(s) <= time(a)` implies it, so the programs mean the same, and the compiler gets the constraint explicitly.
+GUARD_TIMES = False
 
 
 def timed(action: ast.Call) -> ast.Prog:
@@ -500,7 +500,7 @@ def _pi_real(draw, dom, procs, scope, depth, acting):
     """`pi x { ?(x >= now + k ...); ... }`: a real-valued unknown under linear constraints."""
     var = f"x{scope.depth}"
     inner = scope.with_number(var)
-    bounds = [compare(">=", name(var), plus(name("now"), draw(st.integers(0, 2))))]
+    bounds = [compare(pick(draw, [">=", ">"]), name(var), plus(name("now"), draw(st.integers(0, 2))))]
     if draw(st.booleans()):
         bounds.append(compare("<=", name(var), plus(name("now"), draw(st.integers(0, 4)))))
     if draw(st.booleans()):

@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from compiler.errors import CompileError
-from compiler.passes.ground import NOW, Automaton, RAnd, RLin, RLit, ROr
+from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
 from compiler.semantics import ir
 from compiler.semantics.linear import Lin
 
@@ -127,31 +127,60 @@ class Encoder:
         scale = max([Fraction(1)] + aut.constants)
         self.bound = float(abs(model.start) + (horizon + 2) * scale * 2)
         self.start = float(model.start)
-        effects = list(aut.effects.values()) + [e.effects for n in aut.nodes for e in n.acts if e.effects]
-        self.rel_inst = sorted({g for e in effects for g in (*e.adds, *e.dels)}, key=str)
+        # the state between steps: only what a step (a chain's net effects) can change from its initial value
+        effects = [e.effects or aut.effects[e.action] for n in aut.nodes for e in n.acts]
+        initial = {}
+        for g in {g for e in effects for g in (*e.adds, *e.dels)}:
+            fl = model.fluents[g[0]]
+            initial[g] = bool(fl.initial.get(g[1], fl.default))
+        self.rel_inst = sorted({g for e in effects for g in e.adds if not initial[g]}
+                               | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
+        from compiler.passes.timebounds import edge_times, register_ranges
+        self.times = edge_times(aut, self.start, self.bound)
+        self.ranges = register_ranges(aut, self.start, self.bound)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
+        self._static: dict[int, tuple] = {}
 
     # ----------------------------------------------------------------- reachability
     def active_sets(self) -> list[set[int]]:
-        nodes = self.aut.nodes
+        """The control states the flow can be in at each boundary, and (in self.allowed) the action
+        edges it can take at each step: reachable with exactly k steps at a time the edges' own time
+        bounds allow (self.earliest: the least `now` per state), and able to finish by step H."""
+        nodes, times = self.aut.nodes, self.times
+        INF = float("inf")
 
-        def closure(seeds):
-            seen, stack = set(seeds), list(seeds)
+        def closure(seeds: dict[int, float]) -> dict[int, float]:
+            best, stack = dict(seeds), list(seeds)
             while stack:
-                for e in nodes[stack.pop()].eps:
-                    if e.dst not in seen:
-                        seen.add(e.dst)
+                n = stack.pop()
+                for e in nodes[n].eps:
+                    if best[n] < best.get(e.dst, INF):
+                        best[e.dst] = best[n]
                         stack.append(e.dst)
-            return seen
+            return best
 
-        forward = [closure({self.aut.root})]
+        earliest = [closure({self.aut.root: self.start})]
+        allowed: list[list] = []
         for _ in range(self.H):
-            forward.append(closure({e.dst for n in forward[-1] for e in nodes[n].acts}))
+            nxt: dict[int, float] = {}
+            step = []
+            for n, t in earliest[-1].items():
+                for e in nodes[n].acts:
+                    tb = times[id(e)]
+                    if tb is None:
+                        continue
+                    arrive = max(t + tb.wait, tb.lo)
+                    if arrive > tb.hi + 1e-9:
+                        continue  # too late for this edge whatever the earlier steps did
+                    step.append(e)
+                    nxt[e.dst] = min(nxt.get(e.dst, INF), arrive)
+            allowed.append(step)
+            earliest.append(closure(nxt))
         rev_eps: dict[int, list[int]] = {}
         for n in nodes:
             for e in n.eps:
@@ -166,21 +195,32 @@ class Encoder:
                         stack.append(m)
             return seen
 
+        finals = {n.index for n in nodes if n.final}
         backward: list[set[int]] = [set()] * (self.H + 1)
-        backward[self.H] = back_closure({n.index for n in nodes if n.final})
+        backward[self.H] = back_closure(finals)
         for k in range(self.H - 1, -1, -1):
-            seeds = {n.index for n in nodes if n.final} | {
-                n.index for n in nodes if any(e.dst in backward[k + 1] for e in n.acts)}
-            backward[k] = back_closure(seeds)
-        return [f & b for f, b in zip(forward, backward)]
+            backward[k] = back_closure(finals | {e.src for e in allowed[k] if e.dst in backward[k + 1]})
+        active = [set(f) & b for f, b in zip(earliest, backward)]
+        self.allowed = [{id(e) for e in step if e.src in active[k] and e.dst in active[k + 1]}
+                        for k, step in enumerate(allowed)]
+        self.earliest = earliest
+        return active
 
     # ----------------------------------------------------------------- symbols to columns
     def reg(self, k: int, r) -> int:
         key = (k, r)
         if key not in self.R:
-            self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", -self.bound, self.bound)
+            lo, hi = self.ranges.get(r, (-self.bound, self.bound))
+            self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", lo, hi)
 
         return self.R[key]
+
+    def constant(self, g) -> bool | None:
+        """The value of a relational-fluent instance that no step changes; None for the others."""
+        if g in self._rel_set:
+            return None
+        fl = self.aut.model.fluents[g[0]]
+        return bool(fl.initial.get(g[1], fl.default))
 
     def rel(self, k: int, g) -> int | bool:
         if g not in self._rel_set:
@@ -231,7 +271,30 @@ class Encoder:
             return
         self.b.le(_add(coeffs, {sel: hi}), hi - const - margin)
 
+    def static(self, r):
+        """The residual with the literals of instances no step changes replaced by their values."""
+        hit = self._static.get(id(r))
+        if hit is None or hit[0] is not r:
+            hit = self._static[id(r)] = (r, self._simplify(r))
+        return hit[1]
+
+    def _simplify(self, r):
+        match r:
+            case RLit(fluent=f, key=key, positive=pos):
+                val = self.constant((f, key))
+                if val is not None:
+                    return RAnd(()) if val == pos else ROr(())
+                return r
+            case RAnd(args=args):
+                return r_and([self._simplify(a) for a in args])
+            case ROr(args=args):
+                return r_or([self._simplify(a) for a in args])
+        return r
+
     def guard(self, sel: int, r, k: int) -> None:
+        self._guard(sel, self.static(r), k)
+
+    def _guard(self, sel: int, r, k: int) -> None:
         match r:
             case RLit(fluent=f, key=key, positive=pos):
                 val = self.rel(k, (f, key))
@@ -258,7 +321,7 @@ class Encoder:
                     self.implies_le(z2, neg, -const, EPS)
             case RAnd(args=args):
                 for a in args:
-                    self.guard(sel, a, k)
+                    self._guard(sel, a, k)
             case ROr(args=args):
                 if not args:
                     self.b.le({sel: 1.0}, 0.0)
@@ -266,7 +329,7 @@ class Encoder:
                 zs = [self.b.binary(f"or[{k}]") for _ in args]
                 self.b.le({**{z: -1.0 for z in zs}, sel: 1.0}, 0.0)
                 for z, a in zip(zs, args):
-                    self.guard(z, a, k)
+                    self._guard(z, a, k)
 
     def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
         """sel = 1 -> left + lconst = lin(k)."""
@@ -280,11 +343,12 @@ class Encoder:
         aut, b, H = self.aut, self.b, self.H
         self._rel_set, self._num_set = set(self.rel_inst), set(self.num_inst)
         active = self.active_sets()
-        self.tau = [b.col("tau[0]", self.start, self.start)] + [b.col(f"tau[{k}]", self.start, self.bound) for k in range(1, H + 1)]
+        low, high = self.time_bounds(active)
+        self.tau = [b.col(f"tau[{k}]", low[k], high[k]) for k in range(H + 1)]
         self.bound_cols += self.tau[1:]  # times only: registers of steps not taken are free
         for k in range(H + 1):
             for g in self.rel_inst:
-                self.s[(k, g)] = b.binary(f"s[{k},{g[0]}{_args(g[1])}]")
+                self.s[(k, g)] = b.col(f"s[{k},{g[0]}{_args(g[1])}]", 0.0, 1.0)  # integral when the x are (SSA rows)
             for g in self.num_inst:
                 self.v[(k, g)] = b.col(f"v[{k},{g[0]}{_args(g[1])}]", -self.bound, self.bound)
 
@@ -295,6 +359,8 @@ class Encoder:
             fl = aut.model.fluents[g[0]]
             b.eq({self.v[(0, g)]: 1.0}, float(fl.initial.get(g[1], fl.default)))
 
+        lasting = self.lasting_tests()
+        ending: dict[int, tuple[object, list[int]]] = {}
         x_cols, inflow = [], {(0, aut.root): {}}
         finals: dict[int, float] = {}
         acts_at: list[list[tuple[int, object]]] = []
@@ -317,14 +383,18 @@ class Encoder:
                     self.guard(y, e.guard, k)
                     for reg, val in e.binds:
                         self.equal_if(y, {self.reg(k, reg): 1.0}, 0.0, val, k)
+                    if id(e) in lasting:
+                        ending.setdefault(id(e), (e, []))[1].append(y)
                 if k == H:
                     continue
                 for e in node.acts:
-                    if e.dst not in active[k + 1]:
+                    if id(e) not in self.allowed[k]:
                         continue
                     shown = ";".join(map(str, e.actions))
                     x = b.binary(f"x[{k + 1},{shown}@n{n}->n{e.dst}]")
                     x_cols.append((x, k, e))
+                    if id(e) in lasting:
+                        ending.setdefault(id(e), (e, []))[1].append(x)
                     outflow[n][x] = 1.0
                     inflow.setdefault((k + 1, e.dst), {})[x] = 1.0
                     acts.append((x, e))
@@ -338,6 +408,7 @@ class Encoder:
                 b.eq(row, start)
             acts_at.append(acts)
         b.eq(finals, 1.0)
+        self.final_literals(lasting, ending)
 
         by_edge: dict[int, list[int]] = {}
         for col, _, e in x_cols:
@@ -348,11 +419,13 @@ class Encoder:
                 b.le({c: 1.0 for c in cols}, 1.0)
         if self.max_actions is not None:
             b.le({col: float(len(e.actions)) for col, _, e in x_cols}, float(self.max_actions))
+        self.visit_times(by_edge, x_cols, low, high)
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
             b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
-            span = self.bound - self.start
+            span = high[k + 1] - low[k]
             b.le({self.tau[k + 1]: 1.0, self.tau[k]: -1.0, **{c: -span for c in step}}, 0.0)
+            self.step_times(k, acts_at[k], low, high)
             self.persist_registers(k, active, x_cols)
             self.successor_state(k, acts_at[k])
 
@@ -380,6 +453,144 @@ class Encoder:
                          np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
                          self.bound_cols, stats)
 
+    def lasting_tests(self) -> dict[int, list[RLit]]:
+        """Edges taken at most once (not on a cycle) whose guard requires fluent literals that neither the
+        edge's own actions nor any action after it can undo: by edge id, those literals. They hold in
+        the final situation."""
+        nodes = self.aut.nodes
+        out: dict[int, list[RLit]] = {}
+        self._after: dict[int, set[int]] = {}
+        for n in nodes:
+            for e in (*n.eps, *n.acts):
+                lits = [x for x in _literals(self.static(e.guard)) if self.constant((x.fluent, x.key)) is None]
+                if not lits:
+                    continue
+                after = self._after.setdefault(e.dst, _reachable(nodes, e.dst))
+                if n.index in after:
+                    continue
+                undo = set()
+                for a in [*(a for m in after for a in nodes[m].acts), *([e] if isinstance(e, ActEdge) else [])]:
+                    eff = a.effects or self.aut.effects[a.action]
+                    undo.update((g, True) for g in eff.dels)
+                    undo.update((g, False) for g in eff.adds)
+                lits = [x for x in lits if ((x.fluent, x.key), x.positive) not in undo]
+                if lits:
+                    out[id(e)] = lits
+        return out
+
+    def final_literals(self, lasting: dict, ending: dict) -> None:
+        """A lasting test (see lasting_tests) also holds in the final situation: sum_k y[k,e] <= s[H,g]
+        for each literal g it requires, summed over edges no execution takes two of (neither reaches the
+        other). Valid, and it tells the LP relaxation that `?(all p ... hasCoffee(p))` needs every p
+        served in full, not a fraction of an ending."""
+        needs: dict[tuple, list] = {}
+        for e, ys in ending.values():
+            for lit in lasting[id(e)]:
+                needs.setdefault((lit.fluent, lit.key, lit.positive), []).append((e, ys))
+        for (fluent, key, positive), uses in needs.items():
+            val = self.rel(self.H, (fluent, key))
+            if isinstance(val, bool):
+                continue
+            for group in _exclusive_groups(uses, self._after):
+                ys = [y for _, cols in group for y in cols]
+                if positive:
+                    self.b.le({**{y: 1.0 for y in ys}, val: -1.0}, 0.0)
+                else:
+                    self.b.le({**{y: 1.0 for y in ys}, val: 1.0}, 1.0)
+
+    def time_bounds(self, active) -> tuple[list[float], list[float]]:
+        """Bounds of tau[k]: the least `now` of a state the flow can be in at k (or of a final state
+        it can have stopped in before), and the latest time an edge of an earlier step allows."""
+        INF = float("inf")
+        low, high = [self.start], [self.start]
+        stopped = INF
+        for k in range(1, self.H + 1):
+            prev = k - 1
+            stopped = min([stopped] + [self.earliest[prev][n] for n in active[prev] if self.aut.nodes[n].final])
+            here = min([stopped] + [self.earliest[k][n] for n in active[k]])
+            low.append(max(low[-1], here if here < INF else self.start))
+            hi = [self.times[i].hi for i in self.allowed[prev]]
+            high.append(max(high[-1], min(max(hi, default=high[-1]), self.bound)))
+        return low, [max(h, l) for h, l in zip(high, low)]
+
+    def visit_times(self, by_edge: dict[int, list[int]], x_cols: list, low: list[float], high: list[float]) -> None:
+        """Arc rows between once-groups (valid inequalities, the hand-written TSPTW model's time rows in
+        the program's own terms). A group G of once-edges is taken at most once, so it has one time T_G
+        (the time of its edge, if taken). When every action edge that can be the last before a state n
+        lies in one group G, `now` at n is T_G; an edge e from n then gives, with X_e = sum_k x[k,e],
+            T_G(e) >= T_G + wait_e - M (1 - X_e),     tau[H] >= T_G + wait_e - M (1 - X_e),
+        with M = max(0, hi_G + wait_e - lo) from the edges' own bounds, never a blind constant."""
+        nodes, times, b, H = self.aut.nodes, self.times, self.b, self.H
+        group_of = {i: g for g, ids in enumerate(self.once) for i in ids}
+        last: dict[int, set] = {n.index: set() for n in nodes}
+        last[self.aut.root].add("start")
+        for n in nodes:
+            for e in n.acts:
+                last[e.dst].add(group_of.get(id(e), "other"))
+        changed = True
+        while changed:
+            changed = False
+            for n in nodes:
+                for e in n.eps:
+                    if not last[n.index] <= last[e.dst]:
+                        last[e.dst] |= last[n.index]
+                        changed = True
+        taken = [e for n in nodes for e in n.acts if by_edge.get(id(e)) and times[id(e)] is not None]
+        span: dict[int, tuple[float, float]] = {}
+        for e in taken:
+            if id(e) in group_of:
+                g, tb = group_of[id(e)], times[id(e)]
+                lo, hi = span.get(g, (tb.lo, tb.hi))
+                span[g] = (min(lo, tb.lo), max(hi, tb.hi))
+        T: dict[object, int | float] = {"start": self.start}
+        bounds: dict[object, tuple[float, float]] = {"start": (self.start, self.start)}
+        for g, (lo, hi) in sorted(span.items()):
+            T[g] = b.col(f"T[group{g}]", lo, hi)
+            bounds[g] = (lo, hi)
+            for k in range(H):
+                cols = [c for c, step, e in x_cols if step == k and group_of.get(id(e)) == g]
+                if cols:  # T_G = tau[k+1] when the group's edge is step k+1
+                    b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1])
+                    b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo)
+        for e in taken:
+            (src,) = last[e.src] if len(last[e.src]) == 1 else (None,)
+            if src not in T:
+                continue
+            tb, X = times[id(e)], {c: 1.0 for c in by_edge[id(e)]}
+            hi_src = bounds[src][1]
+            for target, lo_target in ([(T[group_of[id(e)]], bounds[group_of[id(e)]][0])] if id(e) in group_of else []) + [
+                    (self.tau[H], low[H])]:
+                M = max(0.0, hi_src + tb.wait - lo_target)
+                row = {target: -1.0, **{c: M for c in X}}
+                if isinstance(T[src], int):
+                    row[T[src]] = row.get(T[src], 0.0) + 1.0
+                    b.le(row, M - tb.wait)
+                else:
+                    b.le(row, M - tb.wait - T[src])
+
+    def step_times(self, k: int, acts: list, low: list[float], high: list[float]) -> None:
+        """Valid rows tying the step's times to its edges' bounds (one edge at most is taken):
+        tau[k+1] - tau[k] >= sum wait_e x_e, low(e) x_e <= tau[k+1] <= hi_e x_e, tau[k] <= hi_e - wait_e,
+        each aggregated over the step's edges with the step's own bounds for the case of no action.
+        They hold in every integer solution and make the LP relaxation see windows and durations."""
+        if not acts:
+            return
+        b, t0, t1 = self.b, self.tau[k], self.tau[k + 1]
+        lo1, hi0, hi1 = low[k + 1], high[k], high[k + 1]
+        wait, lower, upper, before = {t1: -1.0, t0: 1.0}, {t1: -1.0}, {t1: 1.0}, {t0: 1.0}
+        for col, e in acts:
+            tb = self.times[id(e)]
+            src_earliest = min(self.earliest[k].get(e.src, self.start), tb.hi)
+            if tb.wait > 0:
+                wait[col] = tb.wait
+            lower[col] = max(tb.lo, src_earliest + tb.wait) - lo1
+            upper[col] = hi1 - min(tb.hi, hi1)
+            before[col] = hi0 - min(max(tb.hi - tb.wait, low[k]), hi0)
+        b.le(wait, 0.0)
+        b.le(lower, -lo1)
+        b.le(upper, hi1)
+        b.le(before, hi0)
+
     def persist_registers(self, k: int, active, x_cols) -> None:
         carried: dict[object, list[int]] = {}
         for col, step, e in x_cols:
@@ -389,7 +600,7 @@ class Encoder:
                 carried.setdefault(r, []).append(col)
         for r, cols in carried.items():
             now, nxt = self.reg(k, r), self.reg(k + 1, r)
-            big = 2 * self.bound
+            big = self.b.upper[now] - self.b.lower[now]
             sel = {c: big for c in cols}
             self.b.le({nxt: 1.0, now: -1.0, **sel}, big)
             self.b.le({nxt: -1.0, now: 1.0, **sel}, big)
@@ -428,6 +639,38 @@ class Encoder:
             for cs, val in assigns.get(g, []):
                 for c in cs:
                     self.equal_if(c, {v1: 1.0}, 0.0, val, k)
+
+
+def _reachable(nodes, start: int) -> set[int]:
+    seen, stack = {start}, [start]
+    while stack:
+        n = nodes[stack.pop()]
+        for e in (*n.eps, *n.acts):
+            if e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return seen
+
+
+def _exclusive_groups(uses: list, after: dict[int, set[int]]) -> list[list]:
+    """Split (edge, columns) pairs greedily into groups of edges none of which reaches another."""
+    groups: list[list] = []
+    for e, ys in uses:
+        for g in groups:
+            if all(e.src not in after[f.dst] and f.src not in after[e.dst] for f, _ in g):
+                g.append((e, ys))
+                break
+        else:
+            groups.append([(e, ys)])
+    return groups
+
+
+def _literals(guard) -> list[RLit]:
+    if isinstance(guard, RLit):
+        return [guard]
+    if isinstance(guard, RAnd):
+        return [x for a in guard.args for x in _literals(a)]
+    return []
 
 
 def _args(key) -> str:

@@ -1,0 +1,177 @@
+"""Bounds read off each edge's own constraints: the data the MILP's tight rows and big-Ms need.
+
+In: an Automaton (after `chains.compress`), the start time and the model's time bound. Out:
+  `edge_times`: for every action edge e (by id) an `EdgeTimes`, or None if its guard is
+    infeasible on its own:
+      lo    the earliest time its last action can have,
+      hi    the latest time its last action can have,
+      wait  the least time that passes from `now` (the boundary where it starts) to its last action;
+  `register_ranges`: for every numeric register, an interval holding every value it can take in an
+    execution (the hull, over the edges that mention it, of what each edge allows).
+Each bound is an LP over one edge's constraints: the conjunctive linear parts of its guard (strict
+inequalities relaxed, disjunctions and `!=` dropped), `time = e.time`, the chain's register
+bindings, and every symbol inside [-bound, bound] (`now` and `time` inside [start, bound]). A
+relaxation of what the edge really requires, so the bounds are sound. All edges go into one
+block-diagonal LP per objective (the blocks share no column, so one HiGHS solve optimises each
+block), which keeps the pass fast for automata with thousands of edges.
+
+The coffee robot's trip to person p has lo = p's window start, hi = its end, wait = the travel
+time to p's office, and its `wait` register lies in [0, window end - travel]: the numbers that
+let the MILP see windows and travel times in its LP relaxation (encode.py's step rows), prune
+steps at which an edge can never be taken, and keep its big-M coefficients small.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import linprog
+
+from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
+
+TIME = ("time",)
+
+
+@dataclass(frozen=True)
+class EdgeTimes:
+    lo: float
+    hi: float
+    wait: float
+
+
+def conjuncts(guard) -> list[RLin]:
+    """The linear constraints every satisfying assignment of the guard meets."""
+    if isinstance(guard, RLin):
+        return [guard] if guard.op in ("<=", "<", "=") else []
+    if isinstance(guard, RAnd):
+        return [c for a in guard.args for c in conjuncts(a)]
+    return []
+
+
+def edge_times(aut: Automaton, start: float, bound: float) -> dict[int, EdgeTimes | None]:
+    edges = [e for n in aut.nodes for e in n.acts]
+
+    def times(blocks: _Blocks) -> list[EdgeTimes] | None:
+        time = [blocks.col(i, TIME) for i in range(len(blocks.edges))]
+        now = [blocks.col(i, NOW) for i in range(len(blocks.edges))]
+        lo = blocks.optimise({c: 1.0 for c in time})
+        if lo is None:
+            return None
+        hi = blocks.optimise({c: -1.0 for c in time})
+        wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
+        return [EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for t, n in zip(time, now)]
+
+    return {id(e): v for e, v in zip(edges, _per_edge(edges, start, bound, times))}
+
+
+def register_ranges(aut: Automaton, start: float, bound: float) -> dict[object, tuple[float, float]]:
+    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+
+    def ranges(blocks: _Blocks) -> list[dict] | None:
+        regs = [[s for (i, s) in blocks.cols if i == b and not isinstance(s, tuple)] for b in range(len(blocks.edges))]
+        out: list[dict] = [{} for _ in blocks.edges]
+        for j in range(max(map(len, regs), default=0)):
+            cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
+            low = blocks.optimise({c: 1.0 for c in cols.values()})
+            if low is None:
+                return None
+            high = blocks.optimise({c: -1.0 for c in cols.values()})
+            for b, c in cols.items():
+                out[b][regs[b][j]] = (float(low[c]), float(high[c]))
+        return out
+
+    hull: dict[object, tuple[float, float]] = {}
+    for found in _per_edge(edges, start, bound, ranges):
+        for r, (lo, hi) in (found or {}).items():
+            old = hull.get(r, (lo, hi))
+            hull[r] = (min(old[0], lo), max(old[1], hi))
+    return hull
+
+
+def _per_edge(edges: list, start: float, bound: float, solve) -> list:
+    """solve(blocks) for all edges at once; edge by edge (None for infeasible ones) if some guard is
+    infeasible on its own."""
+    if not edges:
+        return []
+    blocks = _Blocks(edges, start, bound)
+    together = solve(blocks)
+    if together is not None:
+        return together
+    bad = blocks.infeasible()
+    good = [e for i, e in enumerate(edges) if i not in bad]
+    found = iter(solve(_Blocks(good, start, bound)) or [None] * len(good)) if good else iter(())
+    return [None if i in bad else next(found) for i in range(len(edges))]
+
+
+class _Blocks:
+    """The constraints of each edge over its own copy of the symbols, as one LP."""
+
+    def __init__(self, edges: list, start: float, bound: float):
+        self.edges = edges
+        self.cols: dict[tuple[int, object], int] = {}
+        self.start, self.bound = start, bound
+        self.lower: list[float] = []
+        self.upper: list[float] = []
+        ub_rows, ub_rhs, eq_rows, eq_rhs = [], [], [], []
+        self.ub_block: list[int] = []
+        self.eq_block: list[int] = []
+        for i, e in enumerate(edges):
+            self.col(i, NOW)
+            for c in conjuncts(e.guard):
+                row = {self.col(i, s): float(v) for s, v in c.lin.coeffs.items()}
+                (eq_rows if c.op == "=" else ub_rows).append(row)
+                (eq_rhs if c.op == "=" else ub_rhs).append(-float(c.lin.const))
+                (self.eq_block if c.op == "=" else self.ub_block).append(i)
+            defs = [*([(TIME, e.time)] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
+            for target, value in defs:
+                row = {self.col(i, s): -float(v) for s, v in value.coeffs.items()}
+                row[self.col(i, target)] = row.get(self.col(i, target), 0.0) + 1.0
+                eq_rows.append(row)
+                eq_rhs.append(float(value.const))
+                self.eq_block.append(i)
+        n = len(self.lower)
+        self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
+        self.A_eq, self.b_eq = (_matrix(eq_rows, n), np.array(eq_rhs)) if eq_rows else (None, None)
+
+    def col(self, i: int, sym) -> int:
+        key = (i, sym)
+        if key not in self.cols:
+            self.cols[key] = len(self.lower)
+            self.lower.append(self.start if sym in (NOW, TIME) else -self.bound)
+            self.upper.append(self.bound)
+        return self.cols[key]
+
+    def infeasible(self) -> set[int]:
+        """The blocks whose constraints cannot hold: one LP with an elastic slack per block."""
+        n, nb = len(self.lower), len(self.edges)
+        parts, rhs = [], []
+        for A, b, rows, sign in ((self.A_ub, self.b_ub, self.ub_block, 1.0), (self.A_eq, self.b_eq, self.eq_block, 1.0),
+                                 (self.A_eq, self.b_eq, self.eq_block, -1.0)):
+            if A is None:
+                continue
+            slack = sp.csr_matrix((-np.ones(len(rows)), (np.arange(len(rows)), rows)), shape=(len(rows), nb))
+            parts.append(sp.hstack([sign * A, slack]))
+            rhs.append(sign * b)
+        c = np.concatenate([np.zeros(n), np.ones(nb)])
+        bounds = np.vstack([np.column_stack([self.lower, self.upper]), np.column_stack([np.zeros(nb), np.full(nb, np.inf)])])
+        res = linprog(c, A_ub=sp.vstack(parts).tocsr(), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
+        return {i for i in range(nb) if res.x[n + i] > 1e-7}
+
+    def optimise(self, objective: dict[int, float]) -> np.ndarray | None:
+        c = np.zeros(len(self.lower))
+        for col, v in objective.items():
+            c[col] += v
+        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq,
+                      bounds=np.column_stack([self.lower, self.upper]), method="highs")
+        return res.x if res.status == 0 else None
+
+
+def _matrix(rows, ncols):
+    data, ri, ci = [], [], []
+    for r, row in enumerate(rows):
+        for c, v in row.items():
+            ri.append(r)
+            ci.append(c)
+            data.append(v)
+    return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
