@@ -10,28 +10,10 @@ so that re-timing after an observation is one warm-started solve or two.
 """
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
 from fractions import Fraction
 
+from compiler.quiet import quiet_stdout
 from compiler.semantics.linear import Lin
-
-
-@contextlib.contextmanager
-def _quiet_stdout():
-    """HiGHS prints a banner on fd 1 the first time it starts: keep it off our output (and --json)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
 
 
 class FloatLP:
@@ -40,7 +22,7 @@ class FloatLP:
         import numpy as np
 
         self.np = np
-        with _quiet_stdout():
+        with quiet_stdout():
             self.highs = highspy.Highs()
             self.highs.setOptionValue("output_flag", False)
         self.inf = highspy.kHighsInf

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
 from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
+from compiler.quiet import quiet_stdout
 
 TIME = ("time",)
 
@@ -154,17 +154,16 @@ class _Blocks:
             parts.append(sp.hstack([sign * A, slack]))
             rhs.append(sign * b)
         c = np.concatenate([np.zeros(n), np.ones(nb)])
-        bounds = np.vstack([np.column_stack([self.lower, self.upper]), np.column_stack([np.zeros(nb), np.full(nb, np.inf)])])
-        res = linprog(c, A_ub=sp.vstack(parts).tocsr(), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
-        return {i for i in range(nb) if res.x[n + i] > 1e-7}
+        x = _lp(c, sp.vstack(parts).tocsr(), np.concatenate(rhs), None, None,
+                np.concatenate([self.lower, np.zeros(nb)]), np.concatenate([self.upper, np.full(nb, np.inf)]))
+        return {i for i in range(nb) if x[n + i] > 1e-7}
+
 
     def optimise(self, objective: dict[int, float]) -> np.ndarray | None:
         c = np.zeros(len(self.lower))
         for col, v in objective.items():
             c[col] += v
-        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq,
-                      bounds=np.column_stack([self.lower, self.upper]), method="highs")
-        return res.x if res.status == 0 else None
+        return _lp(c, self.A_ub, self.b_ub, self.A_eq, self.b_eq, np.array(self.lower), np.array(self.upper))
 
 
 def _matrix(rows, ncols):
@@ -175,3 +174,26 @@ def _matrix(rows, ncols):
             ci.append(c)
             data.append(v)
     return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+
+
+def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
+    """min c x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lower <= x <= upper, with HiGHS; None unless optimal."""
+    import highspy
+    blocks = [(A, np.full(A.shape[0], -np.inf), b) for A, b in ((A_ub, b_ub),) if A is not None]
+    blocks += [(A, b, b) for A, b in ((A_eq, b_eq),) if A is not None]
+    A = sp.vstack([a for a, _, _ in blocks]).tocsc() if blocks else sp.csc_matrix((0, len(c)))
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = len(c), A.shape[0]
+    lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, lower, upper
+    lp.row_lower_ = np.concatenate([lo for _, lo, _ in blocks]) if blocks else np.zeros(0)
+    lp.row_upper_ = np.concatenate([hi for _, _, hi in blocks]) if blocks else np.zeros(0)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+    with quiet_stdout():
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.passModel(lp)
+        h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return np.array(h.getSolution().col_value)

@@ -9,14 +9,12 @@ stdout the first time it starts (fd 1 is silenced while solving).
 """
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from compiler.quiet import quiet_stdout
 from compiler.errors import SolverError
 
 SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
@@ -38,22 +36,6 @@ class SolveResult:
     solver: str
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """Solvers that print to fd 1 (the HiGHS banner) would corrupt --json: silence fd 1 while they run."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-
-
 def write_model(m, path: str) -> None:
     """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
     step, control state, edge and action every column stands for."""
@@ -72,7 +54,7 @@ def write_model(m, path: str) -> None:
     lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
-    with _quiet_stdout():
+    with quiet_stdout():
         h.passModel(lp)
         for i, name in enumerate(m.names):
             h.passColName(i, _lp_name(name, i))
@@ -146,7 +128,7 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
     import warnings
 
     try:
-        with _quiet_stdout(), warnings.catch_warnings():
+        with quiet_stdout(), warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "solution may be inaccurate": every schedule is re-timed exactly and checked
             prob.solve(solver=getattr(cp, solver), **opts)
     except cp.error.SolverError as e:
