@@ -71,23 +71,88 @@ def compile_file(path: str | Path, **options) -> CompileResult:
 def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str | None = None,
                   solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
                   threads: int | None = None, emit_model: str | None = None, check: bool = True,
-                  path: str | Path | None = None, text: str | None = None) -> CompileResult:
-    from compiler.backends.milp import backend
-    from compiler.backends.milp.encode import encode
+                  path: str | Path | None = None, text: str | None = None, encoding: str = "auto") -> CompileResult:
     from compiler.passes.chains import compress
     from compiler.passes.ground import ground
-    from compiler.passes.horizon import action_bounds
 
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
     obj, model = _objective(model, objective, path, text)
     aut = compress(ground(model))
     seconds["ground"] = _time.monotonic() - t0
+    result, actions = _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0,
+                                       encoding)
+    if actions is not None:
+        _finish(result, model, actions, obj, path or model.path, check)
+    seconds["total"] = _time.monotonic() - t0
+    return result
+
+
+@dataclass
+class Continuation:
+    """What `continue_model` found: the whole action sequence (the prefix, then the rest), untimed."""
+
+    status: str  # optimal | feasible | infeasible | unknown | unsupported
+    steps: list[tuple[str, tuple[str, ...]]] | None
+    provably_bounded: bool
+    message: str
+    stats: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
+
+
+def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespan", None), *,
+                   solver: str = "HIGHS", time_limit: float | None = None, horizon: int | None = None) -> Continuation:
+    """The best continuation of an executed prefix (actions with observed times): the MILP of every
+    continuation, with the prefix fixed (compiler/passes/prefix.py), solved once. The caller times
+    and checks the sequence (runtime/monitor.py does, deviations included). `unsupported` when the
+    prefix walk meets something it does not model: use the interpreter's search then."""
+    from compiler.passes.chains import compress
+    from compiler.passes.ground import ground
+    from compiler.passes.prefix import after_prefix
+
+    seconds: dict[str, float] = {}
+    t0 = _time.monotonic()
+    rest = after_prefix(ground(model), executed)
+    if rest is None:
+        return Continuation("unsupported", None, False, "the prefix walk does not model this program's state")
+    aut = compress(rest)
+    seconds["ground"] = _time.monotonic() - t0
+    result, actions = _solve_automaton(aut, objective, horizon, solver, time_limit, 0.0, None, None, seconds, t0)
+    steps = None
+    if actions is not None:
+        steps = [(a.name, tuple(map(str, a.args))) for a in executed] + \
+                [(a.name, tuple(map(str, a.args))) for a in actions]
+    seconds["total"] = _time.monotonic() - t0
+    return Continuation(result.status, steps, result.provably_bounded, result.message, result.stats, seconds)
+
+
+ENCODINGS = ("auto", "steps", "arcs")
+
+
+def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0, encoding="auto"):
+    """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
+    `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
+    for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
+    (arcs where they apply)."""
+    from compiler.backends.milp import backend
+    from compiler.backends.milp.arcs import arc_form
+    from compiler.backends.milp.encode import encode
+    from compiler.passes.horizon import action_bounds
+
+    if encoding not in ENCODINGS:
+        raise UsageError(f"unknown encoding {encoding!r}", hint=f"use one of {', '.join(ENCODINGS)}")
+    if encoding != "steps":
+        why = arc_form(aut)
+        if why is None:
+            return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds)
+        if encoding == "arcs":
+            raise UsageError(f"the arc encoding does not apply: {why}", hint="use --encoding steps or auto")
+
     shortest, longest = action_bounds(aut)  # in steps: one step is a chain of actions between choices
     _, most_actions = action_bounds(aut, "actions")
     if shortest is None:
         return CompileResult("infeasible", None, _obj_name(obj), provably_bounded=True, seconds=seconds,
-                             message="no execution: the program can never finish (no path of its control graph ends)")
+                             message="no execution: the program can never finish (no path of its control graph ends)"), None
     if horizon is not None:
         horizons = [(horizon, horizon)]  # (steps, most actions)
     elif longest is not None:
@@ -98,7 +163,7 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
             horizons.append((h, h))
             h *= 2
     deadline = t0 + time_limit if time_limit else None
-    result = None
+    result, actions = None, None
     for h, most in horizons:
         t1 = _time.monotonic()
         milp = encode(aut, h, obj, most)
@@ -113,13 +178,34 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
                                provably_bounded=most is None or (most_actions is not None and most >= most_actions))
         if solved.values is not None:
             result.bound_active = milp.bound_active(solved.values)
-            _finish(result, model, milp.decode(solved.values), obj, path or model.path, check)
+            actions = milp.decode(solved.values)
             break
         if solved.status == "unknown" or (deadline and _time.monotonic() > deadline):
             break
     result.message = _message(result, horizons)
-    seconds["total"] = _time.monotonic() - t0
-    return result
+    return result, actions
+
+
+def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds):
+    from compiler.backends.milp import backend
+    from compiler.backends.milp.arcs import encode_arcs
+    from compiler.passes.horizon import action_bounds
+
+    _, most_actions = action_bounds(aut, "actions")
+    t1 = _time.monotonic()
+    milp = encode_arcs(aut, obj, horizon)
+    seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
+    solved = backend.solve(milp, solver, time_limit, gap, threads, emit_model)
+    seconds["solve"] = seconds.get("solve", 0) + solved.seconds
+    bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
+    result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
+                           provably_bounded=bounded)
+    actions = None
+    if solved.values is not None:
+        result.bound_active = milp.bound_active(solved.values)
+        actions = milp.decode(solved.values)
+    result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
+    return result, actions
 
 
 def _obj_name(obj) -> str:

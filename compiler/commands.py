@@ -90,7 +90,8 @@ def _compile(args) -> int:
             print(f"{r.status}: {r.message}")
         s = r.stats
         if s:
-            print(f"model: horizon {s['horizon']}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
+            shape = "arc encoding" if s.get("encoding") == "arcs" else f"horizon {s['horizon']}"
+            print(f"model: {shape}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
                   f"solved in {r.seconds.get('solve', 0):.2f}s" + ("; checked: valid" if r.check is not None and r.check.valid else ""))
     if r.schedule is not None or args.json:
         write_output(args, [doc], args.program)

@@ -9,8 +9,8 @@ In: a model and the executed actions with their observed times. Out, from the re
   * `can_do`: whether the program can perform these actions at all (times free), and if not why;
   * `check_given_prefix`: is prefix + rest an execution, the prefix taken as what happened
     (deviations from the program's durations included), the rest checked the checker's way.
-This is the interpreter's search restricted to the prefix; the MILP is not used here (see
-docs/schedules.md for why).
+`best_continuation` asks the compiler's MILP with the prefix fixed first (compiler.api.continue_model)
+and uses this search when the MILP cannot answer and to explain failures.
 """
 from __future__ import annotations
 
@@ -69,6 +69,27 @@ class Search:
     time_limit: float = 10.0
     max_extra: int = 200  # most actions after the prefix
     explain_limit: int = 5  # most reasons reported
+    milp: bool = True  # re-plan with the compiler's MILP first (the interpreter's search explains failures)
+
+
+def best_continuation(model: ir.Model, executed: list[TimedAction], objective: tuple | None,
+                      options: Search | None = None) -> Replanned | NoContinuation:
+    """The best continuation of what happened: the MILP with the executed prefix fixed
+    (compiler.api.continue_model), one solve over every continuation; the interpreter's
+    branch and bound (`replan`) when the MILP does not model the prefix or stops without an
+    answer, and to name the constraints that cut every branch when there is no continuation."""
+    options = options or Search()
+    if options.milp:
+        from compiler.api import continue_model
+        found = continue_model(model, executed, objective or ("makespan", None), time_limit=options.time_limit)
+        if found.steps is not None:
+            return Replanned(found.steps, None, {}, found.status == "optimal" and found.provably_bounded)
+        if found.status == "infeasible" and found.provably_bounded:
+            searched = replan(model, executed, objective, options)  # for the reasons; it is the judge
+            if isinstance(searched, NoContinuation):
+                searched.complete = True  # the MILP proved it even if the search ran out of time
+            return searched
+    return replan(model, executed, objective, options)
 
 
 def replan(model: ir.Model, executed: list[TimedAction], objective: tuple | None,

@@ -30,7 +30,7 @@ from compiler.errors import ScheduleFormatError, TgolcError
 from compiler.semantics import ir
 from compiler.source import SourceFile, Span
 from runtime.checker import CheckResult, check_schedule
-from runtime.continuations import NoContinuation, Search, can_do, check_given_prefix, replan
+from runtime.continuations import NoContinuation, Search, best_continuation, can_do, check_given_prefix
 from runtime.timeline import Deviation, Step, build_timeline, sense
 from runtime.timing import BranchTimes, Chosen, Facts
 from runtime.trace import Schedule, TimedAction, fmt_time, parse_time
@@ -233,7 +233,7 @@ class Monitor:
 
     def replan(self, obs: Observation, why: str, note: str) -> Update:
         executed = self.executed + [obs.action()]
-        found = replan(self.model, executed, self.objective, self.search)
+        found = best_continuation(self.model, executed, self.objective, self.search)
         self.executed = executed
         if isinstance(found, NoContinuation):
             return self.fail(obs, found, note)
@@ -254,7 +254,9 @@ class Monitor:
         self.failed = False
         proven = "" if found.proven else " (the search was cut by its time limit: a better continuation may exist)"
         verdict = self.verify() if self.check != "never" else None
-        deviation = found.deviations.get(len(executed) - 1)
+        last = len(executed) - 1
+        deviation = found.deviations.get(last) or track.times.deviation(replay(track.times, executed[:last]), last,
+                                                                        executed[last].time)
         note = note or self.deviation_note(track, deviation)
         message = f"{why}; a new continuation from what happened" + proven + _continuing(note)
         return Update("replanned", obs, message + _notes(chosen), self.rest, deviation, verdict=verdict)

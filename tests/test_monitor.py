@@ -16,9 +16,9 @@ from fractions import Fraction
 
 import pytest
 
-from compiler.api import load_model
+from compiler.api import continue_model, load_model
 from runtime.checker import check_schedule
-from runtime.continuations import NoContinuation, Replanned, can_do, check_given_prefix, replan
+from runtime.continuations import NoContinuation, Replanned, Search, can_do, check_given_prefix, replan
 from runtime.interpreter import interpret
 from runtime.monitor import Monitor, MonitorError, parse_observation
 from runtime.timeline import build_timeline
@@ -281,6 +281,60 @@ def test_no_continuation_is_explained(model, plan):
     assert isinstance(found, NoContinuation) and found.complete
     whats = sorted(r.label.what for r in found.reasons)
     assert whats == ["wantsCoffee(mary, 130, 170)", "wantsCoffee(sue, 140, 160)"]
+
+
+# ---------------------------------------------------------------------------------------------
+# re-planning with the MILP of every continuation (compiler.api.continue_model)
+def test_the_milp_with_the_prefix_fixed_replans_to_sue_then_mary(model, plan):
+    executed = list(plan.actions[:11]) + [TimedAction("endGo", ("office(bill)", "cm"), F(123)),
+                                          TimedAction("pickupCoffee", (), F(128))]
+    found = continue_model(model, executed, ("makespan", None))
+    assert found.status == "optimal" and found.provably_bounded
+    assert found.steps[:13] == [(a.name, a.args) for a in executed]
+    assert [args[0] for name, args in found.steps[13:] if name == "giveCoffee"] == ["sue", "mary"]
+
+
+def test_the_milp_finds_no_continuation_where_there_is_none(model, plan):
+    executed = list(plan.actions[:11]) + [TimedAction("endGo", ("office(bill)", "cm"), F(140))]
+    found = continue_model(model, executed, ("makespan", None))
+    assert found.status == "infeasible" and found.steps is None and found.provably_bounded
+
+
+def test_a_prefix_the_program_cannot_perform_has_no_continuation(model, plan):
+    found = continue_model(model, [TimedAction("giveCoffee", ("sue",), F(1))], ("makespan", None))
+    assert found.status == "infeasible" and found.steps is None
+
+
+@pytest.mark.parametrize("upto, late", [(1, 0), (1, 3), (4, 2), (6, 5), (11, 0), (12, 7), (12, 12), (13, 4), (16, 1)])
+def test_milp_and_interpreter_replan_to_the_same_makespan(model, plan, upto, late):
+    """Differential: the best continuation of a prefix whose last action came `late`, by the MILP and
+    by the interpreter's complete branch and bound, timed and checked by the monitor the same way."""
+    executed = list(plan.actions[:upto - 1]) + [TimedAction(plan.actions[upto - 1].name, plan.actions[upto - 1].args,
+                                                            plan.actions[upto - 1].time + late)]
+    by_milp = continue_model(model, executed, ("makespan", None))
+    by_search = replan(model, executed, ("makespan", None), Search(time_limit=60))
+    if isinstance(by_search, NoContinuation):
+        assert by_search.complete and by_milp.status == "infeasible"
+        return
+    assert by_search.proven and by_milp.status == "optimal"
+    ends = []
+    for steps in (by_milp.steps, by_search.steps):
+        times = BranchTimes(build_timeline(model, steps, ("makespan", None)).branches[0], "min")
+        facts = Facts()
+        for k, a in enumerate(executed):
+            facts = facts.add(k, a.time, times.deviation(facts, k, a.time))
+        ends.append(times.choose(facts, "earliest").objective)
+    assert ends[0] == ends[1] == by_search.objective
+
+
+def test_the_monitor_replans_with_the_milp_and_falls_back_to_the_search(model, plan):
+    for milp in (True, False):
+        mon = Monitor(model, plan, search=Search(milp=milp))
+        observe_plan(mon, plan, 11)
+        assert mon.observe("endGo", ("office(bill)", "cm"), F(123)).status == "retimed"
+        u = mon.observe("pickupCoffee", (), F(128))
+        assert u.status == "replanned" and served(u.rest) == ["sue", "mary"] and u.objective == ("makespan", 168)
+        assert given_prefix_ok(model, mon)
 
 
 def test_robust_monitoring_keeps_every_schedule_valid(model, plan):

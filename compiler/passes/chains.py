@@ -54,6 +54,18 @@ class _Walk:
     chain: list
     bound: set
     read: set
+    local: bool = True  # registers the chain defines become its own copies (`Local`); off for action-free paths
+
+
+@dataclass(frozen=True)
+class Local:
+    """A register as a chain of actions defines it: its own copy, so that the value the register holds
+    where the chain starts (carried from earlier steps, read on other ways on) is not overwritten."""
+
+    register: object
+
+    def __repr__(self) -> str:
+        return f"{self.register!r}'"
 
 
 class _Compressor:
@@ -76,8 +88,8 @@ class _Compressor:
         return Automaton(self.aut.model, nodes, index[self.aut.root], self.aut.effects, self.aut.registers,
                          self.aut.constants)
 
-    def segment(self, start: int, first):
-        walk = _Walk(Lin.var(NOW), {}, {}, [], [], [], set(), set())
+    def segment(self, start: int, first, local: bool = True):
+        walk = _Walk(Lin.var(NOW), {}, {}, [], [], [], set(), set(), local)
         edge, steps = first, 0
         while True:
             if not self.step(walk, edge):
@@ -85,6 +97,8 @@ class _Compressor:
             steps += 1
             node = edge.dst
             if node in self.anchors:
+                if local and not walk.chain:  # an action-free path: its bindings are the boundary's own
+                    return self.segment(start, first, local=False)
                 return node, walk
             if steps >= MAX_CHAIN:
                 raise _Split(node)
@@ -106,8 +120,9 @@ class _Compressor:
             w.bound.update(e.fresh)
             for r, val in e.binds:
                 self.note_lin(val, w)
-                w.binds.append((r, self.lin(val, w)))
+                value = self.lin(val, w)
                 w.bound.add(r)
+                w.binds.append((Local(r) if w.local else r, value))
             return True
         time = self.lin(e.time, w)
         self.note_lin(e.time, w)
@@ -150,6 +165,8 @@ class _Compressor:
                 out = out + (time if time is not None else Lin.var(TIME)).scale(c)
             elif isinstance(sym, tuple) and sym and sym[0] == "fl" and (sym[1], sym[2]) in w.num:
                 out = out + w.num[(sym[1], sym[2])].scale(c)
+            elif w.local and sym in w.bound:
+                out = out + Lin({Local(sym): c})
             else:
                 out = out + Lin({sym: c})
         return out
@@ -176,10 +193,13 @@ class _Compressor:
     def emit(self, nodes: list[Node], src: int, dst: int, w: _Walk) -> None:
         guard = r_and(w.guards)
         if not w.chain:
-            nodes[src].eps.append(Eps(src, dst, guard, tuple(w.binds)))
+            bound = {r for r, _ in w.binds}
+            fresh = tuple(sorted((r for r in w.bound if r not in bound), key=str))
+            nodes[src].eps.append(Eps(src, dst, guard, tuple(w.binds), fresh=fresh))
             return
         adds = [g for g, v in w.rel.items() if v]
         dels = [g for g, v in w.rel.items() if not v]
         numeric = [(f, key, val) for (f, key), val in w.num.items()]
+        outs = tuple((r, Lin.var(Local(r))) for r in sorted(w.bound, key=str))
         nodes[src].acts.append(ActEdge(src, dst, w.chain[0], w.now, guard, None, tuple(w.chain),
-                                       Effects(adds, dels, numeric), tuple(w.binds)))
+                                       Effects(adds, dels, numeric), tuple(w.binds), outs))

@@ -106,7 +106,8 @@ class ActEdge:
     span: object = None
     chain: tuple = ()  # all actions, in order (compressed edges)
     effects: "Effects | None" = None  # net effects of the chain (compressed edges)
-    binds: tuple = ()  # register bindings made along the chain (compressed edges)
+    binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
+    outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
 
     @property
     def actions(self) -> tuple:

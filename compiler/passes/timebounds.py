@@ -123,7 +123,7 @@ class _Blocks:
                 (eq_rows if c.op == "=" else ub_rows).append(row)
                 (eq_rhs if c.op == "=" else ub_rhs).append(-float(c.lin.const))
                 (self.eq_block if c.op == "=" else self.ub_block).append(i)
-            defs = [*([(TIME, e.time)] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
+            defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
             for target, value in defs:
                 row = {self.col(i, s): -float(v) for s, v in value.coeffs.items()}
                 row[self.col(i, target)] = row.get(self.col(i, target), 0.0) + 1.0

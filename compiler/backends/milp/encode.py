@@ -446,7 +446,7 @@ class Encoder:
         A_ub = _Builder.matrix(b.ub_rows, n)
         A_eq = _Builder.matrix(b.eq_rows, n)
         integer = np.array(b.integer, dtype=bool)
-        stats = {"horizon": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
+        stats = {"encoding": "steps", "horizon": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
                  "nonzeros": int(A_ub.nnz + A_eq.nnz), "control_states": len(aut.nodes),
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
         return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
@@ -596,8 +596,12 @@ class Encoder:
         for col, step, e in x_cols:
             if step != k:
                 continue
+            defined = {r for r, _ in e.outs}
             for r in self.aut.nodes[e.dst].registers:
-                carried.setdefault(r, []).append(col)
+                if r in defined:  # the chain gave r a new value: its end value, not the old one, goes on
+                    self.equal_if(col, {self.reg(k + 1, r): 1.0}, 0.0, dict(e.outs)[r], k)
+                else:
+                    carried.setdefault(r, []).append(col)
         for r, cols in carried.items():
             now, nxt = self.reg(k, r), self.reg(k + 1, r)
             big = self.b.upper[now] - self.b.lower[now]

@@ -1,0 +1,531 @@
+"""The arc encoding: one selector per edge, no step index, for programs that visit every control state
+at most once.
+
+In: a compressed Automaton and an objective. Out: a `MilpModel` whose decode follows the selected
+edges from the root. `arc_form(aut)` says whether the encoding applies (None) or why not.
+
+When it applies. Every edge's source must have one *time source*: the once-group (horizon.py) or
+the single action edge whose taking leads there, or the start. A state whose every way in passes
+one once-group G is visited at most once (G is taken at most once), a state entered through one
+other edge only as often as that edge's source; with every cycle of the automaton passing a
+once-edge (horizon.py's bound exists), induction gives: every state, hence every edge, is taken
+at most once in an execution. The fluent literals of the guards must be decidable from which edges
+are taken: `not g` where every edge that makes g true lies in the edge's own once-group (so no such
+edge came before), and `g` where no edge after this one can make g true and none makes it false (so
+g holds iff one of its makers was taken, necessarily before). Numeric fluents may only be
+incremented by constants and read by the objective. The TSPTW program (benchmarks/tsptw) and
+other "visit each once" programs qualify; the coffee robot, whose coffee machine is visited again
+and again, does not.
+
+The model. X_e binary for every edge with a satisfiable guard (edge_times), F_n for final states;
+flow conservation at every state (in = out, the root's in is 1), sum F = 1; sum over a once-group of
+X <= 1. One time column per time source: T_G for a group (the time of its edge), tau_e for another
+action edge (its last action's time); `now` on an edge is its source's time source. Registers get
+one column per (state, register): each state is visited once, so its registers have one value.
+Guards, the time equation and register bindings are big-M rows on X_e with M from the columns'
+bounds, as in the step encoding (encode.py); registers not rebound on an edge are carried. Cycles
+with a positive duration are cut by the time rows (summing them around a cycle gives
+0 >= its duration); cycles of zero-duration edges by MTZ order rows u_dst >= u_src + 1 - K (1 - X_e).
+This is the hand-written arc-and-time TSPTW model (benchmarks/tsptw/reference_milp.py), derived
+from the program.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from compiler.backends.milp.encode import EPS, MilpModel, _Builder, _add, _exclusive_groups, _objective_lin, _reachable
+from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
+from compiler.passes.horizon import action_bounds, once_groups
+from compiler.passes.timebounds import edge_times, register_ranges
+from compiler.semantics.linear import Lin
+
+TIME = ("time",)
+
+
+@dataclass
+class _Analysis:
+    group_of: dict[int, int]
+    source: dict[int, object]  # state -> its time source: "start", ("group", g) or ("edge", id)
+    increments: dict[int, dict]  # action edge id -> {(fluent, key): constant added}
+    sinks: set[int]  # states without a way on that are reached through several time sources
+
+
+def arc_form(aut: Automaton) -> str | None:
+    """None when the arc encoding applies to the automaton, else the reason it does not."""
+    found = _analyse(aut)
+    return found if isinstance(found, str) else None
+
+
+def _analyse(aut: Automaton) -> _Analysis | str:
+    nodes = aut.nodes
+    if action_bounds(aut)[1] is None:
+        return "some cycle of the program passes no once-edge: a state may be visited more than once"
+    groups = once_groups(aut)
+    group_of = {i: g for g, ids in enumerate(groups) for i in ids}
+
+    def key(e) -> object:
+        return ("group", group_of[id(e)]) if id(e) in group_of else ("edge", id(e))
+
+    sources: dict[int, set] = {n.index: set() for n in nodes}
+    sources[aut.root].add("start")
+    for n in nodes:
+        for e in n.acts:
+            sources[e.dst].add(key(e))
+    changed = True
+    while changed:
+        changed = False
+        for n in nodes:
+            for e in n.eps:
+                if not sources[n.index] <= sources[e.dst]:
+                    sources[e.dst] |= sources[n.index]
+                    changed = True
+    source, sinks = {}, set()
+    for n in nodes:
+        if len(sources[n.index]) > 1:
+            if n.eps or n.acts:
+                return f"control state {n.label or n.index} is reached through several once-groups or edges"
+            sinks.add(n.index)  # an end with several ways in: entered once, as nothing leaves it
+        elif sources[n.index]:
+            source[n.index] = next(iter(sources[n.index]))
+
+    makers: dict[tuple, set[int]] = {}
+    breakers: dict[tuple, set[int]] = {}
+    increments: dict[int, dict] = {}
+    for n in nodes:
+        for e in n.acts:
+            eff = e.effects or aut.effects[e.action]
+            for g in eff.adds:
+                makers.setdefault(g, set()).add(id(e))
+            for g in eff.dels:
+                breakers.setdefault(g, set()).add(id(e))
+            inc = {}
+            for f, k, val in eff.numeric:
+                step = val - Lin.var(("fl", f, k))
+                if not step.is_const:
+                    return f"the numeric fluent {f} changes by more than a constant"
+                inc[(f, k)] = step.const
+            increments[id(e)] = inc
+    after: dict[int, set[int]] = {}
+    for n in nodes:
+        for e in (*n.eps, *n.acts):
+            for lit in _literals(e.guard):
+                if lit is None:
+                    return "a guard mixes fluent literals into a disjunction"
+                g = (lit.fluent, lit.key)
+                made = makers.get(g, set())
+                if _initially(aut, g):  # true from the start: the literal is constant unless something makes g false
+                    if breakers.get(g):
+                        return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
+                    continue
+                if not lit.positive:
+                    if not (id(e) in group_of and made <= set(groups[group_of[id(e)]])):
+                        return f"the test `not {lit.fluent}` needs the order of the edges, not just which are taken"
+                    continue
+                if breakers.get(g) or id(e) in made:
+                    return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
+                reach = after.setdefault(e.dst, _reachable_edges(nodes, e.dst))
+                if made & reach:
+                    return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
+            for c in _linear(e.guard) + ([e.time] if isinstance(e, ActEdge) else []):
+                if any(isinstance(s, tuple) and s and s[0] == "fl" for s in c.coeffs):
+                    return "a test or time reads a numeric fluent"
+    return _Analysis(group_of, source, increments, sinks)
+
+
+def _initially(aut: Automaton, g) -> bool:
+    fl = aut.model.fluents[g[0]]
+    return bool(fl.initial.get(g[1], fl.default))
+
+
+def _literals(guard) -> list:
+    """The fluent literals of a guard that every way through it requires; None marks one inside a disjunction."""
+    match guard:
+        case RLit():
+            return [guard]
+        case RAnd(args=args):
+            return [x for a in args for x in _literals(a)]
+        case ROr(args=args):
+            return [None] if any(_literals(a) for a in args) else []
+    return []
+
+
+def _linear(guard) -> list[Lin]:
+    match guard:
+        case RLin(lin=lin):
+            return [lin]
+        case RAnd(args=args) | ROr(args=args):
+            return [x for a in args for x in _linear(a)]
+    return []
+
+
+def _reachable_edges(nodes, start: int) -> set[int]:
+    seen, stack, edges = {start}, [start], set()
+    while stack:
+        n = nodes[stack.pop()]
+        for e in (*n.eps, *n.acts):
+            edges.add(id(e))
+            if e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return edges
+
+
+class ArcModel(MilpModel):
+    """A MilpModel decoded by following the selected edges from the root."""
+
+    def decode(self, values: np.ndarray):
+        out, n, seen = [], self.root, set()
+        while n not in seen:
+            seen.add(n)
+            taken = [(e, col) for e, col in self.edge_cols.get(n, []) if values[col] > 0.5]
+            if not taken:
+                break
+            e, _ = taken[0]
+            if isinstance(e, ActEdge):
+                out.extend(e.actions)
+            n = e.dst
+        return out
+
+
+class ArcEncoder:
+    def __init__(self, aut: Automaton, objective, max_actions: int | None = None):
+        found = _analyse(aut)
+        if isinstance(found, str):
+            raise ValueError(found)
+        self.a = found
+        self.aut = aut
+        self.objective = objective
+        self.max_actions = max_actions
+        self.b = _Builder()
+        model = aut.model
+        scale = max([Fraction(1)] + aut.constants)
+        steps = action_bounds(aut)[1] or 0
+        self.bound = float(abs(model.start) + (steps + 2) * scale * 2)
+        self.start = float(model.start)
+        self.times = edge_times(aut, self.start, self.bound)
+        self.ranges = register_ranges(aut, self.start, self.bound)
+        self.R: dict[tuple[int, object], int] = {}
+        self.T: dict[object, int] = {}
+        self._slack: dict[int, dict] = {}
+        self.ways_in: dict[int, list] = {}
+        for n in aut.nodes:
+            for e in (*n.eps, *n.acts):
+                self.ways_in.setdefault(e.dst, []).append(e)
+
+    # ----------------------------------------------------------------- columns
+    def time_of(self, source) -> int | float:
+        return self.start if source == "start" else self.T[source]
+
+    def reg(self, n: int, r) -> int:
+        if (n, r) not in self.R:
+            lo, hi = self.ranges.get(r, (-self.bound, self.bound))
+            self.R[(n, r)] = self.b.col(f"R[n{n},{self.aut.registers.get(r, r)}]", lo, hi)
+        return self.R[(n, r)]
+
+    def slack(self, e) -> dict:
+        """A register of the edge's own (every way into its source gives it a fresh value, no later state
+        reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
+        `visit(loc, c, now + dist(loc, c) + w)`: solved from `time = e.time` and substituted, so that the
+        edge's rows read `time - now - dist >= 0` with the tight big-M of the hand-written model."""
+        if not isinstance(e, ActEdge) or id(e) in self._slack:
+            return self._slack.get(id(e), {})
+        nodes, found = self.aut.nodes, {}
+        ways_in = self.ways_in.get(e.src, [])
+        for r, c in e.time.coeffs.items():
+            if r in (NOW, TIME) or isinstance(r, tuple) or r in nodes[e.dst].registers:
+                continue
+            if not ways_in or not all(not isinstance(f, ActEdge) and r in f.fresh for f in ways_in):
+                continue
+            if any(r in v.coeffs for _, v in (*e.binds, *e.outs)):
+                continue
+            rest = e.time - Lin({r: c})
+            found = {r: (Lin.var(TIME) - rest).scale(1 / Fraction(c))}
+            break
+        self._slack[id(e)] = found
+        return found
+
+    def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
+        """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
+        for r, value in self.slack(e).items():
+            if r in lin.coeffs:
+                lin = lin - Lin({r: lin.coeffs[r]}) + value.scale(lin.coeffs[r])
+        coeffs: dict[int, float] = {}
+        const = float(lin.const)
+        for sym, c in lin.coeffs.items():
+            c = float(c)
+            if sym == NOW:
+                t = self.time_of(self.a.source[e.src])
+            elif sym == TIME:
+                t = self.T[self.key(e)]
+            elif not isinstance(e, ActEdge) and (sym in e.fresh or any(sym == r for r, _ in e.binds)):
+                t = self.reg(e.dst, sym)  # an action-free path reads what it binds as bound (chains.py)
+            else:
+                t = self.reg(e.src, sym)
+            if isinstance(t, float):
+                const += c * t
+            else:
+                coeffs[t] = coeffs.get(t, 0.0) + c
+        return coeffs, const
+
+    def key(self, e) -> object:
+        return ("group", self.a.group_of[id(e)]) if id(e) in self.a.group_of else ("edge", id(e))
+
+    # ----------------------------------------------------------------- rows (as encode.Encoder's)
+    def interval(self, coeffs: dict[int, float], const: float) -> tuple[float, float]:
+        lo = hi = const
+        for col, c in coeffs.items():
+            a, b = self.b.lower[col] * c, self.b.upper[col] * c
+            lo += min(a, b)
+            hi += max(a, b)
+        return lo, hi
+
+    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
+        _, hi = self.interval(coeffs, const + margin)
+        if hi <= 1e-12:
+            return
+        self.b.le(_add(coeffs, {sel: hi}), hi - const - margin)
+
+    def equal_if(self, sel: int, left: dict[int, float], coeffs: dict[int, float], const: float) -> None:
+        diff = _add(left, coeffs, -1.0)
+        self.implies_le(sel, diff, -const)
+        self.implies_le(sel, {c: -v for c, v in diff.items()}, const)
+
+    def guard(self, sel: int, r, e) -> None:
+        match r:
+            case RLit():
+                return  # decided by which edges are taken (rows in build)
+            case RLin(lin=lin, op=op):
+                coeffs, const = self.lin(lin, e)
+                neg = {c: -v for c, v in coeffs.items()}
+                if op in ("<=", "="):
+                    self.implies_le(sel, coeffs, const)
+                if op == "=":
+                    self.implies_le(sel, neg, -const)
+                if op == "<":
+                    self.implies_le(sel, coeffs, const, EPS)
+                if op == "!=":
+                    z1, z2 = self.b.binary("neq"), self.b.binary("neq")
+                    self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
+                    self.implies_le(z1, coeffs, const, EPS)
+                    self.implies_le(z2, neg, -const, EPS)
+            case RAnd(args=args):
+                strongest: dict[frozenset, tuple[float, dict, float]] = {}
+                for a in args:  # of `lin <= 0` rows over the same columns only the strongest matters
+                    if isinstance(a, RLin) and a.op == "<=":
+                        coeffs, const = self.lin(a.lin, e)
+                        key = frozenset(coeffs.items())
+                        if key not in strongest or const > strongest[key][0]:
+                            strongest[key] = (const, coeffs, const)
+                    else:
+                        self.guard(sel, a, e)
+                for _, coeffs, const in strongest.values():
+                    self.implies_le(sel, coeffs, const)
+            case ROr(args=args):
+                if not args:
+                    self.b.le({sel: 1.0}, 0.0)
+                    return
+                zs = [self.b.binary("or") for _ in args]
+                self.b.le({**{z: -1.0 for z in zs}, sel: 1.0}, 0.0)
+                for z, a in zip(zs, args):
+                    self.guard(z, a, e)
+
+    # ----------------------------------------------------------------- the model
+    def build(self) -> ArcModel:
+        aut, b, a = self.aut, self.b, self.a
+        nodes = aut.nodes
+        edges = [e for n in nodes for e in (*n.eps, *n.acts)
+                 if e.src in a.source and (not isinstance(e, ActEdge) or self.times[id(e)] is not None)]
+        for e in edges:  # time columns: one per time source
+            if isinstance(e, ActEdge):
+                tb, k = self.times[id(e)], self.key(e)
+                lo, hi = (tb.lo, tb.hi) if k not in self.T else (min(b.lower[self.T[k]], tb.lo), max(b.upper[self.T[k]], tb.hi))
+                if k in self.T:
+                    b.lower[self.T[k]], b.upper[self.T[k]] = lo, hi
+                else:
+                    self.T[k] = b.col(f"T[{_shown(e) if k[0] == 'edge' else 'group%d' % k[1]}]", lo, hi)
+        edges = [e for e in edges if a.source[e.src] == "start" or a.source[e.src] in self.T]
+        edges = self.prune(edges)
+        X: dict[int, int] = {}
+        edge_cols: dict[int, list] = {}
+        into: dict[int, list] = {}
+        for e in edges:
+            X[id(e)] = b.binary(f"X[{_shown(e)}@n{e.src}->n{e.dst}]")
+            edge_cols.setdefault(e.src, []).append((e, X[id(e)]))
+            into.setdefault(e.dst, []).append(X[id(e)])
+        finals = {n.index: b.binary(f"F[n{n.index}]") for n in nodes
+                  if n.final and (n.index in a.source or n.index in a.sinks)}
+        for n in nodes:  # flow: in = out, the root's in is 1
+            row = {X[id(e)]: 1.0 for e, _ in edge_cols.get(n.index, [])}
+            if n.index in finals:
+                row[finals[n.index]] = 1.0
+            for col in into.get(n.index, []):
+                row[col] = row.get(col, 0.0) - 1.0
+            if row:
+                b.eq(row, 1.0 if n.index == aut.root else 0.0)
+        b.eq({f: 1.0 for f in finals.values()}, 1.0)
+        for ids in once_groups(aut):
+            cols = [X[i] for i in ids if i in X]
+            if len(cols) > 1:
+                b.le({c: 1.0 for c in cols}, 1.0)
+        makers: dict[tuple, list[int]] = {}
+        for e in edges:
+            if isinstance(e, ActEdge):
+                for g in (e.effects or aut.effects[e.action]).adds:
+                    makers.setdefault(g, []).append(X[id(e)])
+        needs: dict[tuple, list] = {}
+        for e in edges:
+            for lit in _literals(e.guard):
+                if _initially(aut, (lit.fluent, lit.key)):  # constant (arc_form): `g` holds, `not g` never does
+                    if not lit.positive:
+                        b.le({X[id(e)]: 1.0}, 0.0)
+                elif lit.positive:
+                    needs.setdefault((lit.fluent, lit.key), []).append((e, [X[id(e)]]))
+        after = {}
+        for uses in needs.values():
+            for e, _ in uses:
+                after.setdefault(e.dst, _reachable(nodes, e.dst))
+        for g, uses in needs.items():  # g holds at such an edge iff one of its makers was taken (all before it),
+            for group in _exclusive_groups(uses, after):  # summed over edges of which no execution takes two
+                b.le({**{cols[0]: 1.0 for _, cols in group}, **{m: -1.0 for m in makers.get(g, [])}}, 0.0)
+        for e in edges:
+            x = X[id(e)]
+            self.guard(x, e.guard, e)
+            if isinstance(e, ActEdge) and not self.slack(e):  # with a slack, time = e.time is what defines it
+                coeffs, const = self.lin(e.time, e)
+                self.equal_if(x, {self.T[self.key(e)]: 1.0}, coeffs, const)
+            for r, val in e.binds:  # eps: the destination's registers; chains: the chain's own copies
+                target = self.reg(e.dst if not isinstance(e, ActEdge) else e.src, r)
+                coeffs, const = self.lin(val, e)
+                self.equal_if(x, {target: 1.0}, coeffs, const)
+            defined = dict(e.outs) if isinstance(e, ActEdge) else {r: None for r, _ in e.binds}
+            if not isinstance(e, ActEdge):
+                defined.update({r: None for r in e.fresh})
+            for r in nodes[e.dst].registers:
+                if r in defined and defined[r] is None:
+                    continue
+                value = defined.get(r, Lin.var(r))
+                coeffs, const = self.lin(value, e)
+                self.equal_if(x, {self.reg(e.dst, r): 1.0}, coeffs, const)
+        self.order(edges, X)
+        if self.max_actions is not None:
+            b.le({X[id(e)]: float(len(e.actions)) for e in edges if isinstance(e, ActEdge)}, float(self.max_actions))
+        c = self.objective_row(edges, X)
+        n = len(b.names)
+        A_ub, A_eq = _Builder.matrix(b.ub_rows, n), _Builder.matrix(b.eq_rows, n)
+        integer = np.array(b.integer, dtype=bool)
+        stats = {"encoding": "arcs", "variables": n, "binaries": int(integer.sum()),
+                 "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz),
+                 "control_states": len(nodes), "time_bound": self.bound}
+        model = ArcModel(0, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub, np.array(b.ub_rhs),
+                         A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats)
+        model.edge_cols, model.root = edge_cols, aut.root
+        return model
+
+    def prune(self, edges: list) -> list:
+        """Drop the action edges that start too late for their own window: the earliest time of their
+        source's time source plus their least duration passes their latest time (the hand-written
+        model's arc test a_i + d_ij > b_j). The time sources' lower bounds rise with the edges left,
+        to a fixed point."""
+        b = self.b
+        while True:
+            low = {k: b.lower[c] for k, c in self.T.items()}
+            low["start"] = self.start
+            kept = [e for e in edges if not isinstance(e, ActEdge) or
+                    low[self.a.source[e.src]] + self.times[id(e)].wait <= self.times[id(e)].hi + 1e-9]
+            best: dict[object, float] = {}
+            for e in kept:
+                if isinstance(e, ActEdge):
+                    k, tb = self.key(e), self.times[id(e)]
+                    best[k] = min(best.get(k, float("inf")), max(tb.lo, low[self.a.source[e.src]] + tb.wait))
+            raised = False
+            for k, c in self.T.items():
+                if k in best and best[k] > b.lower[c] + 1e-9:
+                    b.lower[c] = min(best[k], b.upper[c])
+                    raised = True
+            if len(kept) == len(edges) and not raised:
+                return kept
+            edges = kept
+
+    def order(self, edges: list, X: dict[int, int]) -> None:
+        """MTZ rows on the action edges that can take no time: no cycle of them without a positive duration."""
+        still = [e for e in edges if isinstance(e, ActEdge) and self.times[id(e)].wait <= 1e-9
+                 and self.a.source.get(e.src) not in (None, "start")]
+        if not still:
+            return
+        K = float(len(self.T) + 1)
+        u = {k: self.b.col(f"u[{k[0]}{k[1]}]", 0.0, K) for k in self.T}
+        for e in still:
+            src, dst = self.a.source[e.src], self.key(e)
+            if src == dst:
+                self.b.le({X[id(e)]: 1.0}, 0.0)
+                continue
+            self.b.le({u[src]: 1.0, u[dst]: -1.0, X[id(e)]: K + 1.0}, K)
+
+    def objective_row(self, edges: list, X: dict[int, int]) -> np.ndarray:
+        b = self.b
+        kind, obj = self.objective
+        self.sense = "min"
+        acts = [e for e in edges if isinstance(e, ActEdge)]
+        terms: dict[int, float] = {}
+        if kind in ("makespan", "expr"):
+            last = None
+            if kind == "makespan" or self._now_weight(obj) != 0:
+                last = b.col("makespan", self.start, self.bound)
+                for e in acts:  # the last action's time is the largest taken; only an edge that can end the program holds it
+                    if not self.can_end(e):
+                        continue
+                    t = self.T[self.key(e)]
+                    M = b.upper[t] - self.start
+                    b.le({t: 1.0, last: -1.0, X[id(e)]: M}, M)
+                self.T[("end",)] = last
+            if kind == "makespan":
+                terms[last] = 1.0
+            else:
+                self.sense = "min" if obj.sense == "minimize" else "max"
+                lin = _objective_lin(self.aut, obj)
+                for sym, coef in lin.coeffs.items():
+                    if sym == NOW:
+                        terms[last] = terms.get(last, 0.0) + float(coef)
+                        continue
+                    for e in acts:
+                        inc = self.a.increments[id(e)].get((sym[1], sym[2]), 0)
+                        if inc:
+                            terms[X[id(e)]] = terms.get(X[id(e)], 0.0) + float(coef) * float(inc)
+        elif kind == "actions":
+            terms = {X[id(e)]: float(len(e.actions)) for e in acts}
+        c = np.zeros(len(b.names))
+        for col, v in terms.items():
+            c[col] += v
+        return c
+
+    def can_end(self, e) -> bool:
+        """Can the program finish after this edge without another action?"""
+        seen, stack = {e.dst}, [e.dst]
+        while stack:
+            n = self.aut.nodes[stack.pop()]
+            if n.final:
+                return True
+            for f in n.eps:
+                if f.dst not in seen:
+                    seen.add(f.dst)
+                    stack.append(f.dst)
+        return False
+
+    def _now_weight(self, obj) -> float:
+        lin = _objective_lin(self.aut, obj)
+        w = float(lin.coeffs.get(NOW, 0))
+        if (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0):
+            raise ValueError("an objective that rewards a later end")
+        return w
+
+
+def _shown(e) -> str:
+    return ";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "eps"
+
+
+def encode_arcs(aut: Automaton, objective, max_actions: int | None = None) -> ArcModel:
+    """The arc MILP of the program's executions (arc_form(aut) must be None)."""
+    return ArcEncoder(aut, objective, max_actions).build()

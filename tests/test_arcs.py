@@ -1,0 +1,108 @@
+"""The arc encoding (compiler/backends/milp/arcs.py) against the step encoding and against brute force.
+
+The arc encoding applies to programs that visit every control state at most once (the TSPTW
+program); `compile_model(encoding="auto")` uses it there. Random small TSPTW instances (zero-cost
+arcs, triangle violations, unreachable windows included) are compiled both ways and compared with
+the best tour found by trying every order of the customers.
+"""
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS, Instance, to_gol
+from compiler.api import compile_model, load_model, load_model_text
+from compiler.backends.milp.arcs import arc_form
+from compiler.errors import UsageError
+from compiler.passes.chains import compress
+from compiler.passes.ground import ground
+from tests.generators import fixed
+from tests.support import ROOT
+
+
+def brute_force(inst: Instance, objective: str) -> Fraction | None:
+    """The best makespan (return time) or travel cost over every order of the customers."""
+    best = None
+    a0, due = inst.window(0)
+    for order in itertools.permutations(range(1, inst.nodes)):
+        t, cost, here, ok = a0, Fraction(0), 0, True
+        for c in order:
+            a, b = inst.window(c)
+            t = max(t + inst.d(here, c), a)
+            cost += inst.d(here, c)
+            if t > b:
+                ok = False
+                break
+            here = c
+        t, cost = t + inst.d(here, 0), cost + inst.d(here, 0)
+        if ok and t <= due:
+            value = t if objective == "makespan" else cost
+            best = value if best is None or value < best else best
+    return best
+
+
+@st.composite
+def instances(draw):
+    n = draw(st.integers(2, 5))  # customers
+    dist = [[str(0 if i == j else draw(st.integers(0, 12))) for j in range(n + 1)] for i in range(n + 1)]
+    windows = [("0", str(draw(st.integers(30, 80))))]
+    for _ in range(n):
+        a = draw(st.integers(0, 40))
+        windows.append((str(a), str(a + draw(st.integers(0, 40)))))
+    return Instance("random", tuple(map(tuple, dist)), tuple(windows))
+
+
+def _model(inst: Instance, program: str = "compact"):
+    return load_model_text(to_gol(inst, TSPTW_PROGRAMS[program]), "random_tsptw.gol")
+
+
+@fixed(20)
+@given(instances(), st.sampled_from(["makespan", "travel_time"]), st.sampled_from(["compact", "standard"]))
+def test_arcs_steps_and_brute_force_agree_on_random_tsptw(inst, objective, program):
+    model = _model(inst, program)
+    assert arc_form(compress(ground(model))) is None
+    spec = "makespan" if objective == "makespan" else "minimize cost"
+    truth = brute_force(inst, objective)
+    for encoding in ("arcs", "steps"):
+        r = compile_model(model, objective=spec, encoding=encoding, text=to_gol(inst, TSPTW_PROGRAMS[program]))
+        if truth is None:
+            assert r.status == "infeasible" and r.provably_bounded, (encoding, r.message)
+            continue
+        assert r.status == "optimal" and r.objective == truth, (encoding, r.status, r.objective, truth)
+        assert r.check.valid
+        assert (r.stats.get("encoding") == "arcs") == (encoding == "arcs")
+
+
+def test_auto_uses_arcs_for_tsptw_and_steps_for_coffee():
+    tsptw = Instance("tiny", (("0", "3", "4"), ("3", "0", "2"), ("4", "2", "0")), (("0", "50"), ("2", "9"), ("5", "20")))
+    r = compile_model(_model(tsptw))
+    assert r.stats["encoding"] == "arcs" and r.status == "optimal" and r.objective == brute_force(tsptw, "makespan")
+    coffee = load_model(ROOT / "examples" / "coffee.gol")
+    assert "reached through several" in arc_form(compress(ground(coffee)))
+    r = compile_model(coffee)
+    assert r.stats["encoding"] == "steps" and r.objective == 155
+    with pytest.raises(UsageError, match="does not apply"):
+        compile_model(coffee, encoding="arcs")
+
+
+def test_a_cycle_of_zero_cost_arcs_is_not_a_tour():
+    """c1 and c2 are at distance 0 from each other: without order rows they could form a subtour of
+    their own while the robot serves only c3; their windows leave room for every order."""
+    d = (("0", "5", "5", "5"), ("5", "0", "0", "7"), ("5", "0", "0", "7"), ("5", "7", "7", "0"))
+    inst = Instance("zero", d, (("0", "100"), ("0", "60"), ("0", "60"), ("0", "60")))
+    r = compile_model(_model(inst), encoding="arcs")
+    assert r.status == "optimal" and r.objective == brute_force(inst, "makespan") == 17
+    visited = [a.args[1] for a in r.schedule.actions]
+    assert sorted(visited) == ["c1", "c2", "c3", "depot"]
+
+
+def test_a_horizon_bounds_the_actions_of_the_arc_model():
+    inst = Instance("tiny", (("0", "3", "4"), ("3", "0", "2"), ("4", "2", "0")), (("0", "50"), ("0", "50"), ("0", "50")))
+    r = compile_model(_model(inst), horizon=2, encoding="arcs")
+    assert r.status == "infeasible" and not r.provably_bounded  # three visits are needed
+    r = compile_model(_model(inst), horizon=3, encoding="arcs")
+    assert r.status == "optimal" and r.provably_bounded
