@@ -210,6 +210,7 @@ class ArcEncoder:
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
+        self._bound: dict[int, dict] = {}
         self.ways_in: dict[int, list] = {}
         for n in aut.nodes:
             for e in (*n.eps, *n.acts):
@@ -225,6 +226,18 @@ class ArcEncoder:
             self.R[(n, r)] = self.b.col(f"R[n{n},{self.aut.registers.get(r, r)}]", lo, hi)
         return self.R[(n, r)]
 
+    def bindings(self, e) -> dict:
+        """An action chain's bindings as substitutions: each of its own register copies is the value it
+        was bound to (over the symbols where the chain starts), so they need no columns."""
+        if not isinstance(e, ActEdge):
+            return {}
+        if id(e) not in self._bound:
+            values: dict = {}
+            for r, v in e.binds:
+                values[r] = _substitute(v, values)
+            self._bound[id(e)] = values
+        return self._bound[id(e)]
+
     def slack(self, e) -> dict:
         """A register of the edge's own (every way into its source gives it a fresh value, no later state
         reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
@@ -234,14 +247,16 @@ class ArcEncoder:
             return self._slack.get(id(e), {})
         nodes, found = self.aut.nodes, {}
         ways_in = self.ways_in.get(e.src, [])
-        for r, c in e.time.coeffs.items():
+        time = _substitute(e.time, self.bindings(e))
+        later = [_substitute(v, self.bindings(e)) for r, v in e.outs if r in nodes[e.dst].registers]
+        for r, c in time.coeffs.items():
             if r in (NOW, TIME) or isinstance(r, tuple) or r in nodes[e.dst].registers:
                 continue
             if not ways_in or not all(not isinstance(f, ActEdge) and r in f.fresh for f in ways_in):
                 continue
-            if any(r in v.coeffs for _, v in (*e.binds, *e.outs)):
+            if any(r in v.coeffs for v in later):
                 continue
-            rest = e.time - Lin({r: c})
+            rest = time - Lin({r: c})
             found = {r: (Lin.var(TIME) - rest).scale(1 / Fraction(c))}
             break
         self._slack[id(e)] = found
@@ -249,9 +264,7 @@ class ArcEncoder:
 
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
-        for r, value in self.slack(e).items():
-            if r in lin.coeffs:
-                lin = lin - Lin({r: lin.coeffs[r]}) + value.scale(lin.coeffs[r])
+        lin = _substitute(_substitute(lin, self.bindings(e)), self.slack(e))
         coeffs: dict[int, float] = {}
         const = float(lin.const)
         for sym, c in lin.coeffs.items():
@@ -396,10 +409,9 @@ class ArcEncoder:
             if isinstance(e, ActEdge) and not self.slack(e):  # with a slack, time = e.time is what defines it
                 coeffs, const = self.lin(e.time, e)
                 self.equal_if(x, {self.T[self.key(e)]: 1.0}, coeffs, const)
-            for r, val in e.binds:  # eps: the destination's registers; chains: the chain's own copies
-                target = self.reg(e.dst if not isinstance(e, ActEdge) else e.src, r)
-                coeffs, const = self.lin(val, e)
-                self.equal_if(x, {target: 1.0}, coeffs, const)
+            for r, val in ([] if isinstance(e, ActEdge) else e.binds):  # eps: the destination's registers
+                coeffs, const = self.lin(val, e)  # (a chain's own copies are substituted: ArcEncoder.bindings)
+                self.equal_if(x, {self.reg(e.dst, r): 1.0}, coeffs, const)
             defined = dict(e.outs) if isinstance(e, ActEdge) else {r: None for r, _ in e.binds}
             if not isinstance(e, ActEdge):
                 defined.update({r: None for r in e.fresh})
@@ -520,6 +532,13 @@ class ArcEncoder:
         if (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0):
             raise ValueError("an objective that rewards a later end")
         return w
+
+
+def _substitute(lin: Lin, values: dict) -> Lin:
+    out = Lin.num(lin.const)
+    for sym, c in lin.coeffs.items():
+        out = out + (values[sym].scale(c) if sym in values else Lin({sym: c}))
+    return out
 
 
 def _shown(e) -> str:
