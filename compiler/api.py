@@ -42,6 +42,7 @@ class CompileResult:
     seconds: dict = field(default_factory=dict)
     check: object = None  # runtime.checker.CheckResult
     message: str = ""
+    attained: bool = True  # False: the optimum is an infimum (supremum) no schedule reaches
 
 
 def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text: str | None):
@@ -208,6 +209,10 @@ def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model,
     return result, actions
 
 
+def _sense(obj) -> str:
+    return "max" if obj[0] == "expr" and obj[1].sense == "maximize" else "min"
+
+
 def _obj_name(obj) -> str:
     return obj[0] if obj[0] != "expr" else obj[1].sense
 
@@ -226,6 +231,13 @@ def _finish(result: CompileResult, model, actions, obj, program, check: bool) ->
     sched = retimed.schedule
     sched.status = result.status
     result.schedule, result.objective = sched, retimed.objective
+    if not retimed.attained and result.status == "optimal":
+        kind = "infimum" if _sense(obj) == "min" else "supremum"
+        what = f"the {kind} {retimed.bound}" if retimed.bound is not None else f"the {kind}"
+        result.message = (f"{what} is not attained (a strict inequality leaves it open), so no schedule is "
+                          f"optimal; this one has {retimed.objective}")
+        result.attained = False
+        result.status = sched.status = "feasible"
     result.seconds["retime"] = _time.monotonic() - t
     if check:
         t = _time.monotonic()

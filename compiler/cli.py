@@ -14,7 +14,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
-        return args.run(args)
+        if args.command == "bench":  # its own processes
+            return args.run(args)
+        from compiler.semantics.limits import on_deep_stack
+        return on_deep_stack(args.run, args)  # programs nested up to MAX_NESTING deep
     except TgolcError as e:
         print(e.render(), file=sys.stderr)
         return e.exit_status
@@ -27,9 +30,6 @@ def main(argv: list[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except RecursionError:
-        print("tgolc: error: the program is nested too deeply to process", file=sys.stderr)
-        return 2
     except Exception as e:  # a bug in tgolc, not bad input
         if os.environ.get("TGOLC_DEBUG"):
             raise

@@ -52,9 +52,10 @@ TIMES = ("earliest", "latest", "robust")
 
 
 def _compile(args) -> int:
-    from compiler.api import compile_file
+    from compiler.api import compile_model, load_model
     from compiler.cli import write_output
     from compiler.errors import UsageError
+    from compiler.semantics.limits import check_compilable_numbers, check_objective_numbers
 
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
         raise UsageError("--emit-model needs a file name ending in .lp or .mps")
@@ -62,9 +63,12 @@ def _compile(args) -> int:
         raise UsageError(f"{args.emit_model} exists; refusing to overwrite it", hint="choose another name or pass --force")
     from compiler import schedules
     gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
-    r = compile_file(args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
-                     time_limit=args.time_limit, gap=args.gap, threads=args.threads, emit_model=args.emit_model,
-                     check=not args.no_check)
+    model = load_model(args.program)
+    check_compilable_numbers(model)  # beyond the MILP's floating point: refused here, at the number's place
+    check_objective_numbers(args.objective)
+    r = compile_model(model, path=args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
+                      time_limit=args.time_limit, gap=args.gap, threads=args.threads, emit_model=args.emit_model,
+                      check=not args.no_check)
     ranges, notes = None, []
     if r.schedule is not None and (args.times != "earliest" or args.slack or gantt):
         objective, model = schedules.resolve_objective(args.program, args.objective)
@@ -87,7 +91,7 @@ def _compile(args) -> int:
             shown = f"{name} = {value}" if r.objective_name != "none" else "any execution"
             print(f"{r.status}: {shown}  ({r.message})")
         else:
-            print(f"{r.status}: {r.message}")
+            print(status_line(r.status, r.message))
         s = r.stats
         if s:
             shape = "arc encoding" if s.get("encoding") == "arcs" else f"horizon {s['horizon']}"
@@ -100,6 +104,13 @@ def _compile(args) -> int:
         schedules.draw(model, r.schedule, gantt, f"{args.program}: {r.status}, {name} = {value}")
         print(f"wrote {gantt}", file=sys.stdout if human else sys.stderr)
     return 0 if r.schedule is not None else 1
+
+
+def status_line(status: str, message: str) -> str:
+    """`status: message`, the status once: a message that starts with it (`infeasible: the program has no
+    execution ...`, `unknown: the time limit ...`) is not prefixed again."""
+    first = message.replace(":", " ").split(" ", 1)[0]
+    return message if first == status else f"{status}: {message}"
 
 
 def _plot(args) -> int:

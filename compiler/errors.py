@@ -66,6 +66,12 @@ class ExecutionError(TgolcError):
     kind = "error"
 
 
+class LimitError(TgolcError):
+    """A program in the language that passes one of tgolc's stated limits (docs/language.md §2.5)."""
+
+    kind = "error"
+
+
 class CompileError(TgolcError):
     """A construct the MILP backend cannot encode, refused before solving."""
 

@@ -11,14 +11,30 @@ from compiler.semantics import ir
 from compiler.semantics.linear import Lin
 from runtime.search import explore
 from runtime.semantics import Limits, Semantics, Situation
-from runtime.store import Store, _fraction
+from runtime.store import Store, _epsilons, _fraction
 from runtime.trace import Schedule, TimedAction
 
 
 @dataclass
 class Retimed:
     schedule: Schedule
-    objective: Fraction | None
+    objective: Fraction | None  # the schedule's objective value
+    # False: for this action sequence the objective's optimum is not attained. A strict inequality
+    # leaves its infimum (its supremum, when maximising) open, or the objective is unbounded; the
+    # schedule then only comes near `bound` (within 1, or within a width the constraints leave).
+    attained: bool = True
+    bound: Fraction | None = None  # the optimum, or the open infimum/supremum; None: unbounded or no objective
+
+
+@dataclass
+class _Optimum:
+    """The objective on one branch: its optimum or open bound, and the z3 rows that fix the value the
+    schedule takes (the optimum, or a value near the open bound)."""
+
+    bound: Fraction | None
+    attained: bool
+    fixed: list
+    value: Fraction | None = None  # the value `fixed` gives the objective
 
 
 def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objective: tuple[str, ir.Objective | None],
@@ -29,47 +45,97 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     store = Store()
     sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
     for sit in explore(sem):
-        value, fixed = _optimum(store, sem, sit, objective)
-        if value is not None or best is None:
-            better = best is None or (value is not None and (best[0] is None or _better(value, best[0], objective)))
-            if better:
-                times = store.choose_times_with([a.time for a in sit.actions()], fixed)
-                best = (value, times, sit)
+        opt = _optimum(store, sem, sit, objective)
+        if best is None or _better(opt, best[0], objective):
+            times = store.choose_times_with([a.time for a in sit.actions()], opt.fixed)
+            best = (opt, times, sit)
     if best is None:
         return None
-    value, times, sit = best
+    opt, times, sit = best
     timed = [TimedAction(a.name, tuple(map(str, a.args)), t.value) for a, t in zip(sit.actions(), times)]
     name = objective[0] if objective[0] != "expr" else objective[1].sense
+    value = opt.value
     if objective[0] == "makespan":
         value = timed[-1].time if timed else model.start
     if objective[0] == "actions":
         value = Fraction(len(timed))
-    return Retimed(Schedule(timed, program, "", (name, value)), value)
+    if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
+        value = _value_at(store, sem.value(objective[1].expr, {}, sit), sit, times)
+    return Retimed(Schedule(timed, program, "", (name, value)), value, opt.attained, opt.bound)
 
 
-def _better(a, b, objective) -> bool:
+def _maximize(objective) -> bool:
     kind, obj = objective
-    if kind == "expr" and obj.sense == "maximize":
-        return a > b
-    return a < b
+    return kind == "expr" and obj.sense == "maximize"
 
 
-def _optimum(store: Store, sem: Semantics, sit: Situation, objective):
-    """The exact optimum of the objective on this branch, and the constraint that fixes it."""
+def _better(a: _Optimum, b: _Optimum, objective) -> bool:
+    """Is branch a's optimum better than branch b's? An open bound loses to the same bound attained;
+    unbounded beats every bound; without an objective the first branch stays."""
+    if objective[0] in ("none", "actions"):
+        return False
+    a_unbounded, b_unbounded = a.bound is None and not a.attained, b.bound is None and not b.attained
+    if a_unbounded or b_unbounded:
+        return a_unbounded and not b_unbounded
+    if a.bound is None or b.bound is None:  # no value at all (an infeasible branch): the other wins
+        return b.bound is None and a.bound is not None
+    if a.bound != b.bound:
+        return a.bound > b.bound if _maximize(objective) else a.bound < b.bound
+    return a.attained and not b.attained
+
+
+def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimum:
+    """The exact optimum of the objective on this branch (or its open bound), and the rows fixing it."""
     kind, obj = objective
     if kind in ("none", "actions"):
-        return None, []
+        return _Optimum(None, True, [])
     lin = sit.start if kind == "makespan" else sem.value(obj.expr, {}, sit)
     if lin.is_const:
-        return lin.const, []
+        return _Optimum(lin.const, True, [], lin.const)
+    maximize = _maximize(objective)
     opt = z3.Optimize()
     opt.add(*store.solver.assertions())
     expr = store.z3(lin)
-    h = opt.minimize(expr) if kind == "makespan" or obj.sense == "minimize" else opt.maximize(expr)
-    if opt.check() != z3.sat:
-        return None, []
-    text = str(h.value())
-    if "oo" in text or "epsilon" in text:
-        return None, []
-    value = _fraction(h.value())
-    return value, [expr == z3.RealVal(f"{value.numerator}/{value.denominator}")]
+    handle = opt.maximize(expr) if maximize else opt.minimize(expr)
+    if opt.check() != z3.sat:  # cannot happen: explore yields feasible branches only
+        return _Optimum(None, True, [])
+    limit = handle.upper() if maximize else handle.lower()
+    text = str(limit)
+    if "oo" in text:
+        return _Optimum(None, False, [])
+    if "epsilon" not in text:
+        value = _fraction(limit)
+        return _Optimum(value, True, [expr == _real(value)], value)
+    bound = _fraction(z3.substitute(limit, *[(e, z3.RealVal(0)) for e in _epsilons(limit)]))
+    near = _near(store, expr, bound, -1 if maximize else 1)
+    return _Optimum(bound, False, [] if near is None else [expr == _real(near)], near)
+
+
+def _near(store: Store, expr, bound: Fraction, direction: int) -> Fraction | None:
+    """The first of bound + 1, bound + 1/2, bound + 1/4, ... (minus, when maximising) that the branch
+    allows: a schedule that comes near an open bound (as chooseTimes does for an open time)."""
+    solver = z3.Solver()
+    solver.add(*store.solver.assertions())
+    delta = Fraction(1)
+    for _ in range(200):
+        candidate = bound + direction * delta
+        if solver.check(expr == _real(candidate)) == z3.sat:
+            return candidate
+        delta /= 2
+    return None
+
+
+def _value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
+    """The objective's value when the actions take these times (None if they do not fix it)."""
+    if lin.is_const:
+        return lin.const
+    solver = z3.Solver()
+    solver.add(*store.solver.assertions())
+    solver.add(*[store.z3(a.time) == _real(t.value) for a, t in zip(sit.actions(), times)])
+    if solver.check() != z3.sat:
+        return None
+    return _fraction(solver.model().eval(store.z3(lin), model_completion=True))
+
+
+def _real(value: Fraction):
+    return z3.RealVal(f"{value.numerator}/{value.denominator}")

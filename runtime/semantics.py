@@ -252,7 +252,9 @@ class Semantics:
                             seen.add(key)
                             yield env2, cs
             case ir.Exists(vars=vs, body=b):
-                yield from self._holds(b, self.bind_fresh(vs, env), sit)
+                for env2, cs in self._holds(b, self.bind_fresh(vs, env), sit):
+                    if all(self.model.domain(v.sort) for v in vs if v.sort != ir.NUMBER and v not in env2):
+                        yield env2, cs
             case _:
                 raise AssertionError(f)  # pragma: no cover
 
@@ -371,13 +373,22 @@ class Semantics:
                 if cs:
                     raise ExecutionError("a universally quantified atom over unknown numbers is not supported", q.span)
                 for env2 in self.ground(rest, env1):
-                    unbound = [v for v in q.vars if v not in env2]
-                    if unbound:
-                        raise ExecutionError(
-                            f"`{unbound[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
-                            "atom that binds it", q.span, hint="write `all x (r(x) implies ...)`")
-                    cases.append(env2)
+                    if self.some_binding(q.vars, env2, q.span):
+                        cases.append(env2)
             yield from self.every(cases, negated_rest, 0, env0, sit, ())
+
+    def some_binding(self, vs, env: Env, span) -> bool:
+        """Can the quantified variables that are still unbound take a value? They occur nowhere in the
+        body (every variable the body mentions is bound by its atoms or enumerated over its sort), so
+        the body's truth does not depend on them: one case stands for every value, and an empty sort
+        gives none (`all v: S (...)` true, `some v: S (...)` false)."""
+        unbound = [v for v in vs if v not in env]
+        numbers = [v for v in unbound if v.sort == ir.NUMBER]
+        if numbers:
+            raise ExecutionError(
+                f"`{numbers[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
+                "atom that binds it", span, hint="write `all x (r(x) implies ...)`")
+        return all(self.model.domain(v.sort) for v in unbound)
 
     def every(self, cases, f, i, env0, sit, acc):
         if i == len(cases):
@@ -539,7 +550,7 @@ class Semantics:
         temporal = constraint(sit.start, "<=", ga.time)
         if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
             if self.trace is not None and self.store.feasible_with(cs):
-                self.fail(sit, Why("time", f"time goes backwards: {_show(ga, self.trace[sit.length][2])} starts before now = {_show_lin(sit.start)}", prog.span))
+                self.fail(sit, Why("time", f"time goes backwards: {_show(ga, self.trace[sit.length][2])} starts before now = {self.show_now(sit)}", prog.span))
                 return
             if self.trace is not None:
                 self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
@@ -553,6 +564,15 @@ class Semantics:
             yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
+
+    def show_now(self, sit: Situation) -> str:
+        """start(s) for a message: its value, or under a schedule the time the schedule gives the
+        last action (the store's unknown is fixed to it)."""
+        if sit.start.is_const:
+            return str(sit.start.const)
+        if self.trace is not None and 0 < sit.length <= len(self.trace) and self.trace[sit.length - 1][2] is not None:
+            return str(self.trace[sit.length - 1][2])
+        return _show_lin(sit.start)
 
 
 @dataclass(frozen=True)

@@ -259,3 +259,31 @@ def test_installed_command_end_to_end(tmp_path):
     checked = subprocess.run([str(TGOLC), "check", str(COFFEE), str(out)], capture_output=True, text=True, timeout=120)
     assert checked.returncode == 0
     assert checked.stdout.strip() == "valid: the schedule is an execution of the program"
+
+
+# ---------------------------------------------------------------------------------------------
+# `tgolc compile`: the status is printed once (regression: "infeasible: infeasible: the program has no execution
+# ...", the message of compiler/api.py already starts with its status)
+@pytest.mark.parametrize("program, line", [
+    # provably bounded, no time assignment fits: the MILP says so
+    ("action a(t);\naction b(t);\nmain { pi x { ?(x >= 5); a(x) }; pi y { ?(y <= 3); b(y) } }\n",
+     "infeasible: the program has no execution (its executions are provably bounded, and none fits)"),
+    # no path of the control graph ends: refused before solving
+    ("action a(t);\nmain { ?(false); a(1) }\n", "infeasible: no execution: the program can never finish"),
+])
+def test_compile_prints_the_status_once(tmp_path, program, line):
+    path = tmp_path / "none.gol"
+    path.write_text(program, encoding="utf-8")
+    run = run_cli("compile", path)
+    assert run.status == 1, run
+    first = run.out.splitlines()[0]
+    assert first.startswith(line) and first.count("infeasible") == 1, run.out
+
+
+def test_status_line_adds_the_status_only_when_the_message_lacks_it():
+    from compiler.commands import status_line
+
+    assert status_line("infeasible", "infeasible: no way") == "infeasible: no way"
+    assert status_line("unknown", "unknown: the time limit was reached") == "unknown: the time limit was reached"
+    assert status_line("infeasible", "no execution within horizon 3") == "infeasible: no execution within horizon 3"
+    assert status_line("optimal", "optimal among executions of at most 3 actions").startswith("optimal among")

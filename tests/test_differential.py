@@ -269,14 +269,15 @@ def test_checker_rejects_every_mutant_that_is_not_an_execution():
 
 # ---------------------------------------------------------------------------------------------
 # bugs the properties found, minimised (each one is avoided by the generator until it is fixed)
-@pytest.mark.xfail(strict=True, reason="BUG: a quantified object variable that the body does not mention, under "
-                   "`all` or `not some`, stops the interpreter (and `tgolc compile`, whose exact re-timing runs the same "
-                   "semantics) with \"`v` ranges over numbers: a universal quantifier over it needs a relation atom "
-                   "that binds it\" once the body's atoms hold: runtime/semantics.py none_of enumerates only the free "
-                   "variables of the rest of the body, so v stays unbound. v is an object of sort A; the formulas "
-                   "mean `not on`, `on` and `true`")
+# regression: a quantified object variable that the body does not mention, under `all` or `not some`, stopped the
+# interpreter (and `tgolc compile`, whose exact re-timing runs the same semantics) with "`v` ranges over numbers: a
+# universal quantifier over it needs a relation atom that binds it" once the body's atoms held (runtime/semantics.py
+# none_of enumerated only the free variables of the rest of the body, so v stayed unbound). v is an object of sort
+# A; the formulas mean `not on`, `on`, `true`, ... (also the corpus case tests/cases/found/vacuous_quantifier.gol)
 @pytest.mark.parametrize("formula, holds", [("not some v: A (on)", False), ("all v: A (on)", True),
-                                            ("all v: A (true)", True)])
+                                            ("all v: A (true)", True), ("some v: A (on)", True),
+                                            ("all v: A, w: A (on and w = w)", True), ("not some v: A (not on)", True),
+                                            ("all v: A (some w: A (not on))", False)])
 def test_a_quantified_object_variable_the_body_does_not_mention(formula, holds):
     text = f"sort A = {{a1}};\nfluent on {{ initially true; }}\naction go(t);\nmain {{ ?({formula}); go(1) }}\n"
     model = load_model_text(text, "q.gol")
@@ -317,26 +318,44 @@ def test_found_case_compiles_to_its_best_makespan(case):
     assert result.check.valid
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: with a strict inequality the least makespan is an infimum that no "
-                   "schedule attains, yet `tgolc compile` reports `optimal: makespan = 1` for "
-                   "`action a(t); main { pi x { ?(x > now); a(x) } }` (chooseTimes' infimum + 1) while a(1/2) is a "
-                   "valid, better schedule. Expected a status or message that says the infimum 0 is not attained "
-                   "(as the interpreter's note does), not a claim of optimality")
 def test_an_unattained_infimum_is_not_called_optimal():
     model = load_model_text("action a(t);\nmain { pi x { ?(x > now); a(x) } }\n", "inf.gol")
     result = compile_model(model, horizon=1)
     better = Schedule([TimedAction("a", (), Fraction(1, 2))])
     assert check_schedule(model, better).valid
-    honest = result.status != "optimal" or "infimum" in result.message or "attain" in result.message
-    assert honest, result.message
+    assert result.status == "feasible" and "the infimum 0 is not attained" in result.message, result.message
+    assert result.check.valid and result.objective > 0
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: the checker's verdict says `time goes backwards: b(2) starts before now = "
-                   "an unknown time` for the schedule a(3), b(2) of `main { pi x { ?(x >= 0); a(x) }; b(2) }`: the "
-                   "schedule fixes now = 3, but the message shows start(s) as the store's unknown (runtime/semantics.py "
-                   "_show_lin) instead of its value under the schedule's times")
+@pytest.mark.parametrize("program, sequence, objective, attained, bound, value", [
+    ("main { pi x { ?(x > now); a(x) } }", ["a"], None, False, 0, 1),  # a(1): within 1 of the open infimum 0
+    ("main { pi x { ?(x > now and x <= 1/4); a(x) } }", ["a"], None, False, 0, Fraction(1, 4)),
+    ("main { pi x { ?(x > 0); a(x) }; pi y { ?(y >= now + 5); b(y) } }", ["a", "b"], None, False, 5, 6),
+    ("main { pi x { ?(x >= 2); a(x) } }", ["a"], None, True, 2, 2),
+    ("main { pi x { ?(x >= 2 and x < 7); a(x) } }\nmaximize now;", ["a"], "expr", False, 7, 6),
+    ("main { pi x { ?(x >= 2); a(x) } }\nmaximize now;", ["a"], "expr", False, None, 2),  # unbounded
+    ("main { pi x { ?(x > 3); a(x) } | pi x { ?(x >= 3); a(x) } }", ["a"], None, True, 3, 3),  # attained wins a tie
+    ("main { pi x { ?(x > 3); a(x) } | pi x { ?(x > 1 and x < 2); a(x) } }", ["a"], None, False, 1, Fraction(3, 2)),
+])
+def test_the_exact_retiming_says_when_the_optimum_is_not_attained(program, sequence, objective, attained, bound, value):
+    """runtime/retime.py's Retimed.attained and .bound (for compiler/api.py to report an open infimum honestly):
+    the schedule comes near the open bound and is an execution."""
+    from runtime.retime import retime
+
+    model = load_model_text("action a(t);\naction b(t);\n" + program + "\n", "open.gol")
+    spec = ("expr", model.objective) if objective else ("makespan", None)
+    r = retime(model, [(name, ()) for name in sequence], spec, "open.gol")
+    assert (r.attained, r.bound, r.objective) == (attained, bound, value)
+    assert check_schedule(model, r.schedule).valid
+
+
+# regression: the checker's verdict said `time goes backwards: b(2) starts before now = an unknown time` for the
+# schedule a(3), b(2) of `main { pi x { ?(x >= 0); a(x) }; b(2) }`: the schedule fixes now = 3, but the message
+# showed start(s) as the store's unknown instead of its value under the schedule's times
 def test_a_time_going_backwards_names_the_time_it_goes_back_from():
     model = load_model_text("action a(t);\naction b(t);\nmain { pi x { ?(x >= 0); a(x) }; b(2) }\n", "back.gol")
     verdict = check_schedule(model, Schedule([TimedAction("a", (), Fraction(3)), TimedAction("b", (), Fraction(2))]))
     assert (verdict.kind, verdict.index) == ("time", 2)
-    assert "now = 3" in verdict.reason, verdict.reason
+    assert verdict.reason == "time goes backwards: b(2) starts before now = 3", verdict.reason
+    late = check_schedule(model, Schedule([TimedAction("a", (), Fraction(7, 2)), TimedAction("b", (), Fraction(2))]))
+    assert late.reason.endswith("now = 7/2"), late.reason

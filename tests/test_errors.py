@@ -140,6 +140,21 @@ BAD = [
     Bad("line-separator-in-comment", {"p.gol": "% note\u2028more\naction a(t);\nmain { b(1) }\n"}, 3, 8,
         r"error: unknown action or procedure `b`"),
     Bad("form-feed-then-eof", {"p.gol": "action a(t);\n\f\nmain { a(1)"}, 3, 12, r"syntax error: unexpected end of file"),
+    # ---- a UTF-8 byte order mark at the start of a file is ignored (regression: it was an unexpected
+    # character at 1:1): the columns of the first line do not count it
+    Bad("byte-order-mark-then-error", {"p.gol": "\ufeffaction a(t) zz;\nmain { a(1) }\n"}, 1, 13,
+        r"syntax error: unexpected 'zz'"),
+    Bad("byte-order-mark-then-bad-byte", {"p.gol": b"\xef\xbb\xbfaction a(t); \xff\nmain { a(1) }\n"}, 1, 14,
+        r"syntax error: the file is not UTF-8 text: byte 0xff"),
+    Bad("byte-order-mark-in-included-file", {"p.gol": 'include "q.gol";\nmain { a(1) }\n',
+                                             "q.gol": "\ufeffaction a(t) poss zz;\n"}, 1, 18, r"error: unknown name `zz`",
+        where="q.gol"),
+    Bad("byte-order-mark-not-at-the-start", {"p.gol": "action a(t);\n\ufeffmain { a(1) }\n"}, 2, 1,
+        r"syntax error: unexpected character '\\ufeff'"),
+    # ---- nesting beyond the stated limit (docs/language.md, section 2.5), refused where it passes it
+    # (regression: `tgolc: error: the program is nested too deeply to process`, without a place)
+    Bad("nested-too-deeply", {"p.gol": "action a(t);\nmain { a(" + "-" * 6000 + "1) }\n"}, 2, 5006,
+        r"error: the program is nested more than 5000 levels deep here"),
 ]
 
 
@@ -157,7 +172,7 @@ def _materialise(bad: Bad, tmp_path: Path) -> tuple[Path, Path]:
 
 
 def _source_line(path: Path, number: int) -> str:
-    lines = path.read_bytes().decode("utf-8", errors="replace").split("\n")
+    lines = path.read_bytes().decode("utf-8", errors="replace").removeprefix("\ufeff").split("\n")
     return lines[number - 1].rstrip("\r") if number <= len(lines) else ""
 
 
@@ -224,5 +239,12 @@ def test_deeply_nested_program_does_not_crash(tmp_path):
     path = tmp_path / "deep.gol"
     path.write_text("action a(t);\nmain { ?(" + "not " * 3000 + "true); a(1) }\n", encoding="utf-8")
     run = run_cli("interpret", path)
-    assert run.status in (0, 2)
+    assert run.status == 0, run.err  # within the nesting limit: it runs (regression: "nested too deeply")
     assert "Traceback" not in run.err and "internal error" not in run.err
+
+
+def test_a_byte_order_mark_at_the_start_is_ignored(tmp_path):
+    path = tmp_path / "bom.gol"
+    path.write_bytes(b"\xef\xbb\xbfaction a(t);\nmain { a(1) }\n")
+    run = run_cli("interpret", path)
+    assert run.status == 0 and run.out.splitlines()[1].split() == ["1", "1", "a"], run

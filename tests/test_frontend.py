@@ -8,6 +8,7 @@ import pytest
 from compiler.api import load_model, load_model_text
 from compiler.frontend.parser import parse_file
 from compiler.semantics import ir
+from compiler.semantics.limits import on_deep_stack
 from runtime.interpreter import interpret
 from tests.cases import BY_ID, CASES, load
 
@@ -217,3 +218,62 @@ def test_false_equalities_after_a_function_application(formula):
         main {{ ?({formula}); a(1) }}
     """)
     assert interpret(model).executions == []
+
+
+# ---------------------------------------------------------------------------------------------
+# long sums and deep binders (regression: a 5000-term sum ended in "nested too deeply to process")
+def _depth(term) -> int:
+    match term:
+        case ir.Add(left=l, right=r) | ir.Mul(left=l, right=r) | ir.Div(left=l, right=r):
+            return 1 + max(_depth(l), _depth(r))
+        case ir.Neg(arg=a):
+            return 1 + _depth(a)
+    return 0
+
+
+@pytest.mark.parametrize("terms", [2, 3, 4, 7, 1000, 20000])
+def test_a_long_sum_is_a_balanced_tree_of_the_same_value(terms):
+    """`t1 - t2 + t3 - ...` keeps its value and its order, nested log2(n) deep, not n; through the Python API
+    too (no deep stack there: the parser and the resolver walk the sum without recursion)."""
+    signs = ["+" if i % 3 else "-" for i in range(1, terms)]
+    text = "1" + "".join(f" {s} {i + 1}" for i, s in zip(range(1, terms), signs))
+    model = load_model_text(f"action a(t);\nmain {{ a({text}) }}\n")
+    time = model.main.time
+    assert _depth(time) <= 2 * (terms - 1).bit_length() + 1
+    expected = 1 + sum((i + 1) * (1 if s == "+" else -1) for i, s in zip(range(1, terms), signs))
+    (ex,) = interpret(model).executions if expected >= 0 else [None]
+    if ex is not None:
+        assert ex.schedule.actions[0].time == expected
+
+
+def test_a_long_sum_keeps_its_spans():
+    model = load_model_text("action a(t);\nmain { pi x { ?(x >= 0); a(1 + 2 - x + 4) } }\n")
+    time = model.main.body.items[1].time  # (1 + 2) + (-x + 4)
+    assert (time.span.line, time.span.column, time.span.end_column) == (2, 28, 41)
+    assert isinstance(time.left, ir.Add) and isinstance(time.right.left, ir.Neg)
+    assert (time.left.span.column, time.left.span.end_column) == (28, 33)  # `1 + 2`
+    assert (time.right.span.column, time.right.span.end_column) == (36, 41)  # `x + 4`, its `-` before it
+
+
+def test_an_inner_binder_hides_the_outer_variable_from_inference():
+    """The outer `x` is the number of w(x), not the A of the inner `some x (r(x))`."""
+    model = load_model_text("sort A = {a1};\nrelation r(A);\nr(a1);\nrelation w(number);\nw(3);\naction a(t);\n"
+                            "main { pi x { ?(w(x) and some x (r(x))); a(x) } }\n")
+    (var,) = model.main.vars
+    assert (var.sort, var.role) == ("number", "bound")
+    assert interpret(model).executions[0].schedule.actions[0].time == 3
+
+
+def test_deeply_nested_binders_are_inferred_in_one_walk():
+    """1500 nested untyped quantifiers: each variable's sort from the one walk of the outermost body."""
+    n = 1500
+    formula = "".join(f"some x{i} (" for i in range(n)) + "r(x0) and w(x1) and x2 >= 0" + ")" * n
+    model = on_deep_stack(load_model_text, "sort A = {a1};\nrelation r(A);\nr(a1);\nrelation w(number);\nw(3);\n"
+                          f"action a(t);\nmain {{ ?({formula}); a(1) }}\n")
+    quants, f = [], model.main.items[0].cond
+    while isinstance(f, ir.Exists):
+        quants.append(f.vars[0])
+        f = f.body
+    assert len(quants) == n
+    assert [(v.sort, v.role) for v in quants[:4]] == [("A", "bound"), ("number", "bound"), ("number", "real"),
+                                                      ("number", "real")]

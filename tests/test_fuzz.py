@@ -23,6 +23,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from compiler.cli import main
+from compiler.semantics.limits import MAX_NESTING
 from tests.generators import fixed
 from tests.generators.programs import cases
 from tests.support import TGOLC
@@ -220,44 +221,108 @@ FIXED = {
                     A + "main { a(1" + "0" * 5000 + ") }\n"),
     "decimal-5000": ("BUG: as digits-5000, for a decimal with 5000 places", A + "main { a(0." + "0" * 5000 + "1) }\n"),
 }
-KNOWN = {
-    "deep-if": ("BUG: 500 nested `if`s end in `tgolc: error: the program is nested too deeply to process`, without "
-                "FILE:LINE:COL (cli.main catches RecursionError and has no span)",
-                A + "main { " + "if true then " * 500 + "a(1)" + " endif" * 500 + " }\n"),
-    "deep-minus": ("BUG: as deep-if, for `a(------...1)` with 3000 unary minus", A + "main { a(" + "-" * 3000 + "1) }\n"),
-    "long-sum": ("BUG: as deep-if, for a sum of 5000 terms (the left-nested Arith tree)",
-                 A + "main { a(" + " + ".join(["1"] * 5000) + ") }\n"),
+# Regressions (these used to end in `tgolc: error: the program is nested too deeply to process`, without
+# FILE:LINE:COL): deep nesting runs on a stack sized for MAX_NESTING levels (compiler/cli.py), and a sum of
+# any length is one level (a balanced tree of additions, compiler/semantics/resolve.py)
+DEEP = {
+    "deep-if": (A + "main { " + "if true then " * 500 + "a(1)" + " endif" * 500 + " }\n", "1"),
+    "deep-minus": (A + "main { a(" + "-" * 3000 + "1) }\n", "1"),
+    "long-sum": (A + "main { a(" + " + ".join(["1"] * 5000) + ") }\n", "5000"),
+    "long-difference": (A + "main { a(20000" + " - 1" * 19999 + ") }\n", "1"),
+    "long-product": (A + "main { a(" + " * ".join(["1"] * 4000) + ") }\n", "1"),
+    "deep-not": (A + "main { ?(" + "not " * 4000 + "true); a(1) }\n", "1"),
+    "deep-some": (A + "main { ?(" + "".join(f"some x{i} (" for i in range(2000)) + "true" + ")" * 2000 + "); a(1) }\n",
+                  "1"),
 }
 
 
-@pytest.mark.parametrize("name", list(FIXED))
-def test_fixed_bad_input_bugs(capsys, tmp_path, name):
-    """Regressions: these used to end in an internal error."""
-    program = _write(tmp_path, FIXED[name][1])
-    assert_clean(cli(capsys, *INTERPRET, program), program)
+@pytest.mark.parametrize("name", list(DEEP))
+def test_deep_programs_are_interpreted(capsys, tmp_path, name):
+    text, time = DEEP[name]
+    program = _write(tmp_path, text)
+    run = cli(capsys, "interpret", program)
+    assert run.status == 0, run
+    assert run.out.splitlines()[1].split() == ["1", time, "a"], run.out
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=r)) for n, (r, _) in KNOWN.items()])
-def test_known_bad_input_bugs(capsys, tmp_path, name):
-    program = _write(tmp_path, KNOWN[name][1])
-    assert_clean(cli(capsys, *INTERPRET, program), program)
+@pytest.mark.parametrize("name", ["deep-if", "deep-minus", "long-product", "deep-not"])
+def test_deep_programs_are_compiled(capsys, tmp_path, name):
+    program = _write(tmp_path, DEEP[name][0])
+    run = cli(capsys, "compile", program)
+    assert run.status == 0 and "optimal: makespan = 1 " in run.out, run
 
 
-LARGE = ("BUG: `tgolc compile` of a program with a constant of 10^15 or more (`action a(t); main { a(1000000000000000) }`) "
-         "ends in `tgolc: internal error: ValueError: Cannot unpack invalid solution: Solution(status=UNKNOWN ...` "
-         "(cvxpy, HiGHS gives up on the big-M rows scaled by the time bound T); at 10^400 it is `OverflowError: integer "
-         "division result too large for a float`. `tgolc interpret` handles both. Expected: the schedule, or a "
-         "located refusal naming the constant and the numeric limit (exit 2)")
+def test_a_time_summing_several_constants_compiles(capsys, tmp_path):
+    program = _write(tmp_path, A + "main { a(" + " + ".join(["1"] * 10) + ") }\n")
+    run = cli(capsys, "compile", program)
+    assert run.status == 0 and "optimal: makespan = 10 " in run.out, run
 
 
-@pytest.mark.parametrize("digits", [pytest.param(15, marks=pytest.mark.xfail(strict=True, reason=LARGE)),
-                                    pytest.param(20, marks=pytest.mark.xfail(strict=True, reason=LARGE)),
-                                    400])  # 400: refused by the parser as too long (regression)
+@pytest.mark.parametrize("where, text, line, column", [
+    # the k-th `if` is k + 2 deep (the file, main) on line k + 2: the condition of the one on line 5000 is 5001 deep
+    ("statements", A + "main {\n" + "if true then\n" * 5001 + "a(1)" + " endif" * 5001 + "\n}\n", 5000, 4),
+    ("unary-minus", A + "main { a(" + "-" * 6000 + "1) }\n", 2, 10 + 4996),
+    ("product", A + "main { a(" + " * ".join(["1"] * 6000) + ") }\n", 2, 12 + 4 * 1002),
+])
+def test_nesting_beyond_the_limit_is_refused_where_it_passes_it(capsys, tmp_path, where, text, line, column):
+    program = _write(tmp_path, text)
+    for command in ("interpret", "compile"):
+        run = cli(capsys, command, program)
+        assert_clean(run, program)
+        assert run.status == 2 and f"nested more than {MAX_NESTING} levels deep" in run.err, run
+        assert run.err.startswith(f"{program}:{line}:{column}: error: "), run.err
+
+
+def test_nesting_at_the_limit_passes_through_the_installed_command(tmp_path):
+    """The deep stack in a fresh process (the in-process runs share pytest's main thread)."""
+    levels = MAX_NESTING - 10  # the enclosing start, main, call and argument list count too
+    program = _write(tmp_path, A + "main { a(" + "-" * (levels - levels % 2) + "1) }\n")
+    run = subprocess.run([str(TGOLC), "interpret", str(program)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.splitlines()[1].split() == ["1", "1", "a"], run
+
+
+LARGE = ("`tgolc compile` of a program with a constant of 10^15 or more (`action a(t); main { a(1000000000000000) }`) "
+         "used to end in `tgolc: internal error: ValueError: Cannot unpack invalid solution: ...` (cvxpy, HiGHS gives up "
+         "on the big-M rows scaled by the time bound T); at 10^400 it was `OverflowError: integer division result too "
+         "large for a float`. Now refused at the number, naming it and the limit (compiler/semantics/limits.py)")
+
+
+@pytest.mark.parametrize("digits", [15, 20, 400])  # 400: refused by the parser as too long (regression)
 def test_compile_with_a_very_large_constant(capsys, tmp_path, digits):
+    """Regression (see LARGE)."""
     program = _write(tmp_path, A + f"main {{ a(1{'0' * digits}) }}\n")
     run = cli(capsys, *COMPILE, program)
     assert_clean(run, program)
-    assert run.status != 1, run  # the program has an execution: a schedule (0) or a refusal (2), not "none"
+    assert run.status == 2, run
+    if digits < 400:
+        assert run.err.startswith(f"{program}:2:10: unsupported: the number 1{'0' * digits} is too large"), run.err
+        assert "below 10^13" in run.err.splitlines()[0]
+        assert cli(capsys, *INTERPRET, program).status == 0  # the interpreter is exact: any size
+
+
+@pytest.mark.parametrize("name, text, line, column", [
+    ("literal-in-data", "sort S = {s};\nfunction f(S): number;\nf(s) = 20000000000000;\n" + A + "main { a(f(s)) }\n",
+     3, 8),
+    ("computed-by-a-rule", "sort S = {s};\nfunction f(S): number;\nfunction g(S): number;\ng(s) = 10000000;\n"
+     "f(x) = g(x) * g(x);\n" + A + "main { a(f(s)) }\n", 5, 1),
+    ("start", "initially start = -10000000000000;\n" + A + "main { a(now) }\n", 1, 20),
+    ("relation-row", "relation r(number);\nr(5);\nr(10000000000000);\n" + A + "main { pi x { ?(r(x)); a(x) } }\n", 3, 3),
+    ("computed-in-the-program", A + "main { pi x { ?(x >= 1000000 * 10000000); a(x) } }\n", 2, 22),
+    ("sum-of-literals", A + "main { a(9999999999999 + 1) }\n", 2, 10),
+    ("effect", "fluent c: number { initially 0; = c + 10000000000000 after a(t); }\n" + A + "main { a(1) }\n"
+     "minimize c;\n", 1, 39),
+])
+def test_compile_refuses_a_large_number_at_its_place(capsys, tmp_path, name, text, line, column):
+    program = _write(tmp_path, text)
+    run = cli(capsys, *COMPILE, program)
+    assert run.status == 2 and run.err.startswith(f"{program}:{line}:{column}: unsupported: the number "), run.err
+    assert "too large for the MILP compiler" in run.err and "below 10^13" in run.err, run.err
+
+
+def test_compile_refuses_a_large_number_in_the_objective_option(capsys, tmp_path):
+    program = _write(tmp_path, A + "main { a(1) }\n")
+    run = cli(capsys, "compile", "--objective", "minimize 100000000000000 * now", program)
+    assert run.status == 2 and run.err.startswith("<--objective>:1:10: unsupported: the number 100000000000000 "), run.err
 
 
 def test_compile_with_a_twelve_digit_window_is_exact(capsys, tmp_path):

@@ -11,8 +11,9 @@ from pathlib import Path
 import lark
 from lark import Lark, Transformer, v_args
 
-from compiler.errors import ParseError
+from compiler.errors import LimitError, ParseError
 from compiler.frontend import ast
+from compiler.semantics.limits import MAX_NESTING
 from compiler.source import SourceFile, Span, span_of
 
 _READABLE = {
@@ -291,15 +292,48 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
         raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
+    _check_nesting(tree, file)
     try:
         return _ToAst(file).transform(tree)
     except lark.exceptions.VisitError as e:
         raise e.orig_exc from None
 
 
+def _check_nesting(tree: lark.Tree, file: SourceFile) -> None:
+    """Refuse, at the place where it passes MAX_NESTING, a parse tree nested deeper than that
+    (iteratively: the tree may be far deeper than Python's recursion limit)."""
+    stack = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if not isinstance(node, lark.Tree):
+            continue
+        if node.data == "product":  # `f1 * f2 * ... * fn` is n - 1 products nested (the last outermost)
+            operators = node.children[1::2]
+            if depth + len(operators) > MAX_NESTING:
+                _too_deep(file, operators[depth + len(operators) - MAX_NESTING - 1])
+            depth += len(operators)
+        elif node.data != "sum":  # a sum is not nested (compiler/semantics/limits.py)
+            depth += 1
+            if depth > MAX_NESTING:
+                _too_deep(file, node.meta)
+        stack.extend((child, depth) for child in reversed(node.children))
+
+
+def _too_deep(file: SourceFile, where) -> None:
+    raise LimitError(f"the program is nested more than {MAX_NESTING} levels deep here", span_of(file, where),
+                     hint="split it into procedures or smaller formulas (docs/language.md, section 2.5)")
+
+
+BOM = "\ufeff"  # a UTF-8 byte order mark, which some editors put at the start of a file: ignored
+
+
+def _without_bom(file: SourceFile) -> SourceFile:
+    return SourceFile(file.path, file.text[len(BOM):]) if file.text.startswith(BOM) else file
+
+
 def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
     try:
-        return SourceFile.read(path)
+        return _without_bom(SourceFile.read(path))
     except FileNotFoundError:
         raise ParseError(f"no such file: {path}", span) from None
     except IsADirectoryError:
@@ -307,8 +341,9 @@ def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
     except UnicodeDecodeError as e:
         data = Path(path).read_bytes()
         line = data[: e.start].count(b"\n") + 1
-        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
-        shown = SourceFile(str(path), data.decode("utf-8", errors="replace"))
+        before = data[data.rfind(b"\n", 0, e.start) + 1: e.start].decode("utf-8", errors="replace")
+        column = len(before.removeprefix(BOM)) + 1  # in characters, as the excerpt shows the line
+        shown = _without_bom(SourceFile(str(path), data.decode("utf-8", errors="replace")))
         raise ParseError(f"the file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
                          Span(shown, line, column, line, column + 1),
                          hint="save the file as UTF-8") from None
@@ -342,7 +377,7 @@ def parse_file(path: str | Path) -> tuple[ast.Decl, ...]:
 
 def parse_string(text: str, name: str = "<string>") -> tuple[ast.Decl, ...]:
     """Parse a program given as text; includes are resolved relative to the current directory."""
-    file = SourceFile(name, text)
+    file = SourceFile(name, text.removeprefix(BOM))
     out: list[ast.Decl] = []
     for decl in parse_text(file):
         if isinstance(decl, ast.Include):

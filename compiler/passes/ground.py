@@ -195,7 +195,7 @@ class _Grounder:
         self.check_eps_acyclic()
         _simplify_static(self.nodes, self.effects, self.model)
         _liveness(self.nodes)
-        constants = sorted({abs(c) for c in _numbers(self.model)})
+        constants = sorted({abs(c) for c in _numbers(self.model)} | _edge_constants(self.nodes))
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
 
     def node(self, config) -> int:
@@ -660,6 +660,32 @@ class _TimeSym:
 
 
 _MISSING = object()
+
+
+def _edge_constants(nodes: list[Node]) -> set:
+    """The sizes of the linear expressions the MILP will see (`a(1 + 1 + ... + 1)` has time 10, though
+    its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
+    covers every time a program can state."""
+    out = set()
+
+    def add(lin: Lin) -> None:
+        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
+
+    def walk(r) -> None:
+        if isinstance(r, RLin):
+            add(r.lin)
+        elif isinstance(r, (RAnd, ROr)):
+            for a in r.args:
+                walk(a)
+
+    for n in nodes:
+        for e in (*n.eps, *n.acts):
+            walk(e.guard)
+            for _, v in e.binds:
+                add(v)
+            if isinstance(e, ActEdge):
+                add(e.time)
+    return out
 
 
 def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model) -> None:

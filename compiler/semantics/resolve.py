@@ -13,6 +13,7 @@ from itertools import product
 from compiler.errors import ResolveError
 from compiler.frontend import ast
 from compiler.semantics import ir, tables
+from compiler.source import Span
 
 NUMBER = ir.NUMBER
 _TIME_SORTS = (None, "time")
@@ -62,6 +63,7 @@ class _Resolver:
         self.declared_at: dict[str, object] = {}
         self.start = Fraction(0)
         self.start_decl: ast.InitiallyDecl | None = None
+        self.uses_table: dict[int, tuple] = {}  # id(binder body) -> (body, {name: uses}), see index_uses
 
     # ------------------------------------------------------------------ driver
     def run(self, decls: tuple[ast.Decl, ...]) -> ir.Model:
@@ -448,7 +450,7 @@ class _Resolver:
 
         Object sort: bound by the first atom or equality that mentions it (or enumerated where a value
         is needed). A number column of a relation: bound by that relation. Otherwise it is real-valued."""
-        uses = list(self.uses(p.name, body))
+        uses = self.uses(p.name, body)
         objects = {s for s, _ in uses if s != NUMBER}
         if len(objects) > 1:
             raise ResolveError(f"variable `{p.name}` is used both as {' and as '.join(sorted(objects))}", p.span,
@@ -459,24 +461,55 @@ class _Resolver:
             return NUMBER, "bound"
         return NUMBER, "real"
 
-    def uses(self, name: str, node):
-        """(sort, in a relation column) for every argument place that the bare name `name` fills."""
-        if isinstance(node, (ast.Quant, ast.Pi)) and any(q.name == name for q in node.params):
-            return
+    def uses(self, name: str, body):
+        """(sort, in a relation column) for every argument place that the bare name `name` fills in
+        `body`, where no inner binder hides it."""
+        table = self.uses_table.get(id(body))
+        if table is None:
+            self.index_uses(body)
+            table = self.uses_table[id(body)]
+        return table[1].get(name, [])
+
+    def index_uses(self, root) -> None:
+        """One walk of `root` (iterative: a long sum is a deep tree in the AST) gives the uses of the
+        names free in it and of every inner binder's variables: each use goes to the innermost binder
+        of its name. Nested binders thus cost one walk, not one walk each."""
+        table = self.uses_table
+        table[id(root)] = (root, {})
+        scope: dict = {}  # name -> id of the body of the innermost binder of that name
+        stack: list = [(root, None)]
+        while stack:
+            node, restore = stack.pop()
+            if restore is not None:  # leaving a binder: its names mean what they meant outside it
+                for name, outer in restore.items():
+                    if outer is None:
+                        scope.pop(name, None)
+                    else:
+                        scope[name] = outer
+                continue
+            if isinstance(node, (ast.Quant, ast.Pi)):
+                stack.append((None, {q.name: scope.get(q.name) for q in node.params}))
+                table[id(node.body)] = (node.body, {})
+                scope.update({q.name: id(node.body) for q in node.params})
+            for name, use in self.uses_here(node):
+                table[scope.get(name, id(root))][1].setdefault(name, []).append(use)
+            stack.extend((child, None) for child in reversed(list(_children(node))))
+
+    def uses_here(self, node):
+        """(name, (sort, in a relation column)) for the bare names in this node's argument places
+        and, for `=` and `!=`, compared with a term of an obvious sort."""
         if isinstance(node, (ast.App, ast.Call)) and node.args:
             sorts, in_rel = self.arg_sorts_of(node.name)
             for i, a in enumerate(node.args):
-                if isinstance(a, ast.App) and a.name == name and a.args is None and sorts and i < len(sorts):
-                    yield sorts[i], in_rel
+                if isinstance(a, ast.App) and a.args is None and sorts and i < len(sorts):
+                    yield a.name, (sorts[i], in_rel)
         if isinstance(node, ast.Compare) and set(node.ops) <= {"=", "!="}:
             for a, b in zip(node.operands, node.operands[1:]):
                 for x, y in ((a, b), (b, a)):
-                    if isinstance(x, ast.App) and x.name == name and x.args is None:
+                    if isinstance(x, ast.App) and x.args is None:
                         sort = self.obvious_sort(y)
                         if sort:
-                            yield sort, False
-        for child in _children(node):
-            yield from self.uses(name, child)
+                            yield x.name, (sort, False)
 
     def arg_sorts_of(self, name: str):
         if name in self.relations:
@@ -596,11 +629,9 @@ class _Resolver:
         return self.typed_term(e, NUMBER, scope)
 
     def arith(self, e, op, l, r, scope) -> ir.Term:
+        if op in ("+", "-"):
+            return self.sum_term(e, scope)
         lt, rt = self.num_term(l, scope), self.num_term(r, scope)
-        if op == "+":
-            return ir.Add(lt, rt, e.span)
-        if op == "-":
-            return ir.Add(lt, ir.Neg(rt, r.span), e.span)
         if op == "*":
             if not (self.constant(lt) or self.constant(rt)):
                 raise ResolveError("non-linear term: both factors of this product may vary", e.span,
@@ -612,6 +643,24 @@ class _Resolver:
         if isinstance(rt, ir.Num) and rt.value == 0:
             raise ResolveError("division by zero", r.span)
         return ir.Div(lt, rt, e.span)
+
+    def sum_term(self, e: ast.Arith, scope) -> ir.Term:
+        """`t1 ± t2 ± ... ± tn` (left-nested in the AST, n - 1 deep) as a balanced tree of additions,
+        log2(n) deep: the same exact sum, so that a sum of thousands of terms (generated data) costs
+        no deep recursion in the semantics and the passes. Walked iteratively, terms left to right."""
+        operands, node = [], e
+        while isinstance(node, ast.Arith) and node.op in ("+", "-"):
+            operands.append((node.op, node.right))
+            node = node.left
+        operands.append(("+", node))
+        terms = []
+        for op, operand in reversed(operands):
+            t = self.num_term(operand, scope)
+            terms.append(ir.Neg(t, operand.span) if op == "-" else t)
+        while len(terms) > 1:
+            pairs = [ir.Add(a, b, _covering(a.span, b.span, e.span)) for a, b in zip(terms[0::2], terms[1::2])]
+            terms = pairs + terms[len(pairs) * 2:]
+        return terms[0]
 
     def constant(self, t: ir.Term) -> bool:
         """Is the term's value a known number wherever it is evaluated (no time, no fluent, no real variable)?"""
@@ -698,6 +747,13 @@ class _AutoScope(_Scope):
         var = ir.Var(name, sort, "bound", span)
         self.vars[name] = var
         return var
+
+
+def _covering(first, last, fallback):
+    """The span from the start of `first` to the end of `last`."""
+    if first is None or last is None:
+        return fallback
+    return Span(first.file, first.line, first.column, last.end_line, last.end_column)
 
 
 def _children(node):

@@ -483,7 +483,20 @@ BACKWARDS_CHAIN = Case(
     features=("choice", "rigid", "found"),
 )
 
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN]
+VACUOUS_QUANTIFIER = Case(
+    "vacuous_quantifier", FOUND / "vacuous_quantifier.gol", horizon=3, status="execution", best_makespan=Fraction(2),
+    executions=1, answers=[[("go", (), "1"), ("stop", (), "2")]], valid=[[("go", (), "1"), ("stop", (), "2")]],
+    invalid=[
+        Invalid([("go", (), "1"), ("stop", (), "2"), ("go", (), "3")], "precondition", 3,
+                "go needs all v: A (on), which is on, and stop made it false"),
+        Invalid([("go", (), "1"), ("stop", (), "3")], "constraint", 2, "stop is at now + 1 = 2"),
+        Invalid([("stop", (), "2")], "mismatch", 1, "the program starts with go"),
+        Invalid([("go", (), "1")], "unfinished", None, "stop missing"),
+    ],
+    features=("universal", "rigid", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
