@@ -18,6 +18,9 @@ def register(sub, output_args, positive) -> None:
     cp.add_argument("--gap", type=float, default=0.0, help="relative MIP gap at which to stop (default 0: prove optimality)")
     cp.add_argument("--threads", type=positive)
     cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps", help="write the MILP (HiGHS only)")
+    cp.add_argument("--encoding", choices=("auto", "steps", "arcs"), default="auto",
+                    help="steps: unroll over a horizon (any program); arcs: one selector per edge (programs that "
+                         "visit every control state once, such as a tour); auto (default): arcs where they apply")
     cp.add_argument("--no-check", action="store_true", help="skip the trace checker")
     cp.add_argument("--times", choices=TIMES, default="earliest",
                     help="same actions, times chosen earliest (the paper's chooseTimes, default), latest, or robust "
@@ -68,7 +71,7 @@ def _compile(args) -> int:
     check_objective_numbers(args.objective)
     r = compile_model(model, path=args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
                       time_limit=args.time_limit, gap=args.gap, threads=args.threads, emit_model=args.emit_model,
-                      check=not args.no_check)
+                      check=not args.no_check, encoding=args.encoding)
     ranges, notes = None, []
     if r.schedule is not None and (args.times != "earliest" or args.slack or gantt):
         objective, model = schedules.resolve_objective(args.program, args.objective)

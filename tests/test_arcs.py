@@ -106,3 +106,15 @@ def test_a_horizon_bounds_the_actions_of_the_arc_model():
     assert r.status == "infeasible" and not r.provably_bounded  # three visits are needed
     r = compile_model(_model(inst), horizon=3, encoding="arcs")
     assert r.status == "optimal" and r.provably_bounded
+
+
+def test_the_encoding_option_of_tgolc_compile(tmp_path):
+    from tests.support import run_cli
+    tsptw = tmp_path / "tiny.gol"
+    inst = Instance("tiny", (("0", "3", "4"), ("3", "0", "2"), ("4", "2", "0")), (("0", "50"), ("2", "9"), ("5", "20")))
+    tsptw.write_text(to_gol(inst, TSPTW_PROGRAMS["compact"]))
+    for encoding, shape in (("auto", "arc encoding"), ("arcs", "arc encoding"), ("steps", "horizon")):
+        run = run_cli("compile", str(tsptw), "--encoding", encoding)
+        assert run.status == 0 and f"model: {shape}" in run.out and "optimal: makespan = 9 " in run.out, run
+    run = run_cli("compile", str(ROOT / "examples" / "coffee.gol"), "--encoding", "arcs")
+    assert run.status == 2 and "the arc encoding does not apply" in run.err, run
