@@ -286,25 +286,11 @@ class ArcEncoder:
     def key(self, e) -> object:
         return ("group", self.a.group_of[id(e)]) if id(e) in self.a.group_of else ("edge", id(e))
 
-    # ----------------------------------------------------------------- rows (as encode.Encoder's)
-    def interval(self, coeffs: dict[int, float], const: float) -> tuple[float, float]:
-        lo = hi = const
-        for col, c in coeffs.items():
-            a, b = self.b.lower[col] * c, self.b.upper[col] * c
-            lo += min(a, b)
-            hi += max(a, b)
-        return lo, hi
-
-    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
-        _, hi = self.interval(coeffs, const + margin)
-        if hi <= 1e-12:
-            return
-        self.b.le(_add(coeffs, {sel: hi}), hi - const - margin)
-
+    # ----------------------------------------------------------------- rows (big-M from the builder: encode._Builder.implies_le)
     def equal_if(self, sel: int, left: dict[int, float], coeffs: dict[int, float], const: float) -> None:
         diff = _add(left, coeffs, -1.0)
-        self.implies_le(sel, diff, -const)
-        self.implies_le(sel, {c: -v for c, v in diff.items()}, const)
+        self.b.implies_le(sel, diff, -const)
+        self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const)
 
     def guard(self, sel: int, r, e) -> None:
         match r:
@@ -314,16 +300,16 @@ class ArcEncoder:
                 coeffs, const = self.lin(lin, e)
                 neg = {c: -v for c, v in coeffs.items()}
                 if op in ("<=", "="):
-                    self.implies_le(sel, coeffs, const)
+                    self.b.implies_le(sel, coeffs, const)
                 if op == "=":
-                    self.implies_le(sel, neg, -const)
+                    self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, EPS)
                 if op == "!=":
                     z1, z2 = self.b.binary("neq"), self.b.binary("neq")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.implies_le(z1, coeffs, const, EPS)
-                    self.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, EPS)
+                    self.b.implies_le(z2, neg, -const, EPS)
             case RAnd(args=args):
                 strongest: dict[frozenset, tuple[float, dict, float]] = {}
                 for a in args:  # of `lin <= 0` rows over the same columns only the strongest matters
@@ -335,7 +321,7 @@ class ArcEncoder:
                     else:
                         self.guard(sel, a, e)
                 for _, coeffs, const in strongest.values():
-                    self.implies_le(sel, coeffs, const)
+                    self.b.implies_le(sel, coeffs, const)
             case ROr(args=args):
                 if not args:
                     self.b.le({sel: 1.0}, 0.0)

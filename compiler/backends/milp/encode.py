@@ -95,6 +95,21 @@ class _Builder:
         self.eq_rows.append({k: v for k, v in coeffs.items() if v != 0})
         self.eq_rhs.append(rhs)
 
+    def interval(self, coeffs: dict[int, float], const: float) -> tuple[float, float]:
+        lo = hi = const
+        for col, c in coeffs.items():
+            a, b = self.lower[col] * c, self.upper[col] * c
+            lo += min(a, b)
+            hi += max(a, b)
+        return lo, hi
+
+    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
+        """sel = 1  ->  coeffs.x + const + margin <= 0."""
+        _, hi = self.interval(coeffs, const + margin)
+        if hi <= 1e-12:
+            return
+        self.le(_add(coeffs, {sel: hi}), hi - const - margin)
+
     @staticmethod
     def matrix(rows, ncols):
         data, ri, ci = [], [], []
@@ -255,22 +270,6 @@ class Encoder:
             coeffs[col] = coeffs.get(col, 0.0) + c
         return coeffs, const
 
-    def interval(self, coeffs: dict[int, float], const: float) -> tuple[float, float]:
-        lo = hi = const
-        for col, c in coeffs.items():
-            a, b = self.b.lower[col] * c, self.b.upper[col] * c
-            lo += min(a, b)
-            hi += max(a, b)
-        return lo, hi
-
-    # ----------------------------------------------------------------- conditional rows
-    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
-        """sel = 1  ->  coeffs.x + const + margin <= 0."""
-        _, hi = self.interval(coeffs, const + margin)
-        if hi <= 1e-12:
-            return
-        self.b.le(_add(coeffs, {sel: hi}), hi - const - margin)
-
     def static(self, r):
         """The residual with the literals of instances no step changes replaced by their values."""
         hit = self._static.get(id(r))
@@ -309,16 +308,16 @@ class Encoder:
                 coeffs, const = self.lin(lin, k)
                 neg = {c: -v for c, v in coeffs.items()}
                 if op in ("<=", "="):
-                    self.implies_le(sel, coeffs, const)
+                    self.b.implies_le(sel, coeffs, const)
                 if op == "=":
-                    self.implies_le(sel, neg, -const)
+                    self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, EPS)
                 if op == "!=":
                     z1, z2 = self.b.binary(f"neq[{k}]"), self.b.binary(f"neq[{k}]")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.implies_le(z1, coeffs, const, EPS)
-                    self.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, EPS)
+                    self.b.implies_le(z2, neg, -const, EPS)
             case RAnd(args=args):
                 for a in args:
                     self._guard(sel, a, k)
@@ -335,8 +334,8 @@ class Encoder:
         """sel = 1 -> left + lconst = lin(k)."""
         coeffs, const = self.lin(lin, k)
         diff = _add(left, coeffs, -1.0)
-        self.implies_le(sel, diff, lconst - const)
-        self.implies_le(sel, {c: -v for c, v in diff.items()}, const - lconst)
+        self.b.implies_le(sel, diff, lconst - const)
+        self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const - lconst)
 
     # ----------------------------------------------------------------- the model
     def build(self) -> MilpModel:
