@@ -1,6 +1,6 @@
-"""`python -m benchmarks SUITE...`: see benchmarks/run.py and benchmarks/README.md."""
+"""`python -m tgolc.benchmarks SUITE...`: see benchmarks/run.py and benchmarks/README.md."""
 import sys
 
-from benchmarks.run import main
+from tgolc.benchmarks.run import main
 
 sys.exit(main())

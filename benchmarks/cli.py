@@ -2,16 +2,16 @@
 
 The CLI wires it with one line (compiler/cli.py builds the subparsers):
 
-    from benchmarks.cli import add_parser; add_parser(sub)
+    from tgolc.benchmarks.cli import add_parser; add_parser(sub)
 
-`tgolc bench` then takes exactly the options of `python -m benchmarks` (benchmarks/run.py).
+`tgolc bench` then takes exactly the options of `python -m tgolc.benchmarks` (benchmarks/run.py).
 """
 from __future__ import annotations
 
 
 def add_parser(subparsers):
     """Add the `bench` subcommand to an argparse subparsers object; returns the new parser."""
-    from benchmarks import run
+    from tgolc.benchmarks import run
 
     p = subparsers.add_parser("bench", help="run benchmark suites (paper, coffee-scaling, tsptw, reference)",
                               description=run.__doc__.splitlines()[0])
@@ -21,5 +21,5 @@ def add_parser(subparsers):
 
 
 def _bench(args) -> int:
-    from benchmarks import run
+    from tgolc.benchmarks import run
     return run.run(args)

@@ -1,6 +1,6 @@
 """Scaling of tgolc on random coffee-delivery instances (benchmarks/generators/coffee.py).
 
-    python -m benchmarks.coffee_scaling --sizes 4 8 12 16 --seeds 3 --interpreter-limit 20
+    python -m tgolc.benchmarks.coffee_scaling --sizes 4 8 12 16 --seeds 3 --interpreter-limit 20
 
 For each N, seed and variant (feasible, unreachable, clash) it writes the instance to a temp dir,
 runs compile_file (default options) and the reference interpreter's first answer, each in its own
@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.generators.coffee import VARIANTS, write
+from tgolc.benchmarks.generators.coffee import VARIANTS, write
 
 ROOT = Path(__file__).resolve().parent.parent
 CSV = Path(__file__).resolve().parent / "results" / "coffee_scaling.csv"
@@ -28,7 +28,7 @@ EXPECTED = {"feasible": ("optimal", "feasible"), "unreachable": ("infeasible",),
 
 # ---- workers (run in a subprocess; print one JSON line)
 def _work_compile(path: str) -> dict:
-    from compiler.api import compile_file
+    from tgolc.compiler.api import compile_file
     t = time.monotonic()
     r = compile_file(path)
     wall = time.monotonic() - t
@@ -42,8 +42,8 @@ def _work_compile(path: str) -> dict:
 
 
 def _work_interpret(path: str, limit: float) -> dict:
-    from compiler.api import load_model
-    from runtime.interpreter import interpret
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.interpreter import interpret
     t = time.monotonic()
     r = interpret(load_model(path), time_limit=limit)
     ex = r.executions[0] if r.executions else None
@@ -52,7 +52,7 @@ def _work_interpret(path: str, limit: float) -> dict:
 
 
 def _run_worker(args: list[str], timeout: float) -> dict:
-    cmd = [sys.executable, "-m", "benchmarks.coffee_scaling", "--worker", *args]
+    cmd = [sys.executable, "-m", "tgolc.benchmarks.coffee_scaling", "--worker", *args]
     t = time.monotonic()
     try:
         p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)

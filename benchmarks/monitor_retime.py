@@ -1,6 +1,6 @@
 """How fast the execution monitor re-times the rest of a schedule after an observation.
 
-    python -m benchmarks.monitor_retime --people 16 --seeds 3 [--delay 1] [--late 0.33] [--compile]
+    python -m tgolc.benchmarks.monitor_retime --people 16 --seeds 3 [--delay 1] [--late 0.33] [--compile]
 
 For each seed: a random coffee instance with N people (benchmarks/generators/coffee.py), an initial
 schedule (by default the generator's hidden serving order, re-timed exactly by the timeline and
@@ -19,7 +19,7 @@ import sys
 import time
 from fractions import Fraction
 
-from benchmarks.generators.coffee import generate, hidden_schedule
+from tgolc.benchmarks.generators.coffee import generate, hidden_schedule
 
 TARGET_MS = 50.0
 
@@ -37,13 +37,13 @@ def hidden_steps(n: int, seed: int) -> list[tuple[str, tuple[str, ...]]]:
 
 
 def initial_schedule(model, n: int, seed: int, use_compiler: bool, limit: float):
-    from runtime.checker import check_schedule
-    from runtime.slack import retimed
-    from runtime.trace import Schedule, TimedAction
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.slack import retimed
+    from tgolc.runtime.trace import Schedule, TimedAction
 
     tried = ""
     if use_compiler:
-        from compiler.api import compile_model
+        from tgolc.compiler.api import compile_model
         t = time.monotonic()
         r = compile_model(model, time_limit=limit)
         if r.schedule is not None:
@@ -59,8 +59,8 @@ def initial_schedule(model, n: int, seed: int, use_compiler: bool, limit: float)
 
 
 def run(n: int, seed: int, delay: Fraction, late_share: float, use_compiler: bool, limit: float) -> dict:
-    from compiler.api import load_model_text
-    from runtime.monitor import Monitor
+    from tgolc.compiler.api import load_model_text
+    from tgolc.runtime.monitor import Monitor
 
     model = load_model_text(generate(n, seed), f"coffee_n{n}_s{seed}.gol")
     schedule, source = initial_schedule(model, n, seed, use_compiler, limit)

@@ -185,7 +185,7 @@ def targets_md(by_suite, limit: float) -> list[str]:
     if pairs:
         unsolved = sum(1 for r in pairs if r.get("ratio_solve") is None)
         med = _med(ratios)
-        out.append(f"* Compiled within 3x of the hand-written MILP (median solve-time ratio, Dumas n20/n40): "
+        out.append("* Compiled within 3x of the hand-written MILP (median solve-time ratio, Dumas n20/n40): "
                    + (f"median {med:.1f}x over {len(ratios)} pairs both optimal" if med is not None else "no pair both optimal")
                    + (f"; {unsolved} of {len(pairs)} pairs not counted because tgolc did not reach optimality "
                       f"within {limit:g} s (the ratio there is > {limit:g} / hand-written time)" if unsolved else "")

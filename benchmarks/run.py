@@ -1,8 +1,8 @@
-"""The batch runner: `python -m benchmarks SUITE...` (or `tgolc bench SUITE...`).
+"""The batch runner: `python -m tgolc.benchmarks SUITE...` (or `tgolc bench SUITE...`).
 
-    python -m benchmarks paper tsptw reference --time-limit 60 --workers 1
-    python -m benchmarks tsptw reference --sets dumas --max-customers 20
-    python -m benchmarks coffee-scaling --sizes 2 4 8 16 32 40 --seeds 3
+    python -m tgolc.benchmarks paper tsptw reference --time-limit 60 --workers 1
+    python -m tgolc.benchmarks tsptw reference --sets dumas --max-customers 20
+    python -m tgolc.benchmarks coffee-scaling --sizes 2 4 8 16 32 40 --seeds 3
 
 Each task runs in its own subprocess with a hard timeout (benchmarks/tasks.py); `--workers K`
 runs K of them at once from a concurrent.futures process pool (default 1: the machine has two
@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks import report
-from benchmarks.suites import SETS, SUITES, ROOT
-from benchmarks.tasks import measure
+from tgolc.benchmarks import report
+from tgolc.benchmarks.suites import ROOT, SETS, SUITES
+from tgolc.benchmarks.tasks import measure
 
 RESULTS = Path(__file__).resolve().parent / "results"
 VARIANTS = ("feasible", "unreachable", "clash")
@@ -63,7 +63,7 @@ def _die_on_sigterm() -> None:
     a SystemExit raised inside a task and go on with the next one)."""
     import signal
 
-    from benchmarks.tasks import kill_current
+    from tgolc.benchmarks.tasks import kill_current
 
     def stop(signum, frame):
         kill_current()
@@ -131,7 +131,7 @@ def machine() -> dict:
 
 
 def parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    p = p or argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    p = p or argparse.ArgumentParser(prog="python -m tgolc.benchmarks", description=__doc__.splitlines()[0])
     p.add_argument("suites", nargs="+", choices=[*SUITES, "all"], help="suites to run (all: every suite)")
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds per instance (default 60)")
     p.add_argument("--workers", type=int, default=1, help="instances measured at once (default 1)")

@@ -12,7 +12,7 @@ import fnmatch
 from dataclasses import dataclass
 from pathlib import Path
 
-from benchmarks.tsptw.convert import DOMAIN, parse, to_gol
+from tgolc.benchmarks.tsptw.convert import DOMAIN, parse, to_gol
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path("/work/shared/data/tsptw")

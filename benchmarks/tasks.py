@@ -37,7 +37,7 @@ def code_hash() -> str:
 
 
 def run_compile(task: dict) -> dict:
-    from compiler.api import compile_file
+    from tgolc.compiler.api import compile_file
     code = code_hash()
     r = compile_file(task["path"], horizon=task.get("horizon"), objective=task.get("objective_option"),
                      time_limit=task.get("time_limit"))
@@ -53,8 +53,8 @@ def run_compile(task: dict) -> dict:
 
 
 def run_interpret(task: dict) -> dict:
-    from compiler.api import load_model
-    from runtime.interpreter import interpret
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.interpreter import interpret
     r = interpret(load_model(task["path"]), all=task.get("all", False), time_limit=task.get("time_limit"))
     spans = [ex.schedule.objective[1] for ex in r.executions]
     return {"status": r.status, "executions": len(r.executions), "exhausted": r.exhausted, "cut": r.cut,
@@ -64,8 +64,8 @@ def run_interpret(task: dict) -> dict:
 
 
 def run_reference(task: dict) -> dict:
-    from benchmarks.tsptw.convert import parse
-    from benchmarks.tsptw.reference_milp import solve
+    from tgolc.benchmarks.tsptw.convert import parse
+    from tgolc.benchmarks.tsptw.reference_milp import solve
     r = solve(parse(task["file"]), task["objective_option"], task.get("time_limit"))
     return {"status": r.status, "objective": _num(r.objective),
             "objective_float": None if r.objective is None else float(r.objective), "gap": r.gap,
@@ -74,7 +74,7 @@ def run_reference(task: dict) -> dict:
 
 
 def run_coffee(task: dict) -> dict:
-    from benchmarks.coffee_scaling import measure
+    from tgolc.benchmarks.coffee_scaling import measure
     with tempfile.TemporaryDirectory(prefix="bench_coffee_") as d:
         limit = task["time_limit"]
         return measure(task["n"], task["seed"], task["variant"], Path(d), limit, limit + GRACE)
@@ -96,7 +96,7 @@ def measure(task: dict) -> dict:
     """Run one task in a subprocess with a hard timeout; the task's fields plus its measurements."""
     limit = task.get("time_limit") or 600.0
     hard = limit * (2 if task["kind"] == "coffee" else 1) + GRACE * (3 if task["kind"] == "coffee" else 1)
-    cmd = [sys.executable, "-m", "benchmarks.tasks"]
+    cmd = [sys.executable, "-m", "tgolc.benchmarks.tasks"]
     t = time.monotonic()
     global _CURRENT
     with subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -1,11 +1,14 @@
 """The Python API: load a program, interpret it, check a schedule, compile it."""
 from __future__ import annotations
 
+import time as _time
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from compiler.frontend.parser import parse_file, parse_string
-from compiler.semantics import ir
-from compiler.semantics.resolve import resolve
+from tgolc.compiler.errors import InternalError, UsageError
+from tgolc.compiler.frontend.parser import parse_file, parse_string
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.resolve import resolve
 
 
 def load_model(path: str | Path) -> ir.Model:
@@ -19,11 +22,6 @@ def load_model_text(text: str, name: str = "<string>") -> ir.Model:
 
 # ---------------------------------------------------------------------------------------------
 # compile -> solve -> decode -> exact times -> check: the pipeline, written once, top to bottom
-import time as _time
-from dataclasses import dataclass, field
-
-from compiler.errors import InternalError, ResolveError, UsageError
-
 OBJECTIVES = ("makespan", "none", "actions")
 MAX_DEEPENING = 1024
 
@@ -57,7 +55,7 @@ def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text:
         raise UsageError(f"unknown objective {spec!r}",
                          hint="use makespan, none, actions, 'minimize EXPR' or 'maximize EXPR'")
     decls = parse_file(path) if path is not None else parse_string(text or "")
-    from compiler.frontend import ast
+    from tgolc.compiler.frontend import ast
     extra = parse_string(f"{sense} {expr};", "<--objective>")
     decls = tuple(d for d in decls if not isinstance(d, ast.ObjectiveDecl)) + extra
     model = resolve(decls, model.path)
@@ -73,8 +71,8 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
                   solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
                   threads: int | None = None, emit_model: str | None = None, check: bool = True,
                   path: str | Path | None = None, text: str | None = None, encoding: str = "auto") -> CompileResult:
-    from compiler.passes.chains import compress
-    from compiler.passes.ground import ground
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
 
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
@@ -107,9 +105,9 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
     continuation, with the prefix fixed (compiler/passes/prefix.py), solved once. The caller times
     and checks the sequence (runtime/monitor.py does, deviations included). `unsupported` when the
     prefix walk meets something it does not model: use the interpreter's search then."""
-    from compiler.passes.chains import compress
-    from compiler.passes.ground import ground
-    from compiler.passes.prefix import after_prefix
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.passes.prefix import after_prefix
 
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
@@ -135,10 +133,10 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
     `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
     for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
     (arcs where they apply)."""
-    from compiler.backends.milp import backend
-    from compiler.backends.milp.arcs import arc_form
-    from compiler.backends.milp.encode import encode
-    from compiler.passes.horizon import action_bounds
+    from tgolc.compiler.backends.milp import backend
+    from tgolc.compiler.backends.milp.arcs import arc_form
+    from tgolc.compiler.backends.milp.encode import encode
+    from tgolc.compiler.passes.horizon import action_bounds
 
     if encoding not in ENCODINGS:
         raise UsageError(f"unknown encoding {encoding!r}", hint=f"use one of {', '.join(ENCODINGS)}")
@@ -188,9 +186,9 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
 
 
 def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds):
-    from compiler.backends.milp import backend
-    from compiler.backends.milp.arcs import encode_arcs
-    from compiler.passes.horizon import action_bounds
+    from tgolc.compiler.backends.milp import backend
+    from tgolc.compiler.backends.milp.arcs import encode_arcs
+    from tgolc.compiler.passes.horizon import action_bounds
 
     _, most_actions = action_bounds(aut, "actions")
     t1 = _time.monotonic()
@@ -218,8 +216,8 @@ def _obj_name(obj) -> str:
 
 
 def _finish(result: CompileResult, model, actions, obj, program, check: bool) -> None:
-    from runtime.checker import check_schedule
-    from runtime.retime import retime
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.retime import retime
 
     t = _time.monotonic()
     seq = [(a.name, tuple(map(str, a.args))) for a in actions]

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from compiler.errors import TgolcError, UsageError
+from tgolc.compiler.errors import TgolcError, UsageError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -16,7 +16,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "bench":  # its own processes
             return args.run(args)
-        from compiler.semantics.limits import on_deep_stack
+        from tgolc.compiler.semantics.limits import on_deep_stack
         return on_deep_stack(args.run, args)  # programs nested up to MAX_NESTING deep
     except TgolcError as e:
         print(e.render(), file=sys.stderr)
@@ -39,7 +39,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from tgolc import __version__
+
     p = argparse.ArgumentParser(prog="tgolc", description="Temporal GOLOG programs: interpret, check, compile to MILP.")
+    p.add_argument("--version", action="version", version=f"tgolc {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     ip = sub.add_parser("interpret", help="run the reference interpreter (the paper's depth-first search)")
@@ -57,9 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("schedule", help="a tgolc-schedule/1 JSON file")
     cp.set_defaults(run=_check)
 
-    from compiler import commands  # the compiler's subcommands live beside the compiler
+    from tgolc.compiler import commands  # the compiler's subcommands live beside the compiler
     commands.register(sub, _output_args, _positive)
-    from benchmarks.cli import add_parser as add_bench  # `tgolc bench`: the batch benchmark runner
+    from tgolc.benchmarks.cli import add_parser as add_bench  # `tgolc bench`: the batch benchmark runner
     add_bench(sub)
     return p
 
@@ -97,9 +100,9 @@ def write_output(args, documents: list[dict], program: str) -> None:
 
 
 def _interpret(args) -> int:
-    from compiler.api import load_model
-    from runtime.interpreter import interpret
-    from runtime.semantics import Limits
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.interpreter import interpret
+    from tgolc.runtime.semantics import Limits
 
     model = load_model(args.program)
     result = interpret(model, all=args.all, limits=Limits(args.max_steps, args.max_unfold), time_limit=args.time_limit)
@@ -130,9 +133,9 @@ def _interpret(args) -> int:
 
 
 def _check(args) -> int:
-    from compiler.api import load_model
-    from runtime.checker import check_schedule
-    from runtime.trace import load_schedule
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.trace import load_schedule
 
     model = load_model(args.program)
     schedule = load_schedule(args.schedule)

@@ -2,10 +2,8 @@
 `tgolc monitor`."""
 from __future__ import annotations
 
-from pathlib import Path
-
-import json
 import sys
+from pathlib import Path
 
 
 def register(sub, output_args, positive) -> None:
@@ -55,16 +53,16 @@ TIMES = ("earliest", "latest", "robust")
 
 
 def _compile(args) -> int:
-    from compiler.api import compile_model, load_model
-    from compiler.cli import write_output
-    from compiler.errors import UsageError
-    from compiler.semantics.limits import check_compilable_numbers, check_objective_numbers
+    from tgolc.compiler.api import compile_model, load_model
+    from tgolc.compiler.cli import write_output
+    from tgolc.compiler.errors import UsageError
+    from tgolc.compiler.semantics.limits import check_compilable_numbers, check_objective_numbers
 
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
         raise UsageError("--emit-model needs a file name ending in .lp or .mps")
     if args.emit_model and Path(args.emit_model).exists() and not args.force:
         raise UsageError(f"{args.emit_model} exists; refusing to overwrite it", hint="choose another name or pass --force")
-    from compiler import schedules
+    from tgolc.compiler import schedules
     gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
     model = load_model(args.program)
     check_compilable_numbers(model)  # beyond the MILP's floating point: refused here, at the number's place
@@ -117,10 +115,10 @@ def status_line(status: str, message: str) -> str:
 
 
 def _plot(args) -> int:
-    from compiler import schedules
+    from tgolc.compiler import schedules
     return schedules.plot(args)
 
 
 def _monitor(args) -> int:
-    from compiler import schedules
+    from tgolc.compiler import schedules
     return schedules.monitor(args)

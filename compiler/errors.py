@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from compiler.source import Span
+from tgolc.compiler.source import Span
 
 
 @dataclass

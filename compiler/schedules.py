@@ -8,20 +8,20 @@ import os
 import sys
 from pathlib import Path
 
-from compiler.errors import InternalError, UsageError
-from compiler.semantics import ir
-from runtime.trace import Schedule, TimedAction, fmt_time
+from tgolc.compiler.errors import InternalError, UsageError
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
 
 def resolve_objective(program: str, spec: str | None) -> tuple[tuple, ir.Model]:
     """The objective as the compiler resolves it ((kind, ir.Objective | None)) and its model."""
-    from compiler.api import _objective, load_model
+    from tgolc.compiler.api import _objective, load_model
 
     return _objective(load_model(program), spec, program, None)
 
 
 def image_target(path: str, force: bool, program: str) -> Path:
-    from runtime.plot import check_target
+    from tgolc.runtime.plot import check_target
 
     target = check_target(path)
     if target.resolve() == Path(program).resolve():
@@ -32,8 +32,8 @@ def image_target(path: str, force: bool, program: str) -> Path:
 
 
 def draw(model: ir.Model, schedule: Schedule, target: Path, title: str) -> None:
-    from runtime.gantt import chart
-    from runtime.plot import render
+    from tgolc.runtime.gantt import chart
+    from tgolc.runtime.plot import render
 
     render(chart(model, schedule, title), target)
 
@@ -41,8 +41,8 @@ def draw(model: ir.Model, schedule: Schedule, target: Path, title: str) -> None:
 # ---------------------------------------------------------------------------------------------
 def with_times(model: ir.Model, schedule: Schedule, objective: tuple, policy: str) -> tuple[Schedule, list[str]]:
     """The schedule re-timed by policy, checked by the checker (a rejection is a bug)."""
-    from runtime.checker import check_schedule
-    from runtime.slack import retimed
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.slack import retimed
 
     if policy == "earliest":
         return schedule, []
@@ -55,14 +55,14 @@ def with_times(model: ir.Model, schedule: Schedule, objective: tuple, policy: st
 
 
 def with_slack(model: ir.Model, schedule: Schedule, objective: tuple):
-    from runtime.slack import slack
+    from tgolc.runtime.slack import slack
 
     return slack(model, schedule, objective)
 
 
 def schedule_doc(base: dict, ranges) -> dict:
     if ranges is not None:
-        from runtime.slack import slack_json
+        from tgolc.runtime.slack import slack_json
 
         for action, extra in zip(base["actions"], slack_json(ranges)):
             action.update(extra)
@@ -72,7 +72,7 @@ def schedule_doc(base: dict, ranges) -> dict:
 def table(schedule: Schedule, ranges) -> str:
     if ranges is None:
         return schedule.table()
-    from runtime.slack import slack_table
+    from tgolc.runtime.slack import slack_table
 
     return slack_table(schedule, ranges)
 
@@ -80,9 +80,9 @@ def table(schedule: Schedule, ranges) -> str:
 # ---------------------------------------------------------------------------------------------
 def monitor(args) -> int:
     """`tgolc monitor`: observations from stdin, one per line; an update after each."""
-    from runtime.continuations import Search
-    from runtime.monitor import Monitor
-    from runtime.trace import load_schedule
+    from tgolc.runtime.continuations import Search
+    from tgolc.runtime.monitor import Monitor
+    from tgolc.runtime.trace import load_schedule
 
     objective, model = resolve_objective(args.program, args.objective)
     schedule = load_schedule(args.schedule)
@@ -178,9 +178,9 @@ def update_json(u) -> dict:
 
 def plot(args) -> int:
     """`tgolc plot PROGRAM SCHEDULE.json -o OUT`."""
-    from compiler.api import load_model
-    from runtime.checker import check_schedule
-    from runtime.trace import load_schedule
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.trace import load_schedule
 
     target = image_target(args.output, args.force, args.program)
     model = load_model(args.program)

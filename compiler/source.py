@@ -13,7 +13,7 @@ class SourceFile:
     text: str
 
     @staticmethod
-    def read(path: str | Path) -> "SourceFile":
+    def read(path: str | Path) -> SourceFile:
         data = Path(path).read_bytes()
         return SourceFile(str(path), data.decode("utf-8", errors="strict"))
 
@@ -25,12 +25,12 @@ class SourceFile:
         lines = self.lines()
         return lines[number - 1] if 0 < number <= len(lines) else ""
 
-    def end(self) -> "Span":
+    def end(self) -> Span:
         """The position just after the last character (for errors at the end of the file)."""
         lines = self.lines()
         return Span(self, len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
 
-    def beginning(self) -> "Span":
+    def beginning(self) -> Span:
         return Span(self, 1, 1, 1, 2)
 
 

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from compiler.semantics import ir
-from runtime.search import explore
-from runtime.semantics import Limits, Semantics, Why
-from runtime.store import Store
-from runtime.trace import Schedule, TimedAction
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.search import explore
+from tgolc.runtime.semantics import Limits, Semantics, Why
+from tgolc.runtime.store import Store
+from tgolc.runtime.trace import Schedule, TimedAction
 
 # at the same depth, the more specific explanation wins
 _PRIORITY = ["time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test", "limit"]

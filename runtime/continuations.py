@@ -19,15 +19,25 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import z3
-
-from compiler.semantics import ir
-from runtime.checker import _PRIORITY, CheckResult, check_schedule
-from runtime.search import TimeUp, explore
-from runtime.semantics import GroundAction, Why
-from runtime.store import _fraction
-from runtime.timeline import (Deviation, Failure, Label, LabelledSemantics, LabelledStore, LabelledWhy, ReachedEnd,
-                              Step, Tagged, objective_value, sense)
-from runtime.trace import Schedule, TimedAction
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.checker import _PRIORITY, CheckResult, check_schedule
+from tgolc.runtime.search import TimeUp, explore
+from tgolc.runtime.semantics import GroundAction, Why
+from tgolc.runtime.store import _fraction
+from tgolc.runtime.timeline import (
+    Deviation,
+    Failure,
+    Label,
+    LabelledSemantics,
+    LabelledStore,
+    LabelledWhy,
+    ReachedEnd,
+    Step,
+    Tagged,
+    objective_value,
+    sense,
+)
+from tgolc.runtime.trace import Schedule, TimedAction
 
 
 @dataclass
@@ -80,7 +90,7 @@ def best_continuation(model: ir.Model, executed: list[TimedAction], objective: t
     answer, and to name the constraints that cut every branch when there is no continuation."""
     options = options or Search()
     if options.milp:
-        from compiler.api import continue_model
+        from tgolc.compiler.api import continue_model
         found = continue_model(model, executed, objective or ("makespan", None), time_limit=options.time_limit)
         if found.steps is not None:
             return Replanned(found.steps, None, {}, found.status == "optimal" and found.provably_bounded)

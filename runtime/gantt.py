@@ -20,12 +20,12 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import product
 
-from compiler.errors import ScheduleFormatError
-from compiler.semantics import ir
-from compiler.semantics.linear import Lin
-from runtime.semantics import GroundAction, Limits, Semantics, initial_situation
-from runtime.store import Store
-from runtime.trace import Schedule, fmt_time
+from tgolc.compiler.errors import ScheduleFormatError
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.semantics import GroundAction, Limits, Semantics, initial_situation
+from tgolc.runtime.store import Store
+from tgolc.runtime.trace import Schedule, fmt_time
 
 
 @dataclass
@@ -221,7 +221,7 @@ def _is_prog(x) -> bool:
 
 
 def _atoms(f) -> list[ir.Atom]:
-    from runtime.timeline import relation_atoms
+    from tgolc.runtime.timeline import relation_atoms
     return [a for a in relation_atoms(f) if ir.NUMBER in a.symbol.arg_sorts]
 
 

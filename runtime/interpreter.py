@@ -3,14 +3,14 @@ chooseTimes (earliest first action, then the next, ...), exactly."""
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator
 
-from compiler.semantics import ir
-from runtime.search import TimeUp, explore
-from runtime.semantics import GroundAction, Limits, Semantics
-from runtime.store import Store
-from runtime.trace import Schedule, TimedAction, fmt_time
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.search import TimeUp, explore
+from tgolc.runtime.semantics import GroundAction, Limits, Semantics
+from tgolc.runtime.store import Store
+from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
 
 @dataclass

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from compiler.quiet import quiet_stdout
-from compiler.semantics.linear import Lin
+from tgolc.compiler.quiet import quiet_stdout
+from tgolc.compiler.semantics.linear import Lin
 
 
 class FloatLP:

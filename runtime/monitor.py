@@ -26,14 +26,14 @@ import time as _time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from compiler.errors import ScheduleFormatError, TgolcError
-from compiler.semantics import ir
-from compiler.source import SourceFile, Span
-from runtime.checker import CheckResult, check_schedule
-from runtime.continuations import NoContinuation, Search, best_continuation, can_do, check_given_prefix
-from runtime.timeline import Deviation, Step, build_timeline, sense
-from runtime.timing import BranchTimes, Chosen, Facts
-from runtime.trace import Schedule, TimedAction, fmt_time, parse_time
+from tgolc.compiler.errors import ScheduleFormatError, TgolcError
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.source import SourceFile, Span
+from tgolc.runtime.checker import CheckResult, check_schedule
+from tgolc.runtime.continuations import NoContinuation, Search, best_continuation, can_do, check_given_prefix
+from tgolc.runtime.timeline import Deviation, Step, build_timeline, sense
+from tgolc.runtime.timing import BranchTimes, Chosen, Facts
+from tgolc.runtime.trace import Schedule, TimedAction, fmt_time, parse_time
 
 POLICIES = ("earliest", "latest", "robust")
 
@@ -279,7 +279,7 @@ class Monitor:
     # ------------------------------------------------------------- helpers
     def choose(self, times: BranchTimes, facts: Facts) -> Chosen | None:
         if self.policy == "robust":
-            from runtime.robust import choose_robust
+            from tgolc.runtime.robust import choose_robust
             return choose_robust(times, facts)
         return times.choose(facts, self.policy)
 

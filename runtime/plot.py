@@ -11,9 +11,9 @@ from collections import defaultdict
 from fractions import Fraction
 from pathlib import Path
 
-from compiler.errors import UsageError
-from runtime.gantt import Chart
-from runtime.trace import fmt_time
+from tgolc.compiler.errors import UsageError
+from tgolc.runtime.gantt import Chart
+from tgolc.runtime.trace import fmt_time
 
 FORMATS = (".png", ".svg", ".pdf")
 PROCESS = "#4c72b0"

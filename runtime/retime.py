@@ -6,13 +6,12 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import z3
-
-from compiler.semantics import ir
-from compiler.semantics.linear import Lin
-from runtime.search import explore
-from runtime.semantics import Limits, Semantics, Situation
-from runtime.store import Store, _epsilons, _fraction
-from runtime.trace import Schedule, TimedAction
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.search import explore
+from tgolc.runtime.semantics import Limits, Semantics, Situation
+from tgolc.runtime.store import Store, _epsilons, _fraction
+from tgolc.runtime.trace import Schedule, TimedAction
 
 
 @dataclass

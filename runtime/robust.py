@@ -23,10 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from compiler.semantics.linear import Lin
-from runtime.lp import exact_completion
-from runtime.timeline import Branch, Label
-from runtime.timing import BranchTimes, Chosen, Facts
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.lp import exact_completion
+from tgolc.runtime.timeline import Branch, Label
+from tgolc.runtime.timing import BranchTimes, Chosen, Facts
 
 SOLVERS = ("PIQP", "CLARABEL")
 OPTIONS = {"PIQP": {"eps_abs": 1e-10, "eps_rel": 1e-10}, "CLARABEL": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10,

@@ -6,10 +6,10 @@ choice point remembers the constraint store's level, which is restored when the 
 from __future__ import annotations
 
 import time
-from typing import Iterator
+from collections.abc import Iterator
 
-from compiler.semantics import ir
-from runtime.semantics import Config, Semantics, Situation, initial_situation
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.semantics import Config, Semantics, Situation, initial_situation
 
 
 class TimeUp(Exception):
@@ -50,7 +50,7 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
 
 
 def _finished_early(name, args, t):
-    from runtime.semantics import Why
+    from tgolc.runtime.semantics import Why
     shown = f"{name}({', '.join([*args, str(t)])})"
     return Why("finished-early", f"the program has finished, but the schedule goes on with {shown}", None)
 

@@ -12,16 +12,16 @@ both drive `Search`, so there is one semantics.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from fractions import Fraction
+from collections.abc import Iterator
+from dataclasses import dataclass
 from itertools import product
-from typing import Iterator
 
-from compiler.errors import ExecutionError
-from compiler.semantics import ir
-from compiler.semantics.normal import COMPLEMENT, nnf as _nnf
-from compiler.semantics.linear import Constraint, Lin, constraint, ground_truth
-from runtime.store import Store
+from tgolc.compiler.errors import ExecutionError
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
+from tgolc.compiler.semantics.normal import COMPLEMENT
+from tgolc.compiler.semantics.normal import nnf as _nnf
+from tgolc.runtime.store import Store
 
 Value = ir.Obj | Lin
 Env = dict  # ir.Var -> Value
@@ -46,7 +46,7 @@ class GroundAction:
 class Situation:
     """do(action, parent) with the fluent values that hold in it (relational: set of true tuples)."""
 
-    parent: "Situation | None"
+    parent: Situation | None
     action: GroundAction | None
     values: dict  # fluent name -> frozenset of tuples | dict tuple -> value
     length: int

@@ -14,11 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from compiler.errors import TgolcError
-from compiler.semantics import ir
-from runtime.timeline import build_timeline, sense
-from runtime.timing import BranchTimes, Chosen, Extreme, Facts
-from runtime.trace import Schedule, TimedAction, fmt_time
+from tgolc.compiler.errors import TgolcError
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.timeline import build_timeline, sense
+from tgolc.runtime.timing import BranchTimes, Chosen, Extreme, Facts
+from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
 
 class TimesError(TgolcError):
@@ -122,7 +122,7 @@ def retimed(model: ir.Model, schedule: Schedule, objective: tuple | None, policy
 
 def choose(bt: BranchTimes, facts: Facts, policy: str) -> Chosen | None:
     if policy == "robust":
-        from runtime.robust import choose_robust
+        from tgolc.runtime.robust import choose_robust
         return choose_robust(bt, facts)
     return bt.choose(facts, policy)
 

@@ -10,8 +10,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import z3
-
-from compiler.semantics.linear import Constraint, Lin, ground_truth
+from tgolc.compiler.semantics.linear import Constraint, Lin, ground_truth
 
 
 @dataclass

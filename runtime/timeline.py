@@ -21,13 +21,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from compiler.semantics import ir
-from compiler.semantics.linear import Constraint, Lin, constraint, ground_truth
-from runtime.search import explore
-from compiler.errors import ExecutionError
-from runtime.semantics import GroundAction, Limits, Semantics, Situation, Undefined, Why
-from runtime.store import Store
-from runtime.trace import fmt_time
+from tgolc.compiler.errors import ExecutionError
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Constraint, Lin, constraint, ground_truth
+from tgolc.runtime.search import explore
+from tgolc.runtime.semantics import GroundAction, Limits, Semantics, Situation, Undefined, Why
+from tgolc.runtime.store import Store
+from tgolc.runtime.trace import fmt_time
 
 Step = tuple[str, tuple[str, ...]]  # an action without its time: name, ground arguments in .gol syntax
 
@@ -53,7 +53,7 @@ class Tagged(tuple):
 
     label: Label
 
-    def __new__(cls, c: Constraint, label: Label) -> "Tagged":
+    def __new__(cls, c: Constraint, label: Label) -> Tagged:
         obj = tuple.__new__(cls, c)
         obj.label = label
         return obj

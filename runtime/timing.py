@@ -19,11 +19,10 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import z3
-
-from compiler.semantics.linear import Lin
-from runtime.lp import FloatLP, exact_completion, snap
-from runtime.store import Store, _fraction
-from runtime.timeline import Branch, Deviation
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.lp import FloatLP, exact_completion, snap
+from tgolc.runtime.store import Store, _fraction
+from tgolc.runtime.timeline import Branch, Deviation
 
 
 @dataclass(frozen=True)
@@ -37,7 +36,7 @@ class Facts:
     def times(self) -> dict[int, Fraction]:
         return dict(self.observed)
 
-    def add(self, k: int, time: Fraction, deviation: Deviation | None) -> "Facts":
+    def add(self, k: int, time: Fraction, deviation: Deviation | None) -> Facts:
         dev = self.deviated | {k} if deviation is not None else self.deviated
         return Facts(self.observed + ((k, time),), dev)
 

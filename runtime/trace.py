@@ -6,7 +6,7 @@ import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from compiler.errors import ScheduleFormatError
+from tgolc.compiler.errors import ScheduleFormatError
 
 FORMAT = "tgolc-schedule/1"
 

@@ -8,8 +8,9 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from runtime.interpreter import InterpretResult, interpret
-from runtime.semantics import Limits
+from tgolc.runtime.interpreter import InterpretResult, interpret
+from tgolc.runtime.semantics import Limits
+
 from tests.cases import Case, from_schedule, load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,7 +39,7 @@ class CliRun:
 
 def run_cli(*argv: str) -> CliRun:
     """compiler.cli.main in-process, with stdout and stderr captured (argparse exits included)."""
-    from compiler.cli import main
+    from tgolc.compiler.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

@@ -13,13 +13,14 @@ from fractions import Fraction
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from tgolc.benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS
+from tgolc.benchmarks.tsptw.convert import Instance, to_gol
+from tgolc.compiler.api import compile_model, load_model, load_model_text
+from tgolc.compiler.backends.milp.arcs import arc_form
+from tgolc.compiler.errors import UsageError
+from tgolc.compiler.passes.chains import compress
+from tgolc.compiler.passes.ground import ground
 
-from benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS, Instance, to_gol
-from compiler.api import compile_model, load_model, load_model_text
-from compiler.backends.milp.arcs import arc_form
-from compiler.errors import UsageError
-from compiler.passes.chains import compress
-from compiler.passes.ground import ground
 from tests.generators import fixed
 from tests.support import ROOT
 

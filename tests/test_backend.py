@@ -7,9 +7,8 @@ from types import SimpleNamespace
 import cvxpy as cp
 import numpy as np
 import pytest
-
-from compiler.api import compile_file
-from compiler.backends.milp import backend
+from tgolc.compiler.api import compile_file
+from tgolc.compiler.backends.milp import backend
 
 ROOT = Path(__file__).resolve().parent.parent
 COFFEE = ROOT / "examples" / "coffee.gol"

@@ -1,6 +1,6 @@
 """A fast subset of the benchmarks (benchmarks/README.md): statuses and objectives, never times.
 
-Runs `python -m benchmarks paper tsptw reference` end to end on the paper's two programs and the
+Runs `python -m tgolc.benchmarks paper tsptw reference` end to end on the paper's two programs and the
 smallest TSPTW instance (Potvin-Bengio rc_206.1, 3 customers), both objectives, and checks the
 results against the interpreter and best_known.csv. Also checks the instance converter on every
 saved file and the best-known verdict rules.
@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import json
 from fractions import Fraction
-from pathlib import Path
 
 import pytest
-
-from benchmarks import run
-from benchmarks.report import verdict
-from benchmarks.suites import DATA
-from benchmarks.tsptw.convert import parse, to_gol
-from benchmarks.tsptw.reference_milp import evaluate
+from tgolc.benchmarks import run
+from tgolc.benchmarks.report import verdict
+from tgolc.benchmarks.suites import DATA
+from tgolc.benchmarks.tsptw.convert import parse, to_gol
+from tgolc.benchmarks.tsptw.reference_milp import evaluate
 
 needs_data = pytest.mark.skipif(not (DATA / "best_known.csv").exists(), reason=f"TSPTW data not found at {DATA}")
 

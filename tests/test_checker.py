@@ -11,10 +11,10 @@ from fractions import Fraction
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from tgolc.compiler.errors import ScheduleFormatError
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.trace import FORMAT, Schedule, TimedAction, fmt_time, load_schedule, parse_time, schedule_from_json
 
-from compiler.errors import ScheduleFormatError
-from runtime.checker import check_schedule
-from runtime.trace import FORMAT, Schedule, TimedAction, fmt_time, load_schedule, parse_time, schedule_from_json
 from tests.cases import BY_ID, CASES, KINDS, Invalid, load, makespan, to_schedule
 from tests.support import interpreted
 
@@ -281,7 +281,7 @@ def test_load_schedule_rejects_deeply_nested_json(tmp_path):
 # so loading a 90-byte schedule took minutes instead of failing at once
 def test_load_schedule_rejects_a_huge_exponent_quickly(tmp_path):
     path = _write(tmp_path, '{"format": "tgolc-schedule/1", "actions": [{"name": "a", "args": [], "time": "1e100000000"}]}')
-    code = ("import sys\nfrom runtime.trace import load_schedule\nfrom compiler.errors import ScheduleFormatError\n"
+    code = ("import sys\nfrom tgolc.runtime.trace import load_schedule\nfrom tgolc.compiler.errors import ScheduleFormatError\n"
             "try:\n    load_schedule(sys.argv[1])\nexcept ScheduleFormatError:\n    sys.exit(0)\nsys.exit(3)\n")
     try:
         done = subprocess.run([sys.executable, "-c", code, path], timeout=3, capture_output=True)

@@ -281,7 +281,7 @@ def test_compile_prints_the_status_once(tmp_path, program, line):
 
 
 def test_status_line_adds_the_status_only_when_the_message_lacks_it():
-    from compiler.commands import status_line
+    from tgolc.compiler.commands import status_line
 
     assert status_line("infeasible", "infeasible: no way") == "infeasible: no way"
     assert status_line("unknown", "unknown: the time limit was reached") == "unknown: the time limit was reached"

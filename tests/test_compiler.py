@@ -6,12 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-from compiler.api import compile_file, load_model
-from runtime.checker import check_schedule
-from runtime.interpreter import interpret
-from runtime.retime import retime
-from runtime.semantics import Limits
+from tgolc.compiler.api import compile_file, load_model
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.retime import retime
+from tgolc.runtime.semantics import Limits
 
 ROOT = Path(__file__).resolve().parent.parent
 PROGRAMS = sorted([ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",

@@ -21,13 +21,13 @@ from fractions import Fraction
 import pytest
 from hypothesis import assume, given, note
 from hypothesis import strategies as st
+from tgolc.compiler.api import compile_file, compile_model, load_model_text
+from tgolc.compiler.errors import CompileError
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.semantics import Limits
+from tgolc.runtime.trace import Schedule, TimedAction
 
-from compiler.api import compile_file, compile_model, load_model_text
-from compiler.errors import CompileError
-from runtime.checker import check_schedule
-from runtime.interpreter import interpret
-from runtime.semantics import Limits
-from runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
@@ -340,7 +340,7 @@ def test_an_unattained_infimum_is_not_called_optimal():
 def test_the_exact_retiming_says_when_the_optimum_is_not_attained(program, sequence, objective, attained, bound, value):
     """runtime/retime.py's Retimed.attained and .bound (for compiler/api.py to report an open infimum honestly):
     the schedule comes near the open bound and is an execution."""
-    from runtime.retime import retime
+    from tgolc.runtime.retime import retime
 
     model = load_model_text("action a(t);\naction b(t);\n" + program + "\n", "open.gol")
     spec = ("expr", model.objective) if objective else ("makespan", None)

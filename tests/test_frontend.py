@@ -4,12 +4,12 @@ from __future__ import annotations
 from fractions import Fraction
 
 import pytest
+from tgolc.compiler.api import load_model, load_model_text
+from tgolc.compiler.frontend.parser import parse_file
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.limits import on_deep_stack
+from tgolc.runtime.interpreter import interpret
 
-from compiler.api import load_model, load_model_text
-from compiler.frontend.parser import parse_file
-from compiler.semantics import ir
-from compiler.semantics.limits import on_deep_stack
-from runtime.interpreter import interpret
 from tests.cases import BY_ID, CASES, load
 
 ACTIONS = "action a(t);\naction b(t);\naction c(t);\n"

@@ -21,9 +21,9 @@ from pathlib import Path
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from tgolc.compiler.cli import main
+from tgolc.compiler.semantics.limits import MAX_NESTING
 
-from compiler.cli import main
-from compiler.semantics.limits import MAX_NESTING
 from tests.generators import fixed
 from tests.generators.programs import cases
 from tests.support import TGOLC

@@ -6,11 +6,11 @@ import subprocess
 import sys
 
 import pytest
+from tgolc.compiler.api import load_model
+from tgolc.runtime.gantt import chart, window_relations
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.plot import render
 
-from compiler.api import load_model
-from runtime.gantt import chart, window_relations
-from runtime.interpreter import interpret
-from runtime.plot import render
 from tests.support import ROOT, run_cli
 
 COFFEE = ROOT / "examples" / "coffee.gol"
@@ -107,7 +107,7 @@ def test_svg_has_the_labels(coffee, tmp_path):
 
 
 def test_matplotlib_is_imported_only_to_draw():
-    code = "import sys, runtime.gantt, runtime.monitor, runtime.slack, compiler.cli; print('matplotlib' in sys.modules)"
+    code = "import sys, tgolc.runtime.gantt, tgolc.runtime.monitor, tgolc.runtime.slack, tgolc.compiler.cli; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

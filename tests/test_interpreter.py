@@ -7,10 +7,10 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from tgolc.compiler.api import load_model_text
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.semantics import Limits
 
-from compiler.api import load_model_text
-from runtime.interpreter import interpret
-from runtime.semantics import Limits
 from tests.cases import BY_ID, COFFEE_PAPER, COFFEE_SECOND, from_schedule, load, sing
 from tests.support import answers, interpreted
 

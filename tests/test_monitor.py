@@ -15,15 +15,15 @@ import sys
 from fractions import Fraction
 
 import pytest
+from tgolc.compiler.api import continue_model, load_model
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.continuations import NoContinuation, Replanned, Search, can_do, check_given_prefix, replan
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.monitor import Monitor, MonitorError, parse_observation
+from tgolc.runtime.timeline import build_timeline
+from tgolc.runtime.timing import BranchTimes, Facts
+from tgolc.runtime.trace import Schedule, TimedAction
 
-from compiler.api import continue_model, load_model
-from runtime.checker import check_schedule
-from runtime.continuations import NoContinuation, Replanned, Search, can_do, check_given_prefix, replan
-from runtime.interpreter import interpret
-from runtime.monitor import Monitor, MonitorError, parse_observation
-from runtime.timeline import build_timeline
-from runtime.timing import BranchTimes, Facts
-from runtime.trace import Schedule, TimedAction
 from tests.support import ROOT, run_cli
 
 COFFEE = ROOT / "examples" / "coffee.gol"

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from tgolc.compiler.frontend import ast
+from tgolc.compiler.frontend.parser import parse_file, parse_string
+from tgolc.compiler.frontend.printer import expr, number, program_text
 
-from compiler.frontend import ast
-from compiler.frontend.parser import parse_file, parse_string
-from compiler.frontend.printer import expr, number, program_text
 from tests.generators import fixed
 from tests.generators.programs import SPAN, cases
 

@@ -12,13 +12,13 @@ import json
 from fractions import Fraction
 
 import pytest
+from tgolc.compiler.api import load_model, load_model_text
+from tgolc.runtime import robust
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.slack import TimesError, retimed, slack, slack_table
+from tgolc.runtime.trace import Schedule, TimedAction, load_schedule
 
-from compiler.api import load_model, load_model_text
-from runtime import robust
-from runtime.checker import check_schedule
-from runtime.interpreter import interpret
-from runtime.slack import TimesError, retimed, slack, slack_table
-from runtime.trace import Schedule, TimedAction, load_schedule
 from tests.support import ROOT, run_cli
 
 COFFEE = ROOT / "examples" / "coffee.gol"
@@ -98,7 +98,7 @@ def test_times_to_taste(model, plan, policy, first, bill):
 
 
 def test_robust_windows_are_the_tests_two_sided_bounds(model, plan):
-    from runtime.slack import branch_times
+    from tgolc.runtime.slack import branch_times
     ws = robust.windows(branch_times(model, plan, MAKESPAN)[0].branch)
     assert sorted(w.label.what for w in ws) == ["wantsCoffee(bill, 100, 110)", "wantsCoffee(joe, 90, 100)",
                                                 "wantsCoffee(mary, 130, 170)", "wantsCoffee(sue, 140, 160)"]
@@ -168,7 +168,7 @@ def test_compile_latest_without_a_bound_is_an_error(tmp_path):
 
 # ---------------------------------------------------------------------------------------------
 def test_snap_finds_the_simplest_rational_within_the_tolerance():
-    from runtime.lp import simplest_between, snap
+    from tgolc.runtime.lp import simplest_between, snap
     assert snap(106.9999999, 1e-6) == 107 and snap(91.33333333, 1e-6) == Fraction(274, 3)
     assert snap(80.5) == Fraction(161, 2) and snap(-2.5) == Fraction(-5, 2) and snap(1e-12) == 0
     assert simplest_between(Fraction(1, 3), Fraction(1, 2)) == Fraction(1, 2)
@@ -176,8 +176,8 @@ def test_snap_finds_the_simplest_rational_within_the_tolerance():
 
 
 def test_exact_completion_keeps_equalities_exact():
-    from compiler.semantics.linear import Lin
-    from runtime.lp import exact_completion
+    from tgolc.compiler.semantics.linear import Lin
+    from tgolc.runtime.lp import exact_completion
     # T1 = 120 + w, T2 = T1 + 10, with a float answer whose w is not a simple rational
     eqs = [Lin({1: 1, 0: -1}, -120), Lin({2: 1, 1: -1}, -10)]
     approx = {0: 0.0016694490818, 1: 120.0016694490818, 2: 130.0016694490818}
@@ -186,8 +186,8 @@ def test_exact_completion_keeps_equalities_exact():
 
 
 def test_robust_times_on_a_generated_instance_are_exact():
-    from benchmarks.generators.coffee import generate
-    from benchmarks.monitor_retime import initial_schedule
+    from tgolc.benchmarks.generators.coffee import generate
+    from tgolc.benchmarks.monitor_retime import initial_schedule
     m = load_model_text(generate(6, 2), "coffee_n6.gol")
     s, _ = initial_schedule(m, 6, 2, False, 0)
     new, notes = retimed(m, s, MAKESPAN, "robust")

@@ -1,6 +1,6 @@
 """Read TSPTW instance files (López-Ibáñez & Blum format) and write them as .gol data files.
 
-    python -m benchmarks.tsptw.convert /work/shared/data/tsptw/dumas/n20w20.001.txt -o out/ [--program compact]
+    python -m tgolc.benchmarks.tsptw.convert /work/shared/data/tsptw/dumas/n20w20.001.txt -o out/ [--program compact]
 
 The format, shared by every set in /work/shared/data/tsptw (dumas, gendreau, langevin,
 solomon_pesant, solomon_potvin_bengio, afg) whatever the file's extension (.txt, .dat, .tw, none):

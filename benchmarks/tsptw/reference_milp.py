@@ -1,6 +1,6 @@
 """A hand-written arc-and-time MILP for the TSPTW: what a user would write instead of a program.
 
-    python -m benchmarks.tsptw.reference_milp FILE [--objective travel_time|makespan] [--time-limit S]
+    python -m tgolc.benchmarks.tsptw.reference_milp FILE [--objective travel_time|makespan] [--time-limit S]
 
 Nodes 0..n, 0 the depot; d[i][j] is the travel time plus the service time at i (the files'
 convention), [a_i, b_i] the windows. Variables and rows:
@@ -41,8 +41,7 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
-
-from benchmarks.tsptw.convert import Instance, parse
+from tgolc.benchmarks.tsptw.convert import Instance, parse
 
 OBJECTIVES = ("travel_time", "makespan")
 
@@ -177,7 +176,7 @@ def evaluate(inst: Instance, tour: list[int]) -> tuple[Fraction, Fraction, bool]
 
 def solve(inst: Instance, objective: str = "travel_time", time_limit: float | None = None,
           gap: float = 0.0, threads: int | None = None) -> ReferenceResult:
-    from compiler.backends.milp import backend
+    from tgolc.compiler.backends.milp import backend
 
     t0 = time.monotonic()
     model = build(inst, objective)

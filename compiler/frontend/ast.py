@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from compiler.source import Span
+from tgolc.compiler.source import Span
 
 
 @dataclass(frozen=True)
@@ -23,41 +23,41 @@ class App(Node):
     """A name, possibly applied: a variable, object, fluent, relation, function or constructor."""
 
     name: str
-    args: tuple["Expr", ...] | None  # None: written without parentheses
+    args: tuple[Expr, ...] | None  # None: written without parentheses
 
 
 @dataclass(frozen=True)
 class Not(Node):
-    arg: "Expr"
+    arg: Expr
 
 
 @dataclass(frozen=True)
 class And(Node):
-    args: tuple["Expr", ...]
+    args: tuple[Expr, ...]
 
 
 @dataclass(frozen=True)
 class Or(Node):
-    args: tuple["Expr", ...]
+    args: tuple[Expr, ...]
 
 
 @dataclass(frozen=True)
 class Implies(Node):
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
 
 
 @dataclass(frozen=True)
 class Iff(Node):
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
 
 
 @dataclass(frozen=True)
 class Quant(Node):
     kind: str  # "some" | "all"
-    params: tuple["Param", ...]
-    body: "Expr"
+    params: tuple[Param, ...]
+    body: Expr
 
 
 @dataclass(frozen=True)
@@ -65,19 +65,19 @@ class Compare(Node):
     """A chain a op1 b op2 c ...: (a op1 b) and (b op2 c) ..."""
 
     ops: tuple[str, ...]
-    operands: tuple["Expr", ...]
+    operands: tuple[Expr, ...]
 
 
 @dataclass(frozen=True)
 class Arith(Node):
     op: str  # + - * /
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
 
 
 @dataclass(frozen=True)
 class Negate(Node):
-    arg: "Expr"
+    arg: Expr
 
 
 Expr = Num | App | Not | And | Or | Implies | Iff | Quant | Compare | Arith | Negate
@@ -92,20 +92,20 @@ class Test(Node):
 @dataclass(frozen=True)
 class If(Node):
     cond: Expr
-    then: "Prog"
-    orelse: "Prog | None"
+    then: Prog
+    orelse: Prog | None
 
 
 @dataclass(frozen=True)
 class While(Node):
     cond: Expr
-    body: "Prog"
+    body: Prog
 
 
 @dataclass(frozen=True)
 class Pi(Node):
-    params: tuple["Param", ...]
-    body: "Prog"
+    params: tuple[Param, ...]
+    body: Prog
 
 
 @dataclass(frozen=True)
@@ -121,17 +121,17 @@ class Nil(Node):
 
 @dataclass(frozen=True)
 class Seq(Node):
-    items: tuple["Prog", ...]
+    items: tuple[Prog, ...]
 
 
 @dataclass(frozen=True)
 class Choice(Node):
-    items: tuple["Prog", ...]
+    items: tuple[Prog, ...]
 
 
 @dataclass(frozen=True)
 class Star(Node):
-    body: "Prog"
+    body: Prog
 
 
 Prog = Test | If | While | Pi | Call | Nil | Seq | Choice | Star

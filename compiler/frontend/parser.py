@@ -10,11 +10,10 @@ from pathlib import Path
 
 import lark
 from lark import Lark, Transformer, v_args
-
-from compiler.errors import LimitError, ParseError
-from compiler.frontend import ast
-from compiler.semantics.limits import MAX_NESTING
-from compiler.source import SourceFile, Span, span_of
+from tgolc.compiler.errors import LimitError, ParseError
+from tgolc.compiler.frontend import ast
+from tgolc.compiler.semantics.limits import MAX_NESTING
+from tgolc.compiler.source import SourceFile, Span, span_of
 
 _READABLE = {
     "SEMICOLON": "';'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'", "RBRACE": "'}'",
@@ -70,7 +69,7 @@ class _ToAst(Transformer):
 
     def _declared(self, tok) -> str:
         """A name being declared: keywords are refused here, where the user wrote them."""
-        from compiler.semantics.resolve import KEYWORDS
+        from tgolc.compiler.semantics.resolve import KEYWORDS
         name = str(tok)
         if name in KEYWORDS:
             span = Span(self.file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(name))

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from compiler.frontend import ast
+from tgolc.compiler.frontend import ast
 
 INDENT = "    "
 

@@ -18,9 +18,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from compiler.passes.ground import (FALSE, NOW, TRUE, ActEdge, Automaton, Effects, Eps, Node, RAnd, RLin, RLit,
-                                    ROr, r_and, r_or)
-from compiler.semantics.linear import Lin, ground_truth
+from tgolc.compiler.passes.ground import (
+    FALSE,
+    NOW,
+    TRUE,
+    ActEdge,
+    Automaton,
+    Effects,
+    Eps,
+    Node,
+    RAnd,
+    RLin,
+    RLit,
+    ROr,
+    r_and,
+    r_or,
+)
+from tgolc.compiler.semantics.linear import Lin, ground_truth
 
 MAX_CHAIN = 64
 TIME = ("time",)

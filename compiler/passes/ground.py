@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import product
 
-from compiler.errors import CompileError
-from compiler.semantics import ir
-from compiler.semantics.linear import Lin, constraint, ground_truth
-from compiler.semantics.normal import COMPLEMENT, nnf
+from tgolc.compiler.errors import CompileError
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
+from tgolc.compiler.semantics.normal import COMPLEMENT, nnf
 
 NOW = ("now",)
 MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
@@ -105,7 +105,7 @@ class ActEdge:
     guard: object
     span: object = None
     chain: tuple = ()  # all actions, in order (compressed edges)
-    effects: "Effects | None" = None  # net effects of the chain (compressed edges)
+    effects: Effects | None = None  # net effects of the chain (compressed edges)
     binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
     outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
 
@@ -303,7 +303,7 @@ class _Grounder:
             self.memo[key] = (prog, (ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
         return self.memo[key][1]
 
-    def register(self, var: ir.Var, site, alternate: bool = False) -> "_Reg":
+    def register(self, var: ir.Var, site, alternate: bool = False) -> _Reg:
         reg = _Reg(var, id(site), alternate)
         self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
         self.memo.setdefault(("site", id(site)), site)
@@ -340,8 +340,7 @@ class _Grounder:
             if m is None:
                 return
             env = m
-        for env2 in self.ground_params(e.fluent, env):
-            yield env2
+        yield from self.ground_params(e.fluent, env)
 
     def ground_params(self, fl: ir.Fluent, env):
         unbound = [v for v in fl.params if v not in env]

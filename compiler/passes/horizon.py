@@ -13,7 +13,7 @@ k + (k + 1) L actions, k once-edges and L the longest path of actions between th
 """
 from __future__ import annotations
 
-from compiler.passes.ground import Automaton, RAnd, RLit
+from tgolc.compiler.passes.ground import Automaton, RAnd, RLit
 
 INF = float("inf")
 

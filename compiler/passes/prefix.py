@@ -26,8 +26,22 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
-from compiler.passes.ground import FALSE, NOW, TRUE, ActEdge, Automaton, Eps, Node, RAnd, RLin, RLit, ROr, r_and, r_or
-from compiler.semantics.linear import Lin, ground_truth
+from tgolc.compiler.passes.ground import (
+    FALSE,
+    NOW,
+    TRUE,
+    ActEdge,
+    Automaton,
+    Eps,
+    Node,
+    RAnd,
+    RLin,
+    RLit,
+    ROr,
+    r_and,
+    r_or,
+)
+from tgolc.compiler.semantics.linear import Lin, ground_truth
 
 TIME = ("time",)
 MAX_TRANSITIONS = 200_000
@@ -133,7 +147,7 @@ class _Walker:
         return ends
 
     # ------------------------------------------------------------------ transitions
-    def eps(self, s: "_State", e: Eps) -> "_State | None":
+    def eps(self, s: _State, e: Eps) -> _State | None:
         values, pending = dict(s.values), list(s.pending)
         guard = self.residual(e.guard, s, None)
         if guard == FALSE:
@@ -149,7 +163,7 @@ class _Walker:
             pending.append(guard)
         return _State(e.dst, s.i, values, tuple(pending), s.rel, s.num, s.now)
 
-    def act(self, s: "_State", e: ActEdge, observed: Fraction) -> "_State | None":
+    def act(self, s: _State, e: ActEdge, observed: Fraction) -> _State | None:
         guard = self.residual(e.guard, s, observed)
         if guard == FALSE or observed < s.now:
             return None
@@ -186,7 +200,7 @@ class _Walker:
         self.names[old] = f"{self.aut.registers.get(r, r)}'{self.renamed}"
 
     # ------------------------------------------------------------------ evaluation
-    def lin(self, lin: Lin, s: "_State", time: Fraction | None, values: dict) -> Lin:
+    def lin(self, lin: Lin, s: _State, time: Fraction | None, values: dict) -> Lin:
         out = Lin.num(lin.const)
         for sym, c in lin.coeffs.items():
             if sym == NOW:
@@ -201,19 +215,19 @@ class _Walker:
                 out = out + Lin({sym: c})
         return out
 
-    def numeric(self, s: "_State", g) -> Fraction:
+    def numeric(self, s: _State, g) -> Fraction:
         if g in s.num:
             return s.num[g]
         fl = self.aut.model.fluents[g[0]]
         return Fraction(fl.initial.get(g[1], fl.default))
 
-    def relational(self, s: "_State", g) -> bool:
+    def relational(self, s: _State, g) -> bool:
         if g in s.rel:
             return s.rel[g]
         fl = self.aut.model.fluents[g[0]]
         return bool(fl.initial.get(g[1], fl.default))
 
-    def residual(self, r, s: "_State", time: Fraction | None):
+    def residual(self, r, s: _State, time: Fraction | None):
         match r:
             case RLit(fluent=f, key=key, positive=pos):
                 return TRUE if self.relational(s, (f, key)) == pos else FALSE

@@ -26,9 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-
-from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
-from compiler.quiet import quiet_stdout
+from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
+from tgolc.compiler.quiet import quiet_stdout
 
 TIME = ("time",)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from compiler.source import Span
+from tgolc.compiler.source import Span
 
 NUMBER = "number"  # the sort of rational numbers (data, times, real-valued variables)
 
@@ -19,7 +19,7 @@ class Obj:
     """A ground object term: a constant (`cm`) or a constructed term (`office(sue)`)."""
 
     name: str
-    args: tuple["Obj", ...] = ()
+    args: tuple[Obj, ...] = ()
 
     def __str__(self) -> str:
         return self.name if not self.args else f"{self.name}({', '.join(map(str, self.args))})"
@@ -75,7 +75,7 @@ class Fluent:
     sort: str | None
     default: object  # initial value for every instance not listed in `initial` (False for relational)
     initial: dict[tuple, object] = field(default_factory=dict)
-    effects: list["Effect"] = field(default_factory=list)
+    effects: list[Effect] = field(default_factory=list)
     span: Span | None = None
 
     @property
@@ -88,7 +88,7 @@ class Action:
     name: str
     params: tuple[Var, ...]  # without the time parameter
     time: Var
-    poss: "Formula"
+    poss: Formula
     span: Span | None = None
 
 
@@ -102,10 +102,10 @@ class Effect:
     fluent: Fluent
     kind: str  # "true" | "false" | "value"
     action: Action
-    pattern: tuple["Term", ...]
+    pattern: tuple[Term, ...]
     time: Var
-    value: "Term | None"
-    when: "Formula"
+    value: Term | None
+    when: Formula
     span: Span | None = None
 
 
@@ -113,7 +113,7 @@ class Effect:
 class Proc:
     name: str
     params: tuple[Var, ...]
-    body: "Prog | None" = None
+    body: Prog | None = None
     span: Span | None = None
 
 
@@ -127,7 +127,7 @@ class Const:
 @dataclass(frozen=True)
 class Ctor:
     name: str
-    args: tuple["Term", ...]
+    args: tuple[Term, ...]
     sort: str
     span: Span | None = None
 
@@ -152,21 +152,21 @@ class Now:
 @dataclass(frozen=True)
 class FunApp:
     function: Function
-    args: tuple["Term", ...]
+    args: tuple[Term, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class FluentVal:
     fluent: Fluent
-    args: tuple["Term", ...]
+    args: tuple[Term, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Add:
-    left: "Term"
-    right: "Term"
+    left: Term
+    right: Term
     span: Span | None = None
 
 
@@ -174,21 +174,21 @@ class Add:
 class Mul:
     """A product in which at least one side is a constant when evaluated (checked statically)."""
 
-    left: "Term"
-    right: "Term"
+    left: Term
+    right: Term
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Div:
-    left: "Term"
-    right: "Term"  # constant when evaluated, never zero
+    left: Term
+    right: Term  # constant when evaluated, never zero
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Neg:
-    arg: "Term"
+    arg: Term
     span: Span | None = None
 
 
@@ -237,33 +237,33 @@ class Cmp:
 
 @dataclass(frozen=True)
 class NotF:
-    arg: "Formula"
+    arg: Formula
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class AndF:
-    args: tuple["Formula", ...]
+    args: tuple[Formula, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class OrF:
-    args: tuple["Formula", ...]
+    args: tuple[Formula, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Exists:
     vars: tuple[Var, ...]
-    body: "Formula"
+    body: Formula
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Forall:
     vars: tuple[Var, ...]
-    body: "Formula"
+    body: Formula
     span: Span | None = None
 
 
@@ -295,40 +295,40 @@ class Call:
 @dataclass(frozen=True)
 class Pi:
     vars: tuple[Var, ...]
-    body: "Prog"
+    body: Prog
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Seq:
-    items: tuple["Prog", ...]
+    items: tuple[Prog, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Choice:
-    items: tuple["Prog", ...]
+    items: tuple[Prog, ...]
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class If:
     cond: Formula
-    then: "Prog"
-    orelse: "Prog"
+    then: Prog
+    orelse: Prog
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class While:
     cond: Formula
-    body: "Prog"
+    body: Prog
     span: Span | None = None
 
 
 @dataclass(frozen=True)
 class Star:
-    body: "Prog"
+    body: Prog
     span: Span | None = None
 
 

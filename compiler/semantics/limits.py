@@ -20,8 +20,8 @@ import threading
 from fractions import Fraction
 from pathlib import Path
 
-from compiler.errors import CompileError, TgolcError
-from compiler.semantics import ir
+from tgolc.compiler.errors import CompileError, TgolcError
+from tgolc.compiler.semantics import ir
 
 MAX_NESTING = 5_000
 # Each level of nesting is a few frames of recursion in every stage (measured: 3 to 4 in interpret,
@@ -174,8 +174,8 @@ def _data(model: ir.Model):
 def _locate(model: ir.Model, value: Fraction, name: str):
     """The span of a literal of that value in the source, else of the first declaration that gives
     `name` its values (a rule that computes it); None if the source cannot be read again."""
-    from compiler.frontend import ast
-    from compiler.frontend.parser import parse_file
+    from tgolc.compiler.frontend import ast
+    from tgolc.compiler.frontend.parser import parse_file
 
     try:
         decls = parse_file(Path(model.path))
@@ -194,7 +194,7 @@ def _locate(model: ir.Model, value: Fraction, name: str):
 
 def check_objective_numbers(spec: str | None) -> None:
     """The same limit for the numbers of `--objective 'minimize EXPR'` (a text of its own)."""
-    from compiler.frontend.parser import parse_string
+    from tgolc.compiler.frontend.parser import parse_string
 
     if spec is None or not spec.strip().startswith(("minimize ", "maximize ")):
         return
@@ -205,13 +205,13 @@ def check_objective_numbers(spec: str | None) -> None:
 
 def large_literal(decls):
     """The first number literal past the limit in parsed declarations (an `ast.Num`), or None."""
-    from compiler.frontend import ast
+    from tgolc.compiler.frontend import ast
 
     return next((n for n in _ast_nodes(decls) if isinstance(n, ast.Num) and too_large(n.value)), None)
 
 
 def _ast_nodes(decls):
-    from compiler.frontend import ast
+    from tgolc.compiler.frontend import ast
 
     stack = list(reversed(decls))
     while stack:

@@ -16,33 +16,33 @@ class Lin:
         self._hash = None
 
     @staticmethod
-    def num(value) -> "Lin":
+    def num(value) -> Lin:
         return Lin(None, Fraction(value))
 
     @staticmethod
-    def var(index) -> "Lin":
+    def var(index) -> Lin:
         return Lin({index: Fraction(1)})
 
     @property
     def is_const(self) -> bool:
         return not self.coeffs
 
-    def __add__(self, other: "Lin") -> "Lin":
+    def __add__(self, other: Lin) -> Lin:
         coeffs = dict(self.coeffs)
         for k, v in other.coeffs.items():
             coeffs[k] = coeffs.get(k, Fraction(0)) + v
         return Lin(coeffs, self.const + other.const)
 
-    def __neg__(self) -> "Lin":
+    def __neg__(self) -> Lin:
         return Lin({k: -v for k, v in self.coeffs.items()}, -self.const)
 
-    def __sub__(self, other: "Lin") -> "Lin":
+    def __sub__(self, other: Lin) -> Lin:
         return self + (-other)
 
-    def scale(self, c: Fraction) -> "Lin":
+    def scale(self, c: Fraction) -> Lin:
         return Lin({k: v * c for k, v in self.coeffs.items()}, self.const * c)
 
-    def substitute(self, values: dict[int, Fraction]) -> "Lin":
+    def substitute(self, values: dict[int, Fraction]) -> Lin:
         out = Lin(None, self.const)
         for k, v in self.coeffs.items():
             out = out + (Lin.num(values[k] * v) if k in values else Lin({k: v}))

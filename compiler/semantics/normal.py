@@ -7,7 +7,7 @@ negation is true (negation as failure), while the complemented atom would be fal
 """
 from __future__ import annotations
 
-from compiler.semantics import ir
+from tgolc.compiler.semantics import ir
 
 COMPLEMENT = {"<=": ">", "<": ">=", ">=": "<", ">": "<=", "=": "!=", "!=": "="}
 

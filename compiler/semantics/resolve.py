@@ -10,10 +10,10 @@ import difflib
 from fractions import Fraction
 from itertools import product
 
-from compiler.errors import ResolveError
-from compiler.frontend import ast
-from compiler.semantics import ir, tables
-from compiler.source import Span
+from tgolc.compiler.errors import ResolveError
+from tgolc.compiler.frontend import ast
+from tgolc.compiler.semantics import ir, tables
+from tgolc.compiler.source import Span
 
 NUMBER = ir.NUMBER
 _TIME_SORTS = (None, "time")
@@ -29,7 +29,7 @@ def resolve(decls: tuple[ast.Decl, ...], path: str) -> ir.Model:
 
 
 class _Scope:
-    def __init__(self, vars: dict[str, ir.Var] | None = None, parent: "_Scope | None" = None):
+    def __init__(self, vars: dict[str, ir.Var] | None = None, parent: _Scope | None = None):
         self.vars = dict(vars or {})
         self.parent = parent
 
@@ -41,7 +41,7 @@ class _Scope:
             scope = scope.parent
         return None
 
-    def child(self, vars: dict[str, ir.Var]) -> "_Scope":
+    def child(self, vars: dict[str, ir.Var]) -> _Scope:
         return _Scope(vars, self)
 
     def names(self) -> set[str]:
@@ -112,7 +112,7 @@ class _Resolver:
 
     def file_start(self, decls):
         """A span at the start of the root file, for errors about the program as a whole."""
-        from compiler.source import SourceFile
+        from tgolc.compiler.source import SourceFile
         for d in decls:
             if d.span.file.path == self.path:
                 return d.span.file.beginning()
@@ -559,7 +559,7 @@ class _Resolver:
                 return (ir.Exists if kind == "some" else ir.Forall)(tuple(vs), inner, e.span)
             case ast.Compare():
                 return self.compare(e, scope)
-            case ast.App(name=name, args=args):
+            case ast.App():
                 return self.atom(e, scope)
         raise ResolveError("expected a formula (a test that is true or false), found a number", e.span,
                            hint="compare it with something, e.g. `x <= 10`")

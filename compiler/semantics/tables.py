@@ -8,8 +8,8 @@ from __future__ import annotations
 from fractions import Fraction
 from itertools import product
 
-from compiler.errors import ResolveError
-from compiler.semantics import ir
+from tgolc.compiler.errors import ResolveError
+from tgolc.compiler.semantics import ir
 
 
 class Undefined(Exception):

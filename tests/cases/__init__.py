@@ -28,10 +28,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
-from runtime.trace import Schedule, TimedAction
+from tgolc.runtime.trace import Schedule, TimedAction
 
 ROOT = Path(__file__).resolve().parents[2]
 PROGRAMS = Path(__file__).resolve().parent / "programs"
@@ -94,15 +94,15 @@ def to_schedule(steps: list[Step], program: str = "") -> Schedule:
 
 def from_schedule(schedule: Schedule) -> list[Step]:
     """The inverse of to_schedule, with times written the way fmt_time writes them."""
-    from runtime.trace import fmt_time
+    from tgolc.runtime.trace import fmt_time
 
     return [(a.name, tuple(a.args), fmt_time(a.time)) for a in schedule.actions]
 
 
-@lru_cache(maxsize=None)
+@cache
 def load(path: Path):
     """The resolved model of a program (cached: models are not modified by the runtime)."""
-    from compiler.api import load_model
+    from tgolc.compiler.api import load_model
 
     return load_model(path)
 
@@ -504,6 +504,6 @@ _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a
 OPEN_BUGS: dict[str, str] = {}  # fixed: every action of a chain, the first too, is no earlier than now
 _FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
 
-CASES += [WINDOWS, *FOUND_CASES]  # noqa: the corpus, appended
+CASES += [WINDOWS, *FOUND_CASES]  # the corpus, appended
 BY_ID.update({c.id: c for c in (WINDOWS, *FOUND_CASES)})
 __all__ += ["FOUND_CASES", "OPEN_BUGS"]

@@ -17,12 +17,11 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import z3
-
-from compiler.semantics import ir
-from compiler.semantics.linear import Lin
-from runtime.search import TimeUp, explore
-from runtime.semantics import Limits, Semantics, Situation
-from runtime.store import Store
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.search import TimeUp, explore
+from tgolc.runtime.semantics import Limits, Semantics, Situation
+from tgolc.runtime.store import Store
 
 
 @dataclass(frozen=True)

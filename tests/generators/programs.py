@@ -25,10 +25,9 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 from hypothesis import strategies as st
-
-from compiler.frontend import ast
-from compiler.frontend.printer import program_text
-from compiler.source import SourceFile, Span
+from tgolc.compiler.frontend import ast
+from tgolc.compiler.frontend.printer import program_text
+from tgolc.compiler.source import SourceFile, Span
 
 SPAN = Span(SourceFile("<generated>", ""), 1, 1, 1, 2)
 
@@ -112,13 +111,13 @@ class Scope:
     depth: int = 0  # nesting depth: keeps variable names unique along every path
     now: bool = True  # `now` allowed (not in effect conditions)
 
-    def with_object(self, var: str, sort: str) -> "Scope":
+    def with_object(self, var: str, sort: str) -> Scope:
         return replace(self, objects=self.objects + ((var, sort),), depth=self.depth + 1)
 
-    def with_number(self, var: str) -> "Scope":
+    def with_number(self, var: str) -> Scope:
         return replace(self, numbers=self.numbers + (var,), depth=self.depth + 1)
 
-    def deeper(self) -> "Scope":
+    def deeper(self) -> Scope:
         return replace(self, depth=self.depth + 1)
 
 

@@ -35,12 +35,19 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-
-from compiler.backends.milp.encode import EPS, MilpModel, _Builder, _add, _exclusive_groups, _objective_lin, _reachable
-from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
-from compiler.passes.horizon import action_bounds, once_groups
-from compiler.passes.timebounds import edge_times, register_ranges
-from compiler.semantics.linear import Lin
+from tgolc.compiler.backends.milp.encode import (
+    EPS,
+    MilpModel,
+    _add,
+    _Builder,
+    _exclusive_groups,
+    _objective_lin,
+    _reachable,
+)
+from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
+from tgolc.compiler.passes.horizon import action_bounds, once_groups
+from tgolc.compiler.passes.timebounds import edge_times, register_ranges
+from tgolc.compiler.semantics.linear import Lin
 
 TIME = ("time",)
 
@@ -344,7 +351,7 @@ class ArcEncoder:
                 if k in self.T:
                     b.lower[self.T[k]], b.upper[self.T[k]] = lo, hi
                 else:
-                    self.T[k] = b.col(f"T[{_shown(e) if k[0] == 'edge' else 'group%d' % k[1]}]", lo, hi)
+                    self.T[k] = b.col(f"T[{_shown(e) if k[0] == 'edge' else f'group{k[1]}'}]", lo, hi)
         edges = [e for e in edges if a.source[e.src] == "start" or a.source[e.src] in self.T]
         edges = self.prune(edges)
         X: dict[int, int] = {}

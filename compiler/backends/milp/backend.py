@@ -13,9 +13,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
-from compiler.quiet import quiet_stdout
-from compiler.errors import SolverError
+from tgolc.compiler.errors import SolverError
+from tgolc.compiler.quiet import quiet_stdout
 
 SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
 

@@ -25,11 +25,10 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
-
-from compiler.errors import CompileError
-from compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
-from compiler.semantics import ir
-from compiler.semantics.linear import Lin
+from tgolc.compiler.errors import CompileError
+from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
 
 EPS = 1e-4  # strict inequalities are encoded with this margin; exact times are recomputed afterwards
 
@@ -134,7 +133,7 @@ class Encoder:
         self.aut = aut
         self.H = horizon
         self.max_actions = max_actions
-        from compiler.passes.horizon import once_groups
+        from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
         self.b = _Builder()
@@ -151,7 +150,7 @@ class Encoder:
         self.rel_inst = sorted({g for e in effects for g in e.adds if not initial[g]}
                                | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
-        from compiler.passes.timebounds import edge_times, register_ranges
+        from tgolc.compiler.passes.timebounds import edge_times, register_ranges
         self.times = edge_times(aut, self.start, self.bound)
         self.ranges = register_ranges(aut, self.start, self.bound)
         self.s: dict[tuple[int, object], int] = {}
@@ -681,7 +680,7 @@ def _args(key) -> str:
 
 
 def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
-    from compiler.passes.ground import _Grounder
+    from tgolc.compiler.passes.ground import _Grounder
     g = _Grounder.__new__(_Grounder)
     g.model = aut.model
     try:
