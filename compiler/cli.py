@@ -115,17 +115,27 @@ def _interpret(args) -> int:
             print(ex.schedule.table())
             for n in ex.notes:
                 print(f"note: {n}")
-    write_output(args, docs, args.program)
+    if docs:
+        write_output(args, docs, args.program)
+    elif args.json:  # no schedule: a status document (no "actions", so that `check` cannot take it for one)
+        write_output(args, [{"format": "tgolc-schedule/1", "program": args.program, "status": result.status,
+                             "deepest": result.deepest_json()}], args.program)
     out = sys.stdout if human else sys.stderr
+    status_out = out
     if result.timed_out:
         print(f"tgolc: the time limit of {args.time_limit}s ran out after {len(docs)} execution(s); there may be more",
               file=sys.stderr)
+        status_out = sys.stderr
     elif result.cut:
         print(f"tgolc: the search was cut by its bounds (--max-steps {args.max_steps}, --max-unfold {args.max_unfold}); "
               + ("there may be more executions" if docs else "no execution was found within them"), file=sys.stderr)
+        status_out = sys.stderr
     if not docs:
         if result.status == "no-execution":
             print("no execution: the program cannot be executed from the initial situation", file=out)
+        explanation = result.explanation()  # where the search got furthest, and what failed there
+        if explanation is not None:
+            print(explanation, file=status_out)
         return 1
     if args.all and human and result.exhausted and not result.cut:
         print(f"{len(docs)} execution(s)", file=out)

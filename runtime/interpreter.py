@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.search import TimeUp, explore
-from tgolc.runtime.semantics import GroundAction, Limits, Semantics
+from tgolc.runtime.semantics import Failure, GroundAction, Limits, Semantics
 from tgolc.runtime.store import Store
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
@@ -28,6 +28,23 @@ class InterpretResult:
     timed_out: bool
     limits: Limits
     seconds: float
+    deepest: Failure | None = None  # the failure with the most actions behind it: why there is no execution
+
+    def explanation(self) -> str | None:
+        """Where the search got furthest and what failed there, with its place and a caret; None if
+        nothing failed (or an execution was found, which needs no explanation)."""
+        if self.executions or self.deepest is None:
+            return None
+        why = self.deepest.why
+        text = f"the deepest point reached, {_after(self.deepest.sit.actions())}: {why.message}"
+        return f"{why.span.location}: {text}\n{why.span.excerpt()}" if why.span is not None else text
+
+    def deepest_json(self) -> dict | None:
+        if self.executions or self.deepest is None:
+            return None
+        why = self.deepest.why
+        return {"actions": [_ground(a) for a in self.deepest.sit.actions()], "kind": why.kind, "reason": why.message,
+                "at": why.span.location if why.span is not None else None}
 
     @property
     def status(self) -> str:
@@ -36,6 +53,18 @@ class InterpretResult:
         if self.exhausted and not self.cut:
             return "no-execution"
         return "unknown"
+
+
+def _ground(a: GroundAction) -> str:
+    return f"{a.name}({', '.join(map(str, a.args))})" if a.args else a.name
+
+
+def _after(actions: list[GroundAction]) -> str:
+    if not actions:
+        return "before any action"
+    names = [_ground(a) for a in actions]
+    shown = names if len(names) <= 6 else [*names[:2], "...", *names[-3:]]
+    return f"after {len(names)} action{'s' if len(names) != 1 else ''} ({', '.join(shown)})"
 
 
 def executions(model: ir.Model, limits: Limits | None = None, deadline: float | None = None,
@@ -74,5 +103,6 @@ def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = Non
             exhausted = True
     except TimeUp:
         timed_out = True
-    return InterpretResult(found, exhausted, holder[0].cut if holder else False, timed_out, limits,
-                           time.monotonic() - start)
+    sem = holder[0] if holder else None
+    return InterpretResult(found, exhausted, sem.cut if sem else False, timed_out, limits, time.monotonic() - start,
+                           sem.deepest if sem else None)

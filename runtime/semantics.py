@@ -84,6 +84,27 @@ class Why:
     span: object = None
 
 
+# the interpreter's choice among failures as deep: the more specific explanation first; a search bound
+# before a false test, which is often routine (every `if` and `while` tries both of its tests)
+WHY_ORDER = ("time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "limit", "test")
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Where the search failed: the situation it had reached, and why it could not go on there."""
+
+    sit: Situation
+    why: Why
+
+    @property
+    def depth(self) -> int:
+        return self.sit.length
+
+    def outranks(self, other: Failure | None) -> bool:
+        """Deeper (more actions performed), or as deep and more specific."""
+        return other is None or (self.depth, -WHY_ORDER.index(self.why.kind)) > (other.depth, -WHY_ORDER.index(other.why.kind))
+
+
 @dataclass
 class Limits:
     max_steps: int = 10_000  # actions in one execution
@@ -112,7 +133,8 @@ class Semantics:
         self.limits = limits
         self.trace = trace  # for checking: [(name, args, time Fraction)], else None
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
-        self.failures: list[tuple[int, Why]] = []
+        self.failures: list[tuple[int, Why]] = []  # under a schedule: every failure (the checker picks)
+        self.deepest: Failure | None = None  # otherwise: the one that got furthest (the interpreter reports it)
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
 
     def memo(self, kind: str, node, compute):
@@ -127,6 +149,10 @@ class Semantics:
     def fail(self, sit: Situation, why: Why) -> None:
         if self.trace is not None:
             self.failures.append((sit.length, why))
+            return
+        failure = Failure(sit, why)
+        if failure.outranks(self.deepest):
+            self.deepest = failure
 
     # ----------------------------------------------------------------- terms
     def value(self, t: ir.Term, env: Env, sit: Situation) -> Value:
@@ -555,12 +581,13 @@ class Semantics:
             if self.trace is not None:
                 self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
                 return
+            self.fail(sit, Why("time", f"time goes backwards: {_show(ga)} starts before now = {self.show_now(sit)}", prog.span))
             return
         found = False
         for _, pcs in self.holds(ga.action.poss, pre, sit):
             found = True
             nxt = self.do_action(ga, sit)
-            why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else ga.name}: the time violates the program's temporal constraints or the precondition", prog.span)
+            why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else _show(ga)}: the time violates the program's temporal constraints or the precondition", prog.span)
             yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))

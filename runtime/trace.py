@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from tgolc.compiler.errors import ScheduleFormatError
+from tgolc.compiler.semantics.limits import MAX_SCHEDULE_BYTES
+from tgolc.compiler.source import read_file, shown
 
 FORMAT = "tgolc-schedule/1"
 
@@ -74,25 +76,26 @@ _RATIONAL = re.compile(r"^[+-]?\d+(\.\d+)?([eE][+-]?\d{1,3})?(/\d+)?$")
 
 
 def load_schedule(path: str) -> Schedule:
+    """A schedule file (a regular file of at most MAX_SCHEDULE_BYTES, read by compiler/source.py)."""
+    where = shown(str(path))
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
+        raw = read_file(path, MAX_SCHEDULE_BYTES)
     except OSError as e:
-        raise ScheduleFormatError(f"cannot read schedule {path}: {e.strerror}") from None
+        raise ScheduleFormatError(f"cannot read schedule {where}: {e.strerror}") from None
     try:
         text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ScheduleFormatError(f"{path}: not UTF-8 text") from None
+    except UnicodeDecodeError as e:
+        raise ScheduleFormatError(f"{where}: not UTF-8 text (byte {e.start + 1})") from None
     lines = [l for l in text.splitlines() if l.strip()]
     if not lines:
-        raise ScheduleFormatError(f"{path}: empty file; expected a {FORMAT} JSON object")
+        raise ScheduleFormatError(f"{where}: empty file; expected a {FORMAT} JSON object")
     try:
         doc = json.loads(lines[0] if len(lines) > 1 and lines[0].strip().startswith("{") and _is_json(lines[0]) else text)
     except json.JSONDecodeError as e:
-        raise ScheduleFormatError(f"{path}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from None
+        raise ScheduleFormatError(f"{where}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from None
     except (ValueError, RecursionError) as e:
-        raise ScheduleFormatError(f"{path}: invalid JSON: {str(e)[:100] or type(e).__name__}") from None
-    return schedule_from_json(doc, path)
+        raise ScheduleFormatError(f"{where}: invalid JSON: {shown(str(e)[:100]) or type(e).__name__}") from None
+    return schedule_from_json(doc, where)
 
 
 def _is_json(line: str) -> bool:
@@ -119,6 +122,9 @@ def schedule_from_json(doc, where: str = "schedule") -> Schedule:
         args = a.get("args", [])
         if not isinstance(args, list) or not all(isinstance(x, str) for x in args):
             raise ScheduleFormatError(f"{at}: \"args\" must be a list of strings")
+        for text in (a["name"], *args):
+            if shown(text) != text:  # a terminal escape, ...: never part of a name or a term, never printed
+                raise ScheduleFormatError(f"{at}: {json.dumps(text)[:60]} contains a control character")
         if "time" not in a:
             raise ScheduleFormatError(f"{at}: missing \"time\"")
         out.append(TimedAction(a["name"], tuple(_normal_term(x) for x in args), parse_time(a["time"], at)))

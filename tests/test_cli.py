@@ -168,9 +168,11 @@ def test_max_steps_must_be_a_positive_number(value):
 def test_no_execution_exit_status_and_message():
     run = run_cli("interpret", BY_ID["no_execution"].program)
     assert run.status == 1
-    assert run.out.strip() == "no execution: the program cannot be executed from the initial situation"
+    assert run.out.splitlines()[0] == "no execution: the program cannot be executed from the initial situation"
+    assert "the deepest point reached, after 1 action (work(t1))" in run.out  # tests/test_interpreter.py: more
     quiet = run_cli("interpret", BY_ID["no_execution"].program, "--json")
-    assert quiet.status == 1 and quiet.out == ""
+    assert quiet.status == 1 and json.loads(quiet.out)["status"] == "no-execution"
+    assert "actions" not in json.loads(quiet.out)  # a status, not a schedule
     assert "no execution" in quiet.err
 
 

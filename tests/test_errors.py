@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import subprocess
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -189,11 +190,46 @@ def _assert_report(err: str, where: Path, bad: Bad) -> None:
     assert re.match(bad.message, message), message
     source = _source_line(where, line)
     assert len(lines) >= 3, err
-    assert lines[1] == "    " + source
     caret = lines[2]
     assert caret.startswith("    ") and caret[4:].lstrip(" \t").startswith("^")
-    assert caret.index("^") == 4 + col - 1
-    assert caret[4:4 + col - 1] == "".join(ch if ch == "\t" else " " for ch in source[:col - 1])
+    assert any(_caret_fits(caret, col, source, first, lead) for first, lead in _windows(lines[1], source)), (lines, source)
+
+
+def _caret_fits(caret: str, col: int, source: str, first: int, lead: int) -> bool:
+    """Is the caret under column `col` of `source`, shown from its character `first` after `lead` marks?"""
+    before = source[first:col - 1]
+    return (caret.index("^") == 4 + lead + len(_escaped(before))
+            and caret[4 + lead:caret.index("^")] == "".join(ch if ch == "\t" else " " * len(_escaped(ch)) for ch in before))
+
+
+EXCERPT = 100  # characters of a source line an excerpt shows at most (compiler/source.py)
+
+
+def _escaped(text: str) -> str:
+    """A source line as an error shows it: control and format characters (terminal escapes, a byte order
+    mark, bidirectional overrides) and line separators as Python escapes; tabs as they are."""
+    def one(ch: str) -> str:
+        if ch == "\t" or ch.isprintable() and unicodedata.category(ch) not in ("Cf", "Zl", "Zp"):
+            return ch
+        return f"\\x{ord(ch):02x}" if ord(ch) < 0x100 else f"\\u{ord(ch):04x}"
+    return "".join(map(one, text))
+
+
+def _windows(excerpt_line: str, source: str) -> list[tuple[int, int]]:
+    """Where the shown text may come from, as (index in `source` of the first character shown, length
+    of the `...` before it): the whole line escaped, or, for a line of more than EXCERPT characters, at
+    most EXCERPT of them, marked `...` where cut."""
+    assert excerpt_line.startswith("    ")
+    shown = excerpt_line[4:]
+    if len(source) <= EXCERPT:
+        assert shown == _escaped(source)
+        return [(0, 0)]
+    body = shown.removeprefix("...").removesuffix("...")
+    lead = len(shown) - len(shown.removeprefix("..."))
+    starts = [i for i in range(len(source) - len(body) + 1) if _escaped(source[i:]).startswith(body)
+              and (i > 0) == (lead > 0) and len(body) <= len(_escaped(source[i:i + EXCERPT]))]
+    assert starts, (shown, source)
+    return [(i, lead) for i in starts]
 
 
 @pytest.mark.parametrize("bad", [pytest.param(b, id=b.id, marks=b.marks) for b in BAD])

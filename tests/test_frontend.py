@@ -277,3 +277,25 @@ def test_deeply_nested_binders_are_inferred_in_one_walk():
     assert len(quants) == n
     assert [(v.sort, v.role) for v in quants[:4]] == [("A", "bound"), ("number", "bound"), ("number", "real"),
                                                       ("number", "real")]
+
+
+@pytest.mark.parametrize("factors", [500, 2000])
+def test_a_long_product_is_resolved_in_linear_work(monkeypatch, factors):
+    """Regression: the resolver asked at every `*` whether its left factor is constant by walking that
+    factor again, so `f1 * ... * fn` cost about n^2 / 2 steps (2000 factors: 2 million, 24 s on a
+    loaded machine, and the 4000-factor fuzz case ran past its alarm). Counted in steps, not seconds."""
+    from tgolc.compiler.semantics import resolve
+
+    steps = 0
+    walk = resolve._Resolver.constant
+
+    def counted(self, t):
+        nonlocal steps
+        steps += 1
+        return walk(self, t)
+
+    monkeypatch.setattr(resolve._Resolver, "constant", counted)
+    product = " * ".join(["x"] + ["2"] * factors)  # one factor varies, so every `*` asks about both sides
+    model = on_deep_stack(load_model_text, f"action a(t);\nmain {{ pi x {{ ?(x >= 0); a({product}) }} }}\n")
+    assert isinstance(model.main.body.items[1].time, ir.Mul)
+    assert steps <= 6 * factors, steps

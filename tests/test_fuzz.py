@@ -15,6 +15,8 @@ import re
 import resource
 import signal
 import subprocess
+import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +24,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from tgolc.compiler.cli import main
-from tgolc.compiler.semantics.limits import MAX_NESTING
+from tgolc.compiler.semantics.limits import FRAMES_PER_LEVEL, MAX_NESTING, on_deep_stack
 
 from tests.generators import fixed
 from tests.generators.programs import cases
@@ -250,6 +252,42 @@ def test_deep_programs_are_compiled(capsys, tmp_path, name):
     program = _write(tmp_path, DEEP[name][0])
     run = cli(capsys, "compile", program)
     assert run.status == 0 and "optimal: makespan = 1 " in run.out, run
+
+
+class Interrupted(BaseException):
+    pass
+
+
+def test_an_interrupted_deep_stack_run_keeps_the_recursion_limit_while_its_worker_runs():
+    """Regression: when the wait in `on_deep_stack` was interrupted (the alarm of `cli` above, or Ctrl-C),
+    its `finally` put back Python's recursion limit of 1000 while the worker thread was still thousands of
+    frames deep, and CPython aborted the whole test run (fatal stack overflow, exit 134)."""
+    previous = sys.getrecursionlimit()
+    assert on_deep_stack(sys.getrecursionlimit) >= FRAMES_PER_LEVEL * MAX_NESTING
+    assert sys.getrecursionlimit() == previous  # a run that ends puts the limit back
+    started, release, finished = threading.Event(), threading.Event(), threading.Event()
+
+    def job():
+        started.set()
+        release.wait(60)
+        finished.set()
+
+    def ring(signum, frame):
+        raise Interrupted()
+
+    handler = signal.signal(signal.SIGALRM, ring)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        with pytest.raises(Interrupted):
+            on_deep_stack(job)
+        assert started.is_set() and not finished.is_set()
+        assert sys.getrecursionlimit() >= FRAMES_PER_LEVEL * MAX_NESTING  # the worker still runs
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, handler)
+        release.set()
+        finished.wait(60)
+        sys.setrecursionlimit(previous)
 
 
 def test_a_time_summing_several_constants_compiles(capsys, tmp_path):

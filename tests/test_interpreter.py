@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import re
-import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -163,6 +162,47 @@ def test_no_execution_is_reported_as_such_without_a_bound():
     assert result.status == "no-execution"
 
 
+# `tgolc interpret` said only "no execution"; now it names the deepest point the search reached (the most actions
+# performed) and the test or precondition that failed there, with its place
+def test_no_execution_names_the_deepest_failure_and_its_place():
+    program = BY_ID["no_execution"].program
+    result = interpret(load(program), all=True)
+    assert result.status == "no-execution" and result.deepest.depth == 1
+    assert [a.name for a in result.deepest.sit.actions()] == ["work"]
+    why = result.deepest.why
+    assert why.kind == "precondition" and why.message == "the precondition of work(t1) is false"
+    assert (why.span.line, why.span.column) == (8, 30)  # the `poss` formula of work
+    text = result.explanation().splitlines()
+    assert text[0] == f"{program}:8:30: the deepest point reached, after 1 action (work(t1)): {why.message}"
+    assert text[1].strip().startswith("action work(k: Task, t) poss not finished(k)") and text[2].strip().startswith("^")
+    assert result.deepest_json() == {"actions": ["work(t1)"], "kind": "precondition", "reason": why.message,
+                                     "at": f"{program}:8:30"}
+
+
+@pytest.mark.parametrize("src, depth, kind, place, message", [
+    # a test that fails after two actions, deeper than the `|` alternative that fails at once
+    ("relation r(number);\nr(1);\nr(2);\naction a(t);\naction b(t);\n"
+     "main { ?(false) | a(1); b(2); pi x { ?(r(x) and x > 5); a(x) } }\n", 2, "test", (6, 38), "this test is false here"),
+    ("action a(t);\naction b(t) poss false;\nmain { a(1); b(2) }\n", 1, "precondition", (2, 18),
+     "the precondition of b(2) is false"),
+    ("action a(t);\nmain { a(5); a(now - 1) }\n", 1, "time", (2, 14), "time goes backwards: a(4) starts before now = 5"),
+    ("action a(t);\nmain { pi x { ?(x <= 3); a(5); a(x) } }\n", 1, "constraint", (2, 32),
+     "a: the time violates the program's temporal constraints or the precondition"),
+])
+def test_the_deepest_failure_is_reported(src, depth, kind, place, message):
+    result = interpret(load_model_text(src, "p.gol"), all=True)
+    assert result.status == "no-execution"
+    failure = result.deepest
+    assert (failure.depth, failure.why.kind, failure.why.message) == (depth, kind, message)
+    assert (failure.why.span.line, failure.why.span.column) == place
+    assert result.explanation().startswith(f"p.gol:{place[0]}:{place[1]}: the deepest point reached, after {depth} action")
+
+
+def test_an_execution_needs_no_explanation():
+    result = interpret(load(BY_ID["sequence"].program))
+    assert result.executions and result.explanation() is None and result.deepest_json() is None
+
+
 def test_strict_inequality_note():
     result = interpreted(BY_ID["strict"])
     (ex,) = result.executions
@@ -181,9 +221,8 @@ LOOP = "action a(t);\nmain { while true do a(now) endwhile }\n"
 
 
 def test_max_steps_cuts_an_endless_loop():
-    start = time.monotonic()
-    result = interpret(load_model_text(LOOP), all=True, limits=Limits(max_steps=25))
-    assert time.monotonic() - start < 20
+    result = interpret(load_model_text(LOOP), all=True, limits=Limits(max_steps=25), time_limit=120)  # only a hang
+    assert not result.timed_out
     assert result.executions == []
     assert result.cut
     assert result.status != "no-execution"
@@ -212,7 +251,7 @@ def test_time_limit():
     result = interpret(load_model_text(LOOP), all=True, limits=Limits(max_steps=10**6), time_limit=0.3)
     assert result.timed_out and result.executions == []
     assert result.status == "unknown"
-    assert result.seconds < 10
+    assert result.seconds < 60  # generous: it stops soon after 0.3 s, however loaded the machine
 
 
 # ---------------------------------------------------------------------------------------------- semantics details

@@ -4,6 +4,7 @@ In: a path or a string. Out: a flat tuple of declarations from the file and ever
 """
 from __future__ import annotations
 
+import errno
 from fractions import Fraction
 from functools import lru_cache
 from pathlib import Path
@@ -12,8 +13,8 @@ import lark
 from lark import Lark, Transformer, v_args
 from tgolc.compiler.errors import LimitError, ParseError
 from tgolc.compiler.frontend import ast
-from tgolc.compiler.semantics.limits import MAX_NESTING
-from tgolc.compiler.source import SourceFile, Span, span_of
+from tgolc.compiler.semantics.limits import MAX_NESTING, MAX_PROGRAM_BYTES
+from tgolc.compiler.source import BINARY_EXCERPT_WIDTH, SourceFile, Span, read_file, shown, span_of
 
 _READABLE = {
     "SEMICOLON": "';'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'", "RBRACE": "'}'",
@@ -331,23 +332,54 @@ def _without_bom(file: SourceFile) -> SourceFile:
 
 
 def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
+    """A program file as text: a regular file of at most MAX_PROGRAM_BYTES, in UTF-8, without NUL
+    bytes. Errors are at `span` (the `include`) or, for the text itself, at the first bad byte; a file
+    that is not text is quoted in an excerpt of at most BINARY_EXCERPT_WIDTH characters."""
     try:
-        return _without_bom(SourceFile.read(path))
+        data = read_file(path, MAX_PROGRAM_BYTES)
     except FileNotFoundError:
-        raise ParseError(f"no such file: {path}", span) from None
+        raise ParseError(f"no such file: {shown(str(path))}", span) from None
     except IsADirectoryError:
-        raise ParseError(f"{path} is a directory, not a .gol file", span) from None
-    except UnicodeDecodeError as e:
-        data = Path(path).read_bytes()
-        line = data[: e.start].count(b"\n") + 1
-        before = data[data.rfind(b"\n", 0, e.start) + 1: e.start].decode("utf-8", errors="replace")
-        column = len(before.removeprefix(BOM)) + 1  # in characters, as the excerpt shows the line
-        shown = _without_bom(SourceFile(str(path), data.decode("utf-8", errors="replace")))
-        raise ParseError(f"the file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
-                         Span(shown, line, column, line, column + 1),
-                         hint="save the file as UTF-8") from None
+        raise ParseError(f"{shown(str(path))} is a directory, not a .gol file", span) from None
     except OSError as e:
-        raise ParseError(f"cannot read {path}: {e.strerror}", span) from None
+        raise ParseError(f"cannot read {shown(str(path))}: {e.strerror}", span,
+                         hint=_SIZE_HINT if e.errno == errno.EFBIG else None) from None
+    try:
+        text = data.decode("utf-8", errors="strict")
+    except UnicodeDecodeError as e:
+        raise _not_text(path, data, e.start, f"the file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
+                        "save the file as UTF-8") from None
+    if "\0" in text:
+        raise _not_text(path, data, data.index(b"\0"), "the file is not a .gol program: it contains a NUL byte",
+                        "a .gol program is text; is this the right file?")
+    return _without_bom(SourceFile(str(path), text))
+
+
+_SIZE_HINT = f"tgolc reads programs of at most {MAX_PROGRAM_BYTES // 2**20} MiB (docs/language.md, section 2.5)"
+
+
+def _not_text(path: str | Path, data: bytes, at: int, message: str, hint: str) -> ParseError:
+    """An error at byte `at` of a file that is not UTF-8 text, quoted in a short excerpt."""
+    line = data[:at].count(b"\n") + 1
+    before = data[data.rfind(b"\n", 0, at) + 1: at].decode("utf-8", errors="replace")
+    column = len(before.removeprefix(BOM)) + 1  # in characters, as the excerpt shows the line
+    text = _without_bom(SourceFile(str(path), data.decode("utf-8", errors="replace"))).text
+    quoted = SourceFile(str(path), text, excerpt_width=BINARY_EXCERPT_WIDTH)
+    return ParseError(message, Span(quoted, line, column, line, column + 1), hint=hint)
+
+
+PROGRAM_SUFFIX = ".gol"
+
+
+def _included(directory: Path, decl: ast.Include) -> Path:
+    """The file an `include` names, relative to `directory`: a .gol program, by its name and, after
+    symbolic links, by its target's, so that a program cannot make tgolc read and quote other files
+    (`include "/etc/passwd";`). A directory is left to `read_source`, which says what it is."""
+    target = (directory / decl.path).resolve()
+    if not target.is_dir() and (Path(decl.path).suffix, target.suffix) != (PROGRAM_SUFFIX, PROGRAM_SUFFIX):
+        raise ParseError(f"`include` takes .gol programs only, not {shown(decl.path)}", decl.span,
+                         hint="include a file whose name ends in .gol")
+    return target
 
 
 def parse_file(path: str | Path) -> tuple[ast.Decl, ...]:
@@ -360,9 +392,9 @@ def parse_file(path: str | Path) -> tuple[ast.Decl, ...]:
             if not isinstance(decl, ast.Include):
                 out.append(decl)
                 continue
-            target = (Path(file.path).parent / decl.path).resolve()
+            target = _included(Path(file.path).parent, decl)
             if target in stack:
-                raise ParseError(f"include cycle: {decl.path} includes itself", decl.span)
+                raise ParseError(f"include cycle: {shown(decl.path)} includes itself", decl.span)
             if target in seen:
                 continue
             seen.add(target)
@@ -380,7 +412,7 @@ def parse_string(text: str, name: str = "<string>") -> tuple[ast.Decl, ...]:
     out: list[ast.Decl] = []
     for decl in parse_text(file):
         if isinstance(decl, ast.Include):
-            out.extend(parse_file(Path(decl.path)))
+            out.extend(parse_file(_included(Path("."), decl)))
         else:
             out.append(decl)
     return tuple(out)

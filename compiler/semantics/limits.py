@@ -5,6 +5,9 @@
   program at the place where it passes the limit (compiler/frontend/parser.py); the command line
   runs every stage on a stack sized for it (`on_deep_stack`, used by compiler/cli.py). A sum is one
   level however long: the resolver builds `t1 + t2 + ... + tn` as a balanced tree of additions.
+* `MAX_PROGRAM_BYTES`, `MAX_SCHEDULE_BYTES`: the largest program file (each included file too) and
+  schedule file tgolc reads. Only regular files are read (compiler/source.py `read_file`): not
+  devices, FIFOs, sockets or directories.
 * `MAX_COMPILED_NUMBER`: `tgolc compile` takes numbers below 10^13 in absolute value: every number
   written in the program or its data, and every value computed from numbers alone (`10^12 * 100`).
   HiGHS and SCIP solve in floating point, with big-M rows scaled by the largest time; with larger
@@ -29,6 +32,8 @@ MAX_NESTING = 5_000
 # Python's default (1000 frames, the main thread's 8 MiB) stops at ~200 levels.
 FRAMES_PER_LEVEL = 25
 STACK_BYTES = 256 * 1024 * 1024  # address space, not memory: only the pages a deep program touches are used
+MAX_PROGRAM_BYTES = 16 * 2**20  # 16 MiB: a program, and each file it includes
+MAX_SCHEDULE_BYTES = 64 * 2**20  # 64 MiB: a schedule file (`interpret --all -o` writes one object per execution)
 MAX_COMPILED_NUMBER = 10**13  # exclusive: |c| < 10^13
 LIMIT_TEXT = "10^13"
 
@@ -38,9 +43,14 @@ _TERMS = (ir.Const, ir.Ctor, ir.VarRef, ir.Num, ir.Now, ir.FunApp, ir.FluentVal,
 
 def on_deep_stack(run, *args):
     """run(*args) on a thread whose stack and recursion limit fit a program nested MAX_NESTING deep:
-    its result, or its exception re-raised here. The thread is a daemon, so that Ctrl-C (which
-    interrupts the wait here) ends the process. Where no such thread can start (a low `ulimit -v`),
-    run(*args) here, with Python's defaults."""
+    its result, or its exception re-raised here. Where no such thread can start (a low `ulimit -v`),
+    run(*args) here, with Python's defaults.
+
+    The recursion limit is the process's, not the thread's: it is put back only once the worker has
+    finished (lowering it under a thread that is still deep in recursion makes CPython abort the
+    process with a fatal stack overflow). If the wait here is interrupted (Ctrl-C, a signal handler
+    that raises), the worker, a daemon, may still be running: the higher limit then stays, and the
+    worker ends with the process."""
     outcome: dict = {}
 
     def work():
@@ -60,11 +70,9 @@ def on_deep_stack(run, *args):
         work()
     finally:
         threading.stack_size(previous_size)
-    try:
-        while worker.is_alive():  # in slices: a signal the worker thread received wakes no untimed wait here
-            worker.join(0.2)
-    finally:
-        sys.setrecursionlimit(previous_limit)
+    while worker.is_alive():  # in slices: a signal the worker thread received wakes no untimed wait here
+        worker.join(0.2)
+    sys.setrecursionlimit(previous_limit)  # reached only when no worker runs (an exception above skips it)
     if "error" in outcome:
         raise outcome["error"]
     return outcome["value"]

@@ -10,7 +10,7 @@ import difflib
 from fractions import Fraction
 from itertools import product
 
-from tgolc.compiler.errors import ResolveError
+from tgolc.compiler.errors import ResolveError, TgolcError
 from tgolc.compiler.frontend import ast
 from tgolc.compiler.semantics import ir, tables
 from tgolc.compiler.source import Span
@@ -64,6 +64,7 @@ class _Resolver:
         self.start = Fraction(0)
         self.start_decl: ast.InitiallyDecl | None = None
         self.uses_table: dict[int, tuple] = {}  # id(binder body) -> (body, {name: uses}), see index_uses
+        self.constants_known: dict[int, tuple[ir.Term, bool]] = {}  # id(term) -> (term, constant?), see constant
 
     # ------------------------------------------------------------------ driver
     def run(self, decls: tuple[ast.Decl, ...]) -> ir.Model:
@@ -112,13 +113,13 @@ class _Resolver:
 
     def file_start(self, decls):
         """A span at the start of the root file, for errors about the program as a whole."""
-        from tgolc.compiler.source import SourceFile
+        from tgolc.compiler.frontend.parser import read_source
         for d in decls:
             if d.span.file.path == self.path:
                 return d.span.file.beginning()
         try:
-            return SourceFile.read(self.path).beginning()
-        except (OSError, UnicodeDecodeError):
+            return read_source(self.path).beginning()
+        except TgolcError:
             return None
 
     def objective(self, d: ast.ObjectiveDecl) -> ir.Objective:
@@ -663,7 +664,17 @@ class _Resolver:
         return terms[0]
 
     def constant(self, t: ir.Term) -> bool:
-        """Is the term's value a known number wherever it is evaluated (no time, no fluent, no real variable)?"""
+        """Is the term's value a known number wherever it is evaluated (no time, no fluent, no real variable)?
+
+        Remembered per term (the term is kept with its entry, so its id is not reused): a product
+        `f1 * ... * fn` is built left to right and asks this of its left factor at each `*`, which
+        would otherwise walk that factor again each time (quadratic in n)."""
+        known = self.constants_known.get(id(t))
+        if known is None:
+            known = self.constants_known[id(t)] = (t, self._constant(t))
+        return known[1]
+
+    def _constant(self, t: ir.Term) -> bool:
         match t:
             case ir.Num() | ir.FunApp():
                 return True
