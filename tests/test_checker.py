@@ -256,6 +256,52 @@ def test_load_schedule_missing_file_and_directory(tmp_path):
             load_schedule(str(path))
 
 
+# regression (issue 10, item 12): `tgolc check PROG /dev/zero` read without end, a FIFO blocked forever;
+# schedule files are read as programs are (compiler/source.py read_file): regular files of a bounded size
+_LOAD = ("import sys\nfrom tgolc.runtime.trace import load_schedule\nfrom tgolc.compiler.errors import ScheduleFormatError\n"
+         "try:\n    load_schedule(sys.argv[1])\nexcept ScheduleFormatError as e:\n    print(e.render())\n    sys.exit(0)\n"
+         "sys.exit(3)\n")
+
+
+def _limited():
+    import resource
+    resource.setrlimit(resource.RLIMIT_AS, (2 * 2**30, 2 * 2**30))
+
+
+@pytest.mark.parametrize("kind, message", [("device", "it is a device, not a regular file"),
+                                           ("fifo", "it is a FIFO (named pipe), not a regular file")])
+def test_load_schedule_reads_only_regular_files(tmp_path, kind, message):
+    path = tmp_path / "s.json"
+    if kind == "fifo":
+        os.mkfifo(path)
+    else:
+        path.symlink_to("/dev/zero")
+    # in a process of its own, with 2 GiB of address space: the timeout only catches a hang
+    done = subprocess.run([sys.executable, "-c", _LOAD, str(path)], timeout=120, capture_output=True, text=True,
+                          preexec_fn=_limited)
+    assert done.returncode == 0, done
+    assert done.stdout.strip() == f"tgolc: schedule error: cannot read schedule {path}: {message}"
+
+
+def test_load_schedule_refuses_a_file_larger_than_the_limit(tmp_path):
+    from tgolc.compiler.semantics.limits import MAX_SCHEDULE_BYTES
+    path = tmp_path / "s.json"
+    with open(path, "wb") as fh:  # sparse
+        fh.truncate(MAX_SCHEDULE_BYTES + 1)
+    with pytest.raises(ScheduleFormatError, match="it is larger than 64 MiB"):
+        load_schedule(str(path))
+
+
+@pytest.mark.parametrize("field", ["name", "args"])
+def test_a_terminal_escape_in_a_schedule_is_refused_and_shown_escaped(tmp_path, field):
+    action = {"name": "a", "args": [], "time": "1"}
+    action[field] = "\x1b]0;owned\x07" if field == "name" else ["\x1b[2J"]
+    path = _write(tmp_path, json.dumps({"format": FORMAT, "actions": [action]}))
+    with pytest.raises(ScheduleFormatError, match="action 1: .* contains a control character") as info:
+        load_schedule(path)
+    assert "\x1b" not in info.value.render() and "\\u001b" in info.value.render()
+
+
 def test_invalid_json_error_has_a_position(tmp_path):
     path = _write(tmp_path, '{"format": "tgolc-schedule/1",\n "actions": [,]}')
     with pytest.raises(ScheduleFormatError, match=r"s\.json:2:\d+: invalid JSON"):
@@ -284,9 +330,10 @@ def test_load_schedule_rejects_a_huge_exponent_quickly(tmp_path):
     code = ("import sys\nfrom tgolc.runtime.trace import load_schedule\nfrom tgolc.compiler.errors import ScheduleFormatError\n"
             "try:\n    load_schedule(sys.argv[1])\nexcept ScheduleFormatError:\n    sys.exit(0)\nsys.exit(3)\n")
     try:
-        done = subprocess.run([sys.executable, "-c", code, path], timeout=3, capture_output=True)
+        # minutes before the fix; 60 s only catches that, however loaded the machine (never a timing test)
+        done = subprocess.run([sys.executable, "-c", code, path], timeout=60, capture_output=True)
     except subprocess.TimeoutExpired:
-        pytest.fail("load_schedule did not return within 3 seconds")
+        pytest.fail("load_schedule did not return within 60 seconds")
     assert done.returncode == 0
 
 

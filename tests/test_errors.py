@@ -2,6 +2,7 @@
 with exit status 2 and never a Python traceback."""
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import unicodedata
@@ -9,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+from tgolc.compiler.semantics.limits import MAX_PROGRAM_BYTES
 
 from tests.support import TGOLC, run_cli
 
@@ -284,3 +286,99 @@ def test_a_byte_order_mark_at_the_start_is_ignored(tmp_path):
     path.write_bytes(b"\xef\xbb\xbfaction a(t);\nmain { a(1) }\n")
     run = run_cli("interpret", path)
     assert run.status == 0 and run.out.splitlines()[1].split() == ["1", "1", "a"], run
+
+
+# ---------------------------------------------------------------------------------------------
+# input safety (issue 10, item 12): programs may come from other people. `include` read any path and quoted
+# it in errors (`include "/proc/self/environ";` printed the environment), read devices without end and
+# blocked on FIFOs; terminal escapes in a program reached the terminal as they were.
+SECRET = "API_KEY=sk-0123456789abcdef"
+
+
+def _program(tmp_path: Path, include: str) -> Path:
+    main = tmp_path / "p.gol"
+    main.write_text(f'include "{include}";\naction a(t);\nmain {{ a(1) }}\n', encoding="utf-8")
+    return main
+
+
+@pytest.mark.parametrize("target", ["secret.env", "link.gol", "/etc/passwd", "/proc/self/environ"])
+def test_include_takes_only_gol_programs_and_quotes_nothing_else(tmp_path, target):
+    (tmp_path / "secret.env").write_text(SECRET + "\n", encoding="utf-8")
+    (tmp_path / "link.gol").symlink_to(tmp_path / "secret.env")  # a .gol name, another file behind it
+    run = run_cli("interpret", _program(tmp_path, target))
+    assert run.status == 2
+    assert run.err.startswith(f"{tmp_path / 'p.gol'}:1:1: syntax error: `include` takes .gol programs only"), run.err
+    assert "sk-0123" not in run.err and "PATH=" not in run.err and "root:" not in run.err
+
+
+def _subprocess(*argv) -> subprocess.CompletedProcess:
+    """The installed command with 2 GiB of address space: a device read without end fails the test, not
+    the machine; the timeout only catches a hang (a FIFO that blocks), never a slow machine."""
+    def limit():
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, (2 * 2**30, 2 * 2**30))
+    return subprocess.run([str(TGOLC), *map(str, argv)], capture_output=True, text=True, timeout=120, preexec_fn=limit)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "directory"])
+def test_only_regular_files_are_read(tmp_path, kind):
+    special = tmp_path / "special.gol"
+    if kind == "fifo":
+        os.mkfifo(special)
+    elif kind == "device":
+        special.symlink_to("/dev/zero")
+    else:
+        special.mkdir()
+    what = {"fifo": "a FIFO (named pipe), not a regular file", "device": "a device, not a regular file",
+            "directory": "is a directory"}[kind]
+    included = _subprocess("interpret", _program(tmp_path, "special.gol"))
+    assert included.returncode == 2 and included.stderr.startswith(f"{tmp_path / 'p.gol'}:1:1: syntax error: ")
+    refusal = "takes .gol programs only" if kind == "device" else what  # behind the link: /dev/zero, not a .gol
+    assert refusal in included.stderr.splitlines()[0], included.stderr
+    direct = _subprocess("interpret", special)
+    assert direct.returncode == 2 and what in direct.stderr and "Traceback" not in direct.stderr, direct.stderr
+
+
+def test_a_program_larger_than_the_limit_is_refused_unread(tmp_path):
+    big = tmp_path / "big.gol"
+    with open(big, "wb") as fh:  # sparse: no disk used
+        fh.truncate(MAX_PROGRAM_BYTES + 1)
+    run = run_cli("interpret", _program(tmp_path, "big.gol"))
+    assert run.status == 2 and "it is larger than 16 MiB" in run.err.splitlines()[0], run.err
+    assert "at most 16 MiB" in run.err
+
+
+@pytest.mark.parametrize("text, escape", [
+    ("action a(t);\nmain { a(1) \x1b]0;owned\x07\x1b[2J }\n", "\\x1b]0;owned\\x07\\x1b[2J"),  # a title, a clear
+    ("action a(t);\nmain { a(1) } $ % \u202eevil\n", "\\u202eevil"),  # a bidirectional override in a comment
+])
+def test_terminal_escapes_in_a_program_are_shown_escaped(tmp_path, text, escape):
+    path = tmp_path / "esc.gol"
+    path.write_text(text, encoding="utf-8")
+    run = run_cli("interpret", path)
+    assert run.status == 2 and escape in run.err.splitlines()[1], run.err
+    assert not any(ch in run.err for ch in "\x1b\x07\u202e"), run.err
+
+
+def test_a_long_line_is_quoted_around_the_error_only(tmp_path):
+    path = tmp_path / "long.gol"
+    path.write_text("action a(t);\nmain { a(1) }" + " " * 200000 + "$ main\n", encoding="utf-8")
+    run = run_cli("interpret", path)
+    assert run.status == 2 and run.err.startswith(f"{path}:2:200014: syntax error: unexpected character '$'"), run.err[:200]
+    line, caret = run.err.splitlines()[1:3]
+    assert len(line) <= 4 + 3 + 100 + 3 and line.startswith("    ...") and line.endswith("$ main")
+    assert caret.index("^") == line.index("$")
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"action a(t);\nmain { a(1) }\n" + b"\x00secret0123456789 secret0123456789 secret0123456789", "contains a NUL byte"),
+    (b"action a(t);\nmain { a(1) }\n" + b"secret0123456789 secret0123456789 \xff secret0123456789", "not UTF-8 text"),
+])
+def test_a_file_that_is_not_text_is_quoted_in_a_short_excerpt(tmp_path, data, message):
+    path = tmp_path / "binary.gol"
+    path.write_bytes(data)
+    run = run_cli("interpret", path)
+    assert run.status == 2 and message in run.err.splitlines()[0], run.err
+    line = run.err.splitlines()[1]
+    assert len(line) <= 4 + 3 + 20 * 4 + 3, line  # at most 20 characters, each at most an escape of 4
+    assert run.err.count("secret") <= 1
