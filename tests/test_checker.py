@@ -9,13 +9,14 @@ import tempfile
 from fractions import Fraction
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from tgolc.compiler.errors import ScheduleFormatError
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.trace import FORMAT, Schedule, TimedAction, fmt_time, load_schedule, parse_time, schedule_from_json
 
 from tests.cases import BY_ID, CASES, KINDS, Invalid, load, makespan, to_schedule
+from tests.generators import fixed
 from tests.support import interpreted
 
 ANSWERS = [(c, i) for c in CASES for i in range(c.executions or 0)]
@@ -172,7 +173,7 @@ _times = st.fractions(min_value=-10**6, max_value=10**9, max_denominator=10**6)
 _actions = st.builds(TimedAction, _names, st.lists(_terms, max_size=3).map(tuple), _times)
 
 
-@settings(max_examples=60, deadline=None)
+@fixed(240)
 @given(st.lists(_actions, max_size=8), st.sampled_from(["execution", "no-execution"]),
        st.none() | st.tuples(_names, st.none() | _times))
 def test_schedule_json_round_trip_property(actions, status, objective):
@@ -348,7 +349,7 @@ _docs = st.fixed_dictionaries({"format": st.just(FORMAT) | _json}, optional={
     "actions": st.lists(_entry, max_size=3) | _json, "objective": _json, "status": _json, "program": _json})
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@fixed(800)
 @given(_json | _docs)
 def test_schedule_from_json_raises_only_schedule_format_error(doc):
     try:
@@ -359,7 +360,7 @@ def test_schedule_from_json_raises_only_schedule_format_error(doc):
     assert all(isinstance(a.time, Fraction) for a in schedule.actions)
 
 
-@settings(max_examples=200, deadline=None)
+@fixed(800)
 @given(st.binary(max_size=200) | st.text(max_size=200).map(lambda s: s.encode("utf-8")))
 def test_load_schedule_raises_only_schedule_format_error(data):
     with tempfile.TemporaryDirectory() as d:
@@ -413,8 +414,7 @@ def _mutated(draw):
     return case, steps
 
 
-@settings(max_examples=int(os.environ.get("TGOLC_MUTATIONS", 200)), deadline=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@fixed(800)
 @given(_mutated())
 def test_on_rigid_programs_the_checker_accepts_exactly_the_interpreter_answers(mutation):
     """Where the program fixes every time, a schedule is an execution iff it is one of the answers."""

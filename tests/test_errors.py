@@ -247,7 +247,7 @@ def test_bad_input_is_reported_with_file_line_column(bad, tmp_path):
                                  if b.id in ("syntax-error", "sort-mismatch", "include-cycle", "empty-file")])
 def test_bad_input_through_the_installed_command(bad, tmp_path):
     main, where = _materialise(bad, tmp_path)
-    done = subprocess.run([str(TGOLC), "interpret", str(main)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run([str(TGOLC), "interpret", str(main)], capture_output=True, text=True, timeout=240)  # a hang
     assert done.returncode == 2
     assert "Traceback" not in done.stderr + done.stdout
     _assert_report(done.stderr, where, bad)

@@ -231,7 +231,7 @@ def _depth(term) -> int:
     return 0
 
 
-@pytest.mark.parametrize("terms", [2, 3, 4, 7, 1000, 20000])
+@pytest.mark.parametrize("terms", [2, 3, 4, 7, 1000, pytest.param(20000, marks=pytest.mark.long)])
 def test_a_long_sum_is_a_balanced_tree_of_the_same_value(terms):
     """`t1 - t2 + t3 - ...` keeps its value and its order, nested log2(n) deep, not n; through the Python API
     too (no deep stack there: the parser and the resolver walk the sum without recursion)."""

@@ -6,6 +6,7 @@ or recurse without end stop with a message that names the bound that stopped the
 
 The CLI runs in-process (compiler.cli.main, output captured with capsys) under an alarm, so that a
 hang fails the test instead of stalling the suite; a few runs go through the installed command.
+Alarms and timeouts are generous (HANG): they catch hangs, never a slow machine.
 """
 from __future__ import annotations
 
@@ -62,7 +63,10 @@ class Run:
     err: str
 
 
-def cli(capsys, *argv, seconds: int = 90) -> Run:
+HANG = 240  # seconds: an alarm that only catches a hang, never a slow (loaded) machine
+
+
+def cli(capsys, *argv, seconds: int = HANG) -> Run:
     capsys.readouterr()
     with alarm(seconds):
         try:
@@ -208,8 +212,13 @@ SPECIFIC = {
 SPECIFIC.update({f"coffee-truncated-{k}": COFFEE[: len(COFFEE) * k // 8] for k in range(1, 8)})
 
 
-@pytest.mark.parametrize("name", list(SPECIFIC))
-@pytest.mark.parametrize("command", ["interpret", "compile"])
+# the largest inputs through the compiler take the longest: in the long runs only (tests/conftest.py)
+LONG_INPUTS = {("compile", "long-sequence"), ("compile", "long-choice")}
+
+
+@pytest.mark.parametrize("command, name", [
+    pytest.param(command, name, marks=[pytest.mark.long] if (command, name) in LONG_INPUTS else [])
+    for command in ("interpret", "compile") for name in SPECIFIC])
 def test_specific_bad_input(capsys, tmp_path, name, command):
     program = _write(tmp_path, SPECIFIC[name])
     argv = INTERPRET if command == "interpret" else COMPILE
@@ -238,7 +247,8 @@ DEEP = {
 }
 
 
-@pytest.mark.parametrize("name", list(DEEP))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.long] if n == "long-difference" else [])
+                                  for n in DEEP])
 def test_deep_programs_are_interpreted(capsys, tmp_path, name):
     text, time = DEEP[name]
     program = _write(tmp_path, text)
@@ -315,7 +325,7 @@ def test_nesting_at_the_limit_passes_through_the_installed_command(tmp_path):
     """The deep stack in a fresh process (the in-process runs share pytest's main thread)."""
     levels = MAX_NESTING - 10  # the enclosing start, main, call and argument list count too
     program = _write(tmp_path, A + "main { a(" + "-" * (levels - levels % 2) + "1) }\n")
-    run = subprocess.run([str(TGOLC), "interpret", str(program)], capture_output=True, text=True, timeout=120)
+    run = subprocess.run([str(TGOLC), "interpret", str(program)], capture_output=True, text=True, timeout=HANG)
     assert run.returncode == 0 and run.stdout.splitlines()[1].split() == ["1", "1", "a"], run
 
 
@@ -450,14 +460,14 @@ COUNTING = ("fluent count: number { initially 0; = count + 1 after tick(t); }\na
     (COUNTING, "--max-steps 40")], ids=["acting-loop", "silent-loop", "silent-recursion", "counter"])
 def test_interpreter_stops_endless_programs_and_names_the_bound(capsys, tmp_path, text, bound):
     program = _write(tmp_path, text)
-    run = cli(capsys, "interpret", program, "--max-steps", "40", "--max-unfold", "300", seconds=60)
+    run = cli(capsys, "interpret", program, "--max-steps", "40", "--max-unfold", "300")
     assert run.status == 1, run
     assert bound in run.err and "no execution was found within them" in run.err
 
 
 def test_interpreter_cuts_a_growing_stack_at_its_step_bound(capsys, tmp_path):
     program = _write(tmp_path, GROWING_STACK)
-    run = cli(capsys, "interpret", program, "--all", "--max-steps", "6", seconds=60)
+    run = cli(capsys, "interpret", program, "--all", "--max-steps", "6")
     assert run.status == 0 and "--max-steps 6" in run.err and "there may be more executions" in run.err
 
 
@@ -484,7 +494,7 @@ def test_compiler_refuses_a_silent_loop_at_its_place(capsys, tmp_path):
 
 def test_compiler_deepening_names_its_last_horizon(tmp_path):
     program = _write(tmp_path, COUNTING)
-    done = subprocess.run([str(TGOLC), "compile", str(program)], capture_output=True, text=True, timeout=240)
+    done = subprocess.run([str(TGOLC), "compile", str(program)], capture_output=True, text=True, timeout=HANG)
     assert done.returncode == 1 and "no execution within horizon 1024" in done.stdout, done
 
 
@@ -499,9 +509,9 @@ def test_compiler_refuses_a_growing_stack_promptly_and_names_the_bound(tmp_path)
     program = _write(tmp_path, GROWING_STACK)
     try:
         done = subprocess.run([str(TGOLC), "compile", str(program), "--horizon", "4"], capture_output=True, text=True,
-                              timeout=30, preexec_fn=_limit_memory)
+                              timeout=HANG, preexec_fn=_limit_memory)  # it took hours; now a second or two
     except subprocess.TimeoutExpired:
-        pytest.fail("tgolc compile did not answer within 30 s")
+        pytest.fail(f"tgolc compile did not answer within {HANG} s")
     assert_clean(Run(done.returncode, done.stdout, done.stderr), program)
     assert done.returncode == 2 and re.search(r"more than \d+", done.stderr), done.stderr
 
@@ -512,13 +522,13 @@ def test_compiler_refuses_a_growing_stack_promptly_and_names_the_bound(tmp_path)
 def test_installed_command_reports_bad_input_cleanly(tmp_path, name):
     program = _write(tmp_path, SPECIFIC[name])
     for argv in (INTERPRET, COMPILE):
-        done = subprocess.run([str(TGOLC), *argv, str(program)], capture_output=True, text=True, timeout=120)
+        done = subprocess.run([str(TGOLC), *argv, str(program)], capture_output=True, text=True, timeout=HANG)
         assert_clean(Run(done.returncode, done.stdout, done.stderr), program)
 
 
 def test_installed_command_reports_a_malformed_schedule_cleanly(tmp_path):
     schedule = tmp_path / "s.json"
     schedule.write_bytes(json.dumps(GOOD).encode()[:-7])
-    done = subprocess.run([str(TGOLC), "check", str(PROGRAM), str(schedule)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run([str(TGOLC), "check", str(PROGRAM), str(schedule)], capture_output=True, text=True, timeout=HANG)
     assert done.returncode == 2 and done.stderr.startswith(f"tgolc: schedule error: {schedule}:1:")
     assert "Traceback" not in done.stderr

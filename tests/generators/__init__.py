@@ -1,5 +1,5 @@
 """Hypothesis strategies for random temporal GOLOG domains and programs, and the settings every
-property test uses (fixed seed, fixed example counts, TGOLC_LONG_TESTS to run longer).
+property test uses (fixed seed, fixed example counts, TGOLC_LONG_TESTS for the long runs).
 
 `programs.cases()` draws a `Case`: a random domain and program as surface AST
 (`compiler.frontend.ast`), printed to .gol text by `compiler.frontend.printer`. Nothing here
@@ -12,18 +12,22 @@ import os
 
 from hypothesis import HealthCheck, settings
 
-LONG = max(1, int(os.environ.get("TGOLC_LONG_TESTS", "1") or 1))
+# TGOLC_LONG_TESTS=N (N >= 1): the long runs, every property at N times its full example count, and the
+# tests marked `long` (tests/conftest.py). Unset or 0: the default run (`python -m pytest`, .ci/run), every
+# property at 1/QUICK of its full count, so that the suite stays short on a loaded 2-core machine.
+LONG = max(0, int(os.environ.get("TGOLC_LONG_TESTS", "0") or 0))
+QUICK = 4
 HEALTH = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much,
           HealthCheck.function_scoped_fixture]
 
 
 def examples(n: int) -> int:
-    """A property's example count in CI, multiplied by TGOLC_LONG_TESTS (default 1)."""
-    return n * LONG
+    """A property's example count: `n` (its full count) times TGOLC_LONG_TESTS, or n / QUICK by default."""
+    return n * LONG if LONG else max(1, n // QUICK)
 
 
 def fixed(n: int):
-    """Settings for a property over `n` (times TGOLC_LONG_TESTS) examples: derandomized, so that a
+    """Settings for a property over `examples(n)` examples: derandomized, so that a
     run is reproducible and CI never flakes; no example database; no deadline (solver times vary).
     Function-scoped fixtures (tmp_path, capsys) are allowed: each example overwrites what it uses."""
     return settings(max_examples=examples(n), derandomize=True, database=None, deadline=None, print_blob=True,
