@@ -119,6 +119,17 @@ BAD = [
     Bad("non-ascii-before-error", {"p.gol": "action a(t);\nmain { ?(1 ≤ 2); b(1) }\n"}, 2, 18,
         r"error: unknown action or procedure `b`"),
     Bad("crlf-line-ends", {"p.gol": "action a(t);\r\nmain { b(1) }\r\n"}, 2, 8, r"error: unknown action or procedure `b`"),
+    # ---- a misspelt object in a fact, a top-level `initially` or an effect pattern would be a variable over
+    # the whole sort (`w(suee);` true of everyone): refused, with the object it is close to
+    Bad("misspelt-object-in-fact", {"p.gol": "sort Person = {sue, bill};\nrelation wantsCoffee(Person, number, number);\n"
+                                             "wantsCoffee(suee, 1, 2);\naction a(t);\nmain { a(1) }\n"}, 3, 13,
+        r"error: `suee` is not an object of sort Person"),
+    Bad("misspelt-object-in-initially", {"p.gol": "sort P = {sue, bill};\nfluent w(x: P) { }\ninitially w(suee);\n"
+                                                  "action a(t);\nmain { a(1) }\n"}, 3, 13,
+        r"error: `suee` is not an object of sort P"),
+    Bad("misspelt-object-in-effect", {"p.gol": "sort P = {sue, bill};\nfluent w(x: P) { true after go(suee, t); }\n"
+                                               "action go(p: P, t);\nmain { go(sue, 1) }\n"}, 2, 32,
+        r"error: `suee` is not an object of sort P"),
     # ---- errors about the file as a whole
     # regression (142a2d9): these two were reported as `tgolc: error: ...` without FILE:LINE:COL
     Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main"),

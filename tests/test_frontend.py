@@ -299,3 +299,23 @@ def test_a_long_product_is_resolved_in_linear_work(monkeypatch, factors):
     model = on_deep_stack(load_model_text, f"action a(t);\nmain {{ pi x {{ ?(x >= 0); a({product}) }} }}\n")
     assert isinstance(model.main.body.items[1].time, ir.Mul)
     assert steps <= 6 * factors, steps
+
+
+@pytest.mark.parametrize("decl", ["w(x);", "w(x) if true;"])
+def test_a_rule_variable_unlike_the_objects_means_every_object(decl):
+    """The refusal of misspelt objects (tests/test_errors.py) leaves rules alone: `w(x);` holds for every P."""
+    model = load_model_text(f"sort P = {{sue, bill}};\nrelation w(P);\n{decl}\naction a(t);\nmain {{ a(1) }}\n")
+    assert [str(row[0]) for row in model.relations["w"].rows] == ["sue", "bill"]
+
+
+@pytest.mark.parametrize("fluent, initially", [
+    ("fluent w(x: P) { }", "initially w(y);"),
+    ("fluent w(x: P) { true after go(y, t); }", ""),
+    ("fluent w(x: P) { true after go(suee, t) when true; }", ""),  # a condition: meant as a variable
+])
+def test_initially_and_effect_pattern_variables_mean_every_object(fluent, initially):
+    """After `go(sue)` (or from the start) `w` holds of bill too: the variable stands for every P."""
+    model = load_model_text(f"sort P = {{sue, bill}};\n{fluent}\n{initially}\naction go(p: P, t);\n"
+                            "main { go(sue, 1); ?(w(bill)); go(bill, 2) }\n")
+    (ex,) = interpret(model).executions
+    assert [str(a) for a in ex.schedule.actions] == ["go(sue, 1)", "go(bill, 2)"]

@@ -16,6 +16,9 @@ from tgolc.compiler.semantics import ir, tables
 from tgolc.compiler.source import Span
 
 NUMBER = ir.NUMBER
+# a bare name in a fact, `initially` or effect pattern this close to an object's name (difflib's ratio)
+# is taken for a misspelling of it, not for a variable over the whole sort (docs/language.md, section 3.3)
+MISSPELT = 0.75
 _TIME_SORTS = (None, "time")
 _NUMERIC_SORTS = ("number", "real", "time")
 KEYWORDS = frozenset(
@@ -255,17 +258,26 @@ class _Resolver:
 
     def check_rule_variables(self, f: ast.Fact, auto: dict, sym) -> None:
         """A name that is not an object makes a fact a rule over the whole sort: refuse numbers, and
-        refuse a name that looks like a misspelt object."""
+        refuse a name that looks like a misspelt object (a fact with a condition is meant as a rule)."""
         for var in auto.values():
             if var.sort == NUMBER:
                 raise ResolveError(f"`{var.name}` is not a number; a rule variable must range over a finite sort",
                                    var.span, hint=f"`{sym.name}` has a number column here: write the number")
+        if f.cond is None:
+            self.check_misspelt(auto, "to state the fact for every {sort}, add a condition: `... if true;`")
+
+    def check_misspelt(self, auto: dict, otherwise: str) -> None:
+        """Refuse an automatic variable (of a fact, a top-level `initially`, an effect pattern) whose
+        name is within a typo of an object of its sort: `w(suee);` would silently hold for every
+        object, not for `sue`. `otherwise` says how to write the variable that was meant."""
+        for var in auto.values():
+            if var.sort == NUMBER:
+                continue
             names = [str(o) for o in self.sorts[var.sort].elems if not o.args]
-            close = difflib.get_close_matches(var.name, names, n=1, cutoff=0.75)
-            if close and f.cond is None:
+            close = difflib.get_close_matches(var.name, names, n=1, cutoff=MISSPELT)
+            if close:
                 raise ResolveError(f"`{var.name}` is not an object of sort {var.sort}", var.span,
-                                   hint=f"did you mean `{close[0]}`? (to state the fact for every {var.sort}, "
-                                        "add a condition: `... if true;`)")
+                                   hint=f"did you mean `{close[0]}`? ({otherwise.format(sort=var.sort)})")
 
     def is_data(self, value) -> bool:
         return value is None or isinstance(value, (ir.Num, ir.Const, ir.Ctor)) or (
@@ -339,6 +351,9 @@ class _Resolver:
         auto: dict[str, ir.Var] = {}
         scope = _AutoScope(auto, _Scope({v.name: v for v in fl.params}))
         pattern = tuple(self.typed_term(a, v.sort, scope) for a, v in zip(e.action.args, act.params))
+        if e.when is None:
+            self.check_misspelt(auto, "to mean every {sort}, name the pattern variable unlike the objects, "
+                                      "or add a condition: `... when true;`")
         last = e.action.args[-1]
         if not (isinstance(last, ast.App) and last.args is None and scope.lookup(last.name) is None
                 and last.name not in self.constants):
@@ -366,6 +381,7 @@ class _Resolver:
         self.check_arity(d.name, tuple(v.sort for v in fl.params), d.args, d.span)
         auto: dict[str, ir.Var] = {}
         args = tuple(self.typed_term(a, v.sort, _AutoScope(auto)) for a, v in zip(d.args, fl.params))
+        self.check_misspelt(auto, "to give every {sort} this value, name the variable unlike the objects")
         if fl.relational:
             if d.value is not None:
                 raise ResolveError(f"`{fl.name}` is a relational fluent: write `initially {fl.name}(...);`", d.value.span)
