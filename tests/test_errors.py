@@ -205,7 +205,10 @@ def _assert_report(err: str, where: Path, bad: Bad) -> None:
     assert len(lines) >= 3, err
     caret = lines[2]
     assert caret.startswith("    ") and caret[4:].lstrip(" \t").startswith("^")
-    assert any(_caret_fits(caret, col, source, first, lead) for first, lead in _windows(lines[1], source)), (lines, source)
+    offsets = _offsets(source)
+    under = [(first, lead) for first, lead in _windows(lines[1], source, offsets)
+             if caret.index("^") == 4 + lead + offsets[col - 1] - offsets[first]]  # the caret's column first: cheap
+    assert any(_caret_fits(caret, col, source, first, lead) for first, lead in under), (lines, source)
 
 
 def _caret_fits(caret: str, col: int, source: str, first: int, lead: int) -> bool:
@@ -213,6 +216,14 @@ def _caret_fits(caret: str, col: int, source: str, first: int, lead: int) -> boo
     before = source[first:col - 1]
     return (caret.index("^") == 4 + lead + len(_escaped(before))
             and caret[4 + lead:caret.index("^")] == "".join(ch if ch == "\t" else " " * len(_escaped(ch)) for ch in before))
+
+
+def _offsets(source: str) -> list[int]:
+    """offsets[i]: where the escaped form of source[i:] starts in the escaped source."""
+    offsets = [0]
+    for ch in source:
+        offsets.append(offsets[-1] + len(_escaped(ch)))
+    return offsets
 
 
 EXCERPT = 100  # characters of a source line an excerpt shows at most (compiler/source.py)
@@ -228,7 +239,7 @@ def _escaped(text: str) -> str:
     return "".join(map(one, text))
 
 
-def _windows(excerpt_line: str, source: str) -> list[tuple[int, int]]:
+def _windows(excerpt_line: str, source: str, offsets: list[int]) -> list[tuple[int, int]]:
     """Where the shown text may come from, as (index in `source` of the first character shown, length
     of the `...` before it): the whole line escaped, or, for a line of more than EXCERPT characters, at
     most EXCERPT of them, marked `...` where cut."""
@@ -239,8 +250,9 @@ def _windows(excerpt_line: str, source: str) -> list[tuple[int, int]]:
         return [(0, 0)]
     body = shown.removeprefix("...").removesuffix("...")
     lead = len(shown) - len(shown.removeprefix("..."))
-    starts = [i for i in range(len(source) - len(body) + 1) if _escaped(source[i:]).startswith(body)
-              and (i > 0) == (lead > 0) and len(body) <= len(_escaped(source[i:i + EXCERPT]))]
+    whole = _escaped(source)
+    starts = [i for i in range(len(source)) if (i > 0) == (lead > 0) and whole.startswith(body, offsets[i])
+              and len(body) <= offsets[min(i + EXCERPT, len(source))] - offsets[i]]
     assert starts, (shown, source)
     return [(i, lead) for i in starts]
 

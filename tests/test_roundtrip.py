@@ -44,7 +44,7 @@ def test_every_example_and_corpus_program_prints_back_to_itself(path):
 def test_generated_programs_round_trip_and_cover_every_construct():
     seen: Counter = Counter()
 
-    @fixed(150)
+    @fixed(600)  # 150 in the default run (a quarter): fewer would not cover every construct
     @given(cases())
     def round_trip(case):
         parsed = parse_string(case.text)
