@@ -80,16 +80,12 @@ def _shown_char(ch: str) -> str:
 
 @dataclass(frozen=True)
 class SourceFile:
-    """The text of one .gol file, kept so that errors can quote it."""
+    """The text of one .gol file, kept so that errors can quote it (read by compiler/frontend/parser.py
+    `read_source`, through `read_file`)."""
 
     path: str
     text: str
     excerpt_width: int = EXCERPT_WIDTH  # at most this many characters of a line in an error, 2/5 before the span
-
-    @staticmethod
-    def read(path: str | Path, limit: int) -> SourceFile:
-        """The file as UTF-8 text (see `read_file`: regular files of at most `limit` bytes)."""
-        return SourceFile(str(path), read_file(path, limit).decode("utf-8", errors="strict"))
 
     def lines(self) -> list[str]:
         """Lines as the parser counts them: split at newlines only (not at form feeds, U+2028, ...)."""
