@@ -3,10 +3,13 @@ files, the Markdown summary and the PNG plots."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 import statistics
 from fractions import Fraction
 from pathlib import Path
+
+from tgolc.compiler.output import write_text
 
 # ---------------------------------------------------------------------------------------------
 # verdicts
@@ -84,11 +87,13 @@ def write_rows(out: Path, suite: str, rows: list[dict], meta: dict) -> None:
     keys: list[str] = []
     for r in rows:
         keys += [k for k in r if k not in keys and k not in ("actions", "tour")]
-    with open(out / f"{suite}.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    (out / f"{suite}.json").write_text(json.dumps({"suite": suite, "machine": meta, "rows": rows}, indent=1, default=str))
+    table = io.StringIO(newline="")
+    w = csv.DictWriter(table, fieldnames=keys, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    write_text(out / f"{suite}.csv", table.getvalue(), force=True)  # atomic: a killed run leaves the old file whole
+    write_text(out / f"{suite}.json", json.dumps({"suite": suite, "machine": meta, "rows": rows}, indent=1, default=str),
+               force=True)
 
 
 # ---------------------------------------------------------------------------------------------

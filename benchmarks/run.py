@@ -27,6 +27,7 @@ from pathlib import Path
 from tgolc.benchmarks import report
 from tgolc.benchmarks.suites import ROOT, SETS, SUITES
 from tgolc.benchmarks.tasks import measure
+from tgolc.compiler.output import write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
 VARIANTS = ("feasible", "unreachable", "clash")
@@ -172,7 +173,7 @@ def run(opts) -> int:
         report.write_rows(out, s, rs, meta)
     plots = [] if opts.no_plots else report.plots(out, by_suite)
     summary = report.summary(by_suite, meta, plots, opts)
-    (out / "summary.md").write_text(summary)
+    write_text(out / "summary.md", summary, force=True)
     print(summary)
     print(f"wrote {out}/summary.md and {', '.join(f'{s}.csv/.json' for s in suites)}"
           + (f", {', '.join(p.name for p in plots)}" if plots else ""), file=sys.stderr)

@@ -5,7 +5,8 @@ import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tgolc.compiler.errors import InternalError, UsageError
+from tgolc.compiler.deadline import Deadline
+from tgolc.compiler.errors import InternalError, TimeLimitReached, UsageError
 from tgolc.compiler.frontend.parser import parse_file, parse_string
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.resolve import resolve
@@ -70,19 +71,27 @@ def compile_file(path: str | Path, **options) -> CompileResult:
 def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str | None = None,
                   solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
                   threads: int | None = None, emit_model: str | None = None, check: bool = True,
-                  path: str | Path | None = None, text: str | None = None, encoding: str = "auto") -> CompileResult:
+                  path: str | Path | None = None, text: str | None = None, encoding: str = "auto",
+                  deadline: Deadline | None = None) -> CompileResult:
+    """`time_limit` (seconds) bounds every phase; `deadline` instead, when the caller's clock started
+    earlier (the command line starts it before it reads the program)."""
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
 
+    deadline = deadline or Deadline.after(time_limit)
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
     obj, model = _objective(model, objective, path, text)
-    aut = compress(ground(model))
-    seconds["ground"] = _time.monotonic() - t0
-    result, actions = _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0,
-                                       encoding)
+    try:
+        aut = compress(ground(model, deadline=deadline), deadline=deadline)
+        seconds["ground"] = _time.monotonic() - t0
+        result, actions = _solve_automaton(aut, obj, horizon, solver, deadline, gap, threads, emit_model, seconds,
+                                           encoding)
+    except TimeLimitReached as e:
+        seconds["total"] = _time.monotonic() - t0
+        return CompileResult("unknown", horizon, _obj_name(obj), seconds=seconds, message=f"unknown: {e.message}")
     if actions is not None:
-        _finish(result, model, actions, obj, path or model.path, check)
+        _finish(result, model, actions, obj, path or model.path, check, deadline)
     seconds["total"] = _time.monotonic() - t0
     return result
 
@@ -100,23 +109,34 @@ class Continuation:
 
 
 def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespan", None), *,
-                   solver: str = "HIGHS", time_limit: float | None = None, horizon: int | None = None) -> Continuation:
+                   solver: str = "HIGHS", time_limit: float | None = None, horizon: int | None = None,
+                   max_actions: int | None = None) -> Continuation:
     """The best continuation of an executed prefix (actions with observed times): the MILP of every
     continuation, with the prefix fixed (compiler/passes/prefix.py), solved once. The caller times
     and checks the sequence (runtime/monitor.py does, deviations included). `unsupported` when the
-    prefix walk meets something it does not model: use the interpreter's search then."""
+    prefix walk meets something it does not model: use the interpreter's search then.
+    `max_actions`: the most actions the continuation may add (the monitor's --max-extra): the
+    horizon when the continuations are not provably that short."""
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.passes.horizon import action_bounds
     from tgolc.compiler.passes.prefix import after_prefix
 
+    deadline = Deadline.after(time_limit)
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
-    rest = after_prefix(ground(model), executed)
-    if rest is None:
-        return Continuation("unsupported", None, False, "the prefix walk does not model this program's state")
-    aut = compress(rest)
-    seconds["ground"] = _time.monotonic() - t0
-    result, actions = _solve_automaton(aut, objective, horizon, solver, time_limit, 0.0, None, None, seconds, t0)
+    try:
+        rest = after_prefix(ground(model, deadline=deadline), executed)
+        if rest is None:
+            return Continuation("unsupported", None, False, "the prefix walk does not model this program's state")
+        aut = compress(rest, deadline=deadline)
+        seconds["ground"] = _time.monotonic() - t0
+        if max_actions is not None and horizon is None:
+            _, most = action_bounds(aut, "actions")
+            horizon = None if most is not None and most <= max_actions else max_actions
+        result, actions = _solve_automaton(aut, objective, horizon, solver, deadline, 0.0, None, None, seconds)
+    except TimeLimitReached as e:
+        return Continuation("unknown", None, False, f"unknown: {e.message}", seconds=seconds)
     steps = None
     if actions is not None:
         steps = [(a.name, tuple(map(str, a.args))) for a in executed] + \
@@ -128,7 +148,7 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
 ENCODINGS = ("auto", "steps", "arcs")
 
 
-def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0, encoding="auto"):
+def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds, encoding="auto"):
     """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
     `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
     for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
@@ -143,7 +163,7 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
     if encoding != "steps":
         why = arc_form(aut)
         if why is None:
-            return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds)
+            return _solve_arcs(aut, obj, horizon, solver, deadline, gap, threads, emit_model, seconds)
         if encoding == "arcs":
             raise UsageError(f"the arc encoding does not apply: {why}", hint="use --encoding steps or auto")
 
@@ -161,17 +181,16 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
         while h <= MAX_DEEPENING:
             horizons.append((h, h))
             h *= 2
-    deadline = t0 + time_limit if time_limit else None
     result, actions = None, None
     for h, most in horizons:
         t1 = _time.monotonic()
-        milp = encode(aut, h, obj, most)
+        milp = encode(aut, h, obj, most, deadline)
         seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
-        left = max(1.0, deadline - _time.monotonic()) if deadline else None
         if milp.stats["active_states"] == 0:  # no control state can finish within h steps: nothing to solve
             solved = backend.SolveResult("infeasible", None, None, None, None, 0.0, solver)
         else:
-            solved = backend.solve(milp, solver, left, gap, threads, emit_model)
+            deadline.check("encoding")  # nothing left for the solver
+            solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model)
         seconds["solve"] = seconds.get("solve", 0) + solved.seconds
         result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                                provably_bounded=most is None or (most_actions is not None and most >= most_actions))
@@ -179,22 +198,23 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
             result.bound_active = milp.bound_active(solved.values)
             actions = milp.decode(solved.values)
             break
-        if solved.status == "unknown" or (deadline and _time.monotonic() > deadline):
+        if solved.status == "unknown" or deadline.expired():
             break
     result.message = _message(result, horizons)
     return result, actions
 
 
-def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds):
+def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds):
     from tgolc.compiler.backends.milp import backend
     from tgolc.compiler.backends.milp.arcs import encode_arcs
     from tgolc.compiler.passes.horizon import action_bounds
 
     _, most_actions = action_bounds(aut, "actions")
     t1 = _time.monotonic()
-    milp = encode_arcs(aut, obj, horizon)
+    milp = encode_arcs(aut, obj, horizon, deadline)
     seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
-    solved = backend.solve(milp, solver, time_limit, gap, threads, emit_model)
+    deadline.check("encoding")  # nothing left for the solver
+    solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model)
     seconds["solve"] = seconds.get("solve", 0) + solved.seconds
     bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
@@ -215,13 +235,21 @@ def _obj_name(obj) -> str:
     return obj[0] if obj[0] != "expr" else obj[1].sense
 
 
-def _finish(result: CompileResult, model, actions, obj, program, check: bool) -> None:
+def _finish(result: CompileResult, model, actions, obj, program, check: bool, deadline: Deadline) -> None:
     from tgolc.runtime.checker import check_schedule
     from tgolc.runtime.retime import retime
+    from tgolc.runtime.search import TimeUp
 
     t = _time.monotonic()
     seq = [(a.name, tuple(map(str, a.args))) for a in actions]
-    retimed = retime(model, seq, obj, str(program))
+    try:
+        retimed = retime(model, seq, obj, str(program), deadline=deadline.at)
+    except TimeUp:  # the solver's times are floats: no schedule is shown until they are exact
+        result.seconds["retime"] = _time.monotonic() - t
+        result.message = (f"unknown: {deadline.reached('timing exactly the schedule the solver found').message} "
+                          f"(the solver called it {result.status})")
+        result.status = "unknown"
+        return
     if retimed is None:
         shown = ", ".join(str(a) for a in actions)
         raise InternalError("the MILP chose an action sequence that the reference semantics cannot execute", None,
@@ -239,7 +267,12 @@ def _finish(result: CompileResult, model, actions, obj, program, check: bool) ->
     result.seconds["retime"] = _time.monotonic() - t
     if check:
         t = _time.monotonic()
-        verdict = check_schedule(model, sched)
+        try:
+            verdict = check_schedule(model, sched, deadline=deadline.at)
+        except TimeUp:
+            result.seconds["check"] = _time.monotonic() - t
+            result.message += f"; unchecked: {deadline.reached('checking it').message}"
+            return
         result.seconds["check"] = _time.monotonic() - t
         result.check = verdict
         if not verdict.valid:

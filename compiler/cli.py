@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import math
 import os
 import sys
-from pathlib import Path
 
-from tgolc.compiler.errors import TgolcError, UsageError
+from tgolc.compiler.errors import TgolcError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,18 +25,34 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tgolc: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:  # a resource limit, not a bug: say so in one line
+        print("tgolc: out of memory: the program (or its grounding, or its MILP) is too large for the memory "
+              "this process may use\n    hint: a smaller instance, a smaller --horizon, or more memory", file=sys.stderr)
+        return 1
     except BrokenPipeError:  # `tgolc ... | head`: the reader has gone, nothing more to say
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
         return 0
-    except Exception as e:  # a bug in tgolc, not bad input
-        if os.environ.get("TGOLC_DEBUG"):
-            raise
-        print(f"tgolc: internal error: {type(e).__name__}: {e}\n    (set TGOLC_DEBUG=1 for a traceback and report it)",
-              file=sys.stderr)
+    except OSError as e:
+        if e.errno not in RESOURCE_ERRNOS:
+            return _internal(e)
+        print(f"tgolc: out of resources: {e.strerror}", file=sys.stderr)
         return 1
+    except Exception as e:  # a bug in tgolc, not bad input
+        return _internal(e)
+
+
+RESOURCE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.ENOMEM, errno.EFBIG, errno.EMFILE, errno.ENFILE}
+
+
+def _internal(e: Exception) -> int:
+    if os.environ.get("TGOLC_DEBUG"):
+        raise e
+    print(f"tgolc: internal error: {type(e).__name__}: {e}\n    (set TGOLC_DEBUG=1 for a traceback and report it)",
+          file=sys.stderr)
+    return 1
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -51,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     ip.add_argument("--max-steps", type=_positive, default=10_000, help="most actions in one execution (default 10000)")
     ip.add_argument("--max-unfold", type=_positive, default=2_000,
                     help="most procedure calls and loop iterations between two actions (default 2000)")
-    ip.add_argument("--time-limit", type=float, default=None, help="seconds before the search gives up")
+    ip.add_argument("--time-limit", type=seconds, default=None, help="seconds before the search gives up")
     _output_args(ip)
     ip.set_defaults(run=_interpret)
 
@@ -84,19 +101,49 @@ def _positive(text: str) -> int:
     return value
 
 
+def seconds(text: str) -> float:
+    """A time limit: a finite number of seconds above 0 (0, negative, nan and inf are refused: none
+    of them means "no limit"; leave the option out for that)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds above 0 "
+                                         "(leave the option out for no limit)")
+    return value
+
+
+def gap_fraction(text: str) -> float:
+    """A relative MIP gap: a finite number in [0, 1) (0 proves optimality)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or not 0 <= value < 1:
+        raise argparse.ArgumentTypeError(f"{text} must be a relative gap from 0 (prove optimality) up to, "
+                                         "not including, 1 (e.g. 0.05 for 5 percent)")
+    return value
+
+
+def check_output(args, program: str) -> None:
+    """Refuse an -o target that cannot be written, before any work (the result would be lost)."""
+    if getattr(args, "output", None):
+        from tgolc.compiler.output import check_target
+        check_target(args.output, args.force, protect=(program,), what="schedule")
+
+
 def write_output(args, documents: list[dict], program: str) -> None:
-    """--json to stdout (one object per line), -o to a file that is never silently overwritten."""
+    """--json to stdout (one object per line), -o to a file that is never silently overwritten,
+    written atomically (compiler/output.py)."""
     text = "".join(json.dumps(d) + "\n" for d in documents)
     if args.json:
         sys.stdout.write(text)
         return
     if args.output:
-        target = Path(args.output)
-        if target.resolve() == Path(program).resolve():
-            raise UsageError(f"refusing to write the schedule over the program {program}")
-        if target.exists() and not args.force:
-            raise UsageError(f"{target} exists; refusing to overwrite it", hint="choose another name or pass --force")
-        target.write_text(text, encoding="utf-8")
+        from tgolc.compiler.output import write_text
+        check_output(args, program)
+        write_text(args.output, text, args.force)
 
 
 def _interpret(args) -> int:
@@ -104,6 +151,7 @@ def _interpret(args) -> int:
     from tgolc.runtime.interpreter import interpret
     from tgolc.runtime.semantics import Limits
 
+    check_output(args, args.program)
     model = load_model(args.program)
     result = interpret(model, all=args.all, limits=Limits(args.max_steps, args.max_unfold), time_limit=args.time_limit)
     docs = [e.schedule.to_json() for e in result.executions]

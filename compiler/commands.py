@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 
 def register(sub, output_args, positive) -> None:
+    from tgolc.compiler.cli import gap_fraction, seconds
+
     cp = sub.add_parser("compile", help="compile to one MILP, solve it, print an optimal schedule checked by the runtime")
     cp.add_argument("program")
-    cp.add_argument("--horizon", type=positive, help="most actions in an execution (default: computed, or iterative deepening)")
+    cp.add_argument("--horizon", type=positive, metavar="ACTIONS",
+                    help="most actions in an execution (default: computed, or iterative deepening)")
     cp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
     cp.add_argument("--solver", default="HIGHS", type=str.upper, choices=["HIGHS", "SCIP"])
-    cp.add_argument("--time-limit", type=float, help="seconds for the whole compile and solve")
-    cp.add_argument("--gap", type=float, default=0.0, help="relative MIP gap at which to stop (default 0: prove optimality)")
-    cp.add_argument("--threads", type=positive)
+    cp.add_argument("--time-limit", type=seconds, metavar="SECONDS", help="seconds for the whole compile and solve (every phase)")
+    cp.add_argument("--gap", type=gap_fraction, default=0.0,
+                    help="relative MIP gap in [0, 1) at which to stop (default 0: prove optimality)")
+    cp.add_argument("--threads", type=positive, help="threads for the solver")
     cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps", help="write the MILP (HiGHS only)")
     cp.add_argument("--encoding", choices=("auto", "steps", "arcs"), default="auto",
                     help="steps: unroll over a horizon (any program); arcs: one selector per edge (programs that "
@@ -42,7 +45,7 @@ def register(sub, output_args, positive) -> None:
     mp.add_argument("schedule", help="a tgolc-schedule/1 JSON file: the schedule to execute")
     mp.add_argument("--times", choices=TIMES, default="earliest", help="how to time the rest (default earliest)")
     mp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
-    mp.add_argument("--time-limit", type=float, default=10.0, help="seconds for one re-planning search (default 10)")
+    mp.add_argument("--time-limit", type=seconds, default=10.0, help="seconds for one re-planning search (default 10)")
     mp.add_argument("--max-extra", type=positive, default=200, help="most actions a re-planned continuation may add (default 200)")
     mp.add_argument("--check-every", action="store_true", help="re-check every new schedule with the checker (default: re-plans only)")
     mp.add_argument("--json", action="store_true", help="one JSON object per observation")
@@ -54,31 +57,38 @@ TIMES = ("earliest", "latest", "robust")
 
 def _compile(args) -> int:
     from tgolc.compiler.api import compile_model, load_model
-    from tgolc.compiler.cli import write_output
+    from tgolc.compiler.cli import check_output, write_output
+    from tgolc.compiler.deadline import Deadline
     from tgolc.compiler.errors import UsageError
+    from tgolc.compiler.output import check_target
     from tgolc.compiler.semantics.limits import check_compilable_numbers, check_objective_numbers
 
+    deadline = Deadline.after(args.time_limit)  # the whole command: reading the program included
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
         raise UsageError("--emit-model needs a file name ending in .lp or .mps")
-    if args.emit_model and Path(args.emit_model).exists() and not args.force:
-        raise UsageError(f"{args.emit_model} exists; refusing to overwrite it", hint="choose another name or pass --force")
+    if args.emit_model:  # every output refused before any work, not after the solve
+        check_target(args.emit_model, args.force, protect=(args.program,), what="model")
+    check_output(args, args.program)
     from tgolc.compiler import schedules
     gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
     model = load_model(args.program)
     check_compilable_numbers(model)  # beyond the MILP's floating point: refused here, at the number's place
     check_objective_numbers(args.objective)
     r = compile_model(model, path=args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
-                      time_limit=args.time_limit, gap=args.gap, threads=args.threads, emit_model=args.emit_model,
-                      check=not args.no_check, encoding=args.encoding)
+                      gap=args.gap, threads=args.threads, emit_model=args.emit_model, check=not args.no_check,
+                      encoding=args.encoding, deadline=deadline)
     ranges, notes = None, []
     if r.schedule is not None and (args.times != "earliest" or args.slack or gantt):
         objective, model = schedules.resolve_objective(args.program, args.objective)
         r.schedule, notes = schedules.with_times(model, r.schedule, objective, args.times)
         ranges = schedules.with_slack(model, r.schedule, objective) if args.slack else None
-    doc = {"format": "tgolc-schedule/1", "program": args.program, "status": r.status, "horizon": r.horizon,
+    # horizon_actions: the most actions considered (--horizon's unit; null: every execution); model.steps:
+    # the steps the MILP unrolls (a step is a chain of actions, docs/encoding.md)
+    doc = {"format": "tgolc-schedule/1", "program": args.program, "status": r.status, "horizon_actions": r.horizon,
            "message": r.message, "model": r.stats}
     if r.schedule is not None:
-        doc = r.schedule.to_json() | {"horizon": r.horizon, "message": r.message, "gap": r.gap, "model": r.stats}
+        doc = r.schedule.to_json() | {"horizon_actions": r.horizon, "message": r.message, "gap": r.gap,
+                                      "model": r.stats}
         doc["status"] = r.status
         doc["times"] = args.times
         doc = schedules.schedule_doc(doc, ranges)
@@ -93,18 +103,31 @@ def _compile(args) -> int:
             print(f"{r.status}: {shown}  ({r.message})")
         else:
             print(status_line(r.status, r.message))
-        s = r.stats
-        if s:
-            shape = "arc encoding" if s.get("encoding") == "arcs" else f"horizon {s['horizon']}"
-            print(f"model: {shape}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
-                  f"solved in {r.seconds.get('solve', 0):.2f}s" + ("; checked: valid" if r.check is not None and r.check.valid else ""))
+        if r.stats:
+            print(model_line(r, checking=not args.no_check))
     if r.schedule is not None or args.json:
         write_output(args, [doc], args.program)
     if gantt is not None and r.schedule is not None:
         name, value = r.schedule.objective
-        schedules.draw(model, r.schedule, gantt, f"{args.program}: {r.status}, {name} = {value}")
+        schedules.draw(model, r.schedule, gantt, f"{args.program}: {r.status}, {name} = {value}", args.force)
         print(f"wrote {gantt}", file=sys.stdout if human else sys.stderr)
     return 0 if r.schedule is not None else 1
+
+
+def model_line(r, checking: bool) -> str:
+    """`model: 9 steps, 162 variables ...`: the MILP's size in steps (chains of actions), and the
+    most actions when a horizon bounded them (the unit of --horizon)."""
+    s = r.stats
+    shape = "arc encoding" if s.get("encoding") == "arcs" else f"{s['steps']} steps"
+    if r.horizon is not None:
+        shape += f" (at most {r.horizon} actions)"
+    checked = ""
+    if r.check is not None and r.check.valid:
+        checked = "; checked: valid"
+    elif checking and r.schedule is not None:
+        checked = "; unchecked"
+    return (f"model: {shape}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
+            f"solved in {r.seconds.get('solve', 0):.2f}s" + checked)
 
 
 def status_line(status: str, message: str) -> str:

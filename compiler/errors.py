@@ -90,3 +90,29 @@ class InternalError(TgolcError):
 
     kind = "internal error"
     exit_status = 1
+
+
+class OutputError(TgolcError):
+    """A file tgolc was asked to write cannot be written there: a missing directory, no permission,
+    an existing file without --force. Refused before any work where it can be seen in advance."""
+
+    kind = "output error"
+
+
+class ResourceError(TgolcError):
+    """The machine ran out of something tgolc needs (memory, disk space): not a bug, not bad input."""
+
+    kind = "out of resources"
+    exit_status = 1
+
+
+@dataclass
+class TimeLimitReached(TgolcError):
+    """`--time-limit` ran out during a phase (compiler/deadline.py). compile_model turns it into the
+    status `unknown` with this message; a command that does not catch it reports it, exit status 1."""
+
+    phase: str = ""
+    seconds: float | None = None
+
+    kind = "time limit"
+    exit_status = 1

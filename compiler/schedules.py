@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from tgolc.compiler.errors import InternalError, UsageError
+from tgolc.compiler.errors import InternalError
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
@@ -21,21 +21,23 @@ def resolve_objective(program: str, spec: str | None) -> tuple[tuple, ir.Model]:
 
 
 def image_target(path: str, force: bool, program: str) -> Path:
-    from tgolc.runtime.plot import check_target
+    """The chart's file, refused before any work if it cannot be written (compiler/output.py)."""
+    from tgolc.compiler.output import check_target
+    from tgolc.runtime.plot import check_format
 
-    target = check_target(path)
-    if target.resolve() == Path(program).resolve():
-        raise UsageError(f"refusing to write the chart over the program {program}")
-    if target.exists() and not force:
-        raise UsageError(f"{target} exists; refusing to overwrite it", hint="choose another name or pass --force")
-    return target
+    check_format(path)
+    return check_target(path, force, protect=(program,), what="chart")
 
 
-def draw(model: ir.Model, schedule: Schedule, target: Path, title: str) -> None:
+def draw(model: ir.Model, schedule: Schedule, target: Path, title: str, force: bool) -> None:
+    """Render to a temporary file beside the target (same ending: the format), then rename it."""
+    from tgolc.compiler.output import atomic_path
     from tgolc.runtime.gantt import chart
     from tgolc.runtime.plot import render
 
-    render(chart(model, schedule, title), target)
+    c = chart(model, schedule, title)
+    with atomic_path(target, force) as tmp:
+        render(c, tmp)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -93,12 +95,11 @@ def monitor(args) -> int:
     out.start(schedule)
     rejected = False
     for lineno, line in enumerate(sys.stdin, 1):
-        text = line.split("#", 1)[0].strip()
-        if not text:
+        update = mon.observe_line(line, lineno)
+        if update is None:  # blank, or a comment
             continue
-        update = mon.observe_text(text, lineno)
         rejected |= update.status == "rejected"
-        out.update(update, text)
+        out.update(update, line.split("#", 1)[0].strip())
     out.finish()
     return 1 if mon.failed else (2 if rejected else 0)
 
@@ -191,6 +192,6 @@ def plot(args) -> int:
               "plotting it anyway", file=sys.stderr)
     name, value = schedule.objective or ("makespan", None)
     title = args.title or f"{args.program}" + (f": {name} {fmt_time(value)}" if value is not None else "")
-    draw(model, schedule, target, title)
+    draw(model, schedule, target, title, args.force)
     print(f"wrote {target}")
     return 0 if verdict.valid else 1

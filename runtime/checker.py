@@ -34,19 +34,21 @@ class CheckResult:
         return f"invalid at {where}: {self.reason}{loc}"
 
 
-def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = None) -> CheckResult:
+def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = None,
+                   deadline: float | None = None) -> CheckResult:
+    """`deadline` (on time.monotonic()'s clock): past it, runtime.search.TimeUp is raised."""
     bad = _unknown_action(model, schedule)
-    result = _run(model, schedule, limits)
+    result = _run(model, schedule, limits, deadline)
     if bad is not None and not result.valid and (result.index is None or bad.index <= result.index):
         return bad  # the schedule is fine up to an action the program does not even have
     return result
 
 
-def _run(model: ir.Model, schedule: Schedule, limits: Limits | None) -> CheckResult:
+def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: float | None = None) -> CheckResult:
     trace = [(a.name, a.args, a.time) for a in schedule.actions]
     limits = limits or Limits(max_steps=len(trace) + 1)
     sem = Semantics(model, Store(), limits, trace)
-    for _ in explore(sem):
+    for _ in explore(sem, deadline):
         return CheckResult(True)
     if not sem.failures:
         return CheckResult(False, "the program has no execution at all", "test", 1 if trace else None,

@@ -91,7 +91,8 @@ def best_continuation(model: ir.Model, executed: list[TimedAction], objective: t
     options = options or Search()
     if options.milp:
         from tgolc.compiler.api import continue_model
-        found = continue_model(model, executed, objective or ("makespan", None), time_limit=options.time_limit)
+        found = continue_model(model, executed, objective or ("makespan", None), time_limit=options.time_limit,
+                               max_actions=options.max_extra)
         if found.steps is not None:
             return Replanned(found.steps, None, {}, found.status == "optimal" and found.provably_bounded)
         if found.status == "infeasible" and found.provably_bounded:

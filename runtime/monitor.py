@@ -128,6 +128,20 @@ class Monitor:
         return name, self._value
 
     # ------------------------------------------------------------- observations
+    def observe_line(self, line: str, lineno: int = 1, where: str = "<stdin>") -> Update | None:
+        """One line as read from a stream, its newline included: None for a blank or comment line
+        (`# ...`). A line without its newline is the last one and may have been cut short (`... 8`
+        at the end of a file may be the start of `... 80`): it is rejected, never acted upon."""
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            return None
+        if not line.endswith("\n"):
+            end = len(line.rstrip())
+            e = MonitorError("the last line has no newline at its end, so it may have been cut short; it is not acted upon",
+                             _span(line, lineno, where, end, end + 1), hint="end every observation with a newline")
+            return Update("rejected", None, e.render(), self.rest, executed=len(self.executed))
+        return self.observe_text(text, lineno, where)
+
     def observe_text(self, line: str, lineno: int = 1, where: str = "<stdin>") -> Update:
         try:
             obs = parse_observation(line, lineno, where)

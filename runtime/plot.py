@@ -21,7 +21,9 @@ VALUE = ("#dbe5f1", "#f2dcdb", "#ebf1de", "#e4dfec", "#fde9d9", "#daeef3")
 WINDOW = "#f0a202"
 
 
-def check_target(path: str | Path) -> Path:
+def check_format(path: str | Path) -> Path:
+    """The path, if its ending names a format this module draws (its writability is
+    compiler/output.py's concern)."""
     target = Path(path)
     if target.suffix.lower() not in FORMATS:
         raise UsageError(f"cannot tell the image format of {target}", hint="name the file .png, .svg or .pdf")
@@ -29,7 +31,7 @@ def check_target(path: str | Path) -> Path:
 
 
 def render(c: Chart, path: str | Path) -> Path:
-    target = check_target(path)
+    target = check_format(path)
     import matplotlib
 
     matplotlib.use("Agg")

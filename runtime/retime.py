@@ -37,13 +37,14 @@ class _Optimum:
 
 
 def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objective: tuple[str, ir.Objective | None],
-           program: str) -> Retimed | None:
-    """None when no branch of the program performs this sequence (then the compiler is wrong)."""
+           program: str, deadline: float | None = None) -> Retimed | None:
+    """None when no branch of the program performs this sequence (then the compiler is wrong).
+    `deadline` (on time.monotonic()'s clock): past it, runtime.search.TimeUp is raised."""
     trace = [(name, args, None) for name, args in actions]
     best: tuple | None = None
     store = Store()
     sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
-    for sit in explore(sem):
+    for sit in explore(sem, deadline):
         opt = _optimum(store, sem, sit, objective)
         if best is None or _better(opt, best[0], objective):
             times = store.choose_times_with([a.time for a in sit.actions()], opt.fixed)

@@ -50,8 +50,10 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
 
 
 def _finished_early(name, args, t):
+    """`t` is None where the trace leaves times free (the monitor's can_do): then no time is shown."""
     from tgolc.runtime.semantics import Why
-    shown = f"{name}({', '.join([*args, str(t)])})"
+    parts = [*args] if t is None else [*args, str(t)]
+    shown = f"{name}({', '.join(parts)})" if parts else name
     return Why("finished-early", f"the program has finished, but the schedule goes on with {shown}", None)
 
 

@@ -114,7 +114,7 @@ def test_the_encoding_option_of_tgolc_compile(tmp_path):
     tsptw = tmp_path / "tiny.gol"
     inst = Instance("tiny", (("0", "3", "4"), ("3", "0", "2"), ("4", "2", "0")), (("0", "50"), ("2", "9"), ("5", "20")))
     tsptw.write_text(to_gol(inst, TSPTW_PROGRAMS["compact"]))
-    for encoding, shape in (("auto", "arc encoding"), ("arcs", "arc encoding"), ("steps", "horizon")):
+    for encoding, shape in (("auto", "arc encoding"), ("arcs", "arc encoding"), ("steps", "3 steps")):
         run = run_cli("compile", str(tsptw), "--encoding", encoding)
         assert run.status == 0 and f"model: {shape}" in run.out and "optimal: makespan = 9 " in run.out, run
     run = run_cli("compile", str(ROOT / "examples" / "coffee.gol"), "--encoding", "arcs")

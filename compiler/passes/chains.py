@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.ground import (
     FALSE,
     NOW,
@@ -40,9 +41,10 @@ MAX_CHAIN = 64
 TIME = ("time",)
 
 
-def compress(aut: Automaton) -> Automaton:
+def compress(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
     anchors = _anchors(aut)
     while True:
+        deadline.check("grounding")
         try:
             return _Compressor(aut, anchors).run()
         except _Split as s:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import product
 
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
@@ -148,8 +149,8 @@ class _Undefined(Exception):
     pass
 
 
-def ground(model: ir.Model, max_nodes: int = 200_000) -> Automaton:
-    return _Grounder(model, max_nodes).run()
+def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
+    return _Grounder(model, max_nodes, deadline).run()
 
 
 def _freeze(env: dict) -> tuple:
@@ -157,9 +158,10 @@ def _freeze(env: dict) -> tuple:
 
 
 class _Grounder:
-    def __init__(self, model: ir.Model, max_nodes: int):
+    def __init__(self, model: ir.Model, max_nodes: int, deadline: Deadline = NO_DEADLINE):
         self.model = model
         self.max_nodes = max_nodes
+        self.deadline = deadline
         self.nodes: list[Node] = []
         self.index: dict[tuple, int] = {}
         self.configs: list[tuple] = []
@@ -185,6 +187,7 @@ class _Grounder:
         work = [root]
         done = set()
         while work:
+            self.deadline.check("grounding")
             n = work.pop()
             if n in done:
                 continue
@@ -193,7 +196,7 @@ class _Grounder:
                 if succ not in done:
                     work.append(succ)
         self.check_eps_acyclic()
-        _simplify_static(self.nodes, self.effects, self.model)
+        _simplify_static(self.nodes, self.effects, self.model, self.deadline)
         _liveness(self.nodes)
         constants = sorted({abs(c) for c in _numbers(self.model)} | _edge_constants(self.nodes))
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
@@ -687,7 +690,7 @@ def _edge_constants(nodes: list[Node]) -> set:
     return out
 
 
-def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model) -> None:
+def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model, deadline: Deadline = NO_DEADLINE) -> None:
     """Decide the literals of fluent instances that no ground action changes (they keep their initial
     values in every execution: `not some l, l' (going(l, l'))` leaves only the pairs the robot can
     travel between), and drop the edges whose guard becomes false."""
@@ -712,6 +715,7 @@ def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model) -> None:
         return out
 
     for n in nodes:
+        deadline.check("grounding")
         for e in (*n.eps, *n.acts):
             e.guard = simplify(e.guard)
         n.eps = [e for e in n.eps if e.guard != FALSE]

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
 
@@ -48,7 +49,7 @@ def conjuncts(guard) -> list[RLin]:
     return []
 
 
-def edge_times(aut: Automaton, start: float, bound: float) -> dict[int, EdgeTimes | None]:
+def edge_times(aut: Automaton, start: float, bound: float, deadline: Deadline = NO_DEADLINE) -> dict[int, EdgeTimes | None]:
     edges = [e for n in aut.nodes for e in n.acts]
 
     def times(blocks: _Blocks) -> list[EdgeTimes] | None:
@@ -61,16 +62,18 @@ def edge_times(aut: Automaton, start: float, bound: float) -> dict[int, EdgeTime
         wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
         return [EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for t, n in zip(time, now)]
 
-    return {id(e): v for e, v in zip(edges, _per_edge(edges, start, bound, times))}
+    return {id(e): v for e, v in zip(edges, _per_edge(edges, start, bound, times, deadline))}
 
 
-def register_ranges(aut: Automaton, start: float, bound: float) -> dict[object, tuple[float, float]]:
+def register_ranges(aut: Automaton, start: float, bound: float,
+                    deadline: Deadline = NO_DEADLINE) -> dict[object, tuple[float, float]]:
     edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
 
     def ranges(blocks: _Blocks) -> list[dict] | None:
         regs = [[s for (i, s) in blocks.cols if i == b and not isinstance(s, tuple)] for b in range(len(blocks.edges))]
         out: list[dict] = [{} for _ in blocks.edges]
         for j in range(max(map(len, regs), default=0)):
+            deadline.check("bounding times")
             cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
             low = blocks.optimise({c: 1.0 for c in cols.values()})
             if low is None:
@@ -81,18 +84,19 @@ def register_ranges(aut: Automaton, start: float, bound: float) -> dict[object, 
         return out
 
     hull: dict[object, tuple[float, float]] = {}
-    for found in _per_edge(edges, start, bound, ranges):
+    for found in _per_edge(edges, start, bound, ranges, deadline):
         for r, (lo, hi) in (found or {}).items():
             old = hull.get(r, (lo, hi))
             hull[r] = (min(old[0], lo), max(old[1], hi))
     return hull
 
 
-def _per_edge(edges: list, start: float, bound: float, solve) -> list:
+def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline = NO_DEADLINE) -> list:
     """solve(blocks) for all edges at once; edge by edge (None for infeasible ones) if some guard is
     infeasible on its own."""
     if not edges:
         return []
+    deadline.check("bounding times")
     blocks = _Blocks(edges, start, bound)
     together = solve(blocks)
     if together is not None:

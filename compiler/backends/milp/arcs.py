@@ -44,6 +44,7 @@ from tgolc.compiler.backends.milp.encode import (
     _objective_lin,
     _reachable,
 )
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
 from tgolc.compiler.passes.horizon import action_bounds, once_groups
 from tgolc.compiler.passes.timebounds import edge_times, register_ranges
@@ -198,8 +199,9 @@ class ArcModel(MilpModel):
 
 
 class ArcEncoder:
-    def __init__(self, aut: Automaton, objective, max_actions: int | None = None):
+    def __init__(self, aut: Automaton, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
         found = _analyse(aut)
+        self.deadline = deadline
         if isinstance(found, str):
             raise ValueError(found)
         self.a = found
@@ -212,8 +214,8 @@ class ArcEncoder:
         steps = action_bounds(aut)[1] or 0
         self.bound = float(abs(model.start) + (steps + 2) * scale * 2)
         self.start = float(model.start)
-        self.times = edge_times(aut, self.start, self.bound)
-        self.ranges = register_ranges(aut, self.start, self.bound)
+        self.times = edge_times(aut, self.start, self.bound, deadline)
+        self.ranges = register_ranges(aut, self.start, self.bound, deadline)
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
@@ -397,6 +399,7 @@ class ArcEncoder:
             for group in _exclusive_groups(uses, after):  # summed over edges of which no execution takes two
                 b.le({**{cols[0]: 1.0 for _, cols in group}, **{m: -1.0 for m in makers.get(g, [])}}, 0.0)
         for e in edges:
+            self.deadline.check("encoding")
             x = X[id(e)]
             self.guard(x, e.guard, e)
             if isinstance(e, ActEdge) and not self.slack(e):  # with a slack, time = e.time is what defines it
@@ -538,6 +541,7 @@ def _shown(e) -> str:
     return ";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "eps"
 
 
-def encode_arcs(aut: Automaton, objective, max_actions: int | None = None) -> ArcModel:
+def encode_arcs(aut: Automaton, objective, max_actions: int | None = None,
+                deadline: Deadline = NO_DEADLINE) -> ArcModel:
     """The arc MILP of the program's executions (arc_form(aut) must be None)."""
-    return ArcEncoder(aut, objective, max_actions).build()
+    return ArcEncoder(aut, objective, max_actions, deadline).build()

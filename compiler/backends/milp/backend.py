@@ -9,11 +9,12 @@ stdout the first time it starts (fd 1 is silenced while solving).
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from tgolc.compiler.errors import SolverError
+from tgolc.compiler.errors import OutputError, SolverError, UsageError
 from tgolc.compiler.quiet import quiet_stdout
 
 SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
@@ -37,9 +38,11 @@ class SolveResult:
 
 def write_model(m, path: str) -> None:
     """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
-    step, control state, edge and action every column stands for."""
+    step, control state, edge and action every column stands for. Written atomically
+    (compiler/output.py); the caller has refused an existing file without --force."""
     import highspy
     import scipy.sparse as sp
+    from tgolc.compiler.output import atomic_path
 
     A = sp.vstack([m.A_ub, m.A_eq]).tocsc()
     lp = highspy.HighsLp()
@@ -59,7 +62,9 @@ def write_model(m, path: str) -> None:
             h.passColName(i, _lp_name(name, i))
         for i in range(A.shape[0]):
             h.passRowName(i, f"r{i}")
-        h.writeModel(path)
+        with atomic_path(path, force=True) as tmp:
+            if h.writeModel(str(tmp)) != highspy.HighsStatus.kOk:
+                raise OutputError(f"cannot write the model to {path}: HiGHS could not write it")
 
 
 def _lp_name(name: str, index: int) -> str:
@@ -71,8 +76,15 @@ def _lp_name(name: str, index: int) -> str:
 
 def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
           threads: int | None = None, emit: str | None = None) -> SolveResult:
+    """`time_limit`: seconds from this call (the rest of the command's deadline; above 0); building
+    and canonicalising the problem count, the solver gets what is left."""
+    called = time.monotonic()
     import cvxpy as cp
 
+    if not (math.isfinite(gap) and 0 <= gap < 1):
+        raise UsageError(f"a relative gap of {gap}: it must be a finite number from 0 up to, not including, 1")
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
+        raise UsageError(f"a time limit of {time_limit} s: it must be a finite number of seconds above 0")
     if emit:
         write_model(m, emit)
     solver = solver.upper()
@@ -109,21 +121,26 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         expr = expr + m.c[conts] @ xc
     objective = cp.Minimize(expr) if m.sense == "min" else cp.Maximize(expr)
     prob = cp.Problem(objective, cons)
+    start = time.monotonic()
+    if time_limit is not None:
+        prob.get_problem_data(getattr(cp, solver))  # canonicalised now (cvxpy keeps it), not on the solver's clock
+        time_limit -= time.monotonic() - called
+        if time_limit <= 0:
+            return SolveResult("unknown", None, None, None, None, time.monotonic() - start, solver)
     opts: dict = {}
     if solver == "HIGHS":
         opts = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
-        if time_limit:
+        if time_limit is not None:
             opts["time_limit"] = float(time_limit)
         if threads:
             opts["threads"] = int(threads)
     else:
         params = {"limits/gap": gap}
-        if time_limit:
+        if time_limit is not None:
             params["limits/time"] = float(time_limit)
         if threads:
             params["parallel/maxnthreads"] = int(threads)
         opts = {"scip_params": params}
-    start = time.monotonic()
     import warnings
 
     try:

@@ -25,6 +25,7 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
 from tgolc.compiler.semantics import ir
@@ -129,8 +130,9 @@ def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
 
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
-                 max_actions: int | None = None):
+                 max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
         self.aut = aut
+        self.deadline = deadline
         self.H = horizon
         self.max_actions = max_actions
         from tgolc.compiler.passes.horizon import once_groups
@@ -151,8 +153,8 @@ class Encoder:
                                | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
         from tgolc.compiler.passes.timebounds import edge_times, register_ranges
-        self.times = edge_times(aut, self.start, self.bound)
-        self.ranges = register_ranges(aut, self.start, self.bound)
+        self.times = edge_times(aut, self.start, self.bound, deadline)
+        self.ranges = register_ranges(aut, self.start, self.bound, deadline)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
@@ -363,6 +365,7 @@ class Encoder:
         finals: dict[int, float] = {}
         acts_at: list[list[tuple[int, object]]] = []
         for k in range(H + 1):
+            self.deadline.check("encoding")
             outflow: dict[int, dict[int, float]] = {n: {} for n in active[k]}
             into: dict[int, dict[int, float]] = {n: {} for n in active[k]}
             acts: list[tuple[int, object]] = []
@@ -444,7 +447,7 @@ class Encoder:
         A_ub = _Builder.matrix(b.ub_rows, n)
         A_eq = _Builder.matrix(b.eq_rows, n)
         integer = np.array(b.integer, dtype=bool)
-        stats = {"encoding": "steps", "horizon": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
+        stats = {"encoding": "steps", "steps": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
                  "nonzeros": int(A_ub.nnz + A_eq.nnz), "control_states": len(aut.nodes),
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
         return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
@@ -692,6 +695,7 @@ def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     return val
 
 
-def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None) -> MilpModel:
+def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None,
+           deadline: Deadline = NO_DEADLINE) -> MilpModel:
     """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions)."""
-    return Encoder(aut, horizon, objective, max_actions).build()
+    return Encoder(aut, horizon, objective, max_actions, deadline).build()
