@@ -1,14 +1,17 @@
 """Solver statuses mapped honestly (compiler/backends/milp/backend.py), and the model file."""
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
 import cvxpy as cp
 import numpy as np
 import pytest
-from tgolc.compiler.api import compile_file
+from tgolc.compiler.api import compile_file, compile_model, load_model
 from tgolc.compiler.backends.milp import backend
+from tgolc.compiler.deadline import Deadline
+from tgolc.compiler.errors import UsageError
 
 ROOT = Path(__file__).resolve().parent.parent
 COFFEE = ROOT / "examples" / "coffee.gol"
@@ -69,3 +72,103 @@ def test_the_emitted_model_has_readable_names_and_the_same_optimum(tmp_path):
     h.readModel(str(path))
     h.run()
     assert h.getInfo().objective_function_value == pytest.approx(155)
+
+
+# ---------------------------------------------------------------------------------------------
+# --time-limit bounds every phase (compiler/deadline.py): one Deadline goes through grounding, the
+# time-bound LPs, encoding, the solve, re-timing and checking; each stops with an honest status
+
+
+@dataclass(frozen=True)
+class _Recording(Deadline):
+    """Never runs out; remembers the phases that asked."""
+
+    seen: list = field(default_factory=list)
+
+    def check(self, phase: str) -> None:
+        self.seen.append(phase)
+
+
+@dataclass(frozen=True)
+class _RunsOutIn(Deadline):
+    """Runs out when the given phase first asks (a deterministic stand-in for a slow phase)."""
+
+    phase: str = ""
+
+    def check(self, phase: str) -> None:
+        if phase == self.phase:
+            raise self.reached(phase)
+
+
+def test_every_phase_asks_the_deadline():
+    seen = _Recording(seconds=100.0)
+    r = compile_model(load_model(COFFEE), path=COFFEE, deadline=seen)
+    assert r.status == "optimal"
+    assert {"grounding", "bounding times", "encoding"} <= set(seen.seen)
+
+
+@pytest.mark.parametrize("phase", ["grounding", "bounding times", "encoding"])
+def test_a_deadline_that_runs_out_in_a_phase_says_which(phase):
+    r = compile_model(load_model(COFFEE), path=COFFEE, deadline=_RunsOutIn(seconds=2.0, phase=phase))
+    assert r.status == "unknown" and r.schedule is None
+    assert r.message == f"unknown: the time limit of 2 s ran out while {phase}"
+
+
+def test_out_of_time_while_re_timing_shows_no_schedule(monkeypatch):
+    import tgolc.runtime.retime as retime
+    from tgolc.runtime.search import TimeUp
+
+    def slow(*args, **kwargs):
+        raise TimeUp()
+    monkeypatch.setattr(retime, "retime", slow)
+    r = compile_model(load_model(COFFEE), path=COFFEE, time_limit=50)
+    assert r.status == "unknown" and r.schedule is None
+    assert "ran out while timing exactly the schedule the solver found" in r.message
+
+
+def test_out_of_time_while_checking_keeps_the_schedule_marked_unchecked(monkeypatch):
+    import tgolc.runtime.checker as checker
+    from tgolc.runtime.search import TimeUp
+
+    from tests.support import run_cli
+
+    def slow(*args, **kwargs):
+        raise TimeUp()
+    monkeypatch.setattr(checker, "check_schedule", slow)
+    r = compile_model(load_model(COFFEE), path=COFFEE, time_limit=50)
+    assert r.status == "optimal" and r.schedule is not None and r.check is None
+    assert "unchecked: the time limit of 50 s ran out while checking it" in r.message
+    run = run_cli("compile", COFFEE, "--time-limit", "50")
+    assert run.status == 0 and "checked: valid" not in run.out and "; unchecked" in run.out, run
+
+
+def test_re_timing_and_checking_stop_at_the_deadline():
+    """explore (runtime/search.py) looks at the clock every 256 configurations: a long trace gets there."""
+    import time
+    from fractions import Fraction
+
+    from tgolc.compiler.api import load_model_text
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.retime import retime
+    from tgolc.runtime.search import TimeUp
+    from tgolc.runtime.trace import Schedule, TimedAction
+
+    model = load_model_text("action a(t);\nmain { { pi x { ?(x >= now); a(x) } }* }\n")
+    schedule = Schedule([TimedAction("a", (), Fraction(i)) for i in range(600)], "<string>", "")
+    assert check_schedule(model, schedule, deadline=time.monotonic() + 600).valid
+    past = time.monotonic() - 1
+    with pytest.raises(TimeUp):
+        check_schedule(model, schedule, deadline=past)
+    with pytest.raises(TimeUp):
+        retime(model, [("a", ())] * 600, ("makespan", None), "<string>", deadline=past)
+
+
+def test_solver_options_are_checked_at_the_api_too():
+    from tgolc.compiler.api import compile_file as cf
+
+    for gap in (-1.0, float("nan"), 1.0):
+        with pytest.raises(UsageError):
+            cf(COFFEE, gap=gap)
+    for limit in (0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(UsageError):
+            Deadline.after(limit)

@@ -287,3 +287,141 @@ def test_status_line_adds_the_status_only_when_the_message_lacks_it():
     assert status_line("unknown", "unknown: the time limit was reached") == "unknown: the time limit was reached"
     assert status_line("infeasible", "no execution within horizon 3") == "infeasible: no execution within horizon 3"
     assert status_line("optimal", "optimal among executions of at most 3 actions").startswith("optimal among")
+
+
+# ---------------------------------------------------------------------------------------------
+# options that keep their word (issue 10, items 5, 8, 9, 10): values refused at parse time, every output
+# checked before any work and written atomically, resource errors said plainly
+@pytest.mark.parametrize("value", ["-1", "nan", "inf", "1", "2", "lots"])
+def test_a_gap_outside_0_to_1_is_refused(value):
+    run = run_cli("compile", COFFEE, "--gap", value)
+    assert run.status == 2 and "--gap" in run.err, run
+    assert "internal error" not in run.err and "Traceback" not in run.err
+
+
+@pytest.mark.parametrize("command", [("compile", COFFEE), ("interpret", COFFEE), ("monitor", COFFEE, COFFEE)])
+@pytest.mark.parametrize("value", ["0", "-2", "nan", "inf", "-inf", "soon"])
+def test_a_time_limit_must_be_finite_and_above_zero(command, value):
+    run = run_cli(*command, f"--time-limit={value}")
+    assert run.status == 2 and "--time-limit" in run.err, run
+    assert "internal error" not in run.err
+
+
+def test_the_options_of_compile_are_honoured(tmp_path):
+    run = run_cli("compile", COFFEE, "--time-limit", "60", "--threads", "1", "--gap", "0", "--json")
+    doc = json.loads(run.out)
+    assert run.status == 0 and doc["status"] == "optimal" and doc["objective"]["value"] == "155", run
+    assert run_cli("compile", COFFEE, "--threads", "0").status == 2
+    loose = run_cli("compile", COFFEE, "--gap", "0.5", "--json")  # a gap may stop early: never a false optimum
+    assert loose.status == 0 and json.loads(loose.out)["status"] in ("optimal", "feasible"), loose
+
+
+def test_compile_with_scip_finds_the_same_optimum():
+    run = run_cli("compile", COFFEE, "--solver", "SCIP")
+    assert run.status == 0, run
+    assert "optimal: makespan = 155 " in run.out and "checked: valid" in run.out
+
+
+def _no_compile(monkeypatch):
+    """compile_model replaced by a tripwire: a refusal must come before any work."""
+    import tgolc.compiler.api as api
+
+    def tripwire(*args, **kwargs):
+        raise AssertionError("compiled before refusing the output")
+    monkeypatch.setattr(api, "compile_model", tripwire)
+
+
+def test_o_onto_an_existing_file_is_refused_before_the_solve(monkeypatch, tmp_path):
+    out = tmp_path / "s.json"
+    out.write_text("precious", encoding="utf-8")
+    _no_compile(monkeypatch)
+    run = run_cli("compile", COFFEE, "-o", out)
+    assert run.status == 2 and "exists" in run.err and "--force" in run.err, run
+    assert out.read_text(encoding="utf-8") == "precious"
+
+
+@pytest.mark.parametrize("option", ["-o", "--emit-model", "--gantt"])
+def test_an_output_in_a_missing_directory_is_refused_before_any_work(monkeypatch, tmp_path, option):
+    name = {"-o": "s.json", "--emit-model": "m.lp", "--gantt": "g.png"}[option]
+    _no_compile(monkeypatch)
+    run = run_cli("compile", COFFEE, option, tmp_path / "missing" / name)
+    assert run.status == 2 and "does not exist" in run.err, run
+    assert "internal error" not in run.err
+
+
+def test_an_output_that_is_a_directory_is_refused(tmp_path):
+    run = run_cli("interpret", COFFEE, "-o", tmp_path)
+    assert run.status == 2 and "is a directory" in run.err, run
+
+
+def test_emit_model_writes_the_model_atomically(tmp_path):
+    path = tmp_path / "m.lp"
+    run = run_cli("compile", COFFEE, "--emit-model", path)
+    assert run.status == 0 and "giveCoffee_sue" in path.read_text(), run
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.lp"]  # no temporary file left behind
+    again = run_cli("compile", COFFEE, "--emit-model", path)
+    assert again.status == 2 and "exists" in again.err
+
+
+def test_a_failed_write_leaves_the_old_file_whole_and_no_temporary(tmp_path):
+    from tgolc.compiler.output import atomic_path
+
+    target = tmp_path / "s.json"
+    target.write_text("good", encoding="utf-8")
+    with pytest.raises(RuntimeError), atomic_path(target, force=True) as tmp:
+        tmp.write_text("half a docu", encoding="utf-8")
+        raise RuntimeError("killed mid-write")
+    assert target.read_text(encoding="utf-8") == "good"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.json"]
+
+
+def test_a_full_disk_is_a_resource_error_not_an_internal_one(monkeypatch, tmp_path):
+    import errno
+    import os
+
+    import tgolc.compiler.output as output
+
+    def full(path):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    monkeypatch.setattr(output, "_sync", full)
+    out = tmp_path / "s.json"
+    out.write_text("good", encoding="utf-8")
+    run = run_cli("interpret", COFFEE, "-o", out, "--force")
+    assert run.status == 1 and "No space left" in run.err, run
+    assert "internal error" not in run.err
+    assert out.read_text(encoding="utf-8") == "good"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.json"]
+
+
+def test_a_file_that_appears_meanwhile_is_not_overwritten(tmp_path):
+    from tgolc.compiler.errors import OutputError
+    from tgolc.compiler.output import atomic_path
+
+    target = tmp_path / "s.json"
+    with pytest.raises(OutputError, match="exists"), atomic_path(target, force=False) as tmp:
+        tmp.write_text("new", encoding="utf-8")
+        target.write_text("someone else's", encoding="utf-8")  # between the check and the rename
+    assert target.read_text(encoding="utf-8") == "someone else's"
+
+
+def test_out_of_memory_is_reported_as_such(monkeypatch):
+    import tgolc.compiler.api as api
+
+    def huge(path):
+        raise MemoryError()
+    monkeypatch.setattr(api, "load_model", huge)
+    run = run_cli("compile", COFFEE)
+    assert run.status == 1 and "out of memory" in run.err, run
+    assert "internal error" not in run.err
+
+
+def test_horizon_is_actions_and_the_model_is_in_steps():
+    plain = run_cli("compile", COFFEE)
+    assert "model: 9 steps, " in plain.out, plain  # provably bounded: no action limit to state
+    bounded = run_cli("compile", COFFEE, "--horizon", "9")
+    assert bounded.status == 1 and "at most 9 actions" in bounded.out, bounded
+    assert "model: 9 steps (at most 9 actions), " in bounded.out
+    doc = json.loads(run_cli("compile", COFFEE, "--horizon", "30", "--json").out)
+    assert doc["horizon_actions"] == 30 and doc["model"]["steps"] == 30 and "horizon" not in doc
+    doc = json.loads(run_cli("compile", COFFEE, "--json").out)
+    assert doc["horizon_actions"] is None and doc["model"]["steps"] == 9

@@ -148,3 +148,30 @@ def test_compile_gantt(tmp_path):
     assert r.status == 0, r.err
     assert out.read_bytes().startswith(PNG)
     assert run_cli("compile", COFFEE, "--gantt", tmp_path / "x.jpeg").status == 2
+
+
+def test_a_chart_is_written_atomically(coffee, tmp_path, monkeypatch):
+    """A drawing that fails leaves the old chart whole and no temporary file (compiler/output.py)."""
+    import tgolc.runtime.plot as plot
+
+    sched = tmp_path / "s.json"
+    sched.write_text(coffee[1].dumps())
+    out = tmp_path / "c.png"
+    assert run_cli("plot", COFFEE, sched, "-o", out).status == 0
+    good = out.read_bytes()
+
+    def torn(c, path):
+        path.write_bytes(PNG[:3])
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(plot, "render", torn)
+    r = run_cli("plot", COFFEE, sched, "-o", out, "--force")
+    assert r.status == 1 and "No space left" in r.err and "internal error" not in r.err, r
+    assert out.read_bytes() == good
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png", "s.json"]
+
+
+def test_a_chart_in_a_missing_directory_is_refused(coffee, tmp_path):
+    sched = tmp_path / "s.json"
+    sched.write_text(coffee[1].dumps())
+    r = run_cli("plot", COFFEE, sched, "-o", tmp_path / "nowhere" / "c.png")
+    assert r.status == 2 and "does not exist" in r.err, r

@@ -396,3 +396,56 @@ def test_a_bad_schedule_file_is_a_usage_error(monkeypatch, tmp_path):
     bad.write_text("{}")
     r = monitor_cli(monkeypatch, COFFEE, bad, lines=[])
     assert r.status == 2 and "schedule error" in r.err
+
+
+# ---------------------------------------------------------------------------------------------
+# issue 10, item 11: a truncated last line is never acted upon; --max-extra reaches the MILP; a completed
+# schedule names no `None` time
+def test_a_last_line_without_its_newline_is_refused_as_truncated(monkeypatch, schedule_file):
+    monkeypatch.setattr(sys, "stdin", io.StringIO("pickupCoffee 80\nstartGo(cm, office(joe)) 8"))
+    r = run_cli("monitor", COFFEE, schedule_file)
+    assert r.status == 2, r
+    assert "pickupCoffee at 80: on schedule" in r.out
+    assert "cut short" in r.out and "not acted upon" in r.out
+    assert "at 8:" not in r.out and "re-planned" not in r.out and "re-timed" not in r.out
+
+
+def test_a_truncated_line_leaves_the_monitor_as_it_was(model, plan):
+    mon = Monitor(model, plan)
+    assert mon.observe_line("pickupCoffee 80\n", 1).status == "on-schedule"
+    rest = list(mon.rest)
+    u = mon.observe_line("startGo(cm, office(joe)) 8", 2)
+    assert u.status == "rejected" and u.observation is None and mon.rest == rest and len(mon.executed) == 1
+    assert mon.observe_line("   # a comment, no newline", 3) is None
+
+
+def test_max_extra_is_the_milps_limit_when_it_replans(monkeypatch, model, plan):
+    import tgolc.compiler.api as api
+    from tgolc.runtime.continuations import best_continuation
+
+    asked = {}
+    real = api.continue_model
+
+    def spy(*args, **kwargs):
+        asked.update(kwargs)
+        return real(*args, **kwargs)
+    monkeypatch.setattr(api, "continue_model", spy)
+    executed = list(plan.actions[:1])
+    best_continuation(model, executed, ("makespan", None), Search(max_extra=7))
+    assert asked["max_actions"] == 7
+
+
+def test_a_continuation_longer_than_max_actions_is_not_found_by_the_milp(model, plan):
+    executed = list(plan.actions[:1])
+    short = continue_model(model, executed, max_actions=3)  # the rest needs 21 more actions
+    assert short.steps is None and short.status == "infeasible" and not short.provably_bounded
+    enough = continue_model(model, executed, max_actions=200)  # every continuation fits: the proven bound
+    assert enough.status == "optimal" and enough.provably_bounded and len(enough.steps) == 22
+
+
+def test_an_action_after_the_schedule_is_complete_names_no_none(model, plan):
+    mon = Monitor(model, plan)
+    observe_plan(mon, plan, len(plan.actions))
+    u = mon.observe("pickupCoffee", (), F(160))
+    assert u.status == "rejected" and "None" not in u.message, u.message
+    assert u.message == "the program has finished, but the schedule goes on with pickupCoffee"

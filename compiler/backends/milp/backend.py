@@ -134,6 +134,8 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
             opts["time_limit"] = float(time_limit)
         if threads:
             opts["threads"] = int(threads)
+            import highspy  # HiGHS refuses a thread count other than its running scheduler's (started by the
+            highspy.Highs.resetGlobalScheduler(True)  # time-bound LPs): "Solver 'HIGHS' failed"; start it anew
     else:
         params = {"limits/gap": gap}
         if time_limit is not None:
