@@ -69,3 +69,23 @@ def test_the_emitted_model_has_readable_names_and_the_same_optimum(tmp_path):
     h.readModel(str(path))
     h.run()
     assert h.getInfo().objective_function_value == pytest.approx(155)
+
+
+# ---------------------------------------------------------------------------------------------- threads
+# HiGHS's thread pool is global to the process: the time-bound LPs (compiler/passes/timebounds.py) start it
+# before the MILP, and a MILP asking for another thread count failed ("HIGHS failed").
+def test_thread_counts_in_one_process():
+    for threads in (1, 2, None, 1):
+        r = compile_file(COFFEE, threads=threads)
+        assert (r.status, r.objective) == ("optimal", 155), threads
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_thread_counts_in_separate_processes(threads):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "tgolc", "compile", str(COFFEE), "--threads", threads],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "optimal: makespan = 155" in done.stdout

@@ -5,7 +5,10 @@ Known traps handled here: HiGHS reports `optimal` when it stops at its relative 
 gap the user asked for, 0 by default, and report `feasible` with the gap when it is not closed);
 at a time limit HiGHS returns a meaningless vector when it has no incumbent (we look at the primal
 solution status); SCIP raises an error at a time limit with no incumbent; HiGHS prints a banner on
-stdout the first time it starts (fd 1 is silenced while solving).
+stdout the first time it starts (fd 1 is silenced while solving); HiGHS's thread pool is global to
+the process and fixed by the first solve that starts it (the time-bound LPs of
+compiler/passes/timebounds.py run before the MILP), so a later solve asking for another thread
+count fails: the pool is restarted with the MILP's own count before it is solved.
 """
 from __future__ import annotations
 
@@ -123,6 +126,8 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         if threads:
             params["parallel/maxnthreads"] = int(threads)
         opts = {"scip_params": params}
+    if solver == "HIGHS":
+        _restart_highs_pool()
     start = time.monotonic()
     import warnings
 
@@ -136,6 +141,15 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise SolverError(f"{solver} failed: {e}") from None
     seconds = time.monotonic() - start
     return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
+
+
+def _restart_highs_pool() -> None:
+    """Stop HiGHS's global thread pool, so that the next solve starts it with its own `threads`
+    option (the user's, or HiGHS's default). Solves that leave `threads` at its default accept a
+    pool of any size (the time-bound LPs do), solves that set it need a pool of that size."""
+    import highspy
+
+    highspy.Highs.resetGlobalScheduler(True)
 
 
 def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResult:
