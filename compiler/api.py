@@ -79,10 +79,13 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
     obj, model = _objective(model, objective, path, text)
     aut = compress(ground(model))
     seconds["ground"] = _time.monotonic() - t0
+    exact = _Executable(model, obj, str(path or model.path))
     result, actions = _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0,
-                                       encoding)
+                                       encoding, exact)
+    if exact.rejected:
+        _report_rejected(result, exact.rejected)
     if actions is not None:
-        _finish(result, model, actions, obj, path or model.path, check)
+        _finish(result, model, actions, obj, exact, check)
     seconds["total"] = _time.monotonic() - t0
     return result
 
@@ -128,7 +131,8 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
 ENCODINGS = ("auto", "steps", "arcs")
 
 
-def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0, encoding="auto"):
+def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0, encoding="auto",
+                     executable=None):
     """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
     `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
     for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
@@ -143,7 +147,7 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
     if encoding != "steps":
         why = arc_form(aut)
         if why is None:
-            return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds)
+            return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, executable)
         if encoding == "arcs":
             raise UsageError(f"the arc encoding does not apply: {why}", hint="use --encoding steps or auto")
 
@@ -171,7 +175,7 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
         if milp.stats["active_states"] == 0:  # no control state can finish within h steps: nothing to solve
             solved = backend.SolveResult("infeasible", None, None, None, None, 0.0, solver)
         else:
-            solved = backend.solve(milp, solver, left, gap, threads, emit_model)
+            solved = backend.solve(milp, solver, left, gap, threads, emit_model, executable)
         seconds["solve"] = seconds.get("solve", 0) + solved.seconds
         result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                                provably_bounded=most is None or (most_actions is not None and most >= most_actions))
@@ -185,7 +189,7 @@ def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_m
     return result, actions
 
 
-def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds):
+def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, executable=None):
     from tgolc.compiler.backends.milp import backend
     from tgolc.compiler.backends.milp.arcs import encode_arcs
     from tgolc.compiler.passes.horizon import action_bounds
@@ -194,7 +198,7 @@ def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model,
     t1 = _time.monotonic()
     milp = encode_arcs(aut, obj, horizon)
     seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
-    solved = backend.solve(milp, solver, time_limit, gap, threads, emit_model)
+    solved = backend.solve(milp, solver, time_limit, gap, threads, emit_model, executable)
     seconds["solve"] = seconds.get("solve", 0) + solved.seconds
     bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
@@ -215,13 +219,51 @@ def _obj_name(obj) -> str:
     return obj[0] if obj[0] != "expr" else obj[1].sense
 
 
-def _finish(result: CompileResult, model, actions, obj, program, check: bool) -> None:
+class _Executable:
+    """The exact check of a solver's answer (runtime/retime.py: can the reference semantics execute its
+    action sequence?), given to the backend, which excludes a rejected answer by a cut and solves
+    again. It keeps the last re-timing (so `_finish` does not repeat it) and the rejected sequences."""
+
+    def __init__(self, model, obj, program: str):
+        self.model, self.obj, self.program = model, obj, program
+        self.rejected: list[str] = []
+        self.last: tuple | None = None
+
+    def retime(self, actions):
+        from tgolc.runtime.retime import retime
+
+        seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+        if self.last is None or self.last[0] != seq:
+            self.last = (seq, retime(self.model, seq, self.obj, self.program))
+        return self.last[1]
+
+    def __call__(self, actions) -> bool:
+        if self.retime(actions) is not None:
+            return True
+        self.rejected.append(", ".join(map(str, actions)) or "no action")
+        return False
+
+
+def _report_rejected(result: CompileResult, rejected: list[str]) -> None:
+    """Say in the result which answers of the solver the exact semantics rejected, and what that means."""
+    n = len(rejected)
+    shown = "; ".join(rejected[:3]) + ("; ..." if n > 3 else "")
+    what = (f"the solver's first answer ({shown}) is" if n == 1 else f"{n} answers of the solver ({shown}) are") + \
+        " not executable under the exact semantics (a solver tolerance let a row slip)"
+    result.stats["rejected_answers"] = n
+    if result.status == "unknown":
+        result.message = f"unknown: {what}; the compiler gave up after excluding them by cuts and solving again"
+    else:
+        cut = "it was excluded by a cut" if n == 1 else "they were excluded by cuts"
+        result.message += f"; {what}: {cut} and the model solved again with tighter tolerances, so this holds " \
+                          "over every execution"
+
+
+def _finish(result: CompileResult, model, actions, obj, exact: _Executable, check: bool) -> None:
     from tgolc.runtime.checker import check_schedule
-    from tgolc.runtime.retime import retime
 
     t = _time.monotonic()
-    seq = [(a.name, tuple(map(str, a.args))) for a in actions]
-    retimed = retime(model, seq, obj, str(program))
+    retimed = exact.retime(actions)
     if retimed is None:
         shown = ", ".join(str(a) for a in actions)
         raise InternalError("the MILP chose an action sequence that the reference semantics cannot execute", None,

@@ -89,3 +89,50 @@ def test_thread_counts_in_separate_processes(threads):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "optimal: makespan = 155" in done.stdout
+
+
+# ---------------------------------------------------------------------------------------------- answers the exact check rejects
+def _choice_model():
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.backends.milp.encode import encode
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+
+    model = load_model_text("action a(t);\naction b(t);\naction c(t);\nmain { a(1) | b(2) | c(3) }\n", "abc.gol")
+    return encode(compress(ground(model)), 1, ("makespan", None))
+
+
+def _names(actions) -> str:
+    return "".join(a.name for a in actions)
+
+
+def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found():
+    m = _choice_model()
+    seen: list[str] = []
+
+    def executable(actions) -> bool:
+        seen.append(_names(actions))
+        return _names(actions) != "a"
+
+    r = backend.solve(m, executable=executable)
+    assert (r.status, r.objective, r.excluded, _names(m.decode(r.values))) == ("optimal", 2.0, 1, "b")
+    assert seen == ["a", "b"]
+
+
+def test_when_every_answer_is_rejected_there_is_no_execution():
+    r = backend.solve(_choice_model(), executable=lambda actions: False)
+    assert (r.status, r.excluded, r.values) == ("infeasible", 3, None)
+
+
+def test_after_too_many_rejected_answers_the_status_is_unknown(monkeypatch):
+    monkeypatch.setattr(backend, "MAX_REJECTED", 1)
+    r = backend.solve(_choice_model(), executable=lambda actions: False)
+    assert (r.status, r.excluded, r.values) == ("unknown", 2, None)
+
+
+def test_the_tolerances_reach_the_solvers():
+    tight = backend.TIGHT_TOLERANCES
+    highs = backend._options("HIGHS", None, 0.0, None, tight)
+    assert highs["mip_feasibility_tolerance"] == tight.integrality
+    assert highs["primal_feasibility_tolerance"] == tight.feasibility
+    assert backend._options("SCIP", None, 0.0, None, tight)["scip_params"]["numerics/feastol"] == tight.feasibility

@@ -83,3 +83,101 @@ def test_scip_agrees_with_highs():
     pytest.importorskip("pyscipopt")
     coffee = ROOT / "examples" / "coffee.gol"
     assert compile_file(coffee, horizon=22, solver="SCIP").objective == 155
+
+
+# ---------------------------------------------------------------------------------------------- numeric parameters
+def test_a_parameter_that_changes_along_a_tail_recursion_is_a_register():
+    """q(T + 4) from q(0) once unrolled T = 0, 4, 8, ... into 200000 control states (issue 10, item 6)."""
+    from tgolc.compiler.passes.ground import ground
+
+    model = load_model(ROOT / "tests" / "cases" / "programs" / "recursion_parameter.gol")
+    assert len(ground(model).nodes) < 30
+    result = compile_file(model.path, horizon=3, time_limit=30)
+    assert (result.status, result.objective) == ("optimal", 0) and result.check.valid
+
+
+def test_a_parameter_a_test_decides_on_stays_unrolled_while_the_recursion_ends():
+    """countdown(n - 1) under `if n > 0`: n = 3, 2, 1, 0 are control state, so the executions are provably bounded."""
+    result = compile_file(ROOT / "tests" / "cases" / "programs" / "recursion.gol")
+    assert result.status == "optimal" and result.provably_bounded and result.objective == 6
+
+
+def test_a_tested_parameter_of_a_recursion_that_does_not_end_becomes_a_register():
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    text = ("action a(t);\naction b(t);\n"
+            "proc q(T) if T > 10 then a(now) else b(now) endif; { nil | q(T + 4) } endproc\nmain { q(0) }\n")
+    result = compile_model(load_model_text(text, "tested.gol"), horizon=4, objective="actions", time_limit=30)
+    assert (result.status, result.objective) == ("optimal", 1) and result.check.valid
+
+
+@pytest.mark.parametrize("program, tail", [
+    ("proc p(n) a(n); {nil | p(n + 1); b(now)} endproc\nmain { p(0) }", True),  # not in tail position: 5 states a level
+    ("sort S = {s1, s2, s3, s4};\nfluent f: S { initially s1; = x after go(x, t); }\naction go(x: S, t);\n"
+     "main { while true do pi x: S { go(x, now) } endwhile }", False),  # 36 states: 4 values of f, 4 bindings of x
+])
+def test_the_hint_about_non_tail_recursion_appears_only_when_it_applies(program, tail):
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.errors import CompileError
+    from tgolc.compiler.passes.ground import ground
+
+    model = load_model_text("action a(t);\naction b(t);\n" + program + "\n", "big.gol")
+    with pytest.raises(CompileError) as e:
+        ground(model, max_nodes=30)
+    assert ("tail" in e.value.hint) == tail, e.value.hint
+
+
+# ---------------------------------------------------------------------------------------------- solver tolerances
+STRICT_COUNT = """fluent cnt: number { initially 0; = cnt + 1 after a(t); }
+fluent cost: number { initially 0; = cost + 3 after a(t); }
+action a(t);
+action b(t) poss cnt < 3;
+proc q(T) { nil | nil }; a(now); { nil | q(now + 4) } endproc
+maximize cost;
+main { q(now); b(now) }
+"""
+
+
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_a_strict_inequality_on_an_integer_counter_is_exact(solver):
+    """SCIP's binaries at 1 - 1e-6 let cnt = 2.9999 pass `cnt < 3` (a margin of 1e-4): an internal error, as the
+    exact semantics cannot execute a, a, a, b (issue 10, item 4). cnt is an integer, so the row is cnt <= 2."""
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    if solver == "SCIP":
+        pytest.importorskip("pyscipopt")
+    result = compile_model(load_model_text(STRICT_COUNT, "strict_count.gol"), horizon=5, solver=solver)
+    assert (result.status, result.objective) == ("optimal", 6) and result.check.valid
+    assert "rejected_answers" not in result.stats
+
+
+def test_an_answer_the_exact_semantics_rejects_is_cut_off_and_the_model_solved_again(monkeypatch):
+    """With the real-valued margin for `cnt < 3`, SCIP's first answer is a, a, a, b: it is excluded by a cut, the
+    model solved again with tight tolerances, and the result says so."""
+    from tgolc.compiler.api import compile_model, load_model_text
+    from tgolc.compiler.backends.milp import encode
+
+    pytest.importorskip("pyscipopt")
+    monkeypatch.setattr(encode, "strict_margin", lambda lin, fractional, model: encode.EPS)
+    result = compile_model(load_model_text(STRICT_COUNT, "strict_count.gol"), horizon=5, solver="SCIP")
+    assert (result.status, result.objective) == ("optimal", 6) and result.check.valid
+    if result.stats.get("rejected_answers"):
+        assert "a, a, a, b" in result.message and "excluded by a cut" in result.message, result.message
+
+
+def test_the_margin_of_a_strict_row():
+    from fractions import Fraction
+
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.backends.milp.encode import EPS, fractional_fluents, strict_margin
+    from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.semantics.linear import Lin
+
+    aut = ground(load_model_text(STRICT_COUNT.replace("cost + 3", "cost + 1/2"), "m.gol"))
+    fractional = fractional_fluents(aut)
+    assert fractional == {("cost", ())}
+    cnt, cost = Lin.var(("fl", "cnt", ())), Lin.var(("fl", "cost", ()))
+    assert strict_margin(cnt - Lin.num(3), fractional, aut.model) == 1.0  # cnt < 3: cnt <= 2
+    assert strict_margin(cnt.scale(2) - Lin.num(Fraction(5, 2)), fractional, aut.model) == 0.5  # 2 cnt <= 2
+    assert strict_margin(cost - Lin.num(3), fractional, aut.model) == EPS
+    assert strict_margin(cnt - Lin.var(("now",)), fractional, aut.model) == EPS

@@ -12,6 +12,12 @@ numeric registers (real-valued pi variables and numeric parameters) and numeric 
 
 Procedure calls in tail position become jumps (so tail recursion is finite); other calls push a
 return frame; a program whose grounding does not stay finite within the node limit is refused.
+A numeric argument is a constant of the control state when it is one, except where it changes along
+a tail recursion: there (`proc q(T) a(T); {nil | q(T + 4)} endproc`, called as `q(0)`) it is a
+register, for parameters whose value only flows into action times and such parameters
+(`linear_params`) at once, for the others (which tests decide on: `countdown(n - 1)` under
+`if n > 0`) after MAX_UNROLLED_VALUES constants, so that a recursion that ends stays unrolled and
+one that does not stays finite.
 """
 from __future__ import annotations
 
@@ -26,6 +32,7 @@ from tgolc.compiler.semantics.normal import COMPLEMENT, nnf
 
 NOW = ("now",)
 MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
+MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter before it becomes a register
 
 
 # ---- residual formulas
@@ -166,6 +173,10 @@ class _Grounder:
         self.effects: dict[GroundAction, Effects] = {}
         self.registers: dict[object, str] = {}
         self.memo: dict = {}
+        self.linear_params = linear_params(model)
+        self.recursive_calls = recursive_calls(model)
+        self.unrolled: dict[tuple[int, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
+        self.nontail_recursion = False  # a recursive call not in tail position was grounded
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         for f in model.fluents.values():
             for e in f.effects:
@@ -213,7 +224,7 @@ class _Grounder:
             return self.index[key]
         if len(self.nodes) >= self.max_nodes:
             raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
-                               hint="non-tail recursion or loops over unbounded object bindings cannot be unrolled finitely")
+                               hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
         regs = frozenset(v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, _Reg))
@@ -269,6 +280,8 @@ class _Grounder:
                     self.nodes[n].eps.append(Eps(n, dst, TRUE, (), prog.span, fresh))
                     out.append(dst)
             case ir.Call(proc=p, args=args):
+                tail = _is_tail(rest)
+                self.nontail_recursion |= not tail and id(prog) in self.recursive_calls
                 for env2 in self.ground_vars(prog, env):
                     try:
                         vals = [self.value(a, env2, ostate) for a in args]
@@ -276,7 +289,7 @@ class _Grounder:
                         continue
                     callee, binds = {}, []
                     for param, val in zip(p.params, vals):
-                        if isinstance(val, Lin) and not val.is_const:
+                        if isinstance(val, Lin) and (not val.is_const or (tail and self.widen(prog, param, val))):
                             reg = self.register(param, prog)
                             if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
                                 reg = self.register(param, prog, alternate=not reg.alternate)
@@ -290,6 +303,26 @@ class _Grounder:
             case _:
                 raise AssertionError(prog)  # pragma: no cover
         return out
+
+    def widen(self, call: ir.Call, param: ir.Var, val: Lin) -> bool:
+        """Does a constant argument of this tail call become a register? Yes on a recursion, for a
+        parameter that only flows into times (a constant decides nothing there) at once, else after
+        MAX_UNROLLED_VALUES different constants (a recursion that tests it and does not end)."""
+        if id(call) not in self.recursive_calls:
+            return False
+        if (call.proc.name, param) in self.linear_params:
+            return True
+        seen = self.unrolled.setdefault((id(call), param), set())
+        seen.add(val.const)
+        return len(seen) > MAX_UNROLLED_VALUES
+
+    def size_hint(self) -> str:
+        if self.nontail_recursion:
+            return ("a recursive call that is not in tail position multiplies the control states by its return "
+                    "frames; make it the last statement of its procedure, or use the interpreter")
+        return ("every control state holds the object bindings in scope and the values of the finite-sorted "
+                "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
+                "the program")
 
     def _eps(self, src, config, guard, binds, span) -> int:
         dst = self.node(config)
@@ -771,11 +804,85 @@ def _liveness(nodes: list[Node]) -> None:
         n.registers = frozenset(live[n.index])
 
 
+def _is_tail(rest) -> bool:
+    """Nothing of the caller follows the call but a return: the caller's bindings are dead."""
+    return rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore")
+
+
 def _restore(env, rest):
-    """Push a return frame, unless the call is in tail position (the caller's bindings are dead)."""
-    if rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore"):
-        return rest
-    return (("restore", env), rest)
+    """Push a return frame, unless the call is in tail position."""
+    return rest if _is_tail(rest) else (("restore", env), rest)
+
+
+def recursive_calls(model: ir.Model) -> frozenset[int]:
+    """The calls (by id) on a cycle of the call graph: in a procedure that the callee reaches."""
+    calls = {p.name: [x for x in _walk(p.body) if isinstance(x, ir.Call)] for p in model.procs.values()}
+    reach: dict[str, set[str]] = {}
+
+    def reached(name: str) -> set[str]:
+        if name not in reach:
+            reach[name] = seen = {name}
+            stack = [name]
+            while stack:
+                for c in calls.get(stack.pop(), ()):
+                    if c.proc.name not in seen:
+                        seen.add(c.proc.name)
+                        stack.append(c.proc.name)
+        return reach[name]
+
+    return frozenset(id(c) for caller, cs in calls.items() for c in cs if caller in reached(c.proc.name))
+
+
+def linear_params(model: ir.Model) -> frozenset[tuple[str, ir.Var]]:
+    """(procedure, numeric parameter) pairs whose value only flows, through sums and constant factors,
+    into action times and into arguments of calls for such parameters: a constant there decides no test,
+    so it may as well be a register. The greatest such set."""
+    uses = {p.name: list(_uses(p.body, None)) for p in model.procs.values()}
+    linear = {(p.name, v) for p in model.procs.values() for v in p.params if v.sort == ir.NUMBER}
+
+    def fine(ctx) -> bool:
+        return ctx == "time" or (ctx is not None and (ctx[0], model.procs[ctx[0]].params[ctx[1]]) in linear)
+
+    changed = True
+    while changed:
+        changed = False
+        for proc, var in sorted(linear, key=lambda pv: (pv[0], pv[1].name)):
+            if any(v is var and not fine(ctx) for v, ctx in uses[proc]):
+                linear.discard((proc, var))
+                changed = True
+    return frozenset(linear)
+
+
+def _uses(node, ctx):
+    """(variable, context) for every variable reference: context "time" inside an action's time,
+    (procedure, i) inside the i-th argument of a call, None elsewhere (also under a function, a
+    fluent or a constructor, which need the value itself)."""
+    if isinstance(node, ir.VarRef):
+        yield node.var, ctx
+        return
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, ir.Act):
+        yield from _uses(node.args, None)
+        yield from _uses(node.time, "time")
+        return
+    if isinstance(node, ir.Call):
+        for i, a in enumerate(node.args):
+            yield from _uses(a, (node.proc.name, i))
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from _uses(x, ctx)
+        return
+    if isinstance(node, (ir.Mul, ir.Div)):  # linear in a factor only when the other one is a number
+        yield from _uses(node.left, ctx if isinstance(node.right, ir.Num) else None)
+        yield from _uses(node.right, ctx if isinstance(node, ir.Mul) and isinstance(node.left, ir.Num) else None)
+        return
+    inner = ctx if isinstance(node, (ir.Add, ir.Neg)) else None
+    if hasattr(node, "__dataclass_fields__"):
+        for name in node.__dataclass_fields__:
+            if name != "span":
+                yield from _uses(getattr(node, name), inner)
 
 
 def _stack_key(stack):

@@ -496,6 +496,20 @@ VACUOUS_QUANTIFIER = Case(
     features=("universal", "rigid", "found"),
 )
 
+RECURSION_PARAMETER_ANSWERS = [[("a", (), "0"), ("b", (), "0")], [("a", (), "0"), ("a", (), "4"), ("b", (), "4")]]
+
+RECURSION_PARAMETER = Case(
+    "recursion_parameter", _p("recursion_parameter.gol"), horizon=3, status="execution", best_makespan=Fraction(0),
+    executions=2, answers=RECURSION_PARAMETER_ANSWERS, valid=RECURSION_PARAMETER_ANSWERS,
+    invalid=[
+        Invalid([("a", (), "0"), ("a", (), "3"), ("b", (), "3")], "constraint", 2, "the second a is at T + 4 = 4"),
+        Invalid([("a", (), "0"), ("b", (), "1")], "constraint", 2, "b is at now = 0"),
+        Invalid([("a", (), "0"), ("a", (), "4")], "unfinished", None, "b missing"),
+        Invalid([("b", (), "0")], "mismatch", 1, "the program starts with a"),
+    ],
+    features=("recursion", "numeric-parameter", "rigid"),
+)
+
 FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
@@ -504,6 +518,6 @@ _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a
 OPEN_BUGS: dict[str, str] = {}  # fixed: every action of a chain, the first too, is no earlier than now
 _FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
 
-CASES += [WINDOWS, *FOUND_CASES]  # the corpus, appended
-BY_ID.update({c.id: c for c in (WINDOWS, *FOUND_CASES)})
+CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES]  # the corpus, appended
+BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES)})
 __all__ += ["FOUND_CASES", "OPEN_BUGS"]

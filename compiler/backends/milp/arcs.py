@@ -183,6 +183,9 @@ def _reachable_edges(nodes, start: int) -> set[int]:
 class ArcModel(MilpModel):
     """A MilpModel decoded by following the selected edges from the root."""
 
+    def selectors(self) -> list[int]:
+        return [col for cols in self.edge_cols.values() for _, col in cols]
+
     def decode(self, values: np.ndarray):
         out, n, seen = [], self.root, set()
         while n not in seen:

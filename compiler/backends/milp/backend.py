@@ -36,6 +36,7 @@ class SolveResult:
     gap: float | None
     seconds: float
     solver: str
+    excluded: int = 0  # answers the exact semantics rejected, excluded by cuts (see solve)
 
 
 def write_model(m, path: str) -> None:
@@ -72,10 +73,29 @@ def _lp_name(name: str, index: int) -> str:
     return f"{safe}_c{index}"
 
 
-def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
-          threads: int | None = None, emit: str | None = None) -> SolveResult:
-    import cvxpy as cp
+@dataclass(frozen=True)
+class Tolerances:
+    """What the solver may get wrong: a row or bound by `feasibility`, an integer column by
+    `integrality` (a binary at 1 - 1e-6 lets a big-M row of coefficient 100 slip by 1e-4, the margin
+    of a strict inequality)."""
 
+    feasibility: float
+    integrality: float
+
+
+DEFAULT_TOLERANCES = Tolerances(1e-6, 1e-6)  # HiGHS's and SCIP's own defaults, stated
+TIGHT_TOLERANCES = Tolerances(1e-9, 1e-9)  # after an answer the exact semantics rejected
+MAX_REJECTED = 8  # answers rejected by `executable` before giving up (status unknown)
+
+
+def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
+          threads: int | None = None, emit: str | None = None, executable=None) -> SolveResult:
+    """Solve m. `executable(actions)`, if given, checks the action sequence an answer decodes to with
+    the exact semantics; an answer it rejects (a solver tolerance bent a row) is excluded by a no-good
+    cut on the selectors that decode to it (`m.selectors()`), and the model is solved again with
+    tighter tolerances. The excluded assignments are not executions, so an optimum over the remaining
+    ones is the optimum; `excluded` says how many were cut, and after MAX_REJECTED the status is
+    `unknown`."""
     if emit:
         write_model(m, emit)
     solver = solver.upper()
@@ -83,6 +103,44 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
     if not available(solver):
         raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {SOLVERS[solver]}")
+    deadline = time.monotonic() + time_limit if time_limit else None
+    cuts: list[tuple[list[int], list[int]]] = []
+    tolerances, spent = DEFAULT_TOLERANCES, 0.0
+    while True:
+        left = max(0.1, deadline - time.monotonic()) if deadline else None
+        result = _solve_once(m, solver, left, gap, threads, tolerances, cuts)
+        spent += result.seconds
+        result.seconds, result.excluded = spent, len(cuts)
+        if result.values is None or executable is None or executable(m.decode(result.values)):
+            return result
+        if len(cuts) == MAX_REJECTED or (deadline and time.monotonic() > deadline):
+            return SolveResult("unknown", None, None, None, None, spent, solver, len(cuts) + 1)
+        cuts.append(_no_good(m.selectors(), result.values))
+        tolerances = TIGHT_TOLERANCES
+
+
+def _no_good(selectors: list[int], values: np.ndarray) -> tuple[list[int], list[int]]:
+    """The selectors at 1 and at 0 in values: the cut sum(ones) - sum(zeros) <= len(ones) - 1 excludes
+    exactly that assignment of them."""
+    ones = [c for c in selectors if values[c] > 0.5]
+    return ones, [c for c in selectors if values[c] <= 0.5]
+
+
+def _cut_rows(cuts, n: int):
+    import scipy.sparse as sp
+
+    rows, cols, data = [], [], []
+    for i, (ones, zeros) in enumerate(cuts):
+        rows += [i] * (len(ones) + len(zeros))
+        cols += ones + zeros
+        data += [1.0] * len(ones) + [-1.0] * len(zeros)
+    return sp.csr_matrix((data, (rows, cols)), shape=(len(cuts), n)), np.array([len(o) - 1.0 for o, _ in cuts])
+
+
+def _solve_once(m, solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances,
+                cuts: list) -> SolveResult:
+    import cvxpy as cp
+
     n = len(m.names)
     ints = np.flatnonzero(m.integer)
     conts = np.flatnonzero(~m.integer)
@@ -102,6 +160,9 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         cons.append(full(m.A_ub) <= m.b_ub)
     if m.A_eq.shape[0]:
         cons.append(full(m.A_eq) == m.b_eq)
+    if cuts:
+        A_cut, b_cut = _cut_rows(cuts, n)
+        cons.append(full(A_cut) <= b_cut)
     if xc is not None:
         lo, hi = m.lower[conts], m.upper[conts]
         cons += [xc >= lo, xc <= hi]
@@ -112,20 +173,7 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         expr = expr + m.c[conts] @ xc
     objective = cp.Minimize(expr) if m.sense == "min" else cp.Maximize(expr)
     prob = cp.Problem(objective, cons)
-    opts: dict = {}
-    if solver == "HIGHS":
-        opts = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
-        if time_limit:
-            opts["time_limit"] = float(time_limit)
-        if threads:
-            opts["threads"] = int(threads)
-    else:
-        params = {"limits/gap": gap}
-        if time_limit:
-            params["limits/time"] = float(time_limit)
-        if threads:
-            params["parallel/maxnthreads"] = int(threads)
-        opts = {"scip_params": params}
+    opts = _options(solver, time_limit, gap, threads, tol)
     if solver == "HIGHS":
         _restart_highs_pool()
     start = time.monotonic()
@@ -141,6 +189,24 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise SolverError(f"{solver} failed: {e}") from None
     seconds = time.monotonic() - start
     return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
+
+
+def _options(solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances) -> dict:
+    if solver == "HIGHS":
+        opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6,
+                      "mip_feasibility_tolerance": tol.integrality,
+                      "primal_feasibility_tolerance": min(tol.feasibility, 1e-7)}  # HiGHS's LP default is 1e-7
+        if time_limit:
+            opts["time_limit"] = float(time_limit)
+        if threads:
+            opts["threads"] = int(threads)
+        return opts
+    params: dict = {"limits/gap": gap, "numerics/feastol": min(tol.feasibility, tol.integrality)}  # SCIP: one for both
+    if time_limit:
+        params["limits/time"] = float(time_limit)
+    if threads:
+        params["parallel/maxnthreads"] = int(threads)
+    return {"scip_params": params}
 
 
 def _restart_highs_pool() -> None:

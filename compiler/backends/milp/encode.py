@@ -20,6 +20,7 @@ changed instance and step. See docs/encoding.md for the size formulas.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -30,7 +31,54 @@ from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RL
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin
 
-EPS = 1e-4  # strict inequalities are encoded with this margin; exact times are recomputed afterwards
+EPS = 1e-4  # strict inequalities over reals are encoded with this margin; exact times are recomputed afterwards
+
+
+def fractional_fluents(aut: Automaton) -> frozenset:
+    """The numeric-fluent instances that may hold a non-integer: those with a non-integer initial
+    value, or an effect that is not an integer combination of the other instances plus an integer
+    (`cnt + 1` keeps cnt an integer, `cost + now` does not). The least such set: by induction on the
+    steps, every other instance is an integer in every execution."""
+    effects = [*aut.effects.values(), *(e.effects for n in aut.nodes for e in n.acts if e.effects)]
+    assigned = [((f, key), val) for eff in effects for f, key, val in eff.numeric]
+    out: set = set()
+    changed = True
+    while changed:
+        changed = False
+        for g, val in assigned:
+            if g not in out and not (_integer(aut.model, *g) and _integral(val, out, aut.model)):
+                out.add(g)
+                changed = True
+    return frozenset(out)
+
+
+def _integral(lin: Lin, fractional: set, model: ir.Model) -> bool:
+    """lin is an integer in every state (given the instances that may be fractional)."""
+    if lin.const.denominator != 1:
+        return False
+    for sym, c in lin.coeffs.items():
+        if c.denominator != 1 or not (isinstance(sym, tuple) and sym and sym[0] == "fl"):
+            return False
+        if (sym[1], sym[2]) in fractional or not _integer(model, sym[1], sym[2]):
+            return False
+    return True
+
+
+def _integer(model: ir.Model, fluent: str, key: tuple) -> bool:
+    """The instance's initial value is an integer."""
+    fl = model.fluents[fluent]
+    value = fl.initial.get(key, fl.default)
+    return value is not None and Fraction(value).denominator == 1
+
+
+def strict_margin(lin: Lin, fractional: frozenset, model: ir.Model) -> float:
+    """The margin m of `lin < 0` written as the row `lin + m <= 0`. When lin minus its constant is an
+    integer in every state, it is the exact distance to the next integer below: `cnt < 3` is
+    `cnt - 3 + 1 <= 0`, i.e. cnt <= 2, a row no solver tolerance can bend into cnt = 2.9999. Else EPS."""
+    if not _integral(Lin(lin.coeffs), fractional, model):
+        return EPS
+    bound = -lin.const  # lin < 0  <=>  integer part < bound  <=>  integer part <= ceil(bound) - 1
+    return float(bound - (math.ceil(bound) - 1))
 
 
 @dataclass
@@ -55,6 +103,10 @@ class MilpModel:
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
         return [a for _, _, e in chosen for a in e.actions]
+
+    def selectors(self) -> list[int]:
+        """The columns whose values `decode` reads: a no-good cut on them excludes one decoded answer."""
+        return [col for col, _, _ in self.x_cols]
 
     def bound_active(self, values: np.ndarray) -> bool:
         return any(abs(values[c]) >= self.bound * (1 - 1e-9) - 1e-6 for c in self.bound_cols)
@@ -150,6 +202,7 @@ class Encoder:
         self.rel_inst = sorted({g for e in effects for g in e.adds if not initial[g]}
                                | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
+        self.fractional = fractional_fluents(aut)
         from tgolc.compiler.passes.timebounds import edge_times, register_ranges
         self.times = edge_times(aut, self.start, self.bound)
         self.ranges = register_ranges(aut, self.start, self.bound)
@@ -311,12 +364,12 @@ class Encoder:
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, self.margin(lin))
                 if op == "!=":
                     z1, z2 = self.b.binary(f"neq[{k}]"), self.b.binary(f"neq[{k}]")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, EPS)
-                    self.b.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, self.margin(lin))
+                    self.b.implies_le(z2, neg, -const, self.margin(-lin))
             case RAnd(args=args):
                 for a in args:
                     self._guard(sel, a, k)
@@ -328,6 +381,10 @@ class Encoder:
                 self.b.le({**{z: -1.0 for z in zs}, sel: 1.0}, 0.0)
                 for z, a in zip(zs, args):
                     self._guard(z, a, k)
+
+    def margin(self, lin: Lin) -> float:
+        """The margin of the strict row `lin < 0` (see strict_margin)."""
+        return strict_margin(lin, self.fractional, self.aut.model)
 
     def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
         """sel = 1 -> left + lconst = lin(k)."""
