@@ -82,10 +82,10 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
     exact = _Executable(model, obj, str(path or model.path))
     result, actions = _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0,
                                        encoding, exact)
-    if exact.rejected:
-        _report_rejected(result, exact.rejected)
     if actions is not None:
         _finish(result, model, actions, obj, exact, check)
+    if exact.rejected:
+        _report_rejected(result, exact.rejected)
     seconds["total"] = _time.monotonic() - t0
     return result
 
@@ -228,13 +228,16 @@ class _Executable:
         self.model, self.obj, self.program = model, obj, program
         self.rejected: list[str] = []
         self.last: tuple | None = None
+        self.seconds = 0.0
 
     def retime(self, actions):
         from tgolc.runtime.retime import retime
 
         seq = [(a.name, tuple(map(str, a.args))) for a in actions]
         if self.last is None or self.last[0] != seq:
+            t = _time.monotonic()
             self.last = (seq, retime(self.model, seq, self.obj, self.program))
+            self.seconds += _time.monotonic() - t
         return self.last[1]
 
     def __call__(self, actions) -> bool:
@@ -262,7 +265,6 @@ def _report_rejected(result: CompileResult, rejected: list[str]) -> None:
 def _finish(result: CompileResult, model, actions, obj, exact: _Executable, check: bool) -> None:
     from tgolc.runtime.checker import check_schedule
 
-    t = _time.monotonic()
     retimed = exact.retime(actions)
     if retimed is None:
         shown = ", ".join(str(a) for a in actions)
@@ -278,7 +280,7 @@ def _finish(result: CompileResult, model, actions, obj, exact: _Executable, chec
                           f"optimal; this one has {retimed.objective}")
         result.attained = False
         result.status = sched.status = "feasible"
-    result.seconds["retime"] = _time.monotonic() - t
+    result.seconds["retime"] = exact.seconds
     if check:
         t = _time.monotonic()
         verdict = check_schedule(model, sched)

@@ -180,6 +180,26 @@ def test_checker_accepts_every_interpreter_answer(case):
         assert verdict.valid, (ex.schedule.table(), verdict.render())
 
 
+N_SHAPES = 200
+
+
+def test_the_generator_draws_the_shapes_of_issue_10():
+    """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6) and strict bounds on the counter
+    in preconditions (`poss count < 3`, item 4) are among the drawn programs, so the properties above cover them."""
+    import re
+
+    tally: Counter = Counter()
+
+    @fixed(N_SHAPES)
+    @given(cases())
+    def draw(case):
+        tally["stride"] += bool(re.search(r"\bp\d+\(T \+ \d+\)", case.text))
+        tally["strict"] += bool(re.search(r"poss count < \d|poss \(?count < \d", case.text))
+
+    draw()
+    assert tally["stride"] >= 0.05 * examples(N_SHAPES) and tally["strict"] >= 0.05 * examples(N_SHAPES), tally
+
+
 # ---------------------------------------------------------------------------------------------
 # mutation tests for the checker
 Step = tuple[str, tuple[str, ...], Fraction]

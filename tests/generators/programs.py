@@ -10,7 +10,10 @@ the compiler can run:
   recursive calls only around programs that perform an action on every path (`acting`), so no
   cycle is action-free and the interpreter's search is finite within a horizon;
 * recursion is in tail position, or else bounded by a constant argument (the compiler refuses a
-  return stack that grows beyond 64 frames);
+  return stack that grows beyond 64 frames); a numeric parameter may change along a tail recursion
+  (`p(T + k)`, the actions timed by T), which the compiler must keep as a register;
+* strict inequalities on the counter after it is counted up (`poss count < K`), the shape in which a
+  solver's tolerance once passed count = 2.9999 as `count < 3`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
 * open bugs are steered around until they are fixed (each is pinned by a strict xfail test): a
@@ -223,7 +226,7 @@ def _fluents(draw, dom: Domain) -> None:
         if draw(st.integers(0, 2)) == 0:
             action = pick(draw, sorted(a for a in dom.actions if a != "tick"))
             args = [name("z")] if dom.actions[action] else []
-            value = plus(name("count"), pick(draw, [-1, 2]))
+            value = plus(name("count"), pick(draw, [-1, 2, Fraction(1, 2)]))
             if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
             extra.append(ast.Effect(SPAN, "value", value, call(action, *args, name("t")), None))
@@ -265,6 +268,9 @@ def _actions(draw, dom: Domain) -> None:
     for action, sort in dom.actions.items():
         scope = Scope(objects=(("o", sort),) if sort else (), time="t")
         poss = draw(st.none() | formulas(dom, scope, 1)) if action not in ("tick", "mark") else None
+        if dom.counter and action not in ("tick", "mark") and draw(st.integers(0, 2)) == 0:
+            bound = compare("<", name("count"), num(draw(st.integers(1, 3))))  # strict, after ticks count up
+            poss = bound if poss is None else conj(bound, poss)
         params = ((param("o", sort),) if sort else ()) + (param("t"),)
         dom.decls.append(ast.ActionDecl(SPAN, action, params, poss))
 
@@ -570,8 +576,8 @@ _BUILD = {"action": _action_prog, "seq": _seq, "choice": _choice, "test": _test_
 
 
 # ---------------------------------------------------------------------------------------------
-# procedures: plain ones, tail recursion of four shapes, and bounded non-tail recursion
-RECURSION = ["none", "countdown", "counter", "optional", "mutual", "nested"]
+# procedures: plain ones, tail recursion of five shapes, and bounded non-tail recursion
+RECURSION = ["none", "countdown", "counter", "optional", "mutual", "nested", "stride"]
 
 
 @st.composite
@@ -647,8 +653,18 @@ def _nested_proc(draw, dom, procs, proc):
     _add_proc(procs, proc, params, body, False)
 
 
+def _stride_proc(draw, dom, procs, proc):
+    """`proc p(T) ACT; {BASE | p(T + k)} endproc`: a numeric parameter that changes along a tail
+    recursion (T, T + k, T + 2k, ... when called with a constant), which the actions may be timed by."""
+    params = (("T", None),)
+    step = draw(programs(dom, procs, _scope_of(params), 1, True))
+    base = draw(programs(dom, procs, _scope_of(params), 1, False))
+    again = call(proc, plus(name("T"), draw(st.integers(1, 4))))
+    _add_proc(procs, proc, params, seq(step, ast.Choice(SPAN, (base, again))), True)
+
+
 _PROC = {"none": _plain_proc, "countdown": _countdown_proc, "counter": _counter_proc,
-         "optional": _optional_proc, "mutual": _mutual_proc, "nested": _nested_proc}
+         "optional": _optional_proc, "mutual": _mutual_proc, "nested": _nested_proc, "stride": _stride_proc}
 
 
 # ---------------------------------------------------------------------------------------------
