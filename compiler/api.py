@@ -85,13 +85,16 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
     try:
         aut = compress(ground(model, deadline=deadline), deadline=deadline)
         seconds["ground"] = _time.monotonic() - t0
+        exact = _Executable(model, obj, str(path or model.path), deadline)
         result, actions = _solve_automaton(aut, obj, horizon, solver, deadline, gap, threads, emit_model, seconds,
-                                           encoding)
+                                           encoding, exact)
     except TimeLimitReached as e:
         seconds["total"] = _time.monotonic() - t0
         return CompileResult("unknown", horizon, _obj_name(obj), seconds=seconds, message=f"unknown: {e.message}")
     if actions is not None:
-        _finish(result, model, actions, obj, path or model.path, check, deadline)
+        _finish(result, model, actions, obj, exact, check, deadline)
+    if exact.rejected:
+        _report_rejected(result, exact.rejected)
     seconds["total"] = _time.monotonic() - t0
     return result
 
@@ -148,7 +151,8 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
 ENCODINGS = ("auto", "steps", "arcs")
 
 
-def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds, encoding="auto"):
+def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds, encoding="auto",
+                     executable=None):
     """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
     `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
     for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
@@ -163,7 +167,7 @@ def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads
     if encoding != "steps":
         why = arc_form(aut)
         if why is None:
-            return _solve_arcs(aut, obj, horizon, solver, deadline, gap, threads, emit_model, seconds)
+            return _solve_arcs(aut, obj, horizon, solver, deadline, gap, threads, emit_model, seconds, executable)
         if encoding == "arcs":
             raise UsageError(f"the arc encoding does not apply: {why}", hint="use --encoding steps or auto")
 
@@ -190,7 +194,7 @@ def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads
             solved = backend.SolveResult("infeasible", None, None, None, None, 0.0, solver)
         else:
             deadline.check("encoding")  # nothing left for the solver
-            solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model)
+            solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model, executable)
         seconds["solve"] = seconds.get("solve", 0) + solved.seconds
         result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                                provably_bounded=most is None or (most_actions is not None and most >= most_actions))
@@ -204,7 +208,7 @@ def _solve_automaton(aut, obj, horizon, solver, deadline: Deadline, gap, threads
     return result, actions
 
 
-def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds):
+def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emit_model, seconds, executable=None):
     from tgolc.compiler.backends.milp import backend
     from tgolc.compiler.backends.milp.arcs import encode_arcs
     from tgolc.compiler.passes.horizon import action_bounds
@@ -214,7 +218,7 @@ def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emi
     milp = encode_arcs(aut, obj, horizon, deadline)
     seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
     deadline.check("encoding")  # nothing left for the solver
-    solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model)
+    solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model, executable)
     seconds["solve"] = seconds.get("solve", 0) + solved.seconds
     bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
@@ -235,17 +239,63 @@ def _obj_name(obj) -> str:
     return obj[0] if obj[0] != "expr" else obj[1].sense
 
 
-def _finish(result: CompileResult, model, actions, obj, program, check: bool, deadline: Deadline) -> None:
+class _Executable:
+    """The exact check of a solver's answer (runtime/retime.py: can the reference semantics execute its
+    action sequence?), given to the backend, which excludes a rejected answer by a cut and solves
+    again. It keeps the last re-timing (so `_finish` does not repeat it) and the rejected sequences."""
+
+    def __init__(self, model, obj, program: str, deadline: Deadline | None = None):
+        self.model, self.obj, self.program, self.deadline = model, obj, program, deadline
+        self.rejected: list[str] = []
+        self.last: tuple | None = None
+        self.seconds = 0.0
+
+    def retime(self, actions):
+        from tgolc.runtime.retime import retime
+
+        seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+        if self.last is None or self.last[0] != seq:
+            t = _time.monotonic()
+            at = self.deadline.at if self.deadline is not None else None
+            self.last = (seq, retime(self.model, seq, self.obj, self.program, deadline=at))
+            self.seconds += _time.monotonic() - t
+        return self.last[1]
+
+    def __call__(self, actions) -> bool:
+        from tgolc.runtime.search import TimeUp
+
+        try:
+            if self.retime(actions) is not None:
+                return True
+        except TimeUp:  # no time left to judge it: `_finish` reports the answer as unknown
+            return True
+        self.rejected.append(", ".join(map(str, actions)) or "no action")
+        return False
+
+
+def _report_rejected(result: CompileResult, rejected: list[str]) -> None:
+    """Say in the result which answers of the solver the exact semantics rejected, and what that means."""
+    n = len(rejected)
+    shown = "; ".join(rejected[:3]) + ("; ..." if n > 3 else "")
+    what = (f"the solver's first answer ({shown}) is" if n == 1 else f"{n} answers of the solver ({shown}) are") + \
+        " not executable under the exact semantics (a solver tolerance let a row slip)"
+    result.stats["rejected_answers"] = n
+    if result.status == "unknown":
+        result.message = f"unknown: {what}; the compiler gave up after excluding them by cuts and solving again"
+    else:
+        cut = "it was excluded by a cut" if n == 1 else "they were excluded by cuts"
+        result.message += f"; {what}: {cut} and the model solved again with tighter tolerances, so this holds " \
+                          "over every execution"
+
+
+def _finish(result: CompileResult, model, actions, obj, exact: _Executable, check: bool, deadline: Deadline) -> None:
     from tgolc.runtime.checker import check_schedule
-    from tgolc.runtime.retime import retime
     from tgolc.runtime.search import TimeUp
 
-    t = _time.monotonic()
-    seq = [(a.name, tuple(map(str, a.args))) for a in actions]
     try:
-        retimed = retime(model, seq, obj, str(program), deadline=deadline.at)
+        retimed = exact.retime(actions)
     except TimeUp:  # the solver's times are floats: no schedule is shown until they are exact
-        result.seconds["retime"] = _time.monotonic() - t
+        result.seconds["retime"] = exact.seconds
         result.message = (f"unknown: {deadline.reached('timing exactly the schedule the solver found').message} "
                           f"(the solver called it {result.status})")
         result.status = "unknown"
@@ -264,7 +314,7 @@ def _finish(result: CompileResult, model, actions, obj, program, check: bool, de
                           f"optimal; this one has {retimed.objective}")
         result.attained = False
         result.status = sched.status = "feasible"
-    result.seconds["retime"] = _time.monotonic() - t
+    result.seconds["retime"] = exact.seconds
     if check:
         t = _time.monotonic()
         try:

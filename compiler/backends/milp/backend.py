@@ -5,7 +5,10 @@ Known traps handled here: HiGHS reports `optimal` when it stops at its relative 
 gap the user asked for, 0 by default, and report `feasible` with the gap when it is not closed);
 at a time limit HiGHS returns a meaningless vector when it has no incumbent (we look at the primal
 solution status); SCIP raises an error at a time limit with no incumbent; HiGHS prints a banner on
-stdout the first time it starts (fd 1 is silenced while solving).
+stdout the first time it starts (fd 1 is silenced while solving); HiGHS's thread pool is global to
+the process and fixed by the first solve that starts it (the time-bound LPs of
+compiler/passes/timebounds.py run before the MILP), so a later solve asking for another thread
+count fails: the pool is restarted with the MILP's own count before it is solved.
 """
 from __future__ import annotations
 
@@ -34,6 +37,7 @@ class SolveResult:
     gap: float | None
     seconds: float
     solver: str
+    excluded: int = 0  # answers the exact semantics rejected, excluded by cuts (see solve)
 
 
 def write_model(m, path: str) -> None:
@@ -74,13 +78,31 @@ def _lp_name(name: str, index: int) -> str:
     return f"{safe}_c{index}"
 
 
-def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
-          threads: int | None = None, emit: str | None = None) -> SolveResult:
-    """`time_limit`: seconds from this call (the rest of the command's deadline; above 0); building
-    and canonicalising the problem count, the solver gets what is left."""
-    called = time.monotonic()
-    import cvxpy as cp
+@dataclass(frozen=True)
+class Tolerances:
+    """What the solver may get wrong: a row or bound by `feasibility`, an integer column by
+    `integrality` (a binary at 1 - 1e-6 lets a big-M row of coefficient 100 slip by 1e-4, the margin
+    of a strict inequality)."""
 
+    feasibility: float
+    integrality: float
+
+
+DEFAULT_TOLERANCES = Tolerances(1e-6, 1e-6)  # HiGHS's and SCIP's own defaults, stated
+TIGHT_TOLERANCES = Tolerances(1e-9, 1e-9)  # after an answer the exact semantics rejected
+MAX_REJECTED = 8  # answers rejected by `executable` before giving up (status unknown)
+
+
+def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
+          threads: int | None = None, emit: str | None = None, executable=None) -> SolveResult:
+    """Solve m. `executable(actions)`, if given, checks the action sequence an answer decodes to with
+    the exact semantics; an answer it rejects (a solver tolerance bent a row) is excluded by a no-good
+    cut on the selectors that decode to it (`m.selectors()`), and the model is solved again with
+    tighter tolerances. The excluded assignments are not executions, so an optimum over the remaining
+    ones is the optimum; `excluded` says how many were cut, and after MAX_REJECTED the status is
+    `unknown`. `time_limit`: seconds from this call (the rest of the command's deadline; above 0);
+    building and canonicalising the problem count, the solver gets what is left."""
+    called = time.monotonic()
     if not (math.isfinite(gap) and 0 <= gap < 1):
         raise UsageError(f"a relative gap of {gap}: it must be a finite number from 0 up to, not including, 1")
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
@@ -92,6 +114,44 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
     if not available(solver):
         raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {SOLVERS[solver]}")
+    deadline = called + time_limit if time_limit else None
+    cuts: list[tuple[list[int], list[int]]] = []
+    tolerances, spent = DEFAULT_TOLERANCES, 0.0
+    while True:
+        left = max(0.1, deadline - time.monotonic()) if deadline else None
+        result = _solve_once(m, solver, left, gap, threads, tolerances, cuts)
+        spent += result.seconds
+        result.seconds, result.excluded = spent, len(cuts)
+        if result.values is None or executable is None or executable(m.decode(result.values)):
+            return result
+        if len(cuts) == MAX_REJECTED or (deadline and time.monotonic() > deadline):
+            return SolveResult("unknown", None, None, None, None, spent, solver, len(cuts) + 1)
+        cuts.append(_no_good(m.selectors(), result.values))
+        tolerances = TIGHT_TOLERANCES
+
+
+def _no_good(selectors: list[int], values: np.ndarray) -> tuple[list[int], list[int]]:
+    """The selectors at 1 and at 0 in values: the cut sum(ones) - sum(zeros) <= len(ones) - 1 excludes
+    exactly that assignment of them."""
+    ones = [c for c in selectors if values[c] > 0.5]
+    return ones, [c for c in selectors if values[c] <= 0.5]
+
+
+def _cut_rows(cuts, n: int):
+    import scipy.sparse as sp
+
+    rows, cols, data = [], [], []
+    for i, (ones, zeros) in enumerate(cuts):
+        rows += [i] * (len(ones) + len(zeros))
+        cols += ones + zeros
+        data += [1.0] * len(ones) + [-1.0] * len(zeros)
+    return sp.csr_matrix((data, (rows, cols)), shape=(len(cuts), n)), np.array([len(o) - 1.0 for o, _ in cuts])
+
+
+def _solve_once(m, solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances,
+                cuts: list) -> SolveResult:
+    import cvxpy as cp
+
     n = len(m.names)
     ints = np.flatnonzero(m.integer)
     conts = np.flatnonzero(~m.integer)
@@ -111,6 +171,9 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         cons.append(full(m.A_ub) <= m.b_ub)
     if m.A_eq.shape[0]:
         cons.append(full(m.A_eq) == m.b_eq)
+    if cuts:
+        A_cut, b_cut = _cut_rows(cuts, n)
+        cons.append(full(A_cut) <= b_cut)
     if xc is not None:
         lo, hi = m.lower[conts], m.upper[conts]
         cons += [xc >= lo, xc <= hi]
@@ -121,28 +184,16 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         expr = expr + m.c[conts] @ xc
     objective = cp.Minimize(expr) if m.sense == "min" else cp.Maximize(expr)
     prob = cp.Problem(objective, cons)
-    start = time.monotonic()
+    called = time.monotonic()
     if time_limit is not None:
         prob.get_problem_data(getattr(cp, solver))  # canonicalised now (cvxpy keeps it), not on the solver's clock
         time_limit -= time.monotonic() - called
         if time_limit <= 0:
-            return SolveResult("unknown", None, None, None, None, time.monotonic() - start, solver)
-    opts: dict = {}
+            return SolveResult("unknown", None, None, None, None, time.monotonic() - called, solver)
+    opts = _options(solver, time_limit, gap, threads, tol)
     if solver == "HIGHS":
-        opts = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
-        if time_limit is not None:
-            opts["time_limit"] = float(time_limit)
-        if threads:
-            opts["threads"] = int(threads)
-            import highspy  # HiGHS refuses a thread count other than its running scheduler's (started by the
-            highspy.Highs.resetGlobalScheduler(True)  # time-bound LPs): "Solver 'HIGHS' failed"; start it anew
-    else:
-        params = {"limits/gap": gap}
-        if time_limit is not None:
-            params["limits/time"] = float(time_limit)
-        if threads:
-            params["parallel/maxnthreads"] = int(threads)
-        opts = {"scip_params": params}
+        _restart_highs_pool()
+    start = time.monotonic()
     import warnings
 
     try:
@@ -155,6 +206,33 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise SolverError(f"{solver} failed: {e}") from None
     seconds = time.monotonic() - start
     return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
+
+
+def _options(solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances) -> dict:
+    if solver == "HIGHS":
+        opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6,
+                      "mip_feasibility_tolerance": tol.integrality,
+                      "primal_feasibility_tolerance": min(tol.feasibility, 1e-7)}  # HiGHS's LP default is 1e-7
+        if time_limit:
+            opts["time_limit"] = float(time_limit)
+        if threads:
+            opts["threads"] = int(threads)
+        return opts
+    params: dict = {"limits/gap": gap, "numerics/feastol": min(tol.feasibility, tol.integrality)}  # SCIP: one for both
+    if time_limit:
+        params["limits/time"] = float(time_limit)
+    if threads:
+        params["parallel/maxnthreads"] = int(threads)
+    return {"scip_params": params}
+
+
+def _restart_highs_pool() -> None:
+    """Stop HiGHS's global thread pool, so that the next solve starts it with its own `threads`
+    option (the user's, or HiGHS's default). Solves that leave `threads` at its default accept a
+    pool of any size (the time-bound LPs do), solves that set it need a pool of that size."""
+    import highspy
+
+    highspy.Highs.resetGlobalScheduler(True)
 
 
 def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResult:
