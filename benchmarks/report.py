@@ -1,10 +1,16 @@
 """What a run means: verdicts against best_known.csv, compiled/hand-written ratios, the CSV/JSON
-files, the Markdown summary and the PNG plots."""
+files, the Markdown summary and the PNG plots.
+
+Every file of a run is written by `write_file` (atomically: a temporary file in the same
+directory, then renamed), called from `write_results` and the plots only."""
 from __future__ import annotations
 
 import csv
+import io
 import json
+import os
 import statistics
+import tempfile
 from fractions import Fraction
 from pathlib import Path
 
@@ -69,6 +75,14 @@ def _value(r: dict) -> str | None:
     return r.get("objective")
 
 
+FAILED = ("error", "not run")  # statuses of a task that did not measure anything
+
+
+def failures(by_suite) -> list[dict]:
+    """The tasks that failed: an error in the program, tgolc or the worker, or not run at all."""
+    return [r for rows in by_suite.values() for r in rows if r.get("status") in FAILED]
+
+
 def bugs(by_suite) -> list[dict]:
     out = [r for s in ("tsptw", "reference") for r in by_suite.get(s, []) if str(r.get("verdict", "")).startswith("BUG")]
     out += [r for r in by_suite.get("paper", []) + by_suite.get("tsptw", []) if r.get("valid") is False]
@@ -80,15 +94,55 @@ def bugs(by_suite) -> list[dict]:
 # files
 
 
-def write_rows(out: Path, suite: str, rows: list[dict], meta: dict) -> None:
+PLOTS = {"tsptw": ("tsptw_time.png", "tsptw_model_size.png", "tsptw_objective.png"),
+         "reference": ("tsptw_time.png", "tsptw_model_size.png", "tsptw_objective.png"),
+         "coffee-scaling": ("coffee_scaling.png",)}
+
+
+def result_files(out: Path, suites: list[str]) -> list[Path]:
+    """Every file a run of these suites may write into `out`."""
+    names = ["summary.md"] + [f"{s}.{ext}" for s in suites for ext in ("csv", "json")]
+    names += [n for s in suites for n in PLOTS.get(s, ()) if n not in names]
+    return [out / n for n in dict.fromkeys(names)]
+
+
+def write_file(path: Path, data: str | bytes) -> Path:
+    """Write `data` to `path` atomically (never a half-written result file)."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def rows_csv(rows: list[dict]) -> str:
     keys: list[str] = []
     for r in rows:
         keys += [k for k in r if k not in keys and k not in ("actions", "tour")]
-    with open(out / f"{suite}.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    (out / f"{suite}.json").write_text(json.dumps({"suite": suite, "machine": meta, "rows": rows}, indent=1, default=str))
+    fh = io.StringIO(newline="")
+    w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    return fh.getvalue()
+
+
+def write_results(out: Path, by_suite: dict[str, list[dict]], meta: dict, opts,
+                  with_plots: bool = True) -> tuple[str, list[Path]]:
+    """All files of a run: <suite>.csv and .json, the plots, summary.md. Returns the summary and the files."""
+    written = []
+    for suite, rows in by_suite.items():
+        written.append(write_file(out / f"{suite}.csv", rows_csv(rows)))
+        doc = {"suite": suite, "machine": meta, "rows": rows}
+        written.append(write_file(out / f"{suite}.json", json.dumps(doc, indent=1, default=str)))
+    images = plots(out, by_suite) if with_plots else []
+    text = summary(by_suite, meta, images, opts)
+    written.append(write_file(out / "summary.md", text))
+    return text, written + images
 
 
 # ---------------------------------------------------------------------------------------------
@@ -204,7 +258,9 @@ def summary(by_suite, meta, plots, opts) -> str:
            f"Python {m['python']}, " + ", ".join(f"{k} {v}" for k, v in m["versions"].items()) +
            f"; tgolc commit {m['git_commit']}" + (f" plus uncommitted compiler/runtime changes (diff {m['compiler_runtime_uncommitted_diff']})"
                                                   if m["compiler_runtime_uncommitted_diff"] else "") +
-           f". Time limit {opts.time_limit:g} s per instance, {opts.workers} worker(s).", ""]
+           f". Time limit {opts.time_limit:g} s per instance, "
+           + (f"on the Dask cluster of {opts.scheduler}." if getattr(opts, "scheduler", None)
+              else f"{getattr(opts, 'workers', None) or 1} worker(s)."), ""]
     t = targets_md(by_suite, opts.time_limit)
     if t:
         out += ["## Targets", ""] + t + [""]
@@ -212,6 +268,10 @@ def summary(by_suite, meta, plots, opts) -> str:
     out += ["## Bugs found by this run", ""]
     out += [f"* {r['id']}: {r.get('verdict') or r.get('message') or r.get('status')}" for r in b] or ["* none"]
     out.append("")
+    failed = failures(by_suite)
+    if failed:
+        out += [f"## Tasks that failed ({len(failed)} of {sum(map(len, by_suite.values()))}: nothing measured)", ""]
+        out += [f"* {r['id']}: {r.get('status')}: {r.get('message') or ''}" for r in failed] + [""]
     sections = {"paper": ("Paper programs", paper_md), "coffee-scaling": ("Coffee scaling", None),
                 "tsptw": ("TSPTW: compiled program vs best known (and vs the hand-written MILP)", tsptw_md),
                 "reference": ("TSPTW: the hand-written MILP", reference_md)}
@@ -246,6 +306,15 @@ def plots(out: Path, by_suite) -> list[Path]:
     return made
 
 
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return write_file(path, buf.getvalue())
+
+
 def _jitter(n: int, i: int) -> float:
     return n + (i - 1.5) * 0.3
 
@@ -274,10 +343,7 @@ def _plot_times(out, ts, ref) -> Path:
     ax.set_title("TSPTW: solve time (hollow: stopped by the time limit)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    p = out / "tsptw_time.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out / "tsptw_time.png")
 
 
 def _plot_sizes(out, ts, ref) -> Path:
@@ -296,10 +362,7 @@ def _plot_sizes(out, ts, ref) -> Path:
     ax.set_title("TSPTW: model size")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    p = out / "tsptw_model_size.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out / "tsptw_model_size.png")
 
 
 def _plot_objective(out, ts, ref) -> Path:
@@ -324,10 +387,7 @@ def _plot_objective(out, ts, ref) -> Path:
     ax.set_title("TSPTW: objective vs best known")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    p = out / "tsptw_objective.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out / "tsptw_objective.png")
 
 
 def _plot_coffee(out, rows) -> Path:
@@ -353,7 +413,4 @@ def _plot_coffee(out, rows) -> Path:
     a2.set_title("coffee: model size")
     a2.legend(fontsize=7)
     fig.tight_layout()
-    p = out / "coffee_scaling.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out / "coffee_scaling.png")

@@ -1,13 +1,17 @@
-"""The batch runner: `python -m tgolc.benchmarks SUITE...` (or `tgolc bench SUITE...`).
+"""The batch runner: `tgolc bench SUITE...` (or `python -m tgolc.benchmarks SUITE...`).
 
-    python -m tgolc.benchmarks paper tsptw reference --time-limit 60 --workers 1
-    python -m tgolc.benchmarks tsptw reference --sets dumas --max-customers 20
-    python -m tgolc.benchmarks coffee-scaling --sizes 2 4 8 16 32 40 --seeds 3
+    tgolc bench paper tsptw reference --time-limit 60 --workers 1
+    tgolc bench tsptw reference --sets dumas --max-customers 20 --out results/dumas_n20
+    tgolc bench coffee-scaling --sizes 2 4 8 16 32 40 --seeds 3
+    tgolc bench tsptw --sets dumas --scheduler tcp://HOST:8786     # on a Dask distributed cluster
 
-Each task runs in its own subprocess with a hard timeout (benchmarks/tasks.py); `--workers K`
-runs K of them at once from a concurrent.futures process pool (default 1: the machine has two
-cores, and parallel runs disturb each other's times). A plain-text progress bar goes to stderr.
-Results: benchmarks/results/<suite>.csv and .json, summary.md, and PNG plots (benchmarks/report.py).
+Each task runs in its own subprocess with a hard timeout (benchmarks/tasks.py). `--workers K` runs
+K of them at once from a local process pool (default 1: parallel runs on a small machine disturb
+each other's times); `--scheduler ADDRESS` submits them to a running Dask cluster instead, whose
+workers each start the same subprocess. Progress: one tqdm bar per suite on stderr (rate, ETA),
+none when stderr is not a terminal or with --quiet. Results go into --out (default ./tgolc-bench):
+<suite>.csv and .json, summary.md and PNG plots (benchmarks/report.py). Exit status 1 when the run
+found a bug or a task failed (the summary and stderr say which), 2 on bad options.
 """
 from __future__ import annotations
 
@@ -20,42 +24,42 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 from tgolc.benchmarks import report
-from tgolc.benchmarks.suites import ROOT, SETS, SUITES
-from tgolc.benchmarks.tasks import measure
+from tgolc.benchmarks.suites import SETS, SUITES
+from tgolc.benchmarks.tasks import ROOT, measure, recorded
 
-RESULTS = Path(__file__).resolve().parent / "results"
+OUT = "tgolc-bench"  # the default results directory, under the current one
 VARIANTS = ("feasible", "unreachable", "clash")
-
-
-class Progress:
-    """`[#####.....] 12/40 (30%) 0:01:23 last-task` on stderr; one line per task when not a terminal."""
-
-    def __init__(self, total: int, stream=sys.stderr, width: int = 30):
-        self.total, self.stream, self.width = total, stream, width
-        self.done, self.start = 0, time.monotonic()
-        self.tty = hasattr(stream, "isatty") and stream.isatty()
-
-    def step(self, label: str) -> None:
-        self.done += 1
-        filled = int(self.width * self.done / max(self.total, 1))
-        secs = int(time.monotonic() - self.start)
-        line = (f"[{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} "
-                f"({100 * self.done // max(self.total, 1)}%) {secs // 3600}:{secs // 60 % 60:02d}:{secs % 60:02d} {label}")
-        if self.tty:
-            self.stream.write("\r" + line[:150].ljust(150) + ("\n" if self.done == self.total else ""))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
 
 
 def _label(row: dict) -> str:
     value = row.get("objective") if row["kind"] in ("compile", "reference") else row.get("makespan")
     return f"{row['id']}: {row.get('status')}" + (f" {value}" if value else "")
+
+
+class Bars:
+    """One tqdm bar per suite (tasks done, rate, ETA, the last result); none when `enabled` is false."""
+
+    def __init__(self, tasks: list[dict], enabled: bool):
+        from tqdm.auto import tqdm
+
+        counts: dict[str, int] = {}
+        for t in tasks:
+            counts[t["suite"]] = counts.get(t["suite"], 0) + 1
+        self.bars = {s: tqdm(total=n, desc=s, unit="task", position=i, file=sys.stderr, disable=not enabled,
+                             dynamic_ncols=True) for i, (s, n) in enumerate(counts.items())}
+
+    def step(self, row: dict) -> None:
+        bar = self.bars[row["suite"]]
+        bar.set_postfix_str(_label(row)[:60], refresh=False)
+        bar.update(1)
+
+    def close(self) -> None:
+        for bar in self.bars.values():
+            bar.close()
 
 
 def _die_on_sigterm() -> None:
@@ -71,27 +75,74 @@ def _die_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, stop)
 
 
-def run_tasks(tasks: list[dict], workers: int = 1, progress: bool = True, log: Path | None = None) -> list[dict]:
-    """Measure every task (in order of submission), `workers` at a time; each result is appended to
-    `log` (JSON lines) as soon as it is in, so a run that is stopped keeps what it measured."""
-    bar = Progress(len(tasks)) if progress else None
-    results: list[dict | None] = [None] * len(tasks)
+Done = Callable[[int, dict], None]
+
+
+def _failed(task: dict, e: BaseException) -> dict:
+    return {**recorded(task), "status": "error", "message": f"{type(e).__name__}: {e}"}
+
+
+def _run_local(tasks: list[dict], workers: int, done: Done) -> None:
     with cf.ProcessPoolExecutor(max_workers=max(1, workers), initializer=_die_on_sigterm) as pool:
         futures = {pool.submit(measure, t): i for i, t in enumerate(tasks)}
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
-                results[i] = fut.result()
+                row = fut.result()
             except cf.process.BrokenProcessPool:  # a worker was stopped (kill): the run ends early
-                results[i] = {**tasks[i], "status": "not run", "message": "the run was stopped before this task"}
+                row = {**recorded(tasks[i]), "status": "not run", "message": "the run was stopped before this task"}
             except Exception as e:  # the pool itself failed on this task
-                results[i] = {**tasks[i], "status": "error", "message": f"{type(e).__name__}: {e}"}
-            if log is not None:
-                with open(log, "a") as fh:
-                    fh.write(json.dumps(results[i], default=str) + "\n")
-            if bar:
-                bar.step(_label(results[i]))
-    return results
+                row = _failed(tasks[i], e)
+            done(i, row)
+
+
+def _run_dask(tasks: list[dict], address: str, done: Done) -> None:
+    """Submit every task to the Dask scheduler at `address`; each worker runs `measure`, which
+    starts the task's own subprocess with its hard timeout, as the local pool does."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        from tgolc.compiler.errors import UsageError
+        raise UsageError("--scheduler needs Dask distributed", hint='pip install "tgolc[distributed]"') from None
+    with Client(address, timeout="30s") as client:
+        futures = [client.submit(measure, t, pure=False) for t in tasks]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures):
+                i = index[fut.key]
+                try:
+                    row = fut.result()
+                except Exception as e:  # the worker died or could not run the task
+                    row = _failed(tasks[i], e)
+                done(i, row)
+        finally:
+            client.cancel(futures)
+
+
+def run_tasks(tasks: list[dict], workers: int = 1, progress: bool = True, log: Path | None = None,
+              scheduler: str | None = None) -> list[dict]:
+    """Measure every task, `workers` at a time locally or on the Dask cluster at `scheduler`; rows in
+    the order of `tasks`. Each result is appended to `log` (JSON lines) as soon as it is in, so a run
+    that is stopped keeps what it measured."""
+    results: list[dict | None] = [None] * len(tasks)
+    bars = Bars(tasks, progress and sys.stderr.isatty())
+
+    def done(i: int, row: dict) -> None:
+        results[i] = row
+        if log is not None:
+            with open(log, "a") as fh:
+                fh.write(json.dumps(row, default=str) + "\n")
+        bars.step(row)
+
+    try:
+        if scheduler:
+            _run_dask(tasks, scheduler, done)
+        else:
+            _run_local(tasks, workers, done)
+    finally:
+        bars.close()
+    return [r if r is not None else {**recorded(t), "status": "not run", "message": "no result came back"}
+            for r, t in zip(results, tasks)]
 
 
 def _interleave(tasks: list[dict]) -> list[dict]:
@@ -134,11 +185,16 @@ def parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     p = p or argparse.ArgumentParser(prog="python -m tgolc.benchmarks", description=__doc__.splitlines()[0])
     p.add_argument("suites", nargs="+", choices=[*SUITES, "all"], help="suites to run (all: every suite)")
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds per instance (default 60)")
-    p.add_argument("--workers", type=int, default=1, help="instances measured at once (default 1)")
-    p.add_argument("--out", default=str(RESULTS), help="results directory (default benchmarks/results)")
+    p.add_argument("--workers", type=int, help="instances measured at once on this machine (default 1)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the tasks on the Dask cluster of this scheduler (tcp://HOST:8786) instead of locally")
+    p.add_argument("--out", default=OUT, help=f"results directory (default ./{OUT})")
+    p.add_argument("--force", action="store_true", help="let the run replace results already in --out")
     p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     g = p.add_argument_group("tsptw and reference")
+    g.add_argument("--data", metavar="DIR", help="the TSPTW data (best_known.csv, one folder per set; "
+                                                 "default: the copy shipped with tgolc)")
     g.add_argument("--sets", nargs="+", default=["dumas"], choices=SETS)
     g.add_argument("--max-customers", type=int, default=40)
     g.add_argument("--min-customers", type=int, default=0)
@@ -153,30 +209,47 @@ def parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     return p
 
 
+def _check_options(opts, suites: list[str], out: Path) -> None:
+    from tgolc.compiler.errors import UsageError
+
+    if opts.scheduler and opts.workers is not None:
+        raise UsageError("--workers and --scheduler: choose one",
+                         hint="with --scheduler the cluster's workers decide how many tasks run at once")
+    if opts.workers is not None and opts.workers < 1:
+        raise UsageError(f"--workers {opts.workers}: must be at least 1")
+    there = [p for p in report.result_files(out, suites) if p.exists()]
+    if there and not opts.force:
+        raise UsageError(f"{out} already holds results ({', '.join(p.name for p in there[:4])}"
+                         + (", ..." if len(there) > 4 else "") + "); refusing to overwrite them",
+                         hint="choose another --out or pass --force")
+
+
 def run(opts) -> int:
     suites = list(SUITES) if "all" in opts.suites else list(dict.fromkeys(opts.suites))
     out = Path(opts.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_options(opts, suites, out)
+    tasks = _interleave([t for s in suites for t in SUITES[s](opts)])
     meta = machine() | {"options": {k: v for k, v in vars(opts).items() if k != "run"}}
-    with tempfile.TemporaryDirectory(prefix="tgolc_bench_") as work:
-        tasks = _interleave([t for s in suites for t in SUITES[s](opts, Path(work))])
-        print(f"{len(tasks)} tasks in {', '.join(suites)}; time limit {opts.time_limit:g} s; "
-              f"{opts.workers} worker(s)", file=sys.stderr)
-        log = out / "partial.jsonl"
-        log.unlink(missing_ok=True)
-        rows = run_tasks(tasks, opts.workers, progress=not opts.quiet, log=log)
-        log.unlink(missing_ok=True)
+    where = f"Dask scheduler {opts.scheduler}" if opts.scheduler else f"{opts.workers or 1} worker(s)"
+    print(f"{len(tasks)} tasks in {', '.join(suites)}; time limit {opts.time_limit:g} s; {where}", file=sys.stderr)
+    out.mkdir(parents=True, exist_ok=True)
+    log = out / "partial.jsonl"
+    log.unlink(missing_ok=True)
+    rows = run_tasks(tasks, opts.workers or 1, progress=not opts.quiet, log=log, scheduler=opts.scheduler)
+    log.unlink(missing_ok=True)
     by_suite = {s: [r for r in rows if r["suite"] == s] for s in suites}
     report.annotate(by_suite)
-    for s, rs in by_suite.items():
-        report.write_rows(out, s, rs, meta)
-    plots = [] if opts.no_plots else report.plots(out, by_suite)
-    summary = report.summary(by_suite, meta, plots, opts)
-    (out / "summary.md").write_text(summary)
+    summary, written = report.write_results(out, by_suite, meta, opts, with_plots=not opts.no_plots)
     print(summary)
-    print(f"wrote {out}/summary.md and {', '.join(f'{s}.csv/.json' for s in suites)}"
-          + (f", {', '.join(p.name for p in plots)}" if plots else ""), file=sys.stderr)
-    return 1 if report.bugs(by_suite) else 0
+    print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
+    bugs, failed = report.bugs(by_suite), report.failures(by_suite)
+    if failed:
+        print(f"tgolc bench: {len(failed)} of {len(rows)} task(s) failed: "
+              + "; ".join(f"{r['id']}: {r.get('message') or r.get('status')}" for r in failed[:3])
+              + (" ..." if len(failed) > 3 else ""), file=sys.stderr)
+    if bugs:
+        print(f"tgolc bench: the run found {len(bugs)} bug(s); see {out / 'summary.md'}", file=sys.stderr)
+    return 1 if bugs or failed else 0
 
 
 def main(argv=None) -> int:

@@ -1,13 +1,19 @@
 """One measurement each: compile a program, interpret it, or solve the hand-written TSPTW MILP.
 
-A task is a plain dict (so it crosses process boundaries as JSON). `measure(task)` runs it in a
-fresh Python subprocess with a hard timeout, so a run-away grounding or a solver that ignores its
-time limit is killed, and every measurement starts cold. The subprocess prints one JSON line.
+A task is a plain dict (so it crosses process boundaries as JSON, and to a Dask worker on another
+machine). `measure(task)` runs it in a fresh Python subprocess with a hard timeout, so a run-away
+grounding or a solver that ignores its time limit is killed, and every measurement starts cold.
+The subprocess prints one JSON line. The program comes from the task itself, never from a path
+of the machine that made it: a shipped example by name, or a TSPTW instance's text, converted to
+.gol in the subprocess's own temporary directory.
 
-    {"kind": "compile",   "path": P, "objective_option": O|None, "horizon": H|None, "time_limit": S}
-    {"kind": "interpret", "path": P, "all": bool, "time_limit": S}
-    {"kind": "reference", "file": F, "objective_option": "travel_time"|"makespan", "time_limit": S}
+    {"kind": "compile",   "example": NAME | "_instance": TEXT, "instance": NAME, "program": standard|compact,
+                          "objective_option": O|None, "horizon": H|None, "time_limit": S}
+    {"kind": "interpret", "example": NAME, "all": bool, "time_limit": S}
+    {"kind": "reference", "_instance": TEXT, "instance": NAME, "objective_option": "travel_time"|"makespan", "time_limit": S}
     {"kind": "coffee",    "n": N, "seed": K, "variant": V, "time_limit": S}   (coffee_scaling.measure)
+
+Fields whose names start with `_` are inputs only: `measure` leaves them out of the result.
 """
 from __future__ import annotations
 
@@ -36,11 +42,22 @@ def code_hash() -> str:
     return h.hexdigest()[:10]
 
 
+def program_file(task: dict, workdir: Path) -> Path:
+    """The .gol file the task measures: a shipped example, or its TSPTW instance written into
+    `workdir` with the domain beside it."""
+    if "_instance" in task:
+        from tgolc.benchmarks.tsptw.convert import parse_text, write_instance
+        return write_instance(parse_text(task["_instance"], task["instance"]), workdir, task.get("program", "standard"))
+    from tgolc.examples import path
+    return path(task["example"])
+
+
 def run_compile(task: dict) -> dict:
     from tgolc.compiler.api import compile_file
     code = code_hash()
-    r = compile_file(task["path"], horizon=task.get("horizon"), objective=task.get("objective_option"),
-                     time_limit=task.get("time_limit"))
+    with tempfile.TemporaryDirectory(prefix="tgolc_task_") as d:
+        r = compile_file(program_file(task, Path(d)), horizon=task.get("horizon"),
+                         objective=task.get("objective_option"), time_limit=task.get("time_limit"))
     s = r.seconds
     return {"status": r.status, "objective": _num(r.objective), "objective_float": None if r.objective is None
             else float(r.objective), "code": code, "horizon": r.horizon, "gap": r.gap, "message": r.message,
@@ -55,7 +72,9 @@ def run_compile(task: dict) -> dict:
 def run_interpret(task: dict) -> dict:
     from tgolc.compiler.api import load_model
     from tgolc.runtime.interpreter import interpret
-    r = interpret(load_model(task["path"]), all=task.get("all", False), time_limit=task.get("time_limit"))
+    with tempfile.TemporaryDirectory(prefix="tgolc_task_") as d:
+        model = load_model(program_file(task, Path(d)))
+    r = interpret(model, all=task.get("all", False), time_limit=task.get("time_limit"))
     spans = [ex.schedule.objective[1] for ex in r.executions]
     return {"status": r.status, "executions": len(r.executions), "exhausted": r.exhausted, "cut": r.cut,
             "timed_out": r.timed_out, "total_s": r.seconds,
@@ -64,9 +83,9 @@ def run_interpret(task: dict) -> dict:
 
 
 def run_reference(task: dict) -> dict:
-    from tgolc.benchmarks.tsptw.convert import parse
+    from tgolc.benchmarks.tsptw.convert import parse_text
     from tgolc.benchmarks.tsptw.reference_milp import solve
-    r = solve(parse(task["file"]), task["objective_option"], task.get("time_limit"))
+    r = solve(parse_text(task["_instance"], task["instance"]), task["objective_option"], task.get("time_limit"))
     return {"status": r.status, "objective": _num(r.objective),
             "objective_float": None if r.objective is None else float(r.objective), "gap": r.gap,
             "tour": r.tour, **{k: r.stats.get(k) for k in ("variables", "binaries", "rows", "nonzeros", "zero_arcs")},
@@ -92,8 +111,13 @@ def kill_current() -> None:
         _CURRENT.kill()
 
 
+def recorded(task: dict) -> dict:
+    """The task's fields that go into the results (not its `_` inputs)."""
+    return {k: v for k, v in task.items() if not k.startswith("_")}
+
+
 def measure(task: dict) -> dict:
-    """Run one task in a subprocess with a hard timeout; the task's fields plus its measurements."""
+    """Run one task in a subprocess with a hard timeout; the task's recorded fields plus its measurements."""
     limit = task.get("time_limit") or 600.0
     hard = limit * (2 if task["kind"] == "coffee" else 1) + GRACE * (3 if task["kind"] == "coffee" else 1)
     cmd = [sys.executable, "-m", "tgolc.benchmarks.tasks"]
@@ -107,7 +131,7 @@ def measure(task: dict) -> dict:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.communicate()
-            return {**task, "status": "timeout", "wall_s": time.monotonic() - t,
+            return {**recorded(task), "status": "timeout", "wall_s": time.monotonic() - t,
                     "message": f"killed after {hard:g} s (time limit {limit:g} s + grace)"}
         finally:
             _CURRENT = None
@@ -115,8 +139,8 @@ def measure(task: dict) -> dict:
     lines = stdout.strip().splitlines()
     if proc.returncode != 0 or not lines:
         err = (stderr or stdout).strip().splitlines()
-        return {**task, "status": "error", "wall_s": wall, "message": " | ".join(err[-3:])}
-    return {**task, **json.loads(lines[-1]), "wall_s": wall}
+        return {**recorded(task), "status": "error", "wall_s": wall, "message": " | ".join(err[-3:])}
+    return {**recorded(task), **json.loads(lines[-1]), "wall_s": wall}
 
 
 def _main() -> int:

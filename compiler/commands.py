@@ -1,5 +1,5 @@
 """Subcommands provided by the compiler (registered into the CLI): `tgolc compile`, `tgolc plot`,
-`tgolc monitor`."""
+`tgolc monitor`, `tgolc example`."""
 from __future__ import annotations
 
 import sys
@@ -48,8 +48,20 @@ def register(sub, output_args, positive) -> None:
     mp.add_argument("--json", action="store_true", help="one JSON object per observation")
     mp.set_defaults(run=_monitor)
 
+    ep = sub.add_parser("example", help="write a shipped example (and the files it includes) to a directory")
+    ep.add_argument("name", nargs="?", help="an example's file name, e.g. coffee.gol (see --list)")
+    ep.add_argument("--list", action="store_true", help="list the examples")
+    ep.add_argument("-o", "--output-dir", default=".", help="where to write it (default: the current directory)")
+    ep.add_argument("--force", action="store_true", help="replace files there that differ")
+    ep.set_defaults(run=_example)
+
 
 TIMES = ("earliest", "latest", "robust")
+
+
+def _example(args) -> int:
+    from tgolc.examples import command
+    return command(args)
 
 
 def _compile(args) -> int:

@@ -12,7 +12,8 @@ from pathlib import Path
 import tgolc
 
 ROOT = Path(__file__).resolve().parent.parent
-FOLDERS = {"tgolc": "tgolc", "tgolc.compiler": "compiler", "tgolc.runtime": "runtime", "tgolc.benchmarks": "benchmarks"}
+FOLDERS = {"tgolc": "tgolc", "tgolc.compiler": "compiler", "tgolc.runtime": "runtime", "tgolc.benchmarks": "benchmarks",
+           "tgolc.examples": "examples"}
 
 
 def _pyproject() -> dict:
@@ -52,7 +53,7 @@ def _imports(path: Path) -> list[str]:
 def test_no_generic_top_level_imports():
     """Code imports its parts as tgolc.*, never as the bare folder names."""
     bad = []
-    for folder in ("compiler", "runtime", "benchmarks", "tgolc", "tests"):
+    for folder in ("compiler", "runtime", "benchmarks", "examples", "tgolc", "tests"):
         for path in (ROOT / folder).rglob("*.py"):
             for name in _imports(path):
                 if name.split(".")[0] in ("compiler", "runtime", "benchmarks"):

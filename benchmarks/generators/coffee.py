@@ -35,7 +35,10 @@ def hidden_schedule(n: int, rng: random.Random):
     return people, out
 
 
-def generate(n: int, seed: int, variant: str = "feasible") -> str:
+def generate(n: int, seed: int, variant: str = "feasible", include: str | None = None) -> str:
+    """The instance's text. It includes the domain by `include` when given (a path relative to
+    where the file is written, as `write` does), else by the domain's absolute path, which is
+    right only for text parsed in this process (load_model_text), never for a file that is kept."""
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}")
     if n < 1 or (variant == "clash" and n < 2):
@@ -58,7 +61,7 @@ def generate(n: int, seed: int, variant: str = "feasible") -> str:
         "% hidden schedule (person wait travel give): "
         + "; ".join(f"{p} {w} {d} {g}" for p, w, d, g in plan),
         f"sort Person = {{{', '.join(people)}}};",
-        f'include "{DOMAIN}";',
+        f'include "{include or DOMAIN}";',
         "",
         "initially start = 0;",
         "",
@@ -71,6 +74,12 @@ def generate(n: int, seed: int, variant: str = "feasible") -> str:
 
 
 def write(n: int, seed: int, variant: str, directory: str | Path) -> Path:
-    path = Path(directory) / f"coffee_n{n}_s{seed}_{variant}.gol"
-    path.write_text(generate(n, seed, variant))
+    """Write the instance with the domain file beside it, included by its file name: the
+    directory stands alone (no path into the installed package)."""
+    directory = Path(directory)
+    beside = directory / DOMAIN.name
+    if not beside.exists() or beside.read_text() != DOMAIN.read_text():
+        beside.write_text(DOMAIN.read_text())
+    path = directory / f"coffee_n{n}_s{seed}_{variant}.gol"
+    path.write_text(generate(n, seed, variant, include=DOMAIN.name))
     return path

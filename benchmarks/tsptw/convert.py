@@ -1,8 +1,9 @@
 """Read TSPTW instance files (López-Ibáñez & Blum format) and write them as .gol data files.
 
-    python -m tgolc.benchmarks.tsptw.convert /work/shared/data/tsptw/dumas/n20w20.001.txt -o out/ [--program compact]
+    python -m tgolc.benchmarks.tsptw.convert benchmarks/data/tsptw/dumas/n20w20.001.txt -o out/ [--program compact]
 
-The format, shared by every set in /work/shared/data/tsptw (dumas, gendreau, langevin,
+writes out/n20w20_001_txt.gol and, beside it, the domain it includes (tsptw_domain.gol), so the
+output directory stands alone. The format, shared by every set in benchmarks/data/tsptw (dumas, gendreau, langevin,
 solomon_pesant, solomon_potvin_bengio, afg) whatever the file's extension (.txt, .dat, .tw, none):
 
     N                      number of nodes, depot included (node 0)
@@ -68,7 +69,13 @@ def _number(tok: str, where: str) -> str:
 def parse(path: str | Path) -> Instance:
     """One instance file -> Instance, with the token count checked."""
     path = Path(path)
-    toks = _tokens(path.read_text())
+    return parse_text(path.read_text(), path.name, str(path))
+
+
+def parse_text(text: str, name: str, where: str | None = None) -> Instance:
+    """An instance file's text -> Instance (`name` is the file name, `where` the place for messages)."""
+    path = where or name
+    toks = _tokens(text)
     if not toks:
         raise FormatError(f"{path}: empty file")
     try:
@@ -82,7 +89,7 @@ def parse(path: str | Path) -> Instance:
     dist = tuple(tuple(vals[i * n:(i + 1) * n]) for i in range(n))
     rest = vals[n * n:]
     windows = tuple((rest[2 * i], rest[2 * i + 1]) for i in range(n))
-    return Instance(path.name, dist, windows)
+    return Instance(name, dist, windows)
 
 
 def node_name(i: int) -> str:
@@ -104,12 +111,14 @@ def _num(tok: str) -> str:
     return s
 
 
-def to_gol(inst: Instance, domain: str | Path = DOMAIN, main: bool = True) -> str:
-    """The instance as a .gol file that includes the TSPTW domain."""
+def to_gol(inst: Instance, domain: str | Path = DOMAIN, main: bool = True, include: str | None = None) -> str:
+    """The instance as a .gol file that includes the TSPTW domain: by `include` when given (a path
+    relative to where the file is written, as `write` does), else by the domain's absolute path
+    (for text parsed in this process, never for a file that is kept)."""
     n = inst.nodes
     lines = [f"% TSPTW instance {inst.name}: {inst.customers} customers, written by benchmarks/tsptw/convert.py",
              f"sort Node = {{{', '.join(node_name(i) for i in range(n))}}};",
-             f'include "{Path(domain).resolve()}";', ""]
+             f'include "{include or Path(domain).resolve()}";', ""]
     a0, b0 = inst.windows[0]
     lines += [f"initially start = {_num(a0)};", f"due = {_num(b0)};", ""]
     lines += [f"window({node_name(i)}, {_num(a)}, {_num(b)});" for i, (a, b) in enumerate(inst.windows) if i]
@@ -127,9 +136,20 @@ PROGRAMS = {"standard": DOMAIN, "compact": DOMAIN.parent / "tsptw_compact_domain
 
 
 def write(path: str | Path, directory: str | Path, program: str = "standard") -> Path:
-    inst = parse(path)
-    out = Path(directory) / (Path(path).name.replace(".", "_") + ".gol")
-    out.write_text(to_gol(inst, PROGRAMS[program]))
+    """Convert one instance file into `directory`; see `write_instance`."""
+    return write_instance(parse(path), directory, program)
+
+
+def write_instance(inst: Instance, directory: str | Path, program: str = "standard") -> Path:
+    """Write the instance as `<name>.gol` with its domain file beside it, included by its file name,
+    so that the directory can be moved or copied to another machine as it is."""
+    domain = PROGRAMS[program]
+    directory = Path(directory)
+    beside = directory / domain.name
+    if not beside.exists() or beside.read_text() != domain.read_text():
+        beside.write_text(domain.read_text())
+    out = directory / (inst.name.replace(".", "_") + ".gol")
+    out.write_text(to_gol(inst, domain, include=domain.name))
     return out
 
 
