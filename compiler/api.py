@@ -42,6 +42,26 @@ class CompileResult:
     message: str = ""
     attained: bool = True  # False: the optimum is an infimum (supremum) no schedule reaches
 
+    def _repr_html_(self) -> str:
+        """Status, objective and model size, then the schedule's table (notebooks)."""
+        from html import escape
+
+        value = "" if self.objective is None else f" = {self.objective}"
+        head = f"<b>{escape(self.status)}</b>: {escape(self.objective_name + value)}"
+        if self.message and self.message != self.status:
+            head += f" ({escape(self.message)})"
+        s = self.stats
+        size = (f"{s['variables']} variables ({s.get('binaries')} binary), {s.get('rows')} rows; "
+                f"solved in {self.seconds.get('solve', 0):.2f} s" if s.get("variables") is not None else "")
+        if self.check is not None:
+            size += f"; checked: {'valid' if self.check.valid else 'INVALID'}"
+        table = self.schedule._repr_html_() if self.schedule is not None else ""
+        return f'<div class="tgolc-result"><p>{head}</p>' + (f"<p>model: {escape(size)}</p>" if size else "") + f"{table}</div>"
+
+    def _repr_svg_(self) -> str | None:
+        """The schedule's Gantt chart (notebooks); None without a schedule."""
+        return None if self.schedule is None else self.schedule._repr_svg_()
+
 
 def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text: str | None):
     """('makespan'|'none'|'actions', None) or ('expr', ir.Objective), and the model to use."""

@@ -68,6 +68,11 @@ class Chart:
     bands: list[Band] = field(default_factory=list)
     markers: list[Marker] = field(default_factory=list)
 
+    def _repr_svg_(self) -> str:
+        """The chart drawn as SVG (runtime/plot.py), for notebooks."""
+        from tgolc.runtime.plot import svg
+        return svg(self)
+
 
 def chart(model: ir.Model, schedule: Schedule, title: str = "") -> Chart:
     times, states = replay(model, schedule)
@@ -77,6 +82,24 @@ def chart(model: ir.Model, schedule: Schedule, title: str = "") -> Chart:
     out.markers = [Marker(a.time, _show(a.name, a.args)) for a in schedule.actions]
     out.bands = window_bands(model, out)
     return out
+
+
+def schedule_svg(schedule: Schedule, model: ir.Model | None = None, title: str = "") -> str | None:
+    """The schedule's Gantt chart as SVG; the model is read from `schedule.program` when not given.
+    None when there is no model to replay the schedule with (a program given as text)."""
+    if model is None:
+        from pathlib import Path
+
+        from tgolc.compiler.frontend.parser import parse_file
+        from tgolc.compiler.semantics.resolve import resolve
+
+        if not schedule.program or not Path(schedule.program).is_file():
+            return None
+        model = resolve(parse_file(schedule.program), schedule.program)
+    if title == "" and schedule.objective is not None:
+        name, value = schedule.objective
+        title = f"{schedule.program}: {schedule.status}" + (f", {name} = {fmt_time(value)}" if value is not None else "")
+    return chart(model, schedule, title)._repr_svg_()
 
 
 def replay(model: ir.Model, schedule: Schedule) -> tuple[list[Fraction], list]:

@@ -1,6 +1,7 @@
 """Draw a Gantt chart (runtime/gantt.py) with matplotlib, to PNG, SVG or PDF.
 
-matplotlib is imported only here, with the Agg backend (no display needed). Layout: actions as
+matplotlib is imported only here; figures are made with `matplotlib.figure.Figure`, without pyplot,
+so no display is needed and a notebook's own backend is left alone. Layout: actions as
 labelled markers on a time axis at the top (actions at the same time share one label); below it
 one row per fluent whose value changes: processes as bars, functional fluents as labelled
 segments, and the program's time windows as shaded bands on the rows they concern.
@@ -30,25 +31,38 @@ def check_target(path: str | Path) -> Path:
 
 def render(c: Chart, path: str | Path) -> Path:
     target = check_target(path)
+    figure(c).savefig(target, dpi=110)
+    return target
+
+
+def svg(c: Chart) -> str:
+    """The chart as SVG text, its labels kept as text (searchable, smaller): for notebooks."""
+    import io
+
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    buf = io.StringIO()
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
+        figure(c).savefig(buf, format="svg")
+    return buf.getvalue()
+
+
+def figure(c: Chart):
+    """The matplotlib figure of the chart (not shown, not saved)."""
+    from matplotlib.figure import Figure
 
     lo, hi = _extent(c)
     groups = _marker_groups(c)
     top = 0.55 + 0.062 * max(len(t) for ts in groups.values() for t in ts) if groups else 1.0
-    fig, (ax_act, ax) = plt.subplots(2, 1, sharex=True, figsize=(max(10, 0.5 * len(groups) + 4), top + 0.38 * len(c.rows) + 1.2),
-                                     gridspec_kw={"height_ratios": [top, 0.38 * max(len(c.rows), 1)]})
+    fig = Figure(figsize=(max(10, 0.5 * len(groups) + 4), top + 0.38 * len(c.rows) + 1.2))
+    ax_act, ax = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [top, 0.38 * max(len(c.rows), 1)]})
     _draw_actions(ax_act, groups)
     ax.set_xlim(lo, hi)
     _draw_rows(ax, c, lo, hi)
     ax.set_xlabel("time")
     ax_act.set_title(c.title, fontsize=10, loc="left")
     fig.tight_layout()
-    fig.savefig(target, dpi=110)
-    plt.close(fig)
-    return target
+    return fig
 
 
 def _extent(c: Chart) -> tuple[float, float]:

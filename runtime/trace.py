@@ -41,6 +41,15 @@ class Schedule:
     def dumps(self) -> str:
         return json.dumps(self.to_json())
 
+    def _repr_html_(self) -> str:
+        """A table of the schedule (step, time, action) for notebooks."""
+        return schedule_html(self)
+
+    def _repr_svg_(self) -> str | None:
+        """The Gantt chart (runtime/gantt.py) for notebooks, when the program file can be read."""
+        from tgolc.runtime.gantt import schedule_svg
+        return schedule_svg(self)
+
     def table(self) -> str:
         width = max([len(fmt_time(a.time)) for a in self.actions] + [4])
         lines = [f"{'step':>4}  {'time':>{width}}  action"]
@@ -48,6 +57,21 @@ class Schedule:
             args = f"({', '.join(a.args)})" if a.args else ""
             lines.append(f"{i:>4}  {fmt_time(a.time):>{width}}  {a.name}{args}")
         return "\n".join(lines)
+
+
+def schedule_html(schedule: Schedule) -> str:
+    """The schedule as an HTML table: its program, status and objective as the caption."""
+    from html import escape
+
+    caption = [schedule.program or "schedule", schedule.status]
+    if schedule.objective is not None:
+        name, value = schedule.objective
+        caption.append(f"{name} = {fmt_time(value)}" if value is not None else name)
+    rows = "".join(f"<tr><td>{i}</td><td>{escape(fmt_time(a.time))}</td><td>{escape(a.name)}"
+                   f"{escape('(' + ', '.join(a.args) + ')') if a.args else ''}</td></tr>"
+                   for i, a in enumerate(schedule.actions, 1))
+    return (f'<table class="tgolc-schedule"><caption>{escape(", ".join(caption))}</caption>'
+            f"<thead><tr><th>step</th><th>time</th><th>action</th></tr></thead><tbody>{rows}</tbody></table>")
 
 
 def fmt_time(t: Fraction) -> str:
