@@ -40,6 +40,11 @@ def _label(row: dict) -> str:
     return f"{row['id']}: {row.get('status')}" + (f" {value}" if value else "")
 
 
+def progress_enabled(wanted: bool, stream) -> bool:
+    """Progress bars only when asked for (no --quiet) and drawn on a terminal."""
+    return wanted and hasattr(stream, "isatty") and stream.isatty()
+
+
 class Bars:
     """One tqdm bar per suite (tasks done, rate, ETA, the last result); none when `enabled` is false."""
 
@@ -125,7 +130,7 @@ def run_tasks(tasks: list[dict], workers: int = 1, progress: bool = True, log: P
     the order of `tasks`. Each result is appended to `log` (JSON lines) as soon as it is in, so a run
     that is stopped keeps what it measured."""
     results: list[dict | None] = [None] * len(tasks)
-    bars = Bars(tasks, progress and sys.stderr.isatty())
+    bars = Bars(tasks, progress_enabled(progress, sys.stderr))
 
     def done(i: int, row: dict) -> None:
         results[i] = row

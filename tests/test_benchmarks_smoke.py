@@ -2,13 +2,15 @@
 
 Runs `python -m tgolc.benchmarks paper tsptw reference` end to end on the paper's two programs and the
 smallest TSPTW instance (Potvin-Bengio rc_206.1, 3 customers), both objectives, and checks the
-results against the interpreter and best_known.csv. Also checks the instance converter on every
-saved file and the best-known verdict rules.
+results against the interpreter and best_known.csv; runs the TSPTW part again on a Dask
+LocalCluster with 2 workers and compares it row for row. Also checks the instance converter on
+every shipped file and the best-known verdict rules.
 """
 from __future__ import annotations
 
 import json
 from fractions import Fraction
+from pathlib import Path
 
 import pytest
 from tgolc.benchmarks import run
@@ -17,18 +19,19 @@ from tgolc.benchmarks.suites import DATA
 from tgolc.benchmarks.tsptw.convert import parse, to_gol
 from tgolc.benchmarks.tsptw.reference_milp import evaluate
 
-needs_data = pytest.mark.skipif(not (DATA / "best_known.csv").exists(), reason=f"TSPTW data not found at {DATA}")
+SMALL = ["--sets", "solomon_potvin_bengio", "--instances", "rc_206.1.txt", "--time-limit", "60", "--quiet"]
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory) -> dict[str, list[dict]]:
-    if not (DATA / "best_known.csv").exists():
-        pytest.skip(f"TSPTW data not found at {DATA}")
     out = tmp_path_factory.mktemp("bench")
-    run.main(["paper", "tsptw", "reference", "--sets", "solomon_potvin_bengio", "--instances", "rc_206.1.txt",
-              "--time-limit", "60", "--out", str(out), "--quiet"])
+    status = run.main(["paper", "tsptw", "reference", *SMALL, "--out", str(out)])
     return {s: json.loads((out / f"{s}.json").read_text())["rows"] for s in ("paper", "tsptw", "reference")} | \
-        {"files": sorted(p.name for p in out.iterdir())}
+        {"files": sorted(p.name for p in out.iterdir()), "status": status, "out": str(out)}
+
+
+def test_the_run_passes(results):
+    assert results["status"] == 0
 
 
 def test_paper_suite_compiler_beats_first_answer(results):
@@ -55,7 +58,32 @@ def test_outputs_written(results):
     assert {"summary.md", "paper.csv", "tsptw.csv", "reference.json", "tsptw_time.png"} <= files
 
 
-@needs_data
+def test_results_record_no_machine_paths(results):
+    """Files are named relative to the data root (or as examples), never by a path of this machine."""
+    text = json.dumps([results[s] for s in ("paper", "tsptw", "reference")])
+    assert results["out"] not in text and str(DATA) not in text and str(Path.cwd()) not in text
+    files = {r["file"] for r in results["tsptw"] + results["reference"]}
+    assert files == {"solomon_potvin_bengio/rc_206.1.txt"}
+    assert all(not k.startswith("_") for r in results["tsptw"] for k in r)  # the instance text is not recorded
+    assert {r["program"] for r in results["paper"]} == {"examples/coffee.gol", "examples/singing.gol"}
+
+
+def _without_times(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if not (k.endswith("_s") or k.startswith("ratio_"))} for r in rows]
+
+
+def test_a_dask_cluster_gives_the_local_rows(results, tmp_path):
+    """`--scheduler` on a LocalCluster with 2 worker processes: the same rows as the local pool (times aside)."""
+    distributed = pytest.importorskip("distributed", reason='Dask is not installed (pip install "tgolc[distributed]")')
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        status = run.main(["tsptw", "reference", *SMALL, "--out", str(tmp_path), "--scheduler", cluster.scheduler_address])
+    assert status == 0
+    for suite in ("tsptw", "reference"):
+        rows = json.loads((tmp_path / f"{suite}.json").read_text())["rows"]
+        assert len(rows) == 2
+        assert _without_times(rows) == _without_times(results[suite])
+
+
 def test_converter_reads_every_saved_instance():
     files = [f for f in DATA.glob("*/*") if not f.name.endswith((".md", ".csv")) and not f.name.startswith("best_known")]
     assert len(files) >= 300
@@ -65,7 +93,6 @@ def test_converter_reads_every_saved_instance():
         assert all(inst.d(i, j) >= 0 for i in range(inst.nodes) for j in range(inst.nodes))
 
 
-@needs_data
 def test_converter_keeps_numbers_exact():
     inst = parse(DATA / "solomon_potvin_bengio" / "rc_206.1.txt")
     text = to_gol(inst)
