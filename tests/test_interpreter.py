@@ -16,7 +16,8 @@ from tests.support import answers, interpreted
 
 COFFEE = BY_ID["coffee"]
 SINGING = BY_ID["singing"]
-PAPER_TEXT = Path("/work/shared/seed/000_a491404009f269bd.txt")
+# the paper's text, in the project's shared folder beside the repository (skipped where it is not)
+PAPER_TEXT = Path(__file__).resolve().parents[2] / "shared" / "seed" / "000_a491404009f269bd.txt"
 
 
 @pytest.fixture(scope="module")
