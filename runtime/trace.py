@@ -42,8 +42,8 @@ class Schedule:
         return json.dumps(self.to_json())
 
     def _repr_html_(self) -> str:
-        """A table of the schedule (step, time, action) for notebooks."""
-        return schedule_html(self)
+        """A table of the schedule (step, time, action) and its Gantt chart, for notebooks."""
+        return schedule_html(self, with_chart=True)
 
     def _repr_svg_(self) -> str | None:
         """The Gantt chart (runtime/gantt.py) for notebooks, when the program file can be read."""
@@ -59,8 +59,10 @@ class Schedule:
         return "\n".join(lines)
 
 
-def schedule_html(schedule: Schedule) -> str:
-    """The schedule as an HTML table: its program, status and objective as the caption."""
+def schedule_html(schedule: Schedule, with_chart: bool = False) -> str:
+    """The schedule as an HTML table (its program, status and objective as the caption) and, with
+    `with_chart`, its Gantt chart below as inline SVG (when the program file can be read): notebook
+    front ends show one representation, the HTML, so the chart goes inside it."""
     from html import escape
 
     caption = [schedule.program or "schedule", schedule.status]
@@ -70,8 +72,13 @@ def schedule_html(schedule: Schedule) -> str:
     rows = "".join(f"<tr><td>{i}</td><td>{escape(fmt_time(a.time))}</td><td>{escape(a.name)}"
                    f"{escape('(' + ', '.join(a.args) + ')') if a.args else ''}</td></tr>"
                    for i, a in enumerate(schedule.actions, 1))
-    return (f'<table class="tgolc-schedule"><caption>{escape(", ".join(caption))}</caption>'
-            f"<thead><tr><th>step</th><th>time</th><th>action</th></tr></thead><tbody>{rows}</tbody></table>")
+    table = (f'<table class="tgolc-schedule"><caption>{escape(", ".join(caption))}</caption>'
+             f"<thead><tr><th>step</th><th>time</th><th>action</th></tr></thead><tbody>{rows}</tbody></table>")
+    svg = schedule._repr_svg_() if with_chart and schedule.actions else None
+    if svg is None:
+        return table
+    return f'<div class="tgolc-schedule">{table}<div class="tgolc-gantt">{svg[svg.index("<svg"):]}</div></div>'
+
 
 
 def fmt_time(t: Fraction) -> str:

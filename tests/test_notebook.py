@@ -30,11 +30,14 @@ def test_compile_result_html_has_the_status_model_and_every_action(result):
     assert root.tag == "div" and "optimal" in html and "makespan = 155" in html and "checked: valid" in html
     cells = [[td.text for td in tr.findall("td")] for tr in root.iter("tr") if tr.findall("td")]
     assert cells == [[str(i), str(a.time), _shown(a)] for i, a in enumerate(result.schedule.actions, 1)]
+    (svg,) = root.iter(f"{SVG}svg")  # the Gantt chart inline, below the table (front ends show the HTML only)
+    assert "giveCoffee(sue)" in " ".join("".join(t.itertext()) for t in svg.iter(f"{SVG}text"))
 
 
 def test_schedule_html_escapes_its_text():
     s = Schedule([TimedAction("go", ("a<b", "c&d"), Fraction(7, 2))], "<string>", objective=("makespan", Fraction(7, 2)))
     root = ET.fromstring(s._repr_html_())
+    assert root.tag == "table"  # no chart: there is no program file to replay it with
     assert [td.text for td in root.iter("td")] == ["1", "7/2", "go(a<b, c&d)"]
     assert root.find("caption").text == "<string>, execution, makespan = 7/2"
 
