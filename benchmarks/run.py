@@ -9,7 +9,8 @@ Each task runs in its own subprocess with a hard timeout (benchmarks/tasks.py). 
 K of them at once from a local process pool (default 1: parallel runs on a small machine disturb
 each other's times); `--scheduler ADDRESS` submits them to a running Dask cluster instead, whose
 workers each start the same subprocess. Progress: one tqdm bar per suite on stderr (rate, ETA),
-none when stderr is not a terminal or with --quiet. Results go into --out (default ./tgolc-bench):
+none when stderr is not a terminal or with --quiet. Results go into --out (default
+./tgolc-bench/SUITES, e.g. ./tgolc-bench/paper), never over earlier results without --force:
 <suite>.csv and .json, summary.md and PNG plots (benchmarks/report.py). Exit status 1 when the run
 found a bug or a task failed (the summary and stderr say which), 2 on bad options.
 """
@@ -31,7 +32,7 @@ from tgolc.benchmarks import report
 from tgolc.benchmarks.suites import SETS, SUITES
 from tgolc.benchmarks.tasks import ROOT, measure, recorded
 
-OUT = "tgolc-bench"  # the default results directory, under the current one
+OUT = "tgolc-bench"  # the default results go to ./tgolc-bench/<suites>, under the current directory
 VARIANTS = ("feasible", "unreachable", "clash")
 
 
@@ -193,7 +194,7 @@ def parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="instances measured at once on this machine (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the tasks on the Dask cluster of this scheduler (tcp://HOST:8786) instead of locally")
-    p.add_argument("--out", default=OUT, help=f"results directory (default ./{OUT})")
+    p.add_argument("--out", help=f"results directory (default ./{OUT}/SUITES, e.g. ./{OUT}/paper or ./{OUT}/tsptw+reference)")
     p.add_argument("--force", action="store_true", help="let the run replace results already in --out")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -229,9 +230,14 @@ def _check_options(opts, suites: list[str], out: Path) -> None:
                          hint="choose another --out or pass --force")
 
 
+def out_dir(opts) -> Path:
+    """--out, else ./tgolc-bench/<the suites as named>: runs of other suites keep their results apart."""
+    return Path(opts.out) if opts.out else Path(OUT) / "+".join(dict.fromkeys(opts.suites))
+
+
 def run(opts) -> int:
     suites = list(SUITES) if "all" in opts.suites else list(dict.fromkeys(opts.suites))
-    out = Path(opts.out)
+    out = out_dir(opts)
     _check_options(opts, suites, out)
     tasks = _interleave([t for s in suites for t in SUITES[s](opts)])
     meta = machine() | {"options": {k: v for k, v in vars(opts).items() if k != "run"}}

@@ -90,8 +90,9 @@ def test_converted_tsptw_instance_runs_after_its_folder_moves(tmp_path):
 
 # ---- tgolc bench: where results go, failures, progress
 def test_results_go_under_the_current_directory_by_default():
-    out = run.parser().parse_args(["paper"]).out
-    assert not Path(out).is_absolute() and Path(out) == Path("tgolc-bench")
+    assert run.out_dir(run.parser().parse_args(["paper"])) == Path("tgolc-bench/paper")
+    assert run.out_dir(run.parser().parse_args(["tsptw", "reference", "tsptw"])) == Path("tgolc-bench/tsptw+reference")
+    assert run.out_dir(run.parser().parse_args(["paper", "--out", "x"])) == Path("x")
 
 
 def test_bench_refuses_to_overwrite_results(tmp_path, capsys):
