@@ -41,6 +41,16 @@ def _label(row: dict) -> str:
     return f"{row['id']}: {row.get('status')}" + (f" {value}" if value else "")
 
 
+def _size(stream) -> tuple[int, int]:
+    """The terminal's columns and lines; 100 x 50 where it reports none (tqdm would draw nothing in
+    a pseudo-terminal of size 0 x 0, as under `script` or some CI runners)."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):
+        return 100, 50
+    return size.columns or 100, size.lines or 50
+
+
 def progress_enabled(wanted: bool, stream) -> bool:
     """Progress bars only when asked for (no --quiet) and drawn on a terminal."""
     return wanted and hasattr(stream, "isatty") and stream.isatty()
@@ -55,8 +65,9 @@ class Bars:
         counts: dict[str, int] = {}
         for t in tasks:
             counts[t["suite"]] = counts.get(t["suite"], 0) + 1
+        cols, lines = _size(sys.stderr)
         self.bars = {s: tqdm(total=n, desc=s, unit="task", position=i, file=sys.stderr, disable=not enabled,
-                             dynamic_ncols=True) for i, (s, n) in enumerate(counts.items())}
+                             ncols=cols, nrows=lines) for i, (s, n) in enumerate(counts.items())}
 
     def step(self, row: dict) -> None:
         bar = self.bars[row["suite"]]
