@@ -156,3 +156,21 @@ def test_progress_is_quiet_when_disabled(monkeypatch):
     assert stream.getvalue() == ""
     assert run.progress_enabled(True, stream) is False  # not a terminal
     assert run.progress_enabled(False, stream) is False
+
+
+# ---- the README's monitor example reads a file that ships, and prints what the README shows
+def test_readme_monitor_example_prints_what_the_readme_shows(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("$ tgolc monitor examples/coffee.gol coffee.json < examples/coffee_observations.txt\n", 1)[1]
+    shown = [line for line in block.split("```", 1)[0].splitlines() if line.strip() != "..."]
+    schedule = tmp_path / "coffee.json"
+    subprocess.run([sys.executable, "-m", "tgolc", "compile", "examples/coffee.gol", "-o", str(schedule)], cwd=ROOT,
+                   check=True, capture_output=True, timeout=300)
+    with open(ROOT / "examples" / "coffee_observations.txt") as observations:
+        p = subprocess.run([sys.executable, "-m", "tgolc", "monitor", "examples/coffee.gol", str(schedule)], cwd=ROOT,
+                           stdin=observations, capture_output=True, text=True, timeout=300)
+    printed = (p.stdout + p.stderr).splitlines()
+    assert p.returncode == 1  # the monitor failed, as the example means it to
+    it = iter(printed)
+    missing = [line for line in shown if not any(line == out for out in it)]  # in order, gaps allowed
+    assert not missing, missing
