@@ -5,12 +5,14 @@
 For each N, seed and variant (feasible, unreachable, clash) it writes the instance to a temp dir,
 runs compile_file (default options) and the reference interpreter's first answer, each in its own
 subprocess with a hard timeout (--timeout), prints a Markdown table and medians per N, and writes
-benchmarks/results/coffee_scaling.csv.
+coffee_scaling.csv in the current directory (--csv FILE; an existing file is kept unless --force).
+`tgolc bench coffee-scaling` runs the same measurements as a suite of the batch runner.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import statistics
 import subprocess
@@ -20,9 +22,10 @@ import time
 from pathlib import Path
 
 from tgolc.benchmarks.generators.coffee import VARIANTS, write
+from tgolc.benchmarks.report import write_file
 
 ROOT = Path(__file__).resolve().parent.parent
-CSV = Path(__file__).resolve().parent / "results" / "coffee_scaling.csv"
+CSV = "coffee_scaling.csv"  # under the current directory, never inside the installed package
 EXPECTED = {"feasible": ("optimal", "feasible"), "unreachable": ("infeasible",), "clash": ("infeasible",)}
 
 
@@ -125,9 +128,12 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="hard per-instance compile timeout (s)")
     ap.add_argument("--stop-after", type=float, default=60.0,
                     help="stop growing N once a feasible compile takes longer than this (s)")
-    ap.add_argument("--csv", default=str(CSV))
+    ap.add_argument("--csv", default=CSV, help=f"the rows as CSV (default ./{CSV})")
+    ap.add_argument("--force", action="store_true", help="let --csv replace an existing file")
     ap.add_argument("--worker", nargs="+", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if not a.worker and Path(a.csv).exists() and not a.force:
+        ap.error(f"{a.csv} exists; refusing to overwrite it (choose another --csv or pass --force)")
     if a.worker:
         kind, *rest = a.worker
         out = _work_compile(rest[0]) if kind == "compile" else _work_interpret(rest[0], float(rest[1]))
@@ -157,10 +163,11 @@ def main(argv=None) -> int:
     keys = list(rows[0].keys()) if rows else []
     for r in rows:
         keys += [k for k in r if k not in keys]
-    with open(a.csv, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=keys)
+    w.writeheader()
+    w.writerows(rows)
+    write_file(Path(a.csv), text.getvalue())
 
     print("\nMedians per N (compile total s; interpreter first-answer s, timeouts counted as the limit):\n")
     print("| N | variant | compile total s | interp first s | variables | rows |")

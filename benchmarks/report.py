@@ -256,7 +256,7 @@ def summary(by_suite, meta, plots, opts) -> str:
     out = ["# Benchmark results", "",
            f"Run {m['date']} on {m['host']}: {m['processor']}, {m['cpus']} CPUs (shared, noisy), {m['platform']}, "
            f"Python {m['python']}, " + ", ".join(f"{k} {v}" for k, v in m["versions"].items()) +
-           f"; tgolc commit {m['git_commit']}" + (f" plus uncommitted compiler/runtime changes (diff {m['compiler_runtime_uncommitted_diff']})"
+           (f"; tgolc commit {m['git_commit']}" if m.get("git_commit") else f"; tgolc {m.get('tgolc', '')} (installed, not a git checkout)") + (f" plus uncommitted compiler/runtime changes (diff {m['compiler_runtime_uncommitted_diff']})"
                                                   if m["compiler_runtime_uncommitted_diff"] else "") +
            f". Time limit {opts.time_limit:g} s per instance, "
            + (f"on the Dask cluster of {opts.scheduler}." if getattr(opts, "scheduler", None)

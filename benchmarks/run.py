@@ -175,6 +175,10 @@ def _interleave(tasks: list[dict]) -> list[dict]:
 def machine() -> dict:
     def git(*args):
         try:
+            top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=ROOT, capture_output=True, text=True,
+                                 timeout=10).stdout.strip()
+            if not top or Path(top).resolve() != ROOT.resolve():
+                return ""  # an installed tgolc, not a checkout (a repository around site-packages is not ours)
             return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=10).stdout
         except Exception:
             return ""
@@ -194,8 +198,13 @@ def machine() -> dict:
     return {"date": datetime.datetime.now().isoformat(timespec="seconds"), "host": platform.node(),
             "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
             "cpus": os.cpu_count(), "python": platform.python_version(), "versions": versions,
-            "git_commit": git("rev-parse", "--short", "HEAD").strip(),
+            "tgolc": _tgolc_version(), "git_commit": git("rev-parse", "--short", "HEAD").strip(),
             "compiler_runtime_uncommitted_diff": hashlib.sha1(diff.encode()).hexdigest()[:10] if diff.strip() else None}
+
+
+def _tgolc_version() -> str:
+    from tgolc import __version__
+    return __version__
 
 
 def parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
