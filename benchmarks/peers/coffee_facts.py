@@ -48,12 +48,33 @@ def prolog_number(value: Fraction) -> str:
     return f"({value.numerator}/{value.denominator})"
 
 
+_ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b}
+
+
+def constant(expr: ast.Expr) -> Fraction | None:
+    """The exact value of a number written with + - * / and signs (`1/2`, `-3`), else None."""
+    if isinstance(expr, ast.Num):
+        return expr.value
+    if isinstance(expr, ast.Negate):
+        v = constant(expr.arg)
+        return None if v is None else -v
+    if isinstance(expr, ast.Arith):
+        a, b = constant(expr.left), constant(expr.right)
+        if a is None or b is None:
+            return None
+        if expr.op == "/":
+            if b == 0:
+                raise UsageError("division by zero", expr.span)
+            return a / b
+        return _ARITH[expr.op](a, b)
+    return None
+
+
 def prolog_term(expr: ast.Expr) -> str:
     """A ground .gol term (objects, constructors, numbers) as a Prolog term."""
-    if isinstance(expr, ast.Num):
-        return prolog_number(expr.value)
-    if isinstance(expr, ast.Negate) and isinstance(expr.arg, ast.Num):
-        return prolog_number(-expr.arg.value)
+    value = constant(expr)
+    if value is not None:
+        return prolog_number(value)
     if isinstance(expr, ast.App):
         if expr.args is None:
             return prolog_atom(expr.name)

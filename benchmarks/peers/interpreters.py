@@ -134,16 +134,21 @@ class Row:
         return t / p, False
 
 
+def first_answers(gol: Path, facts_pl: Path, timeout: float, prolog_first: bool = False) -> tuple[Answer, Answer]:
+    """(tgolc's, swipl's) first answer for one instance, given as .gol and as Prolog facts."""
+    runs = {"tgolc": lambda: run_timed([sys.executable, "-m", "tgolc", "interpret", "--json", str(gol)], timeout),
+            "swipl": lambda: run_timed([swipl(), str(PROLOG / "run.pl"), "--", str(PROLOG / "coffee.pl"),
+                                        str(facts_pl)], timeout)}
+    order = ("swipl", "tgolc") if prolog_first else ("tgolc", "swipl")
+    done = {who: runs[who]() for who in order}
+    return read_tgolc(done["tgolc"]), read_prolog(done["swipl"])
+
+
 def measure(n: int, seed: int, workdir: Path, timeout: float, prolog_first: bool) -> Row:
     gol = write_instance(n, seed, "feasible", workdir)
     pl = gol.with_suffix(".pl")
     pl.write_text(facts(gol))
-    runs = {"tgolc": lambda: run_timed([sys.executable, "-m", "tgolc", "interpret", "--json", str(gol)], timeout),
-            "swipl": lambda: run_timed([swipl(), str(PROLOG / "run.pl"), "--", str(PROLOG / "coffee.pl"), str(pl)],
-                                       timeout)}
-    order = ("swipl", "tgolc") if prolog_first else ("tgolc", "swipl")
-    done = {who: runs[who]() for who in order}
-    return Row(n, seed, read_tgolc(done["tgolc"]), read_prolog(done["swipl"]), timeout)
+    return Row(n, seed, *first_answers(gol, pl, timeout, prolog_first), timeout)
 
 
 def _ratio(value: float | None, bound: bool) -> str:
