@@ -198,3 +198,12 @@ def test_both_interpreters_agree_on_a_generated_instance(tmp_path):
     tg, pro = first_answers(gol, pl, timeout=120, prolog_first=True)
     assert tg.steps is not None and len(tg.steps) == 5 * 6 - 2
     assert difference(tg.steps, pro.steps) is None
+
+
+def test_tsptw_ratios_compare_proven_optima_only():
+    opt, unk = tsptw.Outcome("optimal", "523", 50.0, 0.3), tsptw.Outcome("unknown", None, 80.0, 0.3)
+    cp = tsptw.Outcome("optimal", "523", 2.5)
+    assert tsptw.Row("dumas", "n40w20.001.txt", 40, "523", True, opt, cp).ratio == 20.0
+    assert tsptw.Row("dumas", "n40w60.001.txt", 40, "535", True, unk, cp).ratio is None
+    assert tsptw._value(tsptw.Outcome("optimal", "1178479/10000", 1.0)) == "117.8479"
+    assert tsptw._value(tsptw.Outcome("optimal", "1/3", 1.0)) == "1/3"

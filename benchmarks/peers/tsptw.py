@@ -91,7 +91,8 @@ class Row:
 
     @property
     def ratio(self) -> float | None:
-        if math.isinf(self.tgolc.seconds) or math.isinf(self.cpsat.seconds):
+        """tgolc's whole run / CP-SAT's, when both proved the optimum (the time to the same answer)."""
+        if self.tgolc.status != "optimal" or self.cpsat.status != "optimal":
             return None
         return self.tgolc.seconds / self.cpsat.seconds
 
@@ -161,8 +162,8 @@ def report(rows: list[Row], limit: float, header: str) -> str:
     ratios = [r.ratio for r in rows if r.ratio is not None]
     proved = {who: sum(getattr(r, who).status == "optimal" for r in rows) for who in ("tgolc", "cpsat")}
     lines += ["", f"Proven optimal: tgolc {proved['tgolc']}/{len(rows)}, CP-SAT {proved['cpsat']}/{len(rows)}. "
-              + (f"Median ratio of whole runs (both finished, {len(ratios)} instances): {statistics.median(ratios):.1f}x."
-                 if ratios else "No instance where both finished.")]
+              + (f"Median ratio of whole runs (both optimal, {len(ratios)} instances): {statistics.median(ratios):.1f}x."
+                 if ratios else "No instance where both proved the optimum.")]
     return "\n".join(lines)
 
 

@@ -6,7 +6,8 @@
        answer<TAB>yes|none
        seconds<TAB>CPU seconds of the query (search and chooseTimes)
 
-   Usage: swipl run.pl DOMAIN.pl FACTS.pl
+   Usage: swipl run.pl -- DOMAIN.pl FACTS.pl
+   (without the --, swipl would consult every .pl argument itself as a script file)
    Main is golog_main/1 of the facts file if it has one, else deliverCoffee(1) (the paper's call).
    Only built-in predicates are used here: autoloading a library after golog.pl's operators
    would read that library with them (golog.pl, D1). */
