@@ -3,11 +3,10 @@ from __future__ import annotations
 
 import argparse
 import errno
-import json
-import math
 import os
 import sys
 
+from tgolc.compiler.arguments import check_output, output_args, positive, seconds, write_output
 from tgolc.compiler.errors import TgolcError
 
 
@@ -17,7 +16,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "bench":  # its own processes
             return args.run(args)
-        from tgolc.compiler.semantics.limits import on_deep_stack
+        from tgolc.compiler.deep_stack import on_deep_stack
         return on_deep_stack(args.run, args)  # programs nested up to MAX_NESTING deep
     except TgolcError as e:
         print(e.render(), file=sys.stderr)
@@ -65,11 +64,11 @@ def _parser() -> argparse.ArgumentParser:
     ip = sub.add_parser("interpret", help="run the reference interpreter (the paper's depth-first search)")
     ip.add_argument("program")
     ip.add_argument("--all", action="store_true", help="enumerate every execution")
-    ip.add_argument("--max-steps", type=_positive, default=10_000, help="most actions in one execution (default 10000)")
-    ip.add_argument("--max-unfold", type=_positive, default=2_000,
+    ip.add_argument("--max-steps", type=positive, default=10_000, help="most actions in one execution (default 10000)")
+    ip.add_argument("--max-unfold", type=positive, default=2_000,
                     help="most procedure calls and loop iterations between two actions (default 2000)")
     ip.add_argument("--time-limit", type=seconds, default=None, help="seconds before the search gives up")
-    _output_args(ip)
+    output_args(ip)
     ip.set_defaults(run=_interpret)
 
     cp = sub.add_parser("check", help="check that a schedule is an execution of the program")
@@ -78,72 +77,10 @@ def _parser() -> argparse.ArgumentParser:
     cp.set_defaults(run=_check)
 
     from tgolc.compiler import commands  # the compiler's subcommands live beside the compiler
-    commands.register(sub, _output_args, _positive)
+    commands.register(sub, output_args, positive)
     from tgolc.benchmarks.cli import add_parser as add_bench  # `tgolc bench`: the batch benchmark runner
     add_bench(sub)
     return p
-
-
-def _output_args(p: argparse.ArgumentParser) -> None:
-    out = p.add_mutually_exclusive_group()
-    out.add_argument("--json", action="store_true", help="write the schedule as JSON on stdout")
-    out.add_argument("-o", "--output", help="write the schedule as JSON to this file")
-    p.add_argument("--force", action="store_true", help="let -o overwrite an existing file")
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{value} must be positive")
-    return value
-
-
-def seconds(text: str) -> float:
-    """A time limit: a finite number of seconds above 0 (0, negative, nan and inf are refused: none
-    of them means "no limit"; leave the option out for that)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds above 0 "
-                                         "(leave the option out for no limit)")
-    return value
-
-
-def gap_fraction(text: str) -> float:
-    """A relative MIP gap: a finite number in [0, 1) (0 proves optimality)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or not 0 <= value < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be a relative gap from 0 (prove optimality) up to, "
-                                         "not including, 1 (e.g. 0.05 for 5 percent)")
-    return value
-
-
-def check_output(args, program: str) -> None:
-    """Refuse an -o target that cannot be written, before any work (the result would be lost)."""
-    if getattr(args, "output", None):
-        from tgolc.compiler.output import check_target
-        check_target(args.output, args.force, protect=(program,), what="schedule")
-
-
-def write_output(args, documents: list[dict], program: str) -> None:
-    """--json to stdout (one object per line), -o to a file that is never silently overwritten,
-    written atomically (compiler/output.py)."""
-    text = "".join(json.dumps(d) + "\n" for d in documents)
-    if args.json:
-        sys.stdout.write(text)
-        return
-    if args.output:
-        from tgolc.compiler.output import write_text
-        check_output(args, program)
-        write_text(args.output, text, args.force)
 
 
 def _interpret(args) -> int:

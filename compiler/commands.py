@@ -6,7 +6,7 @@ import sys
 
 
 def register(sub, output_args, positive) -> None:
-    from tgolc.compiler.cli import gap_fraction, seconds
+    from tgolc.compiler.arguments import gap_fraction, seconds
 
     cp = sub.add_parser("compile", help="compile to one MILP, solve it, print an optimal schedule checked by the runtime")
     cp.add_argument("program")
@@ -69,11 +69,11 @@ def _example(args) -> int:
 
 def _compile(args) -> int:
     from tgolc.compiler.api import compile_model, load_model
-    from tgolc.compiler.cli import check_output, write_output
+    from tgolc.compiler.arguments import check_output, write_output
+    from tgolc.compiler.backends.milp.numbers import check_compilable_numbers, check_objective_numbers
     from tgolc.compiler.deadline import Deadline
     from tgolc.compiler.errors import UsageError
     from tgolc.compiler.output import check_target
-    from tgolc.compiler.semantics.limits import check_compilable_numbers, check_objective_numbers
 
     deadline = Deadline.after(args.time_limit)  # the whole command: reading the program included
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):

@@ -88,7 +88,9 @@ def monitor(args) -> int:
 
     objective, model = resolve_objective(args.program, args.objective)
     schedule = load_schedule(args.schedule)
-    search = Search(time_limit=args.time_limit, max_extra=args.max_extra)
+    from tgolc.compiler.api import continue_model
+
+    search = Search(time_limit=args.time_limit, max_extra=args.max_extra, planner=continue_model)
     mon = Monitor(model, schedule, objective=objective, times=args.times, search=search,
                   check="always" if args.check_every else "replan")
     out = _Printer(args.json, mon)

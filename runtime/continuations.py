@@ -17,6 +17,7 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Protocol
 
 import z3
 from tgolc.compiler.semantics import ir
@@ -79,19 +80,28 @@ class Search:
     time_limit: float = 10.0
     max_extra: int = 200  # most actions after the prefix
     explain_limit: int = 5  # most reasons reported
-    milp: bool = True  # re-plan with the compiler's MILP first (the interpreter's search explains failures)
+    # re-plan with this first (the interpreter's search explains failures): the compiler's MILP of every
+    # continuation, `tgolc.compiler.api.continue_model`, injected by the caller (the runtime does not
+    # import the compiler); None: the interpreter's search alone
+    planner: Planner | None = None
+
+
+class Planner(Protocol):
+    """The best continuation of an executed prefix, untimed (compiler.api.continue_model's signature)."""
+
+    def __call__(self, model: ir.Model, executed: list, objective: tuple, *, time_limit: float | None,
+                 max_actions: int | None): ...
 
 
 def best_continuation(model: ir.Model, executed: list[TimedAction], objective: tuple | None,
                       options: Search | None = None) -> Replanned | NoContinuation:
     """The best continuation of what happened: the MILP with the executed prefix fixed
-    (compiler.api.continue_model), one solve over every continuation; the interpreter's
+    (`options.planner`, compiler.api.continue_model), one solve over every continuation; the interpreter's
     branch and bound (`replan`) when the MILP does not model the prefix or stops without an
     answer, and to name the constraints that cut every branch when there is no continuation."""
     options = options or Search()
-    if options.milp:
-        from tgolc.compiler.api import continue_model
-        found = continue_model(model, executed, objective or ("makespan", None), time_limit=options.time_limit,
+    if options.planner is not None:
+        found = options.planner(model, executed, objective or ("makespan", None), time_limit=options.time_limit,
                                max_actions=options.max_extra)
         if found.steps is not None:
             return Replanned(found.steps, None, {}, found.status == "optimal" and found.provably_bounded)

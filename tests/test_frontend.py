@@ -5,9 +5,9 @@ from fractions import Fraction
 
 import pytest
 from tgolc.compiler.api import load_model, load_model_text
+from tgolc.compiler.deep_stack import on_deep_stack
 from tgolc.compiler.frontend.parser import parse_file
 from tgolc.compiler.semantics import ir
-from tgolc.compiler.semantics.limits import on_deep_stack
 from tgolc.runtime.interpreter import interpret
 
 from tests.cases import BY_ID, CASES, load

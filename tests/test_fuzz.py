@@ -25,7 +25,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from tgolc.compiler.cli import main
-from tgolc.compiler.semantics.limits import FRAMES_PER_LEVEL, MAX_NESTING, on_deep_stack
+from tgolc.compiler.deep_stack import on_deep_stack
+from tgolc.compiler.semantics.limits import FRAMES_PER_LEVEL, MAX_NESTING
 
 from tests.generators import fixed
 from tests.generators.programs import cases

@@ -39,14 +39,25 @@ def test_version_on_the_command_line():
     assert _pyproject()["project"]["version"] == tgolc.__version__
 
 
-def _imports(path: Path) -> list[str]:
+def _imports(path: Path, at_import_time: bool = False) -> list[str]:
+    """The modules a file imports; with `at_import_time`, only those imported when it is loaded (not the
+    lazy imports inside functions, nor those under `if TYPE_CHECKING:`)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    names = []
-    for node in ast.walk(tree):
+    names: list[str] = []
+
+    def visit(node) -> None:
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.append(node.module)
+            names.extend(f"{node.module}.{a.name}" for a in node.names)  # a module, or trimmed to one
         elif isinstance(node, ast.Import):
             names.extend(a.name for a in node.names)
+        if at_import_time and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            return
+        if at_import_time and isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            return
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
     return names
 
 
@@ -59,3 +70,91 @@ def test_no_generic_top_level_imports():
                 if name.split(".")[0] in ("compiler", "runtime", "benchmarks"):
                     bad.append(f"{path.relative_to(ROOT)}: {name}")
     assert not bad, bad
+
+
+# ---- layering: language core <- compiler core <- application; runtime <- language core
+CORE = ("tgolc.compiler.frontend", "tgolc.compiler.semantics", "tgolc.compiler.errors", "tgolc.compiler.source",
+        "tgolc.compiler.quiet", "tgolc.compiler.output", "tgolc.compiler.deadline")
+COMPILER = ("tgolc.compiler.passes", "tgolc.compiler.backends")
+RUNTIME = ("tgolc.runtime",)
+
+
+def _layer(module: str) -> str:
+    if module.startswith(CORE):
+        return "core"
+    if module.startswith(COMPILER):
+        return "compiler"
+    if module.startswith(RUNTIME):
+        return "runtime"
+    if module.startswith("tgolc.benchmarks"):
+        return "benchmarks"
+    return "application"  # tgolc.compiler.api, cli, commands, pipeline, schedules, ...
+
+
+ALLOWED = {
+    "core": {"core"},
+    "compiler": {"core", "compiler"},
+    "runtime": {"core", "runtime"},
+    "application": {"core", "compiler", "runtime", "application", "benchmarks"},
+    "benchmarks": {"core", "compiler", "runtime", "application", "benchmarks"},
+}
+
+
+def _modules() -> dict[str, Path]:
+    found = {}
+    for name, folder in FOLDERS.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            parts = path.relative_to(ROOT / folder).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            found[".".join((name, *parts))] = path
+    return found
+
+
+def _module_of(name: str) -> str:
+    modules = _modules()
+    while name and name not in modules:
+        name = name.rpartition(".")[0]
+    return name
+
+
+def test_no_upward_import():
+    bad = []
+    for module, path in _modules().items():
+        for name in _imports(path):
+            if name.startswith("tgolc.") and _layer(_module_of(name)) not in ALLOWED[_layer(module)]:
+                bad.append(f"{module} ({_layer(module)}) imports {name} ({_layer(_module_of(name))})")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_circle():
+    """Loading a module never loads itself again: the graph of import-time imports has no cycle.
+    (Lazy imports inside functions load a heavy or presentational part when it is used, such as
+    matplotlib for a schedule's Gantt chart in a notebook; they are held to the layering above.)"""
+    modules = _modules()
+    graph = {}
+    for module, path in modules.items():
+        deps = set()
+        for name in _imports(path, at_import_time=True):
+            while name and name not in modules:
+                name = name.rpartition(".")[0]
+            if name and name != module and not module.startswith(name + ".") and not name.startswith(module + "."):
+                deps.add(name)
+        graph[module] = deps
+    cycles, state = [], {}
+
+    def visit(m: str, stack: list[str]) -> None:
+        state[m] = "open"
+        stack.append(m)
+        for d in sorted(graph[m]):
+            if state.get(d) == "open":
+                cycles.append(" -> ".join(stack[stack.index(d):] + [d]))
+            elif d not in state:
+                visit(d, stack)
+        stack.pop()
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [])
+    assert not cycles, "\n".join(cycles)

@@ -329,7 +329,7 @@ def test_milp_and_interpreter_replan_to_the_same_makespan(model, plan, upto, lat
 
 def test_the_monitor_replans_with_the_milp_and_falls_back_to_the_search(model, plan):
     for milp in (True, False):
-        mon = Monitor(model, plan, search=Search(milp=milp))
+        mon = Monitor(model, plan, search=Search(planner=continue_model if milp else None))
         observe_plan(mon, plan, 11)
         assert mon.observe("endGo", ("office(bill)", "cm"), F(123)).status == "retimed"
         u = mon.observe("pickupCoffee", (), F(128))
@@ -431,7 +431,7 @@ def test_max_extra_is_the_milps_limit_when_it_replans(monkeypatch, model, plan):
         return real(*args, **kwargs)
     monkeypatch.setattr(api, "continue_model", spy)
     executed = list(plan.actions[:1])
-    best_continuation(model, executed, ("makespan", None), Search(max_extra=7))
+    best_continuation(model, executed, ("makespan", None), Search(max_extra=7, planner=api.continue_model))
     assert asked["max_actions"] == 7
 
 

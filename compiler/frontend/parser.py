@@ -13,6 +13,7 @@ import lark
 from lark import Lark, Transformer, v_args
 from tgolc.compiler.errors import LimitError, ParseError
 from tgolc.compiler.frontend import ast
+from tgolc.compiler.frontend.keywords import KEYWORDS
 from tgolc.compiler.semantics.limits import MAX_NESTING, MAX_PROGRAM_BYTES
 from tgolc.compiler.source import BINARY_EXCERPT_WIDTH, SourceFile, Span, read_file, shown, span_of
 
@@ -70,7 +71,6 @@ class _ToAst(Transformer):
 
     def _declared(self, tok) -> str:
         """A name being declared: keywords are refused here, where the user wrote them."""
-        from tgolc.compiler.semantics.resolve import KEYWORDS
         name = str(tok)
         if name in KEYWORDS:
             span = Span(self.file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(name))

@@ -12,6 +12,7 @@ from itertools import product
 
 from tgolc.compiler.errors import ResolveError, TgolcError
 from tgolc.compiler.frontend import ast
+from tgolc.compiler.frontend.keywords import KEYWORDS
 from tgolc.compiler.semantics import ir, tables
 from tgolc.compiler.source import Span
 
@@ -21,10 +22,6 @@ NUMBER = ir.NUMBER
 MISSPELT = 0.75
 _TIME_SORTS = (None, "time")
 _NUMERIC_SORTS = ("number", "real", "time")
-KEYWORDS = frozenset(
-    "include sort relation function fluent action proc endproc main initially minimize maximize poss after "
-    "when true false if then else endif while do endwhile pi nil some all not and or implies iff now start "
-    "number real time".split())
 
 
 def resolve(decls: tuple[ast.Decl, ...], path: str) -> ir.Model:

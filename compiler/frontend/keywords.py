@@ -1,0 +1,8 @@
+"""The words of the language that cannot name anything (the parser refuses them where they are declared,
+the resolver where they are used)."""
+from __future__ import annotations
+
+KEYWORDS = frozenset(
+    "include sort relation function fluent action proc endproc main initially minimize maximize poss after "
+    "when true false if then else endif while do endwhile pi nil some all not and or implies iff now start "
+    "number real time".split())
