@@ -116,3 +116,15 @@ class TimeLimitReached(TgolcError):
 
     kind = "time limit"
     exit_status = 1
+
+
+class MonitorError(TgolcError):
+    """A schedule the monitor cannot start from, or an observation line it cannot read."""
+
+    kind = "monitor error"
+
+
+class TimesError(TgolcError):
+    """Times that cannot be chosen as asked (e.g. the latest time of an unbounded action)."""
+
+    kind = "error"

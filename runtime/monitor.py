@@ -26,7 +26,7 @@ import time as _time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from tgolc.compiler.errors import ScheduleFormatError, TgolcError
+from tgolc.compiler.errors import MonitorError, ScheduleFormatError
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.source import SourceFile, Span
 from tgolc.runtime.checker import CheckResult, check_schedule
@@ -36,12 +36,6 @@ from tgolc.runtime.timing import BranchTimes, Chosen, Facts
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time, parse_time
 
 POLICIES = ("earliest", "latest", "robust")
-
-
-class MonitorError(TgolcError):
-    """A schedule the monitor cannot start from, or an observation line it cannot read."""
-
-    kind = "monitor error"
 
 
 @dataclass(frozen=True)

@@ -21,14 +21,11 @@ from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
 from tgolc.compiler.semantics.normal import COMPLEMENT
 from tgolc.compiler.semantics.normal import nnf as _nnf
+from tgolc.compiler.semantics.tables import Undefined  # a function outside its table: the atom is false
 from tgolc.runtime.store import Store
 
 Value = ir.Obj | Lin
 Env = dict  # ir.Var -> Value
-
-
-class Undefined(Exception):
-    """A function applied outside its table: the atom containing it is false (as in Prolog)."""
 
 
 @dataclass(frozen=True)

@@ -14,17 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from tgolc.compiler.errors import TgolcError
+from tgolc.compiler.errors import TimesError
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.timeline import build_timeline, sense
 from tgolc.runtime.timing import BranchTimes, Chosen, Extreme, Facts
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
-
-
-class TimesError(TgolcError):
-    """Times that cannot be chosen as asked (e.g. the latest time of an unbounded action)."""
-
-    kind = "error"
 
 
 @dataclass(frozen=True)

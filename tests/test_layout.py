@@ -158,3 +158,21 @@ def test_no_import_circle():
         if m not in state:
             visit(m, [])
     assert not cycles, "\n".join(cycles)
+
+
+def test_every_error_class_lives_in_the_one_error_module():
+    """One exception root (TgolcError), a subclass per phase, all in compiler/errors.py: no module
+    defines an error a user sees elsewhere (private control-flow signals, such as the search's
+    TimeUp, are not errors a user sees)."""
+    from tgolc.compiler import errors
+
+    reported = {name for name, value in vars(errors).items()
+                if isinstance(value, type) and issubclass(value, errors.TgolcError)}
+    stray = []
+    for module, path in _modules().items():
+        if module == "tgolc.compiler.errors":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ClassDef) and any(ast.unparse(b).split(".")[-1] in reported for b in node.bases):
+                stray.append(f"{module}.{node.name}")
+    assert not stray, stray

@@ -30,6 +30,7 @@ from tgolc.compiler.errors import CompileError
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
 from tgolc.compiler.semantics.normal import COMPLEMENT, nnf
+from tgolc.compiler.semantics.tables import Undefined as _Undefined
 
 NOW = ("now",)
 MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
@@ -152,12 +153,17 @@ class Automaton:
     constants: list[Fraction]  # every number of the program and its data (for bounds)
 
 
-class _Undefined(Exception):
-    pass
-
-
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
     return _Grounder(model, max_nodes, deadline).run()
+
+
+def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
+    """The objective's expression as a Lin over `now` and numeric-fluent symbols (the encoders' form).
+    An undefined function entry or an object-valued fluent has no number: refused at the objective."""
+    try:
+        return _Grounder(model, max_nodes=0).value(obj.expr, {}, ())
+    except (_Undefined, KeyError):
+        raise CompileError("an objective may use numbers, numeric fluents and `now` only", obj.span) from None
 
 
 def _freeze(env: dict) -> tuple:

@@ -267,7 +267,7 @@ def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResul
             model = prob.solver_stats.extra_stats
             closed = model.getGap() <= 1e-9
             mip_gap = model.getGap()
-        except Exception:
+        except AttributeError:  # a cvxpy without SCIP's model in its stats: the gap stays unknown, not closed
             pass
     if closed:
         return SolveResult("optimal", values, obj, obj, 0.0, seconds, solver)

@@ -740,13 +740,9 @@ def _args(key) -> str:
 
 
 def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
-    from tgolc.compiler.passes.ground import _Grounder
-    g = _Grounder.__new__(_Grounder)
-    g.model = aut.model
-    try:
-        val = g.value(obj.expr, {}, ())
-    except Exception:
-        raise CompileError("an objective may use numbers, numeric fluents and `now` only", obj.span) from None
+    from tgolc.compiler.passes.ground import objective_lin
+
+    val = objective_lin(aut.model, obj)
     if not isinstance(val, Lin):
         raise CompileError("an objective must be a number", obj.span)
     return val
