@@ -68,7 +68,10 @@ def register_ranges(aut: Automaton, start: float, bound: float) -> dict[object, 
     edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
 
     def ranges(blocks: _Blocks) -> list[dict] | None:
-        regs = [[s for (i, s) in blocks.cols if i == b and not isinstance(s, tuple)] for b in range(len(blocks.edges))]
+        regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+        for (b, s) in blocks.cols:
+            if not isinstance(s, tuple):
+                regs[b].append(s)
         out: list[dict] = [{} for _ in blocks.edges]
         for j in range(max(map(len, regs), default=0)):
             cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
@@ -98,9 +101,9 @@ def _per_edge(edges: list, start: float, bound: float, solve) -> list:
     if together is not None:
         return together
     bad = blocks.infeasible()
-    good = [e for i, e in enumerate(edges) if i not in bad]
-    found = iter(solve(_Blocks(good, start, bound)) or [None] * len(good)) if good else iter(())
-    return [None if i in bad else next(found) for i in range(len(edges))]
+    blocks.drop(bad)
+    found = solve(blocks) or [None] * len(edges)
+    return [None if i in bad else found[i] for i in range(len(edges))]
 
 
 class _Blocks:
@@ -115,6 +118,8 @@ class _Blocks:
         ub_rows, ub_rhs, eq_rows, eq_rhs = [], [], [], []
         self.ub_block: list[int] = []
         self.eq_block: list[int] = []
+        self._solver = None  # (columns, highspy.Highs) once an objective is asked for
+        self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
             self.col(i, NOW)
             for c in conjuncts(e.guard):
@@ -158,11 +163,25 @@ class _Blocks:
         return {i for i in range(nb) if x[n + i] > 1e-7}
 
 
+    def drop(self, bad: set[int]) -> None:
+        """Free the rows of the blocks in `bad`: what is then optimised over them means nothing (their
+        columns keep their bounds, so every objective stays bounded), the other blocks are unchanged."""
+        self._rows_free = np.isin(np.concatenate([self.ub_block, self.eq_block]), sorted(bad))
+        self._solver = None
+
     def optimise(self, objective: dict[int, float]) -> np.ndarray | None:
+        """min objective x over the blocks' constraints: x, or None unless optimal. One HiGHS object
+        holds the constraints for every objective asked of these blocks; a new objective changes only
+        the costs, so HiGHS starts from the previous optimal basis."""
         c = np.zeros(len(self.lower))
         for col, v in objective.items():
             c[col] += v
-        return _lp(c, self.A_ub, self.b_ub, self.A_eq, self.b_eq, np.array(self.lower), np.array(self.upper))
+        if self._solver is None or self._solver[0] != len(c):
+            self._solver = (len(c), _highs(c, self.A_ub, self.b_ub, self.A_eq, self.b_eq,
+                                           np.array(self.lower), np.array(self.upper), self._rows_free))
+        else:
+            self._solver[1].changeColsCost(len(c), np.arange(len(c), dtype=np.int32), c)
+        return _run(self._solver[1])
 
 
 def _matrix(rows, ncols):
@@ -177,6 +196,12 @@ def _matrix(rows, ncols):
 
 def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
     """min c x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lower <= x <= upper, with HiGHS; None unless optimal."""
+    return _run(_highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper))
+
+
+def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
+    """A HiGHS object holding the LP min c x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lower <= x <= upper
+    (the rows marked in `rows_free`, if given, left free)."""
     import highspy
     blocks = [(A, np.full(A.shape[0], -np.inf), b) for A, b in ((A_ub, b_ub),) if A is not None]
     blocks += [(A, b, b) for A, b in ((A_eq, b_eq),) if A is not None]
@@ -186,12 +211,22 @@ def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
     lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, lower, upper
     lp.row_lower_ = np.concatenate([lo for _, lo, _ in blocks]) if blocks else np.zeros(0)
     lp.row_upper_ = np.concatenate([hi for _, _, hi in blocks]) if blocks else np.zeros(0)
+    if rows_free is not None and blocks:
+        lp.row_lower_ = np.where(rows_free, -np.inf, lp.row_lower_)
+        lp.row_upper_ = np.where(rows_free, np.inf, lp.row_upper_)
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     with quiet_stdout():
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.passModel(lp)
+    return h
+
+
+def _run(h) -> np.ndarray | None:
+    """Solve: the optimal x, or None unless optimal."""
+    import highspy
+    with quiet_stdout():
         h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None

@@ -1,0 +1,74 @@
+"""The per-edge bounds of compiler/passes/timebounds.py: solving every edge's LP as one block of a
+block-diagonal LP (one HiGHS object, objectives changed in place, infeasible blocks freed) gives
+what each edge's LP alone gives."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from tgolc.compiler.api import load_model
+from tgolc.compiler.passes import timebounds
+from tgolc.compiler.passes.chains import compress
+from tgolc.compiler.passes.ground import NOW, ground
+
+ROOT = Path(__file__).resolve().parent.parent
+PROGRAMS = [ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",
+            ROOT / "tests" / "cases" / "programs" / "rebind_in_chain.gol"]
+BOUNDS = (1000.0, 100.0)  # at 100, some coffee deliveries cannot fit: their blocks are infeasible
+
+
+def _automaton(path):
+    return compress(ground(load_model(path)))
+
+
+def _alone(edge, start, bound):
+    """(lo, hi, wait) of one edge from its own LP, or None if its guard is infeasible."""
+    blocks = timebounds._Blocks([edge], start, bound)
+    time, now = blocks.col(0, timebounds.TIME), blocks.col(0, NOW)
+    lo, hi = blocks.optimise({time: 1.0}), blocks.optimise({time: -1.0})
+    wait = blocks.optimise({time: 1.0, now: -1.0})
+    if lo is None:
+        return None
+    return lo[time], hi[time], wait[time] - wait[now]
+
+
+@pytest.mark.parametrize("bound", BOUNDS)
+@pytest.mark.parametrize("path", PROGRAMS, ids=lambda p: p.name)
+def test_edge_times_together_equal_each_edge_alone(path, bound):
+    aut = _automaton(path)
+    together = timebounds.edge_times(aut, 0.0, bound)
+    edges = [e for n in aut.nodes for e in n.acts]
+    assert len(together) == len(edges)
+    for e in edges:
+        alone = _alone(e, 0.0, bound)
+        got = together[id(e)]
+        assert (got is None) == (alone is None)
+        if alone is not None:
+            assert (got.lo, got.hi, got.wait) == pytest.approx(alone, abs=1e-6)
+
+
+def test_infeasible_edges_are_found_among_feasible_ones():
+    aut = _automaton(ROOT / "examples" / "coffee.gol")
+    found = timebounds.edge_times(aut, 0.0, 100.0)
+    assert any(v is None for v in found.values()) and any(v is not None for v in found.values())
+
+
+@pytest.mark.parametrize("path", PROGRAMS, ids=lambda p: p.name)
+def test_register_ranges_are_the_hull_of_each_edge_alone(path):
+    aut = _automaton(path)
+    hull: dict = {}
+    for e in (e for n in aut.nodes for e in (*n.eps, *n.acts)):
+        blocks = timebounds._Blocks([e], 0.0, 1000.0)
+        for (_, reg), col in list(blocks.cols.items()):
+            if isinstance(reg, tuple):
+                continue
+            low, high = blocks.optimise({col: 1.0}), blocks.optimise({col: -1.0})
+            if low is None:
+                break
+            old = hull.get(reg, (low[col], high[col]))
+            hull[reg] = (min(old[0], low[col]), max(old[1], high[col]))
+    together = timebounds.register_ranges(aut, 0.0, 1000.0)
+    assert together.keys() == hull.keys()
+    for reg, (lo, hi) in hull.items():
+        assert together[reg] == pytest.approx((lo, hi), abs=1e-6)
+
