@@ -11,7 +11,10 @@ def register(sub, output_args, positive) -> None:
     cp.add_argument("program")
     cp.add_argument("--horizon", type=positive, help="most actions in an execution (default: computed, or iterative deepening)")
     cp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
-    cp.add_argument("--solver", default="HIGHS", type=str.upper, choices=["HIGHS", "SCIP"])
+    from tgolc.compiler.backends.milp.backend import SOLVERS  # a table: no solver, cvxpy or numpy is imported
+    cp.add_argument("--solver", default="HIGHS", type=str.upper, choices=list(SOLVERS),
+                    help="HIGHS (default, called directly) or, through cvxpy, SCIP or a GUROBI, CPLEX, MOSEK or "
+                         "COPT installed for it")
     cp.add_argument("--time-limit", type=float, help="seconds for the whole compile and solve")
     cp.add_argument("--gap", type=float, default=0.0, help="relative MIP gap at which to stop (default 0: prove optimality)")
     cp.add_argument("--threads", type=positive)

@@ -1,5 +1,10 @@
-"""Solve a MilpModel with cvxpy (HiGHS embedded by default, SCIP selectable) and map the solver's
-answer to an honest status.
+"""Solve a MilpModel and map the solver's answer to an honest status.
+
+HiGHS, the default, is called directly (highspy takes the encoder's sparse rows as they are: no
+cvxpy import, no canonicalisation). Every other MILP solver goes through cvxpy, which is imported
+only when one of them is chosen: SCIP, and a user's GUROBI, CPLEX, MOSEK or COPT (`CVXPY_SOLVERS`:
+the module each needs, checked without importing it, and how the gap, time limit and threads are
+passed to it).
 
 Known traps handled here: HiGHS reports `optimal` when it stops at its relative gap (we pass the
 gap the user asked for, 0 by default, and report `feasible` with the gap when it is not closed);
@@ -10,24 +15,80 @@ stdout the first time it starts (fd 1 is silenced while solving).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
 from tgolc.compiler.errors import SolverError
 from tgolc.compiler.quiet import quiet_stdout
 
-SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
+if TYPE_CHECKING:
+    import numpy as np
+
+
+def _scip(gap, time_limit, threads) -> dict:
+    params = {"limits/gap": gap}
+    if time_limit:
+        params["limits/time"] = float(time_limit)
+    if threads:
+        params["parallel/maxnthreads"] = int(threads)
+    return {"scip_params": params}
+
+
+def _gurobi(gap, time_limit, threads) -> dict:
+    return {"MIPGap": gap, **({"TimeLimit": float(time_limit)} if time_limit else {}),
+            **({"Threads": int(threads)} if threads else {})}
+
+
+def _cplex(gap, time_limit, threads) -> dict:
+    params = {"mip.tolerances.mipgap": gap}
+    if time_limit:
+        params["timelimit"] = float(time_limit)
+    if threads:
+        params["threads"] = int(threads)
+    return {"cplex_params": params}
+
+
+def _mosek(gap, time_limit, threads) -> dict:
+    params = {"MSK_DPAR_MIO_TOL_REL_GAP": gap}
+    if time_limit:
+        params["MSK_DPAR_MIO_MAX_TIME"] = float(time_limit)
+    if threads:
+        params["MSK_IPAR_NUM_THREADS"] = int(threads)
+    return {"mosek_params": params}
+
+
+def _copt(gap, time_limit, threads) -> dict:
+    return {"RelGap": gap, **({"TimeLimit": float(time_limit)} if time_limit else {}),
+            **({"Threads": int(threads)} if threads else {})}
+
+
+@dataclass(frozen=True)
+class CvxpySolver:
+    module: str  # the Python module that provides it (its availability is checked without importing it)
+    options: Callable[[float, float | None, int | None], dict]  # (gap, time limit, threads) -> cvxpy solve options
+
+
+CVXPY_SOLVERS = {"SCIP": CvxpySolver("pyscipopt", _scip), "GUROBI": CvxpySolver("gurobipy", _gurobi),
+                 "CPLEX": CvxpySolver("cplex", _cplex), "MOSEK": CvxpySolver("mosek", _mosek),
+                 "COPT": CvxpySolver("coptpy", _copt)}
+SOLVERS = {"HIGHS": "highspy", **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
 
 
 def available(name: str) -> bool:
     import importlib.util
-    return importlib.util.find_spec(SOLVERS[name]) is not None
+    return importlib.util.find_spec(SOLVERS[name]) is not None and (name == "HIGHS" or _has_cvxpy())
+
+
+def _has_cvxpy() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("cvxpy") is not None
 
 
 @dataclass
 class SolveResult:
     status: str  # optimal | feasible | infeasible | unknown
-    values: np.ndarray | None
+    values: np.ndarray | None  # numpy: imported where it is used, so that the CLI starts without it
     objective: float | None
     bound: float | None
     gap: float | None
@@ -39,6 +100,24 @@ def write_model(m, path: str) -> None:
     """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
     step, control state, edge and action every column stands for."""
     import highspy
+
+    lp = _highs_lp(m)
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    with quiet_stdout():
+        h.passModel(lp)
+        for i, name in enumerate(m.names):
+            h.passColName(i, _lp_name(name, i))
+        for i in range(lp.num_row_):
+            h.passRowName(i, f"r{i}")
+        h.writeModel(path)
+
+
+def _highs_lp(m):
+    """The MILP as a highspy HighsLp, minimised (a maximisation's costs negated): the rows A_ub
+    then A_eq, column-wise, as the encoder built them."""
+    import highspy
+    import numpy as np
     import scipy.sparse as sp
 
     A = sp.vstack([m.A_ub, m.A_eq]).tocsc()
@@ -51,15 +130,7 @@ def write_model(m, path: str) -> None:
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    with quiet_stdout():
-        h.passModel(lp)
-        for i, name in enumerate(m.names):
-            h.passColName(i, _lp_name(name, i))
-        for i in range(A.shape[0]):
-            h.passRowName(i, f"r{i}")
-        h.writeModel(path)
+    return lp
 
 
 def _lp_name(name: str, index: int) -> str:
@@ -71,15 +142,86 @@ def _lp_name(name: str, index: int) -> str:
 
 def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
           threads: int | None = None, emit: str | None = None) -> SolveResult:
-    import cvxpy as cp
-
     if emit:
         write_model(m, emit)
     solver = solver.upper()
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
     if not available(solver):
-        raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {SOLVERS[solver]}")
+        needs = SOLVERS[solver] if solver == "HIGHS" or _has_cvxpy() else f"cvxpy {SOLVERS[solver]}"
+        raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {needs}")
+    if solver == "HIGHS":
+        return _solve_highs(m, time_limit, gap, threads)
+    return _solve_cvxpy(m, solver, time_limit, gap, threads)
+
+
+# ---------------------------------------------------------------------------------------------
+# HiGHS, directly
+def highs_options(gap: float, time_limit: float | None, threads: int | None) -> dict:
+    opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
+    if time_limit:
+        opts["time_limit"] = float(time_limit)
+    if threads:
+        opts["threads"] = int(threads)
+    return opts
+
+
+def _solve_highs(m, time_limit, gap, threads) -> SolveResult:
+    import highspy
+    import numpy as np
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for name, value in highs_options(gap, time_limit, threads).items():
+        h.setOptionValue(name, value)
+    start = time.monotonic()
+    with quiet_stdout():
+        h.passModel(_highs_lp(m))
+        h.run()
+    seconds = time.monotonic() - start
+    info = h.getInfo()
+    feasible = info.primal_solution_status == int(highspy.SolutionStatus.kSolutionStatusFeasible)
+    values = np.array(h.getSolution().col_value) if feasible else None
+    sign = 1.0 if m.sense == "min" else -1.0  # _highs_lp minimises -c for a maximisation
+    is_mip = bool(np.any(m.integer))
+    objective = sign * info.objective_function_value if feasible else None
+    bound = sign * info.mip_dual_bound if is_mip else objective
+    bounded = bool(np.all(np.isfinite(m.lower)) and np.all(np.isfinite(m.upper)))
+    return highs_answer(h.getModelStatus().name, values, objective, bound, info.mip_gap, gap, is_mip, bounded, seconds)
+
+
+HIGHS_LIMITS = frozenset({"kTimeLimit", "kIterationLimit", "kSolutionLimit", "kObjectiveBound", "kObjectiveTarget",
+                          "kInterrupt", "kHighsInterrupt", "kMemoryLimit"})
+
+
+def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bool, bounded: bool,
+                 seconds: float) -> SolveResult:
+    """HiGHS's model status (its enum name) and answer as a SolveResult. `values` is None unless HiGHS
+    has a feasible primal solution; `bounded`: every column has finite bounds (so the MILP cannot be
+    unbounded, and `kUnboundedOrInfeasible` means infeasible)."""
+    def result(kind, vals=values, obj=objective, bnd=bound, g=mip_gap):
+        return SolveResult(kind, vals, obj, bnd, g, seconds, "HIGHS")
+
+    if status == "kInfeasible" or (status == "kUnboundedOrInfeasible" and bounded):
+        return result("infeasible", None, None, None, None)
+    if status == "kModelEmpty":  # no column and no row: the empty schedule, cost 0
+        return result("optimal", values if values is not None else (), 0.0, 0.0, 0.0)
+    if status == "kOptimal" and values is not None:
+        closed = not is_mip or mip_gap <= 1e-9 or abs(objective - bound) <= 1e-6
+        return result("optimal", g=0.0, bnd=objective) if closed else result("feasible")
+    if status in HIGHS_LIMITS:
+        return result("feasible") if values is not None else result("unknown", None, None, bound, None)
+    raise SolverError(f"HIGHS returned status {status}")
+
+
+# ---------------------------------------------------------------------------------------------
+# every other solver, through cvxpy
+def _solve_cvxpy(m, solver, time_limit, gap, threads) -> SolveResult:
+    import warnings
+
+    import cvxpy as cp
+    import numpy as np
+
     n = len(m.names)
     ints = np.flatnonzero(m.integer)
     conts = np.flatnonzero(~m.integer)
@@ -109,37 +251,35 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         expr = expr + m.c[conts] @ xc
     objective = cp.Minimize(expr) if m.sense == "min" else cp.Maximize(expr)
     prob = cp.Problem(objective, cons)
-    opts: dict = {}
-    if solver == "HIGHS":
-        opts = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6}
-        if time_limit:
-            opts["time_limit"] = float(time_limit)
-        if threads:
-            opts["threads"] = int(threads)
-    else:
-        params = {"limits/gap": gap}
-        if time_limit:
-            params["limits/time"] = float(time_limit)
-        if threads:
-            params["parallel/maxnthreads"] = int(threads)
-        opts = {"scip_params": params}
+    opts = CVXPY_SOLVERS[solver].options(gap, time_limit, threads)
     start = time.monotonic()
-    import warnings
-
     try:
         with quiet_stdout(), warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "solution may be inaccurate": every schedule is re-timed exactly and checked
             prob.solve(solver=getattr(cp, solver), **opts)
     except cp.error.SolverError as e:
-        if time_limit and solver == "SCIP":
+        if time_limit and solver == "SCIP":  # SCIP raises at a time limit with no incumbent
             return SolveResult("unknown", None, None, None, None, time.monotonic() - start, solver)
         raise SolverError(f"{solver} failed: {e}") from None
     seconds = time.monotonic() - start
     return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
 
 
+def _reported_gap(solver: str, stats) -> float | None:
+    """The relative gap the solver itself reports (through cvxpy's extra_stats: the solver's model)."""
+    try:
+        if solver == "SCIP":
+            return float(stats.getGap())
+        if solver == "GUROBI":
+            return float(stats.MIPGap)
+    except Exception:  # the solver's own API, version dependent: no gap known
+        return None
+    return None
+
+
 def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResult:
     import cvxpy as cp
+    import numpy as np
 
     status = prob.status
     stats = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
@@ -150,28 +290,17 @@ def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResul
             return SolveResult("unknown", None, None, None, None, seconds, solver)
         raise SolverError(f"{solver} returned status {status}")
     has_incumbent = (xb is None or xb.value is not None) and (xc is None or xc.value is not None)
-    bound = mip_gap = None
-    if solver == "HIGHS" and stats is not None:
-        has_incumbent = has_incumbent and getattr(stats, "primal_solution_status", 2) == 2
-        bound = getattr(stats, "mip_dual_bound", None)
-        mip_gap = getattr(stats, "mip_gap", None)
     if not has_incumbent:
-        return SolveResult("unknown", None, None, bound, None, seconds, solver)
+        return SolveResult("unknown", None, None, None, None, seconds, solver)
     values = np.zeros(n)
     if xb is not None:
         values[ints] = xb.value
     if xc is not None:
         values[conts] = xc.value
     obj = float(prob.value) if prob.value is not None else None
-    closed = status == cp.OPTIMAL and (mip_gap is None or mip_gap <= 1e-9 or abs(obj - (bound or obj)) <= 1e-6)
-    if solver == "SCIP" and status == cp.OPTIMAL and gap > 0:
-        closed = False  # SCIP stops at the requested gap and calls it optimal
-        try:
-            model = prob.solver_stats.extra_stats
-            closed = model.getGap() <= 1e-9
-            mip_gap = model.getGap()
-        except Exception:
-            pass
+    mip_gap = _reported_gap(solver, stats)
+    # a solver stops at the gap it was given and calls that optimal: only a closed gap is proven
+    closed = status == cp.OPTIMAL and (gap == 0 or (mip_gap is not None and mip_gap <= 1e-9))
     if closed:
         return SolveResult("optimal", values, obj, obj, 0.0, seconds, solver)
-    return SolveResult("feasible", values, obj, bound, mip_gap, seconds, solver)
+    return SolveResult("feasible", values, obj, None, mip_gap, seconds, solver)
