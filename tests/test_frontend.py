@@ -277,3 +277,29 @@ def test_deeply_nested_binders_are_inferred_in_one_walk():
     assert len(quants) == n
     assert [(v.sort, v.role) for v in quants[:4]] == [("A", "bound"), ("number", "bound"), ("number", "real"),
                                                       ("number", "real")]
+
+
+def test_the_stored_parser_tables_are_those_of_the_grammar():
+    """compiler/frontend/grammar_tables.py must be regenerated (`python -m tgolc.compiler.frontend.parser`)
+    whenever grammar.lark changes: otherwise every start-up builds the LALR tables again."""
+    import lark
+    from tgolc.compiler.frontend import grammar_tables, parser
+
+    assert grammar_tables.GRAMMAR_SHA256 == parser._digest(parser.GRAMMAR.read_text(encoding="utf-8"))
+    assert grammar_tables.LARK_VERSION == lark.__version__
+
+
+def test_the_stored_tables_parse_every_corpus_program_as_the_grammar_does():
+    from pathlib import Path
+
+    import lark
+    from tgolc.compiler.frontend import parser
+
+    built = lark.Lark(parser.GRAMMAR.read_text(encoding="utf-8"), **parser._OPTIONS,
+                      lexer_callbacks={"NAME": parser._check_name})
+    root = Path(__file__).resolve().parent.parent
+    files = [*(root / "examples").glob("*.gol"), *(root / "tests" / "cases" / "programs").glob("*.gol")]
+    assert len(files) > 10
+    for f in files:
+        text = f.read_text(encoding="utf-8")
+        assert parser._lark().parse(text) == built.parse(text), f.name
