@@ -11,11 +11,12 @@ from tgolc.compiler.errors import TgolcError, UsageError
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
     try:
-        if args.command == "bench":  # its own processes
-            return args.run(args)
+        if argv[:1] == ["bench"]:  # its own options and processes (benchmarks/run.py), parsed there
+            from tgolc.benchmarks.cli import main as bench
+            return bench(argv[1:])
+        args = _parser().parse_args(argv)
         from tgolc.compiler.semantics.limits import on_deep_stack
         return on_deep_stack(args.run, args)  # programs nested up to MAX_NESTING deep
     except TgolcError as e:

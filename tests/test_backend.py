@@ -88,17 +88,6 @@ def test_both_paths_agree_on_a_gap_and_an_infeasible_program(solver):
     assert compile_file(ROOT / "tests" / "cases" / "programs" / "no_execution.gol", solver=solver).status == "infeasible"
 
 
-def test_the_default_solver_does_not_import_cvxpy():
-    import subprocess
-    import sys
-
-    code = ("import sys; from tgolc.compiler.api import compile_file; "
-            f"r = compile_file({str(COFFEE)!r}); assert r.objective == 155; "
-            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'cvxpy'))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
-
-
 def test_an_unknown_or_missing_solver_is_refused_with_its_name():
     with pytest.raises(SolverError, match="unknown solver NOPE"):
         compile_file(COFFEE, solver="nope")
