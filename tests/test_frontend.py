@@ -4,8 +4,10 @@ from __future__ import annotations
 from fractions import Fraction
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from tgolc.compiler.api import load_model, load_model_text
-from tgolc.compiler.frontend.parser import parse_file
+from tgolc.compiler.frontend.parser import GRAMMAR_KEYWORDS, parse_file
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.limits import on_deep_stack
 from tgolc.runtime.interpreter import interpret
@@ -303,3 +305,87 @@ def test_the_stored_tables_parse_every_corpus_program_as_the_grammar_does():
     for f in files:
         text = f.read_text(encoding="utf-8")
         assert parser._lark().parse(text) == built.parse(text), f.name
+
+
+# ---- the FACT_ROW fast path (grammar.lark): a data row means what `fact` makes of the same text
+def _without_rows():
+    import lark
+    from tgolc.compiler.frontend import parser
+
+    grammar = parser.GRAMMAR.read_text(encoding="utf-8")
+    assert "     | fact_row\n" in grammar
+    return lark.Lark(grammar.replace("     | fact_row\n", ""), **parser._OPTIONS,
+                     lexer_callbacks={"NAME": parser._check_name})
+
+
+_SLOW = []
+
+
+def _both(text: str):
+    """What parse_text makes of the text, and what the grammar without FACT_ROW makes of it: the
+    declarations, or the error's class, message and place."""
+    from tgolc.compiler.errors import TgolcError
+    from tgolc.compiler.frontend import parser
+    from tgolc.compiler.source import SourceFile
+
+    if not _SLOW:
+        _SLOW.append(_without_rows())
+    file = SourceFile("rows.gol", text)
+    out = []
+    for run in (lambda: parser.parse_text(file), lambda: parser._parse_with(_SLOW[0], file)):
+        try:
+            out.append(run())
+        except TgolcError as e:
+            out.append((type(e).__name__, e.message, e.span and (e.span.line, e.span.column)))
+    return out
+
+
+def test_row_names_exclude_exactly_the_grammar_keywords():
+    import re
+
+    from tgolc.compiler.frontend import parser
+
+    grammar = parser.GRAMMAR.read_text(encoding="utf-8")
+    words = re.search(r"ROW_NAME: /\(\?!\(\?:([a-z|]+)\)", grammar).group(1).split("|")
+    assert set(words) == parser.GRAMMAR_KEYWORDS and len(words) == len(parser.GRAMMAR_KEYWORDS)
+
+
+_ROW_NAMES = st.one_of(st.sampled_from(["dist", "c1", "depot", "x'", "if'", "true", "_a", "window"]),
+                       st.sampled_from(sorted(GRAMMAR_KEYWORDS)))
+_ROW_NUMBERS = st.sampled_from(["0", "17", "2.5", "007", "1" * 401, "3."])
+_ROW_ARGS = st.one_of(_ROW_NAMES, _ROW_NUMBERS, st.sampled_from(["-1", "a + 1", "f(b)", "% c\n"]))
+_ROW_SPACE = st.sampled_from(["", " ", "  ", "\n", "\t", " \n  ", "% note\n"])
+
+
+@st.composite
+def _rows(draw):
+    space = lambda: draw(_ROW_SPACE)  # noqa: E731
+    text = draw(_ROW_NAMES)
+    if draw(st.booleans()):
+        args = draw(st.lists(_ROW_ARGS, max_size=3))
+        text += space() + "(" + space() + (space() + "," + space()).join(args) + space() + ")"
+    if draw(st.booleans()):
+        text += space() + "=" + space() + draw(_ROW_ARGS)
+    return text + space() + draw(st.sampled_from([";", ";", ";", "", " if a;"]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_rows(), min_size=1, max_size=4), st.sampled_from(["", "\n", "  ", "\n\n  "]))
+def test_a_data_row_parses_as_the_fact_it_is(rows, gap):
+    fast, slow = _both("sort Node = {c1, depot};\n" + gap.join(rows) + "\n")
+    assert fast == slow
+
+
+def test_a_tsptw_table_takes_the_fast_path_and_means_the_same():
+    from tgolc.benchmarks.tsptw.convert import Instance, to_gol
+    from tgolc.compiler.frontend import parser
+    from tgolc.compiler.source import SourceFile
+
+    n = 6
+    inst = Instance("tiny", tuple(tuple(str(3 * i + j) for j in range(n)) for i in range(n)),
+                    tuple((str(i), str(10 * i + 50)) for i in range(n)))
+    text = to_gol(inst).replace('include "', '% include "')
+    fast, slow = _both(text)
+    assert fast == slow
+    tree = parser._lark().parse(SourceFile("t.gol", text).text)
+    assert sum(1 for t in tree.iter_subtrees() if t.data == "fact_row") == n * (n - 1) + (n - 1) + 1

@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import os
 import pprint
+import re
 from fractions import Fraction
 from functools import lru_cache
 from pathlib import Path
@@ -30,6 +31,9 @@ _READABLE = {
 GRAMMAR_KEYWORDS = frozenset(
     "include sort relation function fluent action proc endproc main initially minimize maximize poss after when "
     "if then else endif while do endwhile pi nil some all not and or implies iff".split())
+
+
+_ROW_PIECE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?")  # the names and numbers of a FACT_ROW
 
 
 class _KeywordAsName(Exception):
@@ -94,7 +98,7 @@ def _readable(terminal: str) -> str:
 
 
 def _expected(names) -> str:
-    shown = sorted({_readable(n) for n in names if not n.startswith("__")})
+    shown = sorted({_readable(n) for n in names if not n.startswith("__") and n != "FACT_ROW"})  # a NAME's fast path
     return ", ".join(shown[:12]) + (", ..." if len(shown) > 12 else "")
 
 
@@ -147,6 +151,31 @@ class _ToAst(Transformer):
         value = next((r[1] for r in rest if isinstance(r, list) and r[0] == "value"), None)
         cond = next((r[1] for r in rest if isinstance(r, list) and r[0] == "cond"), None)
         return ast.Fact(self._s(meta), str(name), args, value, cond)
+
+    def fact_row(self, meta, tok):
+        """A FACT_ROW token (grammar.lark): the Fact that `fact` makes of the same text."""
+        text = str(tok)
+        pieces = list(_ROW_PIECE.finditer(text))
+        close = text.find(")")
+        equals = text.find("=", close + 1)
+        args = tuple(self._row_term(tok, m) for m in pieces[1:] if m.start() < close)
+        value = next((self._row_term(tok, m) for m in pieces if 0 <= equals < m.start()), None)
+        return ast.Fact(self._s(meta), pieces[0].group(), args, value, None)
+
+    def _row_term(self, tok, piece) -> ast.Expr:
+        """A name or a number inside a FACT_ROW token, with its own span."""
+        line, column = tok.line, tok.column + piece.start()
+        if "\n" in tok:  # a row written over several lines
+            before = str(tok)[: piece.start()]
+            if "\n" in before:
+                line, column = line + before.count("\n"), piece.start() - before.rfind("\n")
+        text = piece.group()
+        span = Span(self.file, line, column, line, column + len(text))
+        if not text[0].isdigit():
+            return ast.App(span, text, None)
+        if len(text) > 400:
+            raise ParseError(f"a number of {len(text)} digits is too long", span, hint="at most 400 digits")
+        return ast.Num(span, Fraction(text))
 
     def fact_value(self, meta, eq, expr):
         return ["value", expr]
@@ -312,8 +341,12 @@ _NORMALISE = {"≤": "<=", "≥": ">=", "≠": "!="}
 
 def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
     """Parse one file's text (no includes followed)."""
+    return _parse_with(_lark(), file)
+
+
+def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
     try:
-        tree = _lark().parse(file.text)
+        tree = parser.parse(file.text)
     except _KeywordAsName as e:
         tok = e.token
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
@@ -326,7 +359,7 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
     except lark.exceptions.UnexpectedEOF as e:
         raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
     except lark.exceptions.UnexpectedToken as e:
-        tok = e.token
+        tok = _first_name(e.token) if e.token.type == "FACT_ROW" else e.token
         if tok.type == "$END":
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
@@ -336,6 +369,14 @@ def parse_text(file: SourceFile) -> tuple[ast.Decl, ...]:
         return _ToAst(file).transform(tree)
     except lark.exceptions.VisitError as e:
         raise e.orig_exc from None
+
+
+def _first_name(tok: lark.Token) -> lark.Token:
+    """The leading name of a FACT_ROW token, as a NAME token. A row where no item may start is not
+    taken (its terminal is not expected there), except by the lexer lark runs on such an error to
+    name the unexpected token: the error names what the lexer without the fast path would find."""
+    name = _ROW_PIECE.match(str(tok)).group()
+    return lark.Token("NAME", name, tok.start_pos, tok.line, tok.column, tok.line, tok.column + len(name))
 
 
 def _check_nesting(tree: lark.Tree, file: SourceFile) -> None:

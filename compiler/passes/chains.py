@@ -34,7 +34,7 @@ from tgolc.compiler.passes.ground import (
     r_and,
     r_or,
 )
-from tgolc.compiler.semantics.linear import Lin, ground_truth
+from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
 
 MAX_CHAIN = 64
 TIME = ("time",)
@@ -171,19 +171,19 @@ class _Compressor:
 
     def lin(self, lin: Lin, w: _Walk, time: Lin | None = None) -> Lin:
         """The expression over the chain's starting boundary."""
-        out = Lin.num(lin.const)
+        terms = []
         for sym, c in lin.coeffs.items():
             if sym == NOW:
-                out = out + w.now.scale(c)
+                terms.append((w.now, c))
             elif sym == TIME:
-                out = out + (time if time is not None else Lin.var(TIME)).scale(c)
+                terms.append((time if time is not None else Lin.var(TIME), c))
             elif isinstance(sym, tuple) and sym and sym[0] == "fl" and (sym[1], sym[2]) in w.num:
-                out = out + w.num[(sym[1], sym[2])].scale(c)
+                terms.append((w.num[(sym[1], sym[2])], c))
             elif w.local and sym in w.bound:
-                out = out + Lin({Local(sym): c})
+                terms.append((Lin.var(Local(sym)), c))
             else:
-                out = out + Lin({sym: c})
-        return out
+                terms.append((Lin.var(sym), c))
+        return combine(lin.const, terms)
 
     def residual(self, r, w: _Walk):
         match r:

@@ -4,49 +4,82 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+_ZERO = Fraction(0)
+_ONE = Fraction(1)
+
+
+def _fraction(x) -> Fraction:
+    return x if type(x) is Fraction else Fraction(x)
+
 
 class Lin:
-    """sum(coeff * x_i) + const, immutable and hashable. Unknowns are any hashable keys."""
+    """sum(coeff * x_i) + const, immutable and hashable. Unknowns are any hashable keys.
+
+    `coeffs` has no zero coefficient and is never changed after construction (so Lins built from
+    others may share it); the constructor makes every coefficient a Fraction (`Lin({x: 1})` has the
+    coefficient Fraction(1), so that dividing by it stays exact). The operations below build their result directly (`_make`) instead of
+    through the checking constructor: grounding and chain compression build hundreds of thousands."""
 
     __slots__ = ("coeffs", "const", "_hash")
 
     def __init__(self, coeffs: dict | None = None, const: Fraction | int = 0):
-        self.coeffs = {k: v for k, v in (coeffs or {}).items() if v != 0}
-        self.const = Fraction(const)
+        self.coeffs = {k: _fraction(v) for k, v in coeffs.items() if v != 0} if coeffs else {}
+        self.const = _fraction(const)
         self._hash = None
+
+    @classmethod
+    def _make(cls, coeffs: dict, const: Fraction) -> Lin:
+        """A Lin from coefficients known to be non-zero and a Fraction constant (not checked)."""
+        out = object.__new__(cls)
+        out.coeffs, out.const, out._hash = coeffs, const, None
+        return out
 
     @staticmethod
     def num(value) -> Lin:
-        return Lin(None, Fraction(value))
+        return Lin._make({}, _fraction(value))
 
     @staticmethod
     def var(index) -> Lin:
-        return Lin({index: Fraction(1)})
+        return Lin._make({index: _ONE}, _ZERO)
 
     @property
     def is_const(self) -> bool:
         return not self.coeffs
 
     def __add__(self, other: Lin) -> Lin:
+        if not other.coeffs:
+            return Lin._make(self.coeffs, self.const + other.const) if other.const else self
+        if not self.coeffs and not self.const:
+            return other
         coeffs = dict(self.coeffs)
-        for k, v in other.coeffs.items():
-            coeffs[k] = coeffs.get(k, Fraction(0)) + v
-        return Lin(coeffs, self.const + other.const)
+        _accumulate(coeffs, other.coeffs, None)
+        return Lin._make(coeffs, self.const + other.const)
 
     def __neg__(self) -> Lin:
-        return Lin({k: -v for k, v in self.coeffs.items()}, -self.const)
+        return Lin._make({k: -v for k, v in self.coeffs.items()}, -self.const)
 
     def __sub__(self, other: Lin) -> Lin:
-        return self + (-other)
+        if not other.coeffs:
+            return Lin._make(self.coeffs, self.const - other.const) if other.const else self
+        coeffs = dict(self.coeffs)
+        _accumulate(coeffs, other.coeffs, -1)
+        return Lin._make(coeffs, self.const - other.const)
 
     def scale(self, c: Fraction) -> Lin:
-        return Lin({k: v * c for k, v in self.coeffs.items()}, self.const * c)
+        if c == 1:
+            return self
+        if c == 0:
+            return Lin._make({}, _ZERO)
+        return Lin._make({k: v * c for k, v in self.coeffs.items()}, _fraction(self.const * c))
 
     def substitute(self, values: dict[int, Fraction]) -> Lin:
-        out = Lin(None, self.const)
+        const, coeffs = self.const, {}
         for k, v in self.coeffs.items():
-            out = out + (Lin.num(values[k] * v) if k in values else Lin({k: v}))
-        return out
+            if k in values:
+                const = const + _fraction(values[k] * v)
+            else:
+                coeffs[k] = v
+        return Lin._make(coeffs, const)
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Lin) and self.const == other.const and self.coeffs == other.coeffs
@@ -61,6 +94,37 @@ class Lin:
             return str(self.const)
         terms = [f"{v}*{k}" for k, v in self.coeffs.items()]
         return " + ".join(terms) + (f" + {self.const}" if self.const else "")
+
+
+def _accumulate(coeffs: dict, more: dict, sign) -> None:
+    """coeffs += sign * more in place (sign None: +1), dropping the keys whose sum is zero."""
+    for k, v in more.items():
+        if sign is not None:
+            v = -v
+        old = coeffs.get(k)
+        if old is None:
+            coeffs[k] = v
+        else:
+            total = old + v
+            if total:
+                coeffs[k] = total
+            else:
+                del coeffs[k]
+
+
+def combine(const, terms) -> Lin:
+    """const + sum(c * lin for lin, c in terms), in one pass: the same Lin, coefficients in the same
+    order, as adding the scaled terms one after the other."""
+    coeffs: dict = {}
+    total = _fraction(const)
+    for lin, c in terms:
+        if c == 1:
+            _accumulate(coeffs, lin.coeffs, None)
+            total = total + lin.const
+        elif c:
+            _accumulate(coeffs, {k: v * c for k, v in lin.coeffs.items()}, None)
+            total = total + lin.const * c
+    return Lin._make(coeffs, _fraction(total))
 
 
 # A constraint is (lin, op) meaning `lin op 0`, op in <= < = != (>= and > are normalised away).

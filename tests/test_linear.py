@@ -1,0 +1,74 @@
+"""The exact linear expressions of compiler/semantics/linear.py against plain dictionaries of
+Fractions: every operation gives the same expression, zero coefficients dropped, every coefficient
+and constant a Fraction, and `combine` the same Lin (coefficients in the same order) as adding the
+scaled terms one after the other."""
+from __future__ import annotations
+
+from fractions import Fraction
+
+from hypothesis import given
+from hypothesis import strategies as st
+from tgolc.compiler.semantics.linear import Lin, combine
+
+KEYS = st.sampled_from(["x", "y", "z", ("fl", "f", ()), 3])
+NUMS = st.one_of(st.integers(-5, 5), st.fractions(max_denominator=7).filter(lambda f: abs(f) < 10))
+COEFFS = st.dictionaries(KEYS, NUMS, max_size=4)
+LINS = st.builds(Lin, COEFFS, NUMS)
+
+
+def _plain(lin: Lin) -> tuple[dict, Fraction]:
+    return dict(lin.coeffs), lin.const
+
+
+def _exact(lin: Lin) -> None:
+    assert type(lin.const) is Fraction
+    assert all(type(v) is Fraction and v != 0 for v in lin.coeffs.values())
+
+
+def _sum(a: dict, b: dict, sign: int = 1) -> dict:
+    out = {k: Fraction(v) for k, v in a.items()}
+    for k, v in b.items():
+        out[k] = out.get(k, Fraction(0)) + sign * v
+    return {k: v for k, v in out.items() if v != 0}
+
+
+@given(LINS, LINS)
+def test_sums_and_differences(a, b):
+    for got, sign in ((a + b, 1), (a - b, -1)):
+        _exact(got)
+        assert got.coeffs == _sum(a.coeffs, b.coeffs, sign)
+        assert got.const == a.const + sign * b.const
+    assert a - a == Lin.num(0) and (a + b) - b == a and (-a).scale(Fraction(-1)) == a
+
+
+@given(LINS, NUMS)
+def test_scaling(a, c):
+    got = a.scale(Fraction(c))
+    _exact(got)
+    assert got.coeffs == {k: v * c for k, v in a.coeffs.items() if v * c != 0}
+    assert got.const == a.const * c
+
+
+@given(LINS, st.dictionaries(KEYS, NUMS, max_size=3))
+def test_substitution(a, values):
+    got = a.substitute(values)
+    _exact(got)
+    assert got.coeffs == {k: v for k, v in a.coeffs.items() if k not in values}
+    assert got.const == a.const + sum((v * values[k] for k, v in a.coeffs.items() if k in values), Fraction(0))
+
+
+@given(NUMS, st.lists(st.tuples(LINS, NUMS), max_size=5))
+def test_combine_is_the_sum_of_the_scaled_terms(const, terms):
+    expected = Lin.num(const)
+    for lin, c in terms:
+        expected = expected + lin.scale(Fraction(c))
+    got = combine(const, terms)
+    _exact(got)
+    assert got == expected and list(got.coeffs) == list(expected.coeffs)
+
+
+def test_integer_coefficients_are_fractions_so_that_division_stays_exact():
+    lin = Lin({"x": 1, "y": -2}, 3)
+    _exact(lin)
+    assert lin.scale(-1 / lin.coeffs["x"]).coeffs == {"x": -1, "y": 2}
+    assert type(lin.scale(-1 / lin.coeffs["x"]).coeffs["y"]) is Fraction
