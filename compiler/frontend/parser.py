@@ -155,12 +155,16 @@ class _ToAst(Transformer):
     def fact_row(self, meta, tok):
         """A FACT_ROW token (grammar.lark): the Fact that `fact` makes of the same text."""
         text = str(tok)
-        pieces = list(_ROW_PIECE.finditer(text))
-        close = text.find(")")
-        equals = text.find("=", close + 1)
-        args = tuple(self._row_term(tok, m) for m in pieces[1:] if m.start() < close)
-        value = next((self._row_term(tok, m) for m in pieces if 0 <= equals < m.start()), None)
-        return ast.Fact(self._s(meta), pieces[0].group(), args, value, None)
+        pieces = _ROW_PIECE.finditer(text)
+        name = next(pieces).group()
+        close = text.find(")")  # -1: no argument list
+        args, value = [], None
+        for m in pieces:
+            if m.start() < close:
+                args.append(self._row_term(tok, m))
+            else:  # the one piece after `=`
+                value = self._row_term(tok, m)
+        return ast.Fact(self._s(meta), name, tuple(args), value, None)
 
     def _row_term(self, tok, piece) -> ast.Expr:
         """A name or a number inside a FACT_ROW token, with its own span."""
@@ -175,7 +179,7 @@ class _ToAst(Transformer):
             return ast.App(span, text, None)
         if len(text) > 400:
             raise ParseError(f"a number of {len(text)} digits is too long", span, hint="at most 400 digits")
-        return ast.Num(span, Fraction(text))
+        return ast.Num(span, _number(text))
 
     def fact_value(self, meta, eq, expr):
         return ["value", expr]
@@ -284,7 +288,7 @@ class _ToAst(Transformer):
     def number(self, meta, tok):
         if len(tok) > 400:
             raise ParseError(f"a number of {len(tok)} digits is too long", self._s(meta), hint="at most 400 digits")
-        return ast.Num(self._s(meta), Fraction(str(tok)))
+        return ast.Num(self._s(meta), _number(str(tok)))
 
     def app(self, meta, name, args=None):
         return ast.App(self._s(meta), str(name), args)
@@ -329,6 +333,11 @@ class _ToAst(Transformer):
 
     def negate(self, meta, arg):
         return ast.Negate(self._s(meta), arg)
+
+
+def _number(text: str) -> Fraction:
+    """A NUMBER's exact value (a whole number through int, which is much faster than parsing a Fraction)."""
+    return Fraction(int(text)) if text.isdecimal() else Fraction(text)
 
 
 def _syntax_free(items):
