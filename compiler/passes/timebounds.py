@@ -7,7 +7,8 @@ In: an Automaton (after `chains.compress`), the start time and the model's time 
       hi    the latest time its last action can have,
       wait  the least time that passes from `now` (the boundary where it starts) to its last action;
   `register_ranges`: for every numeric register, an interval holding every value it can take in an
-    execution (the hull, over the edges that mention it, of what each edge allows).
+    execution (the hull, over the edges that mention it, of what each edge allows);
+  `edge_bounds`: both, from one LP (what the encoders call).
 Each bound is an LP over one edge's constraints: the conjunctive linear parts of its guard (strict
 inequalities relaxed, disjunctions and `!=` dropped), `time = e.time`, the chain's register
 bindings, and every symbol inside [-bound, bound] (`now` and `time` inside [start, bound]). A
@@ -48,47 +49,64 @@ def conjuncts(guard) -> list[RLin]:
     return []
 
 
+def edge_bounds(aut: Automaton, start: float, bound: float) -> tuple[dict[int, EdgeTimes | None],
+                                                                     dict[object, tuple[float, float]]]:
+    """`edge_times` and `register_ranges` together, from one block LP over every edge (the encoders
+    need both: one LP built and one infeasibility test instead of two)."""
+    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    acts = [i for i, e in enumerate(edges) if isinstance(e, ActEdge)]
+
+    def both(blocks: _Blocks) -> list | None:
+        times = _times(blocks, acts)
+        ranges = _ranges(blocks) if times is not None else None
+        return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
+
+    found = _per_edge(edges, start, bound, both)
+    times = {id(edges[i]): found[i][0] if found[i] else None for i in acts}
+    hull: dict[object, tuple[float, float]] = {}
+    for per_edge in found:
+        for r, (lo, hi) in (per_edge[1] if per_edge else {}).items():
+            old = hull.get(r, (lo, hi))
+            hull[r] = (min(old[0], lo), max(old[1], hi))
+    return times, hull
+
+
 def edge_times(aut: Automaton, start: float, bound: float) -> dict[int, EdgeTimes | None]:
-    edges = [e for n in aut.nodes for e in n.acts]
-
-    def times(blocks: _Blocks) -> list[EdgeTimes] | None:
-        time = [blocks.col(i, TIME) for i in range(len(blocks.edges))]
-        now = [blocks.col(i, NOW) for i in range(len(blocks.edges))]
-        lo = blocks.optimise({c: 1.0 for c in time})
-        if lo is None:
-            return None
-        hi = blocks.optimise({c: -1.0 for c in time})
-        wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
-        return [EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for t, n in zip(time, now)]
-
-    return {id(e): v for e, v in zip(edges, _per_edge(edges, start, bound, times))}
+    return edge_bounds(aut, start, bound)[0]
 
 
 def register_ranges(aut: Automaton, start: float, bound: float) -> dict[object, tuple[float, float]]:
-    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    return edge_bounds(aut, start, bound)[1]
 
-    def ranges(blocks: _Blocks) -> list[dict] | None:
-        regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
-        for (b, s) in blocks.cols:
-            if not isinstance(s, tuple):
-                regs[b].append(s)
-        out: list[dict] = [{} for _ in blocks.edges]
-        for j in range(max(map(len, regs), default=0)):
-            cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
-            low = blocks.optimise({c: 1.0 for c in cols.values()})
-            if low is None:
-                return None
-            high = blocks.optimise({c: -1.0 for c in cols.values()})
-            for b, c in cols.items():
-                out[b][regs[b][j]] = (float(low[c]), float(high[c]))
-        return out
 
-    hull: dict[object, tuple[float, float]] = {}
-    for found in _per_edge(edges, start, bound, ranges):
-        for r, (lo, hi) in (found or {}).items():
-            old = hull.get(r, (lo, hi))
-            hull[r] = (min(old[0], lo), max(old[1], hi))
-    return hull
+def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
+    """lo, hi and wait of the action edges (by block), or None if the LP is infeasible."""
+    time = [blocks.col(i, TIME) for i in acts]
+    now = [blocks.col(i, NOW) for i in acts]
+    lo = blocks.optimise({c: 1.0 for c in time})
+    if lo is None:
+        return None
+    hi = blocks.optimise({c: -1.0 for c in time})
+    wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
+    return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
+
+
+def _ranges(blocks: _Blocks) -> list[dict] | None:
+    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible."""
+    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+    for (b, s) in blocks.cols:
+        if not isinstance(s, tuple):
+            regs[b].append(s)
+    out: list[dict] = [{} for _ in blocks.edges]
+    for j in range(max(map(len, regs), default=0)):
+        cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
+        low = blocks.optimise({c: 1.0 for c in cols.values()})
+        if low is None:
+            return None
+        high = blocks.optimise({c: -1.0 for c in cols.values()})
+        for b, c in cols.items():
+            out[b][regs[b][j]] = (float(low[c]), float(high[c]))
+    return out
 
 
 def _per_edge(edges: list, start: float, bound: float, solve) -> list:

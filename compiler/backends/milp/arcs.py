@@ -46,7 +46,7 @@ from tgolc.compiler.backends.milp.encode import (
 )
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
 from tgolc.compiler.passes.horizon import action_bounds, once_groups
-from tgolc.compiler.passes.timebounds import edge_times, register_ranges
+from tgolc.compiler.passes.timebounds import edge_bounds
 from tgolc.compiler.semantics.linear import Lin
 
 TIME = ("time",)
@@ -212,8 +212,7 @@ class ArcEncoder:
         steps = action_bounds(aut)[1] or 0
         self.bound = float(abs(model.start) + (steps + 2) * scale * 2)
         self.start = float(model.start)
-        self.times = edge_times(aut, self.start, self.bound)
-        self.ranges = register_ranges(aut, self.start, self.bound)
+        self.times, self.ranges = edge_bounds(aut, self.start, self.bound)
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}

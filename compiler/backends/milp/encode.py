@@ -150,9 +150,8 @@ class Encoder:
         self.rel_inst = sorted({g for e in effects for g in e.adds if not initial[g]}
                                | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
-        from tgolc.compiler.passes.timebounds import edge_times, register_ranges
-        self.times = edge_times(aut, self.start, self.bound)
-        self.ranges = register_ranges(aut, self.start, self.bound)
+        from tgolc.compiler.passes.timebounds import edge_bounds
+        self.times, self.ranges = edge_bounds(aut, self.start, self.bound)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
