@@ -8,8 +8,9 @@ before and after, since the machine may be shared:
   the child; less disturbed by other load than wall time). One untimed run of each comes first, with
   Python's bytecode caches allowed (PYTHONDONTWRITEBYTECODE unset), as on a user's machine.
 * the phases of one TSPTW compile (default Dumas n40w20.001 from the shared data), in this process:
-  parse, resolve, ground, chains, the time-bound LPs (compiler/passes/timebounds.py), the rest of
-  the arc encoding, the solve, and the exact re-time plus check.
+  parse, resolve, ground, chains, the arc encoding, the solve, and the exact re-time plus check;
+  then the time-bound LPs (compiler/passes/timebounds.py) that the encoding ran, once more on their
+  own (a part of the encoding, not counted twice in the total).
 
 Run it from another checkout's package (PYTHONPATH=that/package/root python path/to/startup.py) to
 measure that version under the same load: the script uses only the compiler's public stages.
@@ -65,9 +66,9 @@ def commands(repeat: int, workdir: Path) -> list[tuple[str, float, float]]:
     return rows
 
 
-def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict[str, float]]:
-    """The optimum, and wall and CPU seconds per phase, of one makespan compile of a TSPTW instance
-    (arc encoding)."""
+def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict[str, float], dict[str, float]]:
+    """The optimum, wall and CPU seconds per phase, and their totals, of one makespan compile of a
+    TSPTW instance (arc encoding)."""
     from tgolc.benchmarks.tsptw.convert import write
     from tgolc.compiler import api
     from tgolc.compiler.backends.milp import arcs, backend
@@ -91,15 +92,20 @@ def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
     model = timed("resolve", resolve, timed("parse", parse_file, program), program)
     aut = timed("chains", compress, timed("ground", ground, model))
-    start, bound = 0.0, 1e6
-    timed("timebounds", lambda: (timebounds.edge_times(aut, start, bound), timebounds.register_ranges(aut, start, bound)))
     milp = timed("encode", arcs.encode_arcs, aut, ("makespan", None), None)
-    for d in (out, cpu):  # encode_arcs runs the time-bound LPs itself
-        d["encode"] = max(0.0, d["encode"] - d["timebounds"])
     solved = timed("solve", backend.solve, milp)
     result = api.CompileResult(solved.status, None, "makespan")
     timed("retime+check", api._finish, result, model, milp.decode(solved.values), ("makespan", None), program, True)
-    return float(result.objective), out, cpu
+    # the time-bound LPs (compiler/passes/timebounds.py) that encode_arcs ran, once more on their own:
+    # a part of "encode", not added to the total
+    if hasattr(timebounds, "edge_bounds"):
+        bounds = timebounds.edge_bounds
+    else:  # an older checkout: two passes
+        def bounds(aut, start, bound):
+            return timebounds.edge_times(aut, start, bound), timebounds.register_ranges(aut, start, bound)
+    total = {"wall": sum(out.values()), "CPU": sum(cpu.values())}
+    timed("of which time bounds", bounds, aut, float(aut.model.start), milp.bound)
+    return float(result.objective), out, cpu, total
 
 
 def main(argv=None) -> int:
@@ -118,11 +124,11 @@ def main(argv=None) -> int:
         if not a.no_tsptw:
             from tgolc.benchmarks.suites import DATA
             instance = a.instance or DATA / "dumas" / "n40w20.001.txt"
-            optimum, wall, cpu = phases(instance, Path(tmp))
+            optimum, wall, cpu, total = phases(instance, Path(tmp))
             print(f"\nTSPTW {instance.name} (makespan {optimum:g}), seconds per phase:\n")
             print("| | " + " | ".join(wall) + " | total |\n|---|" + "---:|" * (len(wall) + 1))
             for label, found in (("wall", wall), ("CPU", cpu)):
-                print(f"| {label} | " + " | ".join(f"{v:.2f}" for v in found.values()) + f" | {sum(found.values()):.2f} |")
+                print(f"| {label} | " + " | ".join(f"{v:.2f}" for v in found.values()) + f" | {total[label]:.2f} |")
     print(f"\nload after {_load()}")
     return 0
 
