@@ -7,7 +7,8 @@ In: an Automaton (after `chains.compress`), the start time and the model's time 
       hi    the latest time its last action can have,
       wait  the least time that passes from `now` (the boundary where it starts) to its last action;
   `register_ranges`: for every numeric register, an interval holding every value it can take in an
-    execution (the hull, over the edges that mention it, of what each edge allows).
+    execution (the hull, over the edges that mention it, of what each edge allows);
+  `edge_bounds`: both, from one LP (what the encoders call).
 Each bound is an LP over one edge's constraints: the conjunctive linear parts of its guard (strict
 inequalities relaxed, disjunctions and `!=` dropped), `time = e.time`, the chain's register
 bindings, and every symbol inside [-bound, bound] (`now` and `time` inside [start, bound]). A
@@ -49,46 +50,66 @@ def conjuncts(guard) -> list[RLin]:
     return []
 
 
+def edge_bounds(aut: Automaton, start: float, bound: float, deadline: Deadline = NO_DEADLINE
+                ) -> tuple[dict[int, EdgeTimes | None], dict[object, tuple[float, float]]]:
+    """`edge_times` and `register_ranges` together, from one block LP over every edge (the encoders
+    need both: one LP built and one infeasibility test instead of two)."""
+    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    acts = [i for i, e in enumerate(edges) if isinstance(e, ActEdge)]
+
+    def both(blocks: _Blocks) -> list | None:
+        times = _times(blocks, acts)
+        ranges = _ranges(blocks, deadline) if times is not None else None
+        return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
+
+    found = _per_edge(edges, start, bound, both, deadline)
+    times = {id(edges[i]): found[i][0] if found[i] else None for i in acts}
+    hull: dict[object, tuple[float, float]] = {}
+    for per_edge in found:
+        for r, (lo, hi) in (per_edge[1] if per_edge else {}).items():
+            old = hull.get(r, (lo, hi))
+            hull[r] = (min(old[0], lo), max(old[1], hi))
+    return times, hull
+
+
 def edge_times(aut: Automaton, start: float, bound: float, deadline: Deadline = NO_DEADLINE) -> dict[int, EdgeTimes | None]:
-    edges = [e for n in aut.nodes for e in n.acts]
-
-    def times(blocks: _Blocks) -> list[EdgeTimes] | None:
-        time = [blocks.col(i, TIME) for i in range(len(blocks.edges))]
-        now = [blocks.col(i, NOW) for i in range(len(blocks.edges))]
-        lo = blocks.optimise({c: 1.0 for c in time})
-        if lo is None:
-            return None
-        hi = blocks.optimise({c: -1.0 for c in time})
-        wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
-        return [EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for t, n in zip(time, now)]
-
-    return {id(e): v for e, v in zip(edges, _per_edge(edges, start, bound, times, deadline))}
+    return edge_bounds(aut, start, bound, deadline)[0]
 
 
 def register_ranges(aut: Automaton, start: float, bound: float,
                     deadline: Deadline = NO_DEADLINE) -> dict[object, tuple[float, float]]:
-    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    return edge_bounds(aut, start, bound, deadline)[1]
 
-    def ranges(blocks: _Blocks) -> list[dict] | None:
-        regs = [[s for (i, s) in blocks.cols if i == b and not isinstance(s, tuple)] for b in range(len(blocks.edges))]
-        out: list[dict] = [{} for _ in blocks.edges]
-        for j in range(max(map(len, regs), default=0)):
-            deadline.check("bounding times")
-            cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
-            low = blocks.optimise({c: 1.0 for c in cols.values()})
-            if low is None:
-                return None
-            high = blocks.optimise({c: -1.0 for c in cols.values()})
-            for b, c in cols.items():
-                out[b][regs[b][j]] = (float(low[c]), float(high[c]))
-        return out
 
-    hull: dict[object, tuple[float, float]] = {}
-    for found in _per_edge(edges, start, bound, ranges, deadline):
-        for r, (lo, hi) in (found or {}).items():
-            old = hull.get(r, (lo, hi))
-            hull[r] = (min(old[0], lo), max(old[1], hi))
-    return hull
+def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
+    """lo, hi and wait of the action edges (by block), or None if the LP is infeasible."""
+    time = [blocks.col(i, TIME) for i in acts]
+    now = [blocks.col(i, NOW) for i in acts]
+    lo = blocks.optimise({c: 1.0 for c in time})
+    if lo is None:
+        return None
+    hi = blocks.optimise({c: -1.0 for c in time})
+    wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
+    return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
+
+
+def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE) -> list[dict] | None:
+    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible."""
+    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+    for (b, s) in blocks.cols:
+        if not isinstance(s, tuple):
+            regs[b].append(s)
+    out: list[dict] = [{} for _ in blocks.edges]
+    for j in range(max(map(len, regs), default=0)):
+        deadline.check("bounding times")
+        cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
+        low = blocks.optimise({c: 1.0 for c in cols.values()})
+        if low is None:
+            return None
+        high = blocks.optimise({c: -1.0 for c in cols.values()})
+        for b, c in cols.items():
+            out[b][regs[b][j]] = (float(low[c]), float(high[c]))
+    return out
 
 
 def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline = NO_DEADLINE) -> list:
@@ -102,9 +123,9 @@ def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline
     if together is not None:
         return together
     bad = blocks.infeasible()
-    good = [e for i, e in enumerate(edges) if i not in bad]
-    found = iter(solve(_Blocks(good, start, bound)) or [None] * len(good)) if good else iter(())
-    return [None if i in bad else next(found) for i in range(len(edges))]
+    blocks.drop(bad)
+    found = solve(blocks) or [None] * len(edges)
+    return [None if i in bad else found[i] for i in range(len(edges))]
 
 
 class _Blocks:
@@ -119,6 +140,8 @@ class _Blocks:
         ub_rows, ub_rhs, eq_rows, eq_rhs = [], [], [], []
         self.ub_block: list[int] = []
         self.eq_block: list[int] = []
+        self._solver = None  # (columns, highspy.Highs) once an objective is asked for
+        self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
             self.col(i, NOW)
             for c in conjuncts(e.guard):
@@ -162,11 +185,25 @@ class _Blocks:
         return {i for i in range(nb) if x[n + i] > 1e-7}
 
 
+    def drop(self, bad: set[int]) -> None:
+        """Free the rows of the blocks in `bad`: what is then optimised over them means nothing (their
+        columns keep their bounds, so every objective stays bounded), the other blocks are unchanged."""
+        self._rows_free = np.isin(np.concatenate([self.ub_block, self.eq_block]), sorted(bad))
+        self._solver = None
+
     def optimise(self, objective: dict[int, float]) -> np.ndarray | None:
+        """min objective x over the blocks' constraints: x, or None unless optimal. One HiGHS object
+        holds the constraints for every objective asked of these blocks; a new objective changes only
+        the costs, so HiGHS starts from the previous optimal basis."""
         c = np.zeros(len(self.lower))
         for col, v in objective.items():
             c[col] += v
-        return _lp(c, self.A_ub, self.b_ub, self.A_eq, self.b_eq, np.array(self.lower), np.array(self.upper))
+        if self._solver is None or self._solver[0] != len(c):
+            self._solver = (len(c), _highs(c, self.A_ub, self.b_ub, self.A_eq, self.b_eq,
+                                           np.array(self.lower), np.array(self.upper), self._rows_free))
+        else:
+            self._solver[1].changeColsCost(len(c), np.arange(len(c), dtype=np.int32), c)
+        return _run(self._solver[1])
 
 
 def _matrix(rows, ncols):
@@ -181,6 +218,12 @@ def _matrix(rows, ncols):
 
 def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
     """min c x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lower <= x <= upper, with HiGHS; None unless optimal."""
+    return _run(_highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper))
+
+
+def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
+    """A HiGHS object holding the LP min c x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lower <= x <= upper
+    (the rows marked in `rows_free`, if given, left free)."""
     import highspy
     blocks = [(A, np.full(A.shape[0], -np.inf), b) for A, b in ((A_ub, b_ub),) if A is not None]
     blocks += [(A, b, b) for A, b in ((A_eq, b_eq),) if A is not None]
@@ -190,12 +233,22 @@ def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
     lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, lower, upper
     lp.row_lower_ = np.concatenate([lo for _, lo, _ in blocks]) if blocks else np.zeros(0)
     lp.row_upper_ = np.concatenate([hi for _, _, hi in blocks]) if blocks else np.zeros(0)
+    if rows_free is not None and blocks:
+        lp.row_lower_ = np.where(rows_free, -np.inf, lp.row_lower_)
+        lp.row_upper_ = np.where(rows_free, np.inf, lp.row_upper_)
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     with quiet_stdout():
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.passModel(lp)
+    return h
+
+
+def _run(h) -> np.ndarray | None:
+    """Solve: the optimal x, or None unless optimal."""
+    import highspy
+    with quiet_stdout():
         h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None

@@ -1,81 +1,37 @@
-"""Solve a MilpModel with cvxpy (HiGHS embedded by default, SCIP selectable) and map the solver's
-answer to an honest status.
+"""Solve a MilpModel and map the solver's answer to an honest status.
+
+HiGHS, the default, is called directly (highspy takes the encoder's sparse rows as they are: no
+cvxpy import, no canonicalisation). Every other MILP solver goes through cvxpy, which is imported
+only when one of them is chosen: SCIP, and a user's GUROBI, CPLEX, MOSEK or COPT (`CVXPY_SOLVERS`:
+the module each needs, checked without importing it, and how the gap, time limit and threads are
+passed to it).
 
 Known traps handled here: HiGHS reports `optimal` when it stops at its relative gap (we pass the
 gap the user asked for, 0 by default, and report `feasible` with the gap when it is not closed);
 at a time limit HiGHS returns a meaningless vector when it has no incumbent (we look at the primal
 solution status); SCIP raises an error at a time limit with no incumbent; HiGHS prints a banner on
-stdout the first time it starts (fd 1 is silenced while solving); HiGHS's thread pool is global to
-the process and fixed by the first solve that starts it (the time-bound LPs of
-compiler/passes/timebounds.py run before the MILP), so a later solve asking for another thread
-count fails: the pool is restarted with the MILP's own count before it is solved.
+stdout the first time it starts (fd 1 is silenced while solving); HiGHS's thread pool is global
+and keeps the thread count of the first solve (it is restarted before each MILP solve, so that
+`--threads` is kept).
+
+Tolerances: the first solve uses the solvers' default feasibility and integrality tolerances
+(1e-6), stated in `DEFAULT_TOLERANCES`. An answer whose action sequence the exact semantics cannot
+execute (`executable`, given by the pipeline) is excluded by a no-good cut on its selectors and the
+model is solved again with `TIGHT_TOLERANCES`, at most MAX_REJECTED times.
 """
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
 from tgolc.compiler.errors import OutputError, SolverError, UsageError
 from tgolc.compiler.quiet import quiet_stdout
 
-SOLVERS = {"HIGHS": "highspy", "SCIP": "pyscipopt"}  # name -> module that provides it
-
-
-def available(name: str) -> bool:
-    import importlib.util
-    return importlib.util.find_spec(SOLVERS[name]) is not None
-
-
-@dataclass
-class SolveResult:
-    status: str  # optimal | feasible | infeasible | unknown
-    values: np.ndarray | None
-    objective: float | None
-    bound: float | None
-    gap: float | None
-    seconds: float
-    solver: str
-    excluded: int = 0  # answers the exact semantics rejected, excluded by cuts (see solve)
-
-
-def write_model(m, path: str) -> None:
-    """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
-    step, control state, edge and action every column stands for. Written atomically
-    (compiler/output.py); the caller has refused an existing file without --force."""
-    import highspy
-    import scipy.sparse as sp
-    from tgolc.compiler.output import atomic_path
-
-    A = sp.vstack([m.A_ub, m.A_eq]).tocsc()
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
-    lp.col_cost_ = m.c if m.sense == "min" else -m.c
-    lp.col_lower_, lp.col_upper_ = m.lower, m.upper
-    lp.row_lower_ = np.concatenate([np.full(m.A_ub.shape[0], -np.inf), m.b_eq])
-    lp.row_upper_ = np.concatenate([m.b_ub, m.b_eq])
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-    lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    with quiet_stdout():
-        h.passModel(lp)
-        for i, name in enumerate(m.names):
-            h.passColName(i, _lp_name(name, i))
-        for i in range(A.shape[0]):
-            h.passRowName(i, f"r{i}")
-        with atomic_path(path, force=True) as tmp:
-            if h.writeModel(str(tmp)) != highspy.HighsStatus.kOk:
-                raise OutputError(f"cannot write the model to {path}: HiGHS could not write it")
-
-
-def _lp_name(name: str, index: int) -> str:
-    """LP-file-safe names (letters, digits, underscores), unique by their column index:
-    x[3,giveCoffee(sue)@n4->n17] becomes x_3_giveCoffee_sue__n4_n17__c12."""
-    safe = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
-    return f"{safe}_c{index}"
+if TYPE_CHECKING:
+    import numpy as np
 
 
 @dataclass(frozen=True)
@@ -93,6 +49,131 @@ TIGHT_TOLERANCES = Tolerances(1e-9, 1e-9)  # after an answer the exact semantics
 MAX_REJECTED = 8  # answers rejected by `executable` before giving up (status unknown)
 
 
+def _scip(gap, time_limit, threads, tol: Tolerances) -> dict:
+    params = {"limits/gap": gap, "numerics/feastol": min(tol.feasibility, tol.integrality)}  # SCIP: one for both
+    if time_limit:
+        params["limits/time"] = float(time_limit)
+    if threads:
+        params["parallel/maxnthreads"] = int(threads)
+    return {"scip_params": params}
+
+
+def _gurobi(gap, time_limit, threads, tol: Tolerances) -> dict:
+    return {"MIPGap": gap, "FeasibilityTol": tol.feasibility, "IntFeasTol": tol.integrality, **({"TimeLimit": float(time_limit)} if time_limit else {}),
+            **({"Threads": int(threads)} if threads else {})}
+
+
+def _cplex(gap, time_limit, threads, tol: Tolerances) -> dict:
+    params = {"mip.tolerances.mipgap": gap, "simplex.tolerances.feasibility": tol.feasibility,
+              "mip.tolerances.integrality": tol.integrality}
+    if time_limit:
+        params["timelimit"] = float(time_limit)
+    if threads:
+        params["threads"] = int(threads)
+    return {"cplex_params": params}
+
+
+def _mosek(gap, time_limit, threads, tol: Tolerances) -> dict:
+    params = {"MSK_DPAR_MIO_TOL_REL_GAP": gap, "MSK_DPAR_MIO_TOL_FEAS": tol.feasibility,
+              "MSK_DPAR_MIO_TOL_ABS_RELAX_INT": tol.integrality}
+    if time_limit:
+        params["MSK_DPAR_MIO_MAX_TIME"] = float(time_limit)
+    if threads:
+        params["MSK_IPAR_NUM_THREADS"] = int(threads)
+    return {"mosek_params": params}
+
+
+def _copt(gap, time_limit, threads, tol: Tolerances) -> dict:
+    return {"RelGap": gap, "FeasTol": tol.feasibility, "IntTol": tol.integrality, **({"TimeLimit": float(time_limit)} if time_limit else {}),
+            **({"Threads": int(threads)} if threads else {})}
+
+
+@dataclass(frozen=True)
+class CvxpySolver:
+    module: str  # the Python module that provides it (its availability is checked without importing it)
+    options: Callable[[float, float | None, int | None, Tolerances], dict]  # (gap, time limit, threads, tol) -> options
+
+
+CVXPY_SOLVERS = {"SCIP": CvxpySolver("pyscipopt", _scip), "GUROBI": CvxpySolver("gurobipy", _gurobi),
+                 "CPLEX": CvxpySolver("cplex", _cplex), "MOSEK": CvxpySolver("mosek", _mosek),
+                 "COPT": CvxpySolver("coptpy", _copt)}
+SOLVERS = {"HIGHS": "highspy", **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
+
+
+def available(name: str) -> bool:
+    import importlib.util
+    return importlib.util.find_spec(SOLVERS[name]) is not None and (name == "HIGHS" or _has_cvxpy())
+
+
+def _has_cvxpy() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("cvxpy") is not None
+
+
+@dataclass
+class SolveResult:
+    status: str  # optimal | feasible | infeasible | unknown
+    values: np.ndarray | None  # numpy: imported where it is used, so that the CLI starts without it
+    objective: float | None
+    bound: float | None
+    gap: float | None
+    seconds: float
+    solver: str
+    excluded: int = 0  # answers the exact semantics rejected, excluded by cuts (see solve)
+
+
+def write_model(m, path: str) -> None:
+    """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
+    step, control state, edge and action every column stands for. Written atomically
+    (compiler/output.py); the caller has refused an existing file without --force."""
+    import highspy
+    from tgolc.compiler.output import atomic_path
+
+    lp = _highs_lp(m)
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    with quiet_stdout():
+        h.passModel(lp)
+        for i, name in enumerate(m.names):
+            h.passColName(i, _lp_name(name, i))
+        for i in range(lp.num_row_):
+            h.passRowName(i, f"r{i}")
+        with atomic_path(path, force=True) as tmp:
+            if h.writeModel(str(tmp)) != highspy.HighsStatus.kOk:
+                raise OutputError(f"cannot write the model to {path}: HiGHS could not write it")
+
+
+def _highs_lp(m, cuts: list | None = None):
+    """The MILP as a highspy HighsLp, minimised (a maximisation's costs negated): the rows A_ub, the
+    no-good cuts (see solve), then A_eq, column-wise, as the encoder built them."""
+    import highspy
+    import numpy as np
+    import scipy.sparse as sp
+
+    A_ub, b_ub = m.A_ub, m.b_ub
+    if cuts:
+        A_cut, b_cut = _cut_rows(cuts, len(m.names))
+        A_ub, b_ub = sp.vstack([A_ub, A_cut]), np.concatenate([b_ub, b_cut])
+    A = sp.vstack([A_ub, m.A_eq]).tocsc()
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_cost_ = m.c if m.sense == "min" else -m.c
+    lp.col_lower_, lp.col_upper_ = m.lower, m.upper
+    lp.row_lower_ = np.concatenate([np.full(A_ub.shape[0], -np.inf), m.b_eq])
+    lp.row_upper_ = np.concatenate([b_ub, m.b_eq])
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+    lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
+    return lp
+
+
+def _lp_name(name: str, index: int) -> str:
+    """LP-file-safe names (letters, digits, underscores), unique by their column index:
+    x[3,giveCoffee(sue)@n4->n17] becomes x_3_giveCoffee_sue__n4_n17__c12."""
+    safe = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
+    return f"{safe}_c{index}"
+
+
 def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
           threads: int | None = None, emit: str | None = None, executable=None) -> SolveResult:
     """Solve m. `executable(actions)`, if given, checks the action sequence an answer decodes to with
@@ -101,7 +182,7 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
     tighter tolerances. The excluded assignments are not executions, so an optimum over the remaining
     ones is the optimum; `excluded` says how many were cut, and after MAX_REJECTED the status is
     `unknown`. `time_limit`: seconds from this call (the rest of the command's deadline; above 0);
-    building and canonicalising the problem count, the solver gets what is left."""
+    building the solver's model counts, the solver gets what is left."""
     called = time.monotonic()
     if not (math.isfinite(gap) and 0 <= gap < 1):
         raise UsageError(f"a relative gap of {gap}: it must be a finite number from 0 up to, not including, 1")
@@ -113,13 +194,19 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
     if not available(solver):
-        raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {SOLVERS[solver]}")
+        needs = SOLVERS[solver] if solver == "HIGHS" or _has_cvxpy() else f"cvxpy {SOLVERS[solver]}"
+        raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {needs}")
     deadline = called + time_limit if time_limit else None
     cuts: list[tuple[list[int], list[int]]] = []
     tolerances, spent = DEFAULT_TOLERANCES, 0.0
     while True:
-        left = max(0.1, deadline - time.monotonic()) if deadline else None
-        result = _solve_once(m, solver, left, gap, threads, tolerances, cuts)
+        left = deadline - time.monotonic() if deadline else None
+        if left is not None and left <= 0:
+            return SolveResult("unknown", None, None, None, None, spent, solver, len(cuts))
+        if solver == "HIGHS":
+            result = _solve_highs(m, left, gap, threads, tolerances, cuts)
+        else:
+            result = _solve_cvxpy(m, solver, left, gap, threads, tolerances, cuts)
         spent += result.seconds
         result.seconds, result.excluded = spent, len(cuts)
         if result.values is None or executable is None or executable(m.decode(result.values)):
@@ -130,7 +217,7 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         tolerances = TIGHT_TOLERANCES
 
 
-def _no_good(selectors: list[int], values: np.ndarray) -> tuple[list[int], list[int]]:
+def _no_good(selectors: list[int], values) -> tuple[list[int], list[int]]:
     """The selectors at 1 and at 0 in values: the cut sum(ones) - sum(zeros) <= len(ones) - 1 excludes
     exactly that assignment of them."""
     ones = [c for c in selectors if values[c] > 0.5]
@@ -138,6 +225,7 @@ def _no_good(selectors: list[int], values: np.ndarray) -> tuple[list[int], list[
 
 
 def _cut_rows(cuts, n: int):
+    import numpy as np
     import scipy.sparse as sp
 
     rows, cols, data = [], [], []
@@ -148,9 +236,91 @@ def _cut_rows(cuts, n: int):
     return sp.csr_matrix((data, (rows, cols)), shape=(len(cuts), n)), np.array([len(o) - 1.0 for o, _ in cuts])
 
 
-def _solve_once(m, solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances,
-                cuts: list) -> SolveResult:
+def _restart_highs_pool() -> None:
+    """Stop HiGHS's global thread pool, so that the next solve starts it with its own `threads`
+    option (the user's, or HiGHS's default). Solves that leave `threads` at its default accept a
+    pool of any size (the time-bound LPs do), solves that set it need a pool of that size."""
+    import highspy
+
+    highspy.Highs.resetGlobalScheduler(True)
+
+
+# ---------------------------------------------------------------------------------------------
+# HiGHS, directly
+def highs_options(gap: float, time_limit: float | None, threads: int | None,
+                  tol: Tolerances = DEFAULT_TOLERANCES) -> dict:
+    opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6,
+                  "mip_feasibility_tolerance": tol.integrality,
+                  "primal_feasibility_tolerance": min(tol.feasibility, 1e-7)}  # HiGHS's LP default is 1e-7
+    if time_limit:
+        opts["time_limit"] = float(time_limit)
+    if threads:
+        opts["threads"] = int(threads)
+    return opts
+
+
+def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANCES, cuts=()) -> SolveResult:
+    import highspy
+    import numpy as np
+
+    called = time.monotonic()
+    lp = _highs_lp(m, list(cuts))
+    if time_limit is not None:  # building the model is on the command's clock, not the solver's
+        time_limit -= time.monotonic() - called
+        if time_limit <= 0:
+            return SolveResult("unknown", None, None, None, None, time.monotonic() - called, "HIGHS")
+    _restart_highs_pool()
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for name, value in highs_options(gap, time_limit, threads, tol).items():
+        h.setOptionValue(name, value)
+    start = time.monotonic()
+    with quiet_stdout():
+        h.passModel(lp)
+        h.run()
+    seconds = time.monotonic() - start
+    info = h.getInfo()
+    feasible = info.primal_solution_status == int(highspy.SolutionStatus.kSolutionStatusFeasible)
+    values = np.array(h.getSolution().col_value) if feasible else None
+    sign = 1.0 if m.sense == "min" else -1.0  # _highs_lp minimises -c for a maximisation
+    is_mip = bool(np.any(m.integer))
+    objective = sign * info.objective_function_value if feasible else None
+    bound = sign * info.mip_dual_bound if is_mip else objective
+    bounded = bool(np.all(np.isfinite(m.lower)) and np.all(np.isfinite(m.upper)))
+    return highs_answer(h.getModelStatus().name, values, objective, bound, info.mip_gap, gap, is_mip, bounded, seconds)
+
+
+HIGHS_LIMITS = frozenset({"kTimeLimit", "kIterationLimit", "kSolutionLimit", "kObjectiveBound", "kObjectiveTarget",
+                          "kInterrupt", "kHighsInterrupt", "kMemoryLimit"})
+
+
+def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bool, bounded: bool,
+                 seconds: float) -> SolveResult:
+    """HiGHS's model status (its enum name) and answer as a SolveResult. `values` is None unless HiGHS
+    has a feasible primal solution; `bounded`: every column has finite bounds (so the MILP cannot be
+    unbounded, and `kUnboundedOrInfeasible` means infeasible)."""
+    def result(kind, vals=values, obj=objective, bnd=bound, g=mip_gap):
+        return SolveResult(kind, vals, obj, bnd, g, seconds, "HIGHS")
+
+    if status == "kInfeasible" or (status == "kUnboundedOrInfeasible" and bounded):
+        return result("infeasible", None, None, None, None)
+    if status == "kModelEmpty":  # no column and no row: the empty schedule, cost 0
+        return result("optimal", values if values is not None else (), 0.0, 0.0, 0.0)
+    if status == "kOptimal" and values is not None:
+        closed = not is_mip or mip_gap <= 1e-9 or abs(objective - bound) <= 1e-6
+        return result("optimal", g=0.0, bnd=objective) if closed else result("feasible")
+    if status in HIGHS_LIMITS:
+        return result("feasible") if values is not None else result("unknown", None, None, bound, None)
+    raise SolverError(f"HIGHS returned status {status}")
+
+
+# ---------------------------------------------------------------------------------------------
+# every other solver, through cvxpy
+def _solve_cvxpy(m, solver, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANCES, cuts=()) -> SolveResult:
+    import warnings
+
     import cvxpy as cp
+    import numpy as np
 
     n = len(m.names)
     ints = np.flatnonzero(m.integer)
@@ -172,7 +342,7 @@ def _solve_once(m, solver: str, time_limit: float | None, gap: float, threads: i
     if m.A_eq.shape[0]:
         cons.append(full(m.A_eq) == m.b_eq)
     if cuts:
-        A_cut, b_cut = _cut_rows(cuts, n)
+        A_cut, b_cut = _cut_rows(list(cuts), n)
         cons.append(full(A_cut) <= b_cut)
     if xc is not None:
         lo, hi = m.lower[conts], m.upper[conts]
@@ -190,53 +360,35 @@ def _solve_once(m, solver: str, time_limit: float | None, gap: float, threads: i
         time_limit -= time.monotonic() - called
         if time_limit <= 0:
             return SolveResult("unknown", None, None, None, None, time.monotonic() - called, solver)
-    opts = _options(solver, time_limit, gap, threads, tol)
-    if solver == "HIGHS":
-        _restart_highs_pool()
+    opts = CVXPY_SOLVERS[solver].options(gap, time_limit, threads, tol)
     start = time.monotonic()
-    import warnings
-
     try:
         with quiet_stdout(), warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "solution may be inaccurate": every schedule is re-timed exactly and checked
             prob.solve(solver=getattr(cp, solver), **opts)
     except cp.error.SolverError as e:
-        if time_limit and solver == "SCIP":
+        if time_limit and solver == "SCIP":  # SCIP raises at a time limit with no incumbent
             return SolveResult("unknown", None, None, None, None, time.monotonic() - start, solver)
         raise SolverError(f"{solver} failed: {e}") from None
     seconds = time.monotonic() - start
     return _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap)
 
 
-def _options(solver: str, time_limit: float | None, gap: float, threads: int | None, tol: Tolerances) -> dict:
-    if solver == "HIGHS":
-        opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6,
-                      "mip_feasibility_tolerance": tol.integrality,
-                      "primal_feasibility_tolerance": min(tol.feasibility, 1e-7)}  # HiGHS's LP default is 1e-7
-        if time_limit:
-            opts["time_limit"] = float(time_limit)
-        if threads:
-            opts["threads"] = int(threads)
-        return opts
-    params: dict = {"limits/gap": gap, "numerics/feastol": min(tol.feasibility, tol.integrality)}  # SCIP: one for both
-    if time_limit:
-        params["limits/time"] = float(time_limit)
-    if threads:
-        params["parallel/maxnthreads"] = int(threads)
-    return {"scip_params": params}
-
-
-def _restart_highs_pool() -> None:
-    """Stop HiGHS's global thread pool, so that the next solve starts it with its own `threads`
-    option (the user's, or HiGHS's default). Solves that leave `threads` at its default accept a
-    pool of any size (the time-bound LPs do), solves that set it need a pool of that size."""
-    import highspy
-
-    highspy.Highs.resetGlobalScheduler(True)
+def _reported_gap(solver: str, stats) -> float | None:
+    """The relative gap the solver itself reports (through cvxpy's extra_stats: the solver's model)."""
+    try:
+        if solver == "SCIP":
+            return float(stats.getGap())
+        if solver == "GUROBI":
+            return float(stats.MIPGap)
+    except (AttributeError, TypeError, ValueError):  # the solver's own API, version dependent: no gap known
+        return None
+    return None
 
 
 def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResult:
     import cvxpy as cp
+    import numpy as np
 
     status = prob.status
     stats = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
@@ -247,28 +399,17 @@ def _result(prob, m, xb, xc, ints, conts, n, solver, seconds, gap) -> SolveResul
             return SolveResult("unknown", None, None, None, None, seconds, solver)
         raise SolverError(f"{solver} returned status {status}")
     has_incumbent = (xb is None or xb.value is not None) and (xc is None or xc.value is not None)
-    bound = mip_gap = None
-    if solver == "HIGHS" and stats is not None:
-        has_incumbent = has_incumbent and getattr(stats, "primal_solution_status", 2) == 2
-        bound = getattr(stats, "mip_dual_bound", None)
-        mip_gap = getattr(stats, "mip_gap", None)
     if not has_incumbent:
-        return SolveResult("unknown", None, None, bound, None, seconds, solver)
+        return SolveResult("unknown", None, None, None, None, seconds, solver)
     values = np.zeros(n)
     if xb is not None:
         values[ints] = xb.value
     if xc is not None:
         values[conts] = xc.value
     obj = float(prob.value) if prob.value is not None else None
-    closed = status == cp.OPTIMAL and (mip_gap is None or mip_gap <= 1e-9 or abs(obj - (bound or obj)) <= 1e-6)
-    if solver == "SCIP" and status == cp.OPTIMAL and gap > 0:
-        closed = False  # SCIP stops at the requested gap and calls it optimal
-        try:
-            model = prob.solver_stats.extra_stats
-            closed = model.getGap() <= 1e-9
-            mip_gap = model.getGap()
-        except AttributeError:  # a cvxpy without SCIP's model in its stats: the gap stays unknown, not closed
-            pass
+    mip_gap = _reported_gap(solver, stats)
+    # a solver stops at the gap it was given and calls that optimal: only a closed gap is proven
+    closed = status == cp.OPTIMAL and (gap == 0 or (mip_gap is not None and mip_gap <= 1e-9))
     if closed:
         return SolveResult("optimal", values, obj, obj, 0.0, seconds, solver)
-    return SolveResult("feasible", values, obj, bound, mip_gap, seconds, solver)
+    return SolveResult("feasible", values, obj, None, mip_gap, seconds, solver)

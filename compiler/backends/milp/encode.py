@@ -205,9 +205,8 @@ class Encoder:
                                | {g for e in effects for g in e.dels if initial[g]}, key=str)
         self.num_inst = sorted({(f, k) for e in effects for f, k, _ in e.numeric}, key=str)
         self.fractional = fractional_fluents(aut)
-        from tgolc.compiler.passes.timebounds import edge_times, register_ranges
-        self.times = edge_times(aut, self.start, self.bound, deadline)
-        self.ranges = register_ranges(aut, self.start, self.bound, deadline)
+        from tgolc.compiler.passes.timebounds import edge_bounds
+        self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
