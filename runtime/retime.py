@@ -7,10 +7,10 @@ from fractions import Fraction
 
 import z3
 from tgolc.compiler.semantics import ir
-from tgolc.compiler.semantics.linear import Lin
+from tgolc.compiler.semantics.linear import Constraint, Lin, constraint
 from tgolc.runtime.search import explore
 from tgolc.runtime.semantics import Limits, Semantics, Situation
-from tgolc.runtime.store import Store, _epsilons, _fraction
+from tgolc.runtime.store import Bound, Store, _epsilons, _fraction
 from tgolc.runtime.trace import Schedule, TimedAction
 
 
@@ -27,12 +27,12 @@ class Retimed:
 
 @dataclass
 class _Optimum:
-    """The objective on one branch: its optimum or open bound, and the z3 rows that fix the value the
-    schedule takes (the optimum, or a value near the open bound)."""
+    """The objective on one branch: its optimum or open bound, and the constraints that fix the value
+    the schedule takes (the optimum, or a value near the open bound)."""
 
     bound: Fraction | None
     attained: bool
-    fixed: list
+    fixed: list[Constraint]
     value: Fraction | None = None  # the value `fixed` gives the objective
 
 
@@ -84,7 +84,9 @@ def _better(a: _Optimum, b: _Optimum, objective) -> bool:
 
 
 def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimum:
-    """The exact optimum of the objective on this branch (or its open bound), and the rows fixing it."""
+    """The exact optimum of the objective on this branch (or its open bound), and the rows fixing it.
+    The store's shortest paths give it when the objective is one point in time (the makespan) and
+    every constraint a difference; z3's Optimize otherwise."""
     kind, obj = objective
     if kind in ("none", "actions"):
         return _Optimum(None, True, [])
@@ -92,33 +94,46 @@ def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimu
     if lin.is_const:
         return _Optimum(lin.const, True, [], lin.const)
     maximize = _maximize(objective)
+    bound = store.bound(lin, maximize)
+    if bound is None:
+        bound = _z3_bound(store, lin, maximize)
+        if bound is None:  # cannot happen: explore yields feasible branches only
+            return _Optimum(None, True, [])
+    if bound.value is None:
+        return _Optimum(None, False, [])
+    if bound.attained:
+        return _Optimum(bound.value, True, [_fix(lin, bound.value)], bound.value)
+    near = _near(store, lin, bound.value, -1 if maximize else 1)
+    return _Optimum(bound.value, False, [] if near is None else [_fix(lin, near)], near)
+
+
+def _z3_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:
     opt = z3.Optimize()
     opt.add(*store.solver.assertions())
     expr = store.z3(lin)
     handle = opt.maximize(expr) if maximize else opt.minimize(expr)
-    if opt.check() != z3.sat:  # cannot happen: explore yields feasible branches only
-        return _Optimum(None, True, [])
+    if opt.check() != z3.sat:
+        return None
     limit = handle.upper() if maximize else handle.lower()
     text = str(limit)
     if "oo" in text:
-        return _Optimum(None, False, [])
+        return Bound(None, False)
     if "epsilon" not in text:
-        value = _fraction(limit)
-        return _Optimum(value, True, [expr == _real(value)], value)
-    bound = _fraction(z3.substitute(limit, *[(e, z3.RealVal(0)) for e in _epsilons(limit)]))
-    near = _near(store, expr, bound, -1 if maximize else 1)
-    return _Optimum(bound, False, [] if near is None else [expr == _real(near)], near)
+        return Bound(_fraction(limit), True)
+    return Bound(_fraction(z3.substitute(limit, *[(e, z3.RealVal(0)) for e in _epsilons(limit)])), False)
 
 
-def _near(store: Store, expr, bound: Fraction, direction: int) -> Fraction | None:
+def _fix(lin: Lin, value: Fraction) -> Constraint:
+    return constraint(lin, "=", Lin.num(value))
+
+
+def _near(store: Store, lin: Lin, bound: Fraction, direction: int) -> Fraction | None:
     """The first of bound + 1, bound + 1/2, bound + 1/4, ... (minus, when maximising) that the branch
     allows: a schedule that comes near an open bound (as chooseTimes does for an open time)."""
-    solver = z3.Solver()
-    solver.add(*store.solver.assertions())
     delta = Fraction(1)
     for _ in range(200):
         candidate = bound + direction * delta
-        if solver.check(expr == _real(candidate)) == z3.sat:
+        if store.feasible_with([_fix(lin, candidate)]):
             return candidate
         delta /= 2
     return None

@@ -106,6 +106,8 @@ def _push(prog, rest):
 class Semantics:
     """Evaluation of terms, formulas, actions and program transitions for one model."""
 
+    name_times = True  # see `name_time`
+
     def __init__(self, model: ir.Model, store: Store, limits: Limits, trace: list | None = None):
         self.model = model
         self.store = store
@@ -114,6 +116,7 @@ class Semantics:
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
         self.failures: list[tuple[int, Why]] = []
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
+        self._numbers: dict = {}
 
     def memo(self, kind: str, node, compute):
         """Per-node derived forms (NNF, free variables, ...). The node is kept alive with its entry,
@@ -123,6 +126,16 @@ class Semantics:
         if hit is None:
             hit = self._memo[key] = (node, compute())
         return hit[1]
+
+    def num(self, v) -> Lin:
+        """The constant term for a number (one per number: terms are immutable)."""
+        lin = self._numbers.get(v)
+        if lin is None:
+            lin = self._numbers[v] = Lin.num(v)
+        return lin
+
+    def as_value(self, v) -> Value:
+        return v if isinstance(v, ir.Obj) else self.num(v)
 
     def fail(self, sit: Situation, why: Why) -> None:
         if self.trace is not None:
@@ -134,7 +147,7 @@ class Semantics:
             case ir.Const(value=v):
                 return v
             case ir.Num(value=v):
-                return Lin.num(v)
+                return self.num(v)
             case ir.VarRef(var=v):
                 if v not in env:
                     raise ExecutionError(f"`{v.name}` is used before anything binds it", t.span,
@@ -148,7 +161,7 @@ class Semantics:
                 key = tuple(self.value(a, env, sit) for a in args)
                 if key not in f.table:
                     raise Undefined()
-                return _as_value(f.table[key])
+                return self.as_value(f.table[key])
             case ir.FluentVal(fluent=f, args=args):
                 return sit.values[f.name][tuple(self.value(a, env, sit) for a in args)]
             case ir.Add(left=l, right=r):
@@ -186,7 +199,7 @@ class Semantics:
         """Unify a term with a ground value: binds unbound variables; a number against an unknown
         gives an equality constraint. None: no match."""
         if isinstance(t, ir.VarRef) and t.var not in env:
-            return {**env, t.var: _as_value(val) if not isinstance(val, Lin) else val}, ()
+            return {**env, t.var: self.as_value(val) if not isinstance(val, Lin) else val}, ()
         if isinstance(t, ir.Ctor):
             if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
                 return None
@@ -200,7 +213,7 @@ class Semantics:
         mine = self.value(t, env, sit)
         if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
             return (env, ()) if mine == val else None
-        c = constraint(mine, "=", val if isinstance(val, Lin) else Lin.num(val))
+        c = constraint(mine, "=", val if isinstance(val, Lin) else self.num(val))
         truth = ground_truth(c)
         if truth is None:
             return env, (c,)
@@ -545,8 +558,6 @@ class Semantics:
         return (constraint(ga.time, "=", Lin.num(time)),) if time is not None else ()
 
     def perform(self, ga: GroundAction, sit: Situation, rest, env: Env, cs: tuple, prog: ir.Act):
-        pre = {v: a for v, a in zip(ga.action.params, ga.args)}
-        pre[ga.action.time] = ga.time
         temporal = constraint(sit.start, "<=", ga.time)
         if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
             if self.trace is not None and self.store.feasible_with(cs):
@@ -556,14 +567,26 @@ class Semantics:
                 self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
                 return
             return
+        ga, naming = self.name_time(ga)
+        pre = {v: a for v, a in zip(ga.action.params, ga.args)}
+        pre[ga.action.time] = ga.time
         found = False
         for _, pcs in self.holds(ga.action.poss, pre, sit):
             found = True
             nxt = self.do_action(ga, sit)
             why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else ga.name}: the time violates the program's temporal constraints or the precondition", prog.span)
-            yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
+            yield Config(rest, env, nxt, 0), cs + (temporal,) + naming + pcs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
+
+    def name_time(self, ga: GroundAction) -> tuple[GroundAction, tuple]:
+        """The action at a new unknown T with T = its time, when its time is a sum of unknowns
+        (`t + wait`): the terms built from start(s) later stay short, and the store sees the
+        constraints on this point in time as bounds and differences of T (runtime/store.py)."""
+        if not self.name_times or len(ga.time.coeffs) < 2:
+            return ga, ()
+        named = self.store.new_var(f"time({ga.name})")
+        return GroundAction(ga.action, ga.args, named), (constraint(named, "=", ga.time),)
 
     def show_now(self, sit: Situation) -> str:
         """start(s) for a message: its value, or under a schedule the time the schedule gives the

@@ -122,6 +122,8 @@ class Failure:
 class LabelledSemantics(Semantics):
     """`Semantics` with labelled constraints, one time variable per action, observed times, an open end."""
 
+    name_times = False  # T_k and its link are this class's own naming of the action times
+
     def __init__(self, model: ir.Model, store: LabelledStore, steps: list[Step], *,
                  observed: dict[int, Fraction] | None = None, fixed: dict[int, Fraction] | None = None,
                  free_times: bool = False, open_end: bool = False, max_extra: int = 0, stop_at_end: bool = False):

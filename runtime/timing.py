@@ -21,7 +21,7 @@ from fractions import Fraction
 import z3
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.runtime.lp import FloatLP, exact_completion, snap
-from tgolc.runtime.store import Store, _fraction
+from tgolc.runtime.store import _fraction, z3_choose_times
 from tgolc.runtime.timeline import Branch, Deviation
 
 
@@ -134,19 +134,16 @@ class BranchTimes:
         return Deviation(k, expected, v) if expected != v else None
 
     # ------------------------------------------------------------- the exact store (fallback, ranges)
-    def exact_store(self, facts: Facts, extra=()) -> Store:
-        """A plain Store holding exactly the active constraints (for chooseTimes and ranges)."""
-        store = Store()
-        store.vars = self.branch.store.vars
+    def exact_assertions(self, facts: Facts, extra=()) -> list:
+        """z3 assertions of exactly the active constraints (for chooseTimes and ranges)."""
         keep = [e for c, e in zip(self.branch.constraints, self.exprs)
                 if not (c.label.kind == "link" and c.label.step in facts.deviated)]
-        store.solver.add(*keep, *[self.T[k] == z3_val(v) for k, v in facts.observed], *extra)
-        return store
+        return [*keep, *[self.T[k] == z3_val(v) for k, v in facts.observed], *extra]
 
     def extreme(self, facts: Facts, expr, maximise: bool, extra=()) -> Extreme | None:
         """The exact least (greatest) value of a z3 expression; None: no solution at all."""
         opt = z3.Optimize()
-        opt.add(*self.exact_store(facts, extra).solver.assertions())
+        opt.add(*self.exact_assertions(facts, extra))
         h = opt.maximize(expr) if maximise else opt.minimize(expr)
         if opt.check() != z3.sat:
             return None
@@ -277,13 +274,12 @@ class BranchTimes:
 
     def choose_exact(self, facts: Facts, rest: list[int], policy: str) -> Chosen:
         """The store's chooseTimes on the active constraints (exact; handles strict inequalities)."""
-        store = self.exact_store(facts)
         sign = Fraction(-1 if policy == "latest" else 1)
         lins: list[Lin] = []
         if self.obj is not None:
             lins.append(self.branch.objective.scale(Fraction(-1 if self.sense == "max" else 1)))
         lins += [self.branch.times[k].scale(sign) for k in rest]
-        chosen = store.choose_times_with(lins, [])
+        chosen = z3_choose_times(self.exact_assertions(facts), lins, self.branch.store.z3)
         value = None
         if self.obj is not None:
             value = chosen.pop(0).value * (-1 if self.sense == "max" else 1)

@@ -1,0 +1,117 @@
+"""Per-phase seconds of `tgolc compile` and the interpreter's first answer on generated coffee instances.
+
+    python -m tgolc.benchmarks.phases --compile 16 32 --interpret 8 10 12 14 16 --repeat 3
+
+Each measurement runs in its own subprocess (a fresh interpreter, a hard --timeout) on an instance
+from benchmarks/generators/coffee.py (variant `feasible`, the generator's random fact order). For
+`compile` it prints the median over --repeat runs of every phase that compile_file reports
+(ground, encode, solve, retime, check, total) and the share of retime + check in the total; for
+`interpret`, the median wall time to the first execution. The machine's load (`os.getloadavg`) is
+printed with the figures: on a shared machine read shares and ratios, not absolute seconds.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from tgolc.benchmarks.generators.coffee import write
+
+PHASES = ("ground", "encode", "solve", "retime", "check", "total")
+
+
+def _work_compile(path: str) -> dict:
+    from tgolc.compiler.api import compile_file
+    r = compile_file(path)
+    return {"status": r.status, "objective": str(r.objective), "valid": bool(r.check and r.check.valid),
+            **{p: r.seconds.get(p, 0.0) for p in PHASES}}
+
+
+def _work_interpret(path: str) -> dict:
+    from tgolc.compiler.api import load_model
+    from tgolc.runtime.interpreter import interpret
+    model = load_model(path)
+    t = time.monotonic()
+    r = interpret(model)
+    ex = r.executions[0] if r.executions else None
+    return {"status": r.status, "seconds": time.monotonic() - t,
+            "makespan": None if ex is None else str(ex.schedule.objective[1])}
+
+
+def _run(kind: str, path: Path, timeout: float) -> dict:
+    cmd = [sys.executable, "-m", "tgolc.benchmarks.phases", "--worker", kind, str(path)]
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"status": "timeout"}
+    if p.returncode != 0 or not p.stdout.strip():
+        return {"status": "error", "error": (p.stderr or p.stdout).strip().splitlines()[-1:]}
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def _median(runs: list[dict], key: str) -> float | None:
+    vals = [r[key] for r in runs if key in r]
+    return statistics.median(vals) if vals else None
+
+
+def compile_table(sizes: list[int], seed: int, repeat: int, timeout: float, directory: Path) -> list[str]:
+    lines = ["| N | status | makespan | " + " | ".join(f"{p} s" for p in PHASES) + " | retime+check share |",
+             "|---|---|---|" + "---|" * (len(PHASES) + 1)]
+    for n in sizes:
+        path = write(n, seed, "feasible", directory)
+        runs = [_run("compile", path, timeout) for _ in range(repeat)]
+        ok = [r for r in runs if "total" in r]
+        if not ok:
+            lines.append(f"| {n} | {runs[0]['status']} |" + " |" * (len(PHASES) + 2))
+            continue
+        med = {p: _median(ok, p) for p in PHASES}
+        share = (med["retime"] + med["check"]) / med["total"] if med["total"] else 0.0
+        lines.append(f"| {n} | {ok[0]['status']} | {ok[0]['objective']} | "
+                     + " | ".join(f"{med[p]:.2f}" for p in PHASES) + f" | {share:.0%} |")
+    return lines
+
+
+def interpret_table(sizes: list[int], seed: int, repeat: int, timeout: float, directory: Path) -> list[str]:
+    lines = ["| N | status | makespan | first answer s (median) |", "|---|---|---|---|"]
+    for n in sizes:
+        path = write(n, seed, "feasible", directory)
+        runs = [_run("interpret", path, timeout) for _ in range(repeat)]
+        ok = [r for r in runs if "seconds" in r]
+        if not ok:
+            lines.append(f"| {n} | {runs[0]['status']} (> {timeout:g} s) | | |")
+            continue
+        lines.append(f"| {n} | {ok[0]['status']} | {ok[0]['makespan']} | {_median(ok, 'seconds'):.2f} |")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--compile", type=int, nargs="*", default=[16, 32], metavar="N")
+    ap.add_argument("--interpret", type=int, nargs="*", default=[8, 10, 12, 14, 16], metavar="N")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--timeout", type=float, default=600.0)
+    ap.add_argument("--worker", nargs=2, metavar=("KIND", "PATH"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        kind, path = args.worker
+        print(json.dumps(_work_compile(path) if kind == "compile" else _work_interpret(path)))
+        return
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"{os.cpu_count()} cores, load average {load} at the start; seed {args.seed}, medians of {args.repeat}\n")
+    with tempfile.TemporaryDirectory() as d:
+        if args.compile:
+            print("\n".join(compile_table(args.compile, args.seed, args.repeat, args.timeout, Path(d))) + "\n")
+        if args.interpret:
+            print("\n".join(interpret_table(args.interpret, args.seed, args.repeat, args.timeout, Path(d))))
+    print(f"\nload average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
+
+
+if __name__ == "__main__":
+    main()
