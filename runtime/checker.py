@@ -60,6 +60,7 @@ def _run(model: ir.Model, schedule: Schedule, limits: Limits | None) -> CheckRes
 
 
 def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:
+    names: dict[str, set[str]] = {}  # sort -> its objects as the schedule writes them
     for i, a in enumerate(schedule.actions, 1):
         act = model.actions.get(a.name)
         if act is None:
@@ -68,6 +69,8 @@ def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:
             return CheckResult(False, f"`{a.name}` takes {len(act.params)} arguments besides the time, given {len(a.args)}",
                                "mismatch", i, a)
         for x, p in zip(a.args, act.params):
-            if x not in {str(o) for o in model.domain(p.sort)}:
+            if p.sort not in names:
+                names[p.sort] = {str(o) for o in model.domain(p.sort)}
+            if x not in names[p.sort]:
                 return CheckResult(False, f"`{x}` is not an object of sort {p.sort}", "mismatch", i, a)
     return None

@@ -558,6 +558,9 @@ class Semantics:
         return (constraint(ga.time, "=", Lin.num(time)),) if time is not None else ()
 
     def perform(self, ga: GroundAction, sit: Situation, rest, env: Env, cs: tuple, prog: ir.Act):
+        ga, cs = self.name_time(ga, cs)
+        pre = {v: a for v, a in zip(ga.action.params, ga.args)}
+        pre[ga.action.time] = ga.time
         temporal = constraint(sit.start, "<=", ga.time)
         if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
             if self.trace is not None and self.store.feasible_with(cs):
@@ -567,26 +570,23 @@ class Semantics:
                 self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
                 return
             return
-        ga, naming = self.name_time(ga)
-        pre = {v: a for v, a in zip(ga.action.params, ga.args)}
-        pre[ga.action.time] = ga.time
         found = False
         for _, pcs in self.holds(ga.action.poss, pre, sit):
             found = True
             nxt = self.do_action(ga, sit)
             why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else ga.name}: the time violates the program's temporal constraints or the precondition", prog.span)
-            yield Config(rest, env, nxt, 0), cs + (temporal,) + naming + pcs, why
+            yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
 
-    def name_time(self, ga: GroundAction) -> tuple[GroundAction, tuple]:
-        """The action at a new unknown T with T = its time, when its time is a sum of unknowns
-        (`t + wait`): the terms built from start(s) later stay short, and the store sees the
-        constraints on this point in time as bounds and differences of T (runtime/store.py)."""
+    def name_time(self, ga: GroundAction, cs: tuple) -> tuple[GroundAction, tuple]:
+        """The action at a new unknown T, and cs with T = its time, when its time is a sum of
+        unknowns (`t + wait`): the terms built from start(s) later stay short, and the store sees
+        the constraints on this point in time as bounds and differences of T (runtime/store.py)."""
         if not self.name_times or len(ga.time.coeffs) < 2:
-            return ga, ()
+            return ga, cs
         named = self.store.new_var(f"time({ga.name})")
-        return GroundAction(ga.action, ga.args, named), (constraint(named, "=", ga.time),)
+        return GroundAction(ga.action, ga.args, named), cs + (constraint(named, "=", ga.time),)
 
     def show_now(self, sit: Situation) -> str:
         """start(s) for a message: its value, or under a schedule the time the schedule gives the

@@ -232,29 +232,26 @@ class _Basis:
             if len(rest) == 1:
                 (n, b), = rest.items()
                 r = Fraction(b) / a
-                if (n, r) not in candidates:
+                if r != -1 and (n, r) not in candidates:
                     candidates.append((n, r))
         node = self.nodes
         self.nodes += 1
         best, best_score = None, -1
         for cand in candidates:
-            score = sum(_is_difference(_with_form(rest, a, node, cand)) for a, rest in rests)
+            score = sum(_difference_with(rest, a, cand) for a, rest in rests)
             if score > best_score:
                 best, best_score = cand, score
         return ((node, 1),) if best is None else ((node, 1), (best[0], _num(-best[1])))
 
 
-def _with_form(rest: dict, a: Fraction, node: int, cand) -> dict:
-    out = dict(rest)
-    out[node] = a
-    if cand is not None:
-        n, r = cand
-        c = out.get(n, 0) - a * r
-        if c:
-            out[n] = c
-        else:
-            out.pop(n, None)
-    return out
+def _difference_with(rest: dict, a: Fraction, cand: tuple[int, Fraction] | None) -> bool:
+    """Is a*w + rest a bound or a difference once w = N - r*n (cand = (n, r); None: w = N)?"""
+    if cand is None:
+        return not rest or (len(rest) == 1 and next(iter(rest.values())) == -a)
+    n, r = cand
+    others = len(rest) - (n in rest)
+    c = rest.get(n, 0) - a * r
+    return others == 0 and (c == 0 or c == -a)
 
 
 def _is_difference(nodes: dict) -> bool:

@@ -380,3 +380,34 @@ def test_on_rigid_programs_the_checker_accepts_exactly_the_interpreter_answers(m
         assert result.index is None or 1 <= result.index <= len(steps)
         if result.index is not None:
             assert (result.action.name, result.action.args) == steps[result.index - 1][:2]
+
+
+# ---------------------------------------------------------------------------------------------- no solver
+@pytest.fixture
+def without_z3(monkeypatch):
+    """Make every way the store can reach z3 an error."""
+    from tgolc.runtime import store
+
+    def asked(*args, **kwargs):
+        raise AssertionError("the store asked z3")
+    monkeypatch.setattr(store._Z3Mirror, "check", asked)
+    monkeypatch.setattr(store, "z3_choose_times", asked)
+
+
+NO_SOLVER_VALID = [(c, i) for c, i in VALID if c.id in ("coffee", "singing")]
+NO_SOLVER_INVALID = [(c, i) for c, i in INVALID if c.id in ("coffee", "singing")]
+
+
+@pytest.mark.parametrize("case, i", NO_SOLVER_VALID, ids=_ids(NO_SOLVER_VALID))
+def test_checking_coffee_evaluates_without_a_solver(without_z3, case, i):
+    """Once the store names `t + wait`, every constraint coffee states is a bound or a difference,
+    and the schedule gives every time: the checker decides by exact shortest paths over known
+    values, and z3 is never asked."""
+    assert check_schedule(load(case.program), to_schedule(case.valid[i])).valid
+
+
+@pytest.mark.parametrize("case, i", NO_SOLVER_INVALID, ids=_ids(NO_SOLVER_INVALID))
+def test_rejecting_coffee_schedules_needs_no_solver(without_z3, case, i):
+    bad = case.invalid[i]
+    result = check_schedule(load(case.program), to_schedule(bad.schedule))
+    assert (result.valid, result.kind, result.index) == (False, bad.kind, bad.index), bad.why

@@ -310,3 +310,31 @@ def test_an_execution_without_actions():
     result = interpret(load_model_text("action a(t);\ninitially start = 3;\nmain { nil }\n"))
     (ex,) = result.executions
     assert ex.schedule.actions == [] and ex.schedule.objective == ("makespan", 3)
+
+
+def test_coffee_needs_no_constraint_solver(monkeypatch):
+    """The interpreter's search and chooseTimes on coffee run on the store's difference graph alone
+    (runtime/store.py): z3 is never asked, and the answer is still the paper's."""
+    from tgolc.runtime import store
+
+    def asked(*args, **kwargs):
+        raise AssertionError("the store asked z3")
+    monkeypatch.setattr(store._Z3Mirror, "check", asked)
+    monkeypatch.setattr(store, "z3_choose_times", asked)
+    first = interpret(load(COFFEE.program))
+    assert from_schedule(first.executions[0].schedule) == COFFEE_PAPER
+
+
+def test_a_sum_of_unknowns_in_a_window_keeps_the_papers_choice():
+    """pickup(t + wait) with the window on t + wait + 10: the action's time is named (one unknown),
+    and chooseTimes still takes the earliest time the window allows."""
+    m = load_model_text("""
+        action leave(t); action pickup(t); action give(t);
+        relation window(number, number);
+        window(50, 60);
+        main { pi t0 [ ?(t0 >= 3); leave(t0) ];
+               pi t1, t2, wait [ ?(window(t1, t2) and wait >= 0 and t1 <= now + wait + 10 <= t2);
+                                 pickup(now + wait); give(now + 10) ] }
+    """)
+    (ex,) = interpret(m).executions
+    assert [(a.name, a.time) for a in ex.schedule.actions] == [("leave", 3), ("pickup", 40), ("give", 50)]
