@@ -7,9 +7,16 @@ non-strict ones and disequalities dropped: a candidate on such a boundary fails 
 verification and the caller falls back to the exact method. The model is built once per branch
 and then changed in place (bounds of observed times, rows of dropped links, the objective row),
 so that re-timing after an observation is one warm-started solve or two.
+
+`certified_minimum` is the exact use of an LP: the least value of an expression over a set of
+constraints, from one HiGHS solve whose primal point and row duals are turned into rationals and
+*checked*: the point satisfies every row exactly (strict rows strictly) and the duals prove, by
+weak duality, that nothing is lower. The store (runtime/store.py) and the re-timing
+(runtime/retime.py) use it where the difference graph does not decide, before z3.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 
 from tgolc.compiler.quiet import quiet_stdout
@@ -166,3 +173,99 @@ def _expand(lin: Lin, subst: dict) -> Lin:
 def _replace(lin: Lin, var, expr: Lin) -> Lin:
     c = lin.coeffs.get(var)
     return lin if c is None else lin - Lin({var: c}) + expr.scale(c)
+
+
+# ---------------------------------------------------------------------------------------------
+# Exact least values by one HiGHS LP and a certificate checked in rationals
+@dataclass(frozen=True)
+class Certified:
+    """The least value of an expression, proved: `point` satisfies every constraint exactly (the
+    strict ones strictly, so the least value is attained) and a dual solution, checked exactly,
+    shows that no point does better."""
+
+    value: Fraction
+    point: dict
+
+
+def certified_minimum(constraints, objective: Lin) -> Certified | None:
+    """min objective subject to constraints (lin op 0, op in <= < =), exactly; None when the LP is
+    not optimal or its answer cannot be proved (a `!=` row, a strict row tight at the optimum, a
+    rounding that does not reconstruct): then ask an exact solver."""
+    rows = [(lin, op) for lin, op in constraints if lin.coeffs]
+    if any(op == "!=" for _, op in rows) or any(not _holds(lin.const, op) for lin, op in constraints if not lin.coeffs):
+        return None
+    keys = sorted({k for lin, _ in rows for k in lin.coeffs} | set(objective.coeffs), key=repr)
+    solved = _solve_lp(rows, objective, keys)
+    if solved is None:
+        return None
+    x, duals = solved
+    point = _exact_point(rows, keys, x)
+    if point is None:
+        return None
+    value = _value(objective, point)
+    if not _dual_proves(rows, objective, keys, duals, value - objective.const):
+        return None
+    return Certified(value, point)
+
+
+def _solve_lp(rows, objective: Lin, keys: list):
+    import highspy
+    import numpy as np
+
+    col = {k: i for i, k in enumerate(keys)}
+    with quiet_stdout():
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+    inf = highspy.kHighsInf
+    for k in keys:
+        c = objective.coeffs.get(k, 0)
+        h.addVar(-inf, inf)
+        if c:
+            h.changeColCost(col[k], float(c))
+    for lin, op in rows:
+        ind = np.array([col[k] for k in lin.coeffs], dtype=np.int32)
+        val = np.array([float(v) for v in lin.coeffs.values()])
+        rhs = -float(lin.const)
+        h.addRow(rhs if op == "=" else -inf, rhs, len(ind), ind, val)
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    sol = h.getSolution()
+    return list(sol.col_value), list(sol.row_dual)
+
+
+def _exact_point(rows, keys: list, x: list[float]) -> dict | None:
+    """The LP's point as rationals that satisfy every row exactly (snapped, else completed through
+    the equalities); None if neither does."""
+    approx = dict(zip(keys, x))
+    point = {k: snap(v) for k, v in approx.items()}
+    if all(_holds(_value(lin, point), op) for lin, op in rows):
+        return point
+    point = exact_completion([lin for lin, op in rows if op == "="], approx, 1e-7)
+    if all(_holds(_value(lin, point), op) for lin, op in rows):
+        return point
+    return None
+
+
+def _dual_proves(rows, objective: Lin, keys: list, duals: list[float], value: Fraction) -> bool:
+    """Weak duality, exactly: with y >= 0 on the inequality rows and sum_r y_r a_r = -c, every
+    feasible x has c.x = -y.(A x) >= y.const = value, so value is the least."""
+    ys = [-snap(d, 1e-7) for d in duals]  # HiGHS' row duals are d objective / d rhs: <= 0 on active upper bounds
+    if any(y < 0 for y, (_, op) in zip(ys, rows) if op != "="):
+        return False
+    total = {k: Fraction(objective.coeffs.get(k, 0)) for k in keys}
+    for y, (lin, _) in zip(ys, rows):
+        if y:
+            for k, a in lin.coeffs.items():
+                total[k] += y * a
+    if any(total.values()):
+        return False
+    return sum((y * lin.const for y, (lin, _) in zip(ys, rows) if y), Fraction(0)) == value
+
+
+def _value(lin: Lin, point: dict) -> Fraction:
+    return lin.const + sum((c * point.get(k, 0) for k, c in lin.coeffs.items()), Fraction(0))
+
+
+def _holds(v: Fraction, op: str) -> bool:
+    return v <= 0 if op == "<=" else v < 0 if op == "<" else v == 0 if op == "=" else v != 0

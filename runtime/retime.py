@@ -8,6 +8,7 @@ from fractions import Fraction
 import z3
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Constraint, Lin, constraint
+from tgolc.runtime.lp import certified_minimum
 from tgolc.runtime.search import explore
 from tgolc.runtime.semantics import Limits, Semantics, Situation
 from tgolc.runtime.store import Bound, Store, _epsilons, _fraction
@@ -86,7 +87,7 @@ def _better(a: _Optimum, b: _Optimum, objective) -> bool:
 def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimum:
     """The exact optimum of the objective on this branch (or its open bound), and the rows fixing it.
     The store's shortest paths give it when the objective is one point in time (the makespan) and
-    every constraint a difference; z3's Optimize otherwise."""
+    every constraint a difference; else one certified LP; else (an open bound, a `!=`) z3's Optimize."""
     kind, obj = objective
     if kind in ("none", "actions"):
         return _Optimum(None, True, [])
@@ -95,6 +96,8 @@ def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimu
         return _Optimum(lin.const, True, [], lin.const)
     maximize = _maximize(objective)
     bound = store.bound(lin, maximize)
+    if bound is None:
+        bound = _lp_bound(store, lin, maximize)
     if bound is None:
         bound = _z3_bound(store, lin, maximize)
         if bound is None:  # cannot happen: explore yields feasible branches only
@@ -105,6 +108,14 @@ def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimu
         return _Optimum(bound.value, True, [_fix(lin, bound.value)], bound.value)
     near = _near(store, lin, bound.value, -1 if maximize else 1)
     return _Optimum(bound.value, False, [] if near is None else [_fix(lin, near)], near)
+
+
+def _lp_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:
+    """The optimum by one HiGHS LP with an exact certificate (runtime/lp.py); None if unproved."""
+    least = certified_minimum(store.rows(), -lin if maximize else lin)
+    if least is None:
+        return None
+    return Bound(-least.value if maximize else least.value, True)
 
 
 def _z3_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:

@@ -20,7 +20,8 @@ is also asked of z3 on all constraints, as the original unknowns state them.
 
 chooseTimes runs on the graph when every constraint is a difference and every time one node
 (the least solution is then the answer, or one shortest path per time when a bound is open); else
-on z3 (`z3_choose_times`). Both give the same exact answers.
+by one certified LP per time (`certified_choose`, runtime/lp.py); else on z3 (`z3_choose_times`).
+All give the same exact answers.
 """
 from __future__ import annotations
 
@@ -348,7 +349,7 @@ class Store:
         self.pop_to(self.level - 1)
         return ok
 
-    def constraints(self) -> list[Constraint]:
+    def rows(self) -> list[Constraint]:
         """The symbolic constraints of the open scopes, over the original unknowns."""
         return [c for s in self._scopes for c in s.constraints]
 
@@ -392,6 +393,8 @@ class Store:
         try:
             if self.push(extra):
                 chosen = self._graph_choose(times)
+                if chosen is None:
+                    chosen = certified_choose(self.rows(), times)
                 if chosen is not None:
                     return chosen
             return z3_choose_times(self._mirror().solver.assertions(), times, self.z3)
@@ -528,6 +531,25 @@ def _real(z3, v: Fraction):
 
 
 # ---------------------------------------------------------------------------------------------
+def certified_choose(rows: list[Constraint], times: list[Lin]) -> list[ChosenTime] | None:
+    """chooseTimes by one certified LP per time (runtime/lp.py): its least value, proved, then
+    fixed; None as soon as one is not proved (an open bound, an unbounded time, a `!=`)."""
+    from tgolc.runtime.lp import certified_minimum
+
+    rows = list(rows)
+    out = []
+    for t in times:
+        if t.is_const:
+            out.append(ChosenTime(t.const, True, t.const))
+            continue
+        least = certified_minimum(rows, t)
+        if least is None:
+            return None
+        out.append(ChosenTime(least.value, True, least.value))
+        rows.append(constraint(t, "=", Lin.num(least.value)))
+    return out
+
+
 def z3_choose_times(assertions, times: list[Lin], to_z3) -> list[ChosenTime]:
     """chooseTimes by z3's Optimize over these assertions (exact; handles strict inequalities)."""
     import z3

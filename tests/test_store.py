@@ -142,3 +142,27 @@ def test_graph_finds_a_negative_cycle_and_keeps_its_potential():
         for v, w in vs:
             pu, pv = g.pi.get(u, (0, 0)), g.pi.get(v, (0, 0))
             assert pv <= (pu[0] + w[0], pu[1] + w[1])
+
+
+def test_certified_lp_proves_a_fractional_optimum():
+    from tgolc.runtime.lp import certified_minimum
+    x, y = Lin.var(0), Lin.var(1)
+    rows = [constraint(x.scale(Fraction(3)) + y, ">=", Lin.num(2)), constraint(x + y.scale(Fraction(3)), ">=", Lin.num(2))]
+    least = certified_minimum(rows, x + y)
+    assert least is not None and least.value == 1 and least.point == {0: Fraction(1, 2), 1: Fraction(1, 2)}
+    # on a strict row's boundary the least value is not attained: not the LP's to say
+    assert certified_minimum([constraint(x, ">", Lin.num(0))], x) is None
+    assert certified_minimum([constraint(x, "<=", Lin.num(0))], x) is None  # unbounded below
+
+
+def test_general_rows_are_timed_by_certified_lps_not_z3(monkeypatch):
+    from tgolc.runtime import store as store_module
+
+    def asked(*args, **kwargs):
+        raise AssertionError("z3 was asked for chooseTimes")
+    monkeypatch.setattr(store_module, "z3_choose_times", asked)
+    store = Store()
+    x, y = store.new_var("x"), store.new_var("y")
+    assert store.push([constraint(x, ">=", Lin.num(0)), constraint(y, ">=", Lin.num(0))])
+    assert store.push([constraint(x + y.scale(Fraction(2)), ">=", Lin.num(5))])
+    assert [(c.value, c.attained) for c in store.choose_times([x, y])] == [(0, True), (Fraction(5, 2), True)]
