@@ -83,21 +83,3 @@ def test_scip_agrees_with_highs():
     pytest.importorskip("pyscipopt")
     coffee = ROOT / "examples" / "coffee.gol"
     assert compile_file(coffee, horizon=22, solver="SCIP").objective == 155
-
-
-def test_retiming_coffee_by_the_difference_graph_alone(monkeypatch):
-    """The makespan of a known coffee sequence, and its chooseTimes, come from the store's exact
-    shortest paths: neither z3's Optimize nor its solver is asked (runtime/retime.py, store.py)."""
-    from tgolc.runtime import retime as retime_module
-    from tgolc.runtime import store
-
-    def asked(*args, **kwargs):
-        raise AssertionError("z3 was asked")
-    monkeypatch.setattr(store._Z3Mirror, "check", asked)
-    monkeypatch.setattr(store, "z3_choose_times", asked)
-    monkeypatch.setattr(retime_module, "_z3_bound", asked)
-    model = load_model(ROOT / "examples" / "coffee.gol")
-    first = interpret(model).executions[0]
-    got = retime(model, [(a.name, tuple(map(str, a.args))) for a in first.actions], ("makespan", None), "coffee")
-    assert got.objective == 165 and got.attained  # the paper's answer: mary gets hers at 165
-    assert [a.time for a in got.schedule.actions] == [a.time for a in first.schedule.actions]

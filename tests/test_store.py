@@ -3,13 +3,18 @@ on the same constraints, push by push, and its chooseTimes against z3's."""
 from __future__ import annotations
 
 from fractions import Fraction
+from pathlib import Path
 
 import z3
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from tgolc.compiler.api import load_model
 from tgolc.compiler.semantics.linear import Lin, constraint
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.retime import retime
 from tgolc.runtime.store import DifferenceGraph, Store, z3_choose_times
 
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 COEFFS = [Fraction(1), Fraction(-1), Fraction(2), Fraction(-2), Fraction(1, 2)]
 CONSTS = [Fraction(c) for c in (-7, -3, -1, 0, 1, 2, 5, 9)] + [Fraction(1, 3), Fraction(-5, 2)]
 OPS = ["<=", "<=", "<=", "<", "=", "!="]
@@ -166,3 +171,21 @@ def test_general_rows_are_timed_by_certified_lps_not_z3(monkeypatch):
     assert store.push([constraint(x, ">=", Lin.num(0)), constraint(y, ">=", Lin.num(0))])
     assert store.push([constraint(x + y.scale(Fraction(2)), ">=", Lin.num(5))])
     assert [(c.value, c.attained) for c in store.choose_times([x, y])] == [(0, True), (Fraction(5, 2), True)]
+
+
+def test_retiming_coffee_by_the_difference_graph_alone(monkeypatch):
+    """The makespan of a known coffee sequence, and its chooseTimes, come from the store's exact
+    shortest paths: neither z3's Optimize nor its solver is asked (runtime/retime.py, store.py)."""
+    from tgolc.runtime import retime as retime_module
+    from tgolc.runtime import store
+
+    def asked(*args, **kwargs):
+        raise AssertionError("z3 was asked")
+    monkeypatch.setattr(store._Z3Mirror, "check", asked)
+    monkeypatch.setattr(store, "z3_choose_times", asked)
+    monkeypatch.setattr(retime_module, "_z3_bound", asked)
+    model = load_model(EXAMPLES / "coffee.gol")
+    first = interpret(model).executions[0]
+    got = retime(model, [(a.name, tuple(map(str, a.args))) for a in first.actions], ("makespan", None), "coffee")
+    assert got.objective == 165 and got.attained  # the paper's answer: mary gets hers at 165
+    assert [a.time for a in got.schedule.actions] == [a.time for a in first.schedule.actions]
