@@ -28,7 +28,7 @@ MAX_DEEPENING = 1024
 
 @dataclass
 class CompileResult:
-    status: str  # optimal | feasible | infeasible | unknown
+    status: str  # optimal | feasible | infeasible | unbounded | unknown
     horizon: int | None  # the most actions considered; None: every execution (the bound is provable)
     objective_name: str
     objective: object = None  # exact value (Fraction) of the schedule's objective
@@ -41,6 +41,11 @@ class CompileResult:
     check: object = None  # runtime.checker.CheckResult
     message: str = ""
     attained: bool = True  # False: the optimum is an infimum (supremum) no schedule reaches
+    bound_proven: bool = True  # False: the model's time bound is assumed (passes/timebounds.py)
+    bound_note: str = ""  # why it is not proven
+    longer_checked: bool = False  # deepening: no execution longer than `horizon` can beat this one
+    longer_note: str = ""
+    milp_objective: float | None = None  # the solver's value (floating point), for comparing horizons
 
 
 def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text: str | None):
@@ -126,63 +131,192 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
 
 
 ENCODINGS = ("auto", "steps", "arcs")
+AUTO_ORDER = ("arcs", "steps")  # `auto`: the first encoding that supports the program and its objective
+
+
+def _supports(name: str):
+    """The encoding's `supports(aut, objective) -> None | why not` (each encoder states what it serves)."""
+    from tgolc.compiler.backends.milp import arcs, encode
+    return {"arcs": arcs.supports, "steps": encode.supports}[name]
+
+
+def choose_encoding(aut, obj, encoding: str) -> str:
+    """The encoding to use: the one asked for if it can serve the program and the objective (else a
+    UsageError naming why), or for `auto` the first of AUTO_ORDER that can."""
+    if encoding not in ENCODINGS:
+        raise UsageError(f"unknown encoding {encoding!r}", hint=f"use one of {', '.join(ENCODINGS)}")
+    if encoding != "auto":
+        why = _supports(encoding)(aut, obj)
+        if why is not None:
+            raise UsageError(f"the {encoding} encoding cannot serve this program: {why}",
+                             hint="use --encoding steps or auto")
+        return encoding
+    return next(name for name in AUTO_ORDER if _supports(name)(aut, obj) is None)
 
 
 def _solve_automaton(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds, t0, encoding="auto"):
     """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
     `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
     for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
-    (arcs where they apply)."""
-    from tgolc.compiler.backends.milp import backend
-    from tgolc.compiler.backends.milp.arcs import arc_form
-    from tgolc.compiler.backends.milp.encode import encode
+    (the first that supports the program and the objective)."""
     from tgolc.compiler.passes.horizon import action_bounds
 
-    if encoding not in ENCODINGS:
-        raise UsageError(f"unknown encoding {encoding!r}", hint=f"use one of {', '.join(ENCODINGS)}")
-    if encoding != "steps":
-        why = arc_form(aut)
-        if why is None:
-            return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds)
-        if encoding == "arcs":
-            raise UsageError(f"the arc encoding does not apply: {why}", hint="use --encoding steps or auto")
-
+    if choose_encoding(aut, obj, encoding) == "arcs":
+        return _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds)
     shortest, longest = action_bounds(aut)  # in steps: one step is a chain of actions between choices
     _, most_actions = action_bounds(aut, "actions")
     if shortest is None:
         return CompileResult("infeasible", None, _obj_name(obj), provably_bounded=True, seconds=seconds,
                              message="no execution: the program can never finish (no path of its control graph ends)"), None
-    if horizon is not None:
-        horizons = [(horizon, horizon)]  # (steps, most actions)
-    elif longest is not None:
-        horizons = [(max(longest, 0), None)]
-    else:
-        horizons, h = [], max(shortest, 1)
-        while h <= MAX_DEEPENING:
-            horizons.append((h, h))
-            h *= 2
-    deadline = t0 + time_limit if time_limit else None
-    result, actions = None, None
-    for h, most in horizons:
+    run = _Run(aut, obj, solver, gap, threads, emit_model, seconds, t0 + time_limit if time_limit else None)
+    if horizon is not None or longest is not None:
+        h, most = (horizon, horizon) if horizon is not None else (max(longest, 0), None)
+        result, actions = run.solve(h, most, most is None or (most_actions is not None and most >= most_actions))
+        result.message = _message(result, [(h, most)])
+        return result, actions
+    return _deepen(run, max(shortest, 1), most_actions)
+
+
+@dataclass
+class _Run:
+    """What every solve of one compile shares."""
+
+    aut: object
+    obj: tuple
+    solver: str
+    gap: float
+    threads: int | None
+    emit_model: str | None
+    seconds: dict
+    deadline: float | None
+
+    def left(self) -> float | None:
+        return max(1.0, self.deadline - _time.monotonic()) if self.deadline else None
+
+    def expired(self) -> bool:
+        return bool(self.deadline) and _time.monotonic() > self.deadline
+
+    def milp(self, milp):
+        from tgolc.compiler.backends.milp import backend
+        if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
+            return backend.SolveResult("infeasible", None, None, None, None, 0.0, self.solver)
+        solved = backend.solve(milp, self.solver, self.left(), self.gap, self.threads, self.emit_model)
+        self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
+        return solved
+
+    def solve(self, h: int, most: int | None, bounded: bool):
+        """The step MILP over h steps (and at most `most` actions): (result, actions, MILP objective)."""
+        from tgolc.compiler.backends.milp.encode import encode
         t1 = _time.monotonic()
-        milp = encode(aut, h, obj, most)
-        seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
-        left = max(1.0, deadline - _time.monotonic()) if deadline else None
-        if milp.stats["active_states"] == 0:  # no control state can finish within h steps: nothing to solve
-            solved = backend.SolveResult("infeasible", None, None, None, None, 0.0, solver)
-        else:
-            solved = backend.solve(milp, solver, left, gap, threads, emit_model)
-        seconds["solve"] = seconds.get("solve", 0) + solved.seconds
-        result = CompileResult(solved.status, most, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
-                               provably_bounded=most is None or (most_actions is not None and most >= most_actions))
+        milp = encode(self.aut, h, self.obj, most)
+        self.seconds["encode"] = self.seconds.get("encode", 0) + _time.monotonic() - t1
+        solved = self.milp(milp)
+        result = CompileResult(solved.status, most if most is not None else None, _obj_name(self.obj), gap=solved.gap,
+                               stats=milp.stats, seconds=self.seconds, provably_bounded=bounded)
+        _assumed_bound(result, milp)
+        actions = None
         if solved.values is not None:
             result.bound_active = milp.bound_active(solved.values)
             actions = milp.decode(solved.values)
+        result.milp_objective = solved.objective
+        return result, actions
+
+
+def _assumed_bound(result: CompileResult, milp) -> None:
+    """A model whose time bound is not proven proves nothing: no `optimal`, no `infeasible`."""
+    result.bound_proven = milp.bound_proven
+    if milp.bound_proven:
+        return
+    result.bound_note = milp.bound_why
+    if result.status == "optimal":
+        result.status = "feasible"
+    elif result.status == "infeasible":
+        result.status = "unknown"
+
+
+def _deepen(run: _Run, h: int, most_actions: int | None):
+    """Iterative deepening over h, 2h, 4h, ... actions. After the first horizon with a schedule, deepen
+    while the best value improves; `optimal` only where an argument covers every longer execution
+    (`_longer_cannot_win`), else `feasible`, best within the last horizon."""
+    best, best_actions, tried, last = None, None, [], None
+    while h <= MAX_DEEPENING:
+        result, actions = run.solve(h, h, most_actions is not None and h >= most_actions)
+        tried.append(h)
+        last = result
+        if actions is not None:
+            improved = best is None or _better(result.milp_objective, best.milp_objective, run.obj)
+            if improved:
+                best, best_actions = result, actions
+            best.horizon = h
+            if best.status == "optimal" and (result.provably_bounded or _longer_cannot_win(run, h, best)):
+                break
+            if not improved or run.expired():
+                break
+        elif result.status == "unknown" or run.expired():
             break
-        if solved.status == "unknown" or (deadline and _time.monotonic() > deadline):
-            break
-    result.message = _message(result, horizons)
-    return result, actions
+        h *= 2
+    if best is None:
+        last.message = _message(last, [(t, t) for t in tried])
+        return last, None
+    if best.status == "optimal" and not (best.provably_bounded or best.longer_checked):
+        best.status = "feasible"
+        best.message = (f"best within horizon {best.horizon}: no proof covers executions of more than "
+                        f"{best.horizon} actions, which may be better")
+    else:
+        best.message = _message(best, [(t, t) for t in tried])
+    return best, best_actions
+
+
+def _better(a: float | None, b: float | None, obj) -> bool:
+    if a is None or b is None:
+        return False
+    tol = 1e-9 * max(1.0, abs(a), abs(b))
+    return a > b + tol if _sense(obj) == "max" else a < b - tol
+
+
+def _longer_cannot_win(run: _Run, h: int, best: CompileResult) -> bool:
+    """Can no execution with more than h actions beat `best`? `actions`: it has more actions than `best`;
+    `none`: every execution is as good; makespan (or minimising `now` plus a constant): time never goes back,
+    so such an execution ends no earlier than the least end time of a run of h + 1 actions (a relaxation:
+    encode_prefixes), and if that is no earlier than `best`'s, it cannot win."""
+    from tgolc.compiler.backends.milp.encode import encode_prefixes
+    if run.obj[0] in ("actions", "none"):
+        best.longer_checked = True
+        return True
+    scale = _end_time_objective(run)
+    if scale is None:
+        return False
+    t1 = _time.monotonic()
+    milp = encode_prefixes(run.aut, h + 1, h + 1)
+    run.seconds["encode"] = run.seconds.get("encode", 0) + _time.monotonic() - t1
+    solved = run.milp(milp)
+    if not milp.bound_proven or solved.status not in ("optimal", "infeasible"):
+        return False
+    if solved.status == "infeasible":  # no run has h + 1 actions: every execution has at most h
+        best.provably_bounded = True
+        return True
+    a, c = scale
+    reachable = a * solved.objective + c  # the best value an execution of more than h actions can have
+    if not _better(reachable, best.milp_objective, run.obj):
+        best.longer_checked = True
+        best.longer_note = f"executions of more than {h} actions end no earlier than {solved.objective:.6g}"
+        return True
+    return False
+
+
+def _end_time_objective(run: _Run) -> tuple[float, float] | None:
+    """(a, c) when the objective is a * (end time) + c and a later end is worse (makespan: (1, 0)), else None."""
+    kind, obj = run.obj
+    if kind == "makespan":
+        return 1.0, 0.0
+    if kind != "expr":
+        return None
+    from tgolc.compiler.backends.milp.encode import _objective_lin
+    from tgolc.compiler.passes.ground import NOW
+    lin = _objective_lin(run.aut, obj)
+    if set(lin.coeffs) != {NOW} or (lin.coeffs[NOW] > 0) != (obj.sense == "minimize"):
+        return None
+    return float(lin.coeffs[NOW]), float(lin.const)
 
 
 def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model, seconds):
@@ -199,6 +333,7 @@ def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model,
     bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                            provably_bounded=bounded)
+    _assumed_bound(result, milp)
     actions = None
     if solved.values is not None:
         result.bound_active = milp.bound_active(solved.values)
@@ -229,13 +364,8 @@ def _finish(result: CompileResult, model, actions, obj, program, check: bool) ->
     sched = retimed.schedule
     sched.status = result.status
     result.schedule, result.objective = sched, retimed.objective
-    if not retimed.attained and result.status == "optimal":
-        kind = "infimum" if _sense(obj) == "min" else "supremum"
-        what = f"the {kind} {retimed.bound}" if retimed.bound is not None else f"the {kind}"
-        result.message = (f"{what} is not attained (a strict inequality leaves it open), so no schedule is "
-                          f"optimal; this one has {retimed.objective}")
-        result.attained = False
-        result.status = sched.status = "feasible"
+    _exact_status(result, retimed, obj)
+    sched.status = result.status
     result.seconds["retime"] = _time.monotonic() - t
     if check:
         t = _time.monotonic()
@@ -248,11 +378,37 @@ def _finish(result: CompileResult, model, actions, obj, program, check: bool) ->
                                        "checker: " + verdict.render()])
 
 
+def _exact_status(result: CompileResult, retimed, obj) -> None:
+    """The status once the exact semantics has timed the chosen sequence: `unbounded` when the objective
+    has no bound on it (a proof, whatever the MILP's box: the schedule is an execution, and its times can
+    push the objective past any value); `feasible` when the optimum is an infimum no schedule attains."""
+    if retimed.attained:
+        return
+    result.attained = False
+    if obj[0] == "expr" and retimed.bound is None:
+        more = "larger" if _sense(obj) == "max" else "smaller"
+        result.status = "unbounded"
+        result.message = (f"unbounded: the objective has no {'maximum' if _sense(obj) == 'max' else 'minimum'}; "
+                          f"this action sequence's times make it arbitrarily {more} (this schedule has {retimed.objective})")
+        return
+    if result.status == "optimal":
+        kind = "infimum" if _sense(obj) == "min" else "supremum"
+        what = f"the {kind} {retimed.bound}" if retimed.bound is not None else f"the {kind}"
+        result.message = (f"{what} is not attained (a strict inequality leaves it open), so no schedule is "
+                          f"optimal; this one has {retimed.objective}")
+        result.status = "feasible"
+
+
 def _message(r: CompileResult, horizons) -> str:
+    assumed = "" if r.bound_proven else f" (the model's time bound {r.stats.get('time_bound', 0):g} is assumed, not proven: {r.bound_note})"
     if r.status == "optimal":
+        if r.longer_checked and not r.provably_bounded:
+            return f"optimal over every execution: none with at most {r.horizon} actions is better, and {r.longer_note}"
         within = "" if r.provably_bounded else f" among executions of at most {r.horizon} actions"
         return f"optimal{within}" + (" (the time bound of the model was reached: a better schedule may need later times)" if r.bound_active else "")
     if r.status == "feasible":
+        if not r.bound_proven and r.gap in (None, 0.0):
+            return "best with every time inside the model's bound" + assumed
         return f"feasible, gap {r.gap:.3g}" if r.gap is not None else "feasible (stopped before optimality was proven)"
     if r.status == "infeasible":
         if r.provably_bounded:
@@ -260,4 +416,7 @@ def _message(r: CompileResult, horizons) -> str:
         tried = [m for _, m in horizons if m is not None and m <= (r.horizon or 0)]
         return (f"no execution within horizon {r.horizon} (at most {r.horizon} actions; tried {', '.join(map(str, tried))}); "
                 "longer executions may exist")
+    if not r.bound_proven and r.gap is None and r.stats:
+        within = f" of at most {r.horizon} actions" if r.horizon is not None else ""
+        return f"unknown: no execution{within} with every time inside the model's bound, which proves nothing" + assumed
     return "unknown: the time limit was reached before any schedule was found"

@@ -23,11 +23,13 @@ steps at which an edge can never be taken, and keep its big-M coefficients small
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
+from tgolc.compiler.semantics.linear import Lin
 
 TIME = ("time",)
 
@@ -196,3 +198,290 @@ def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
     return np.array(h.getSolution().col_value)
+
+
+# ---------------------------------------------------------------------------------------------
+# The model's time bound T, and whether it is a proof
+#
+# Big-M rows need every time, register and numeric fluent inside [-T, T]. `optimal` and
+# `infeasible` are proofs only if the box loses nothing: every set of executions that share one
+# path (control edges, disjuncts) and is nonempty must have a point inside it, and an optimal one
+# when its objective is bounded. Two arguments give such a T (`time_bound`):
+#
+# * Difference form. If every linear constraint of the automaton (guards, time equations,
+#   register bindings, numeric effects) relates at most two unknowns as x - y <= c (after scaling;
+#   one unknown: x <= c), then the executions of one path form a difference polyhedron over
+#   N = (steps + 1)(1 + registers + numeric fluents) unknowns, anchored at the start time. If it
+#   is nonempty, the shortest-path solution lies within N C of 0 (C the largest |c|, |start|
+#   included); so does a point of every face, in particular of the optimal one; and its recession
+#   cone is spanned by 0/+-1 vectors. A slack register (one that occurs on one edge only, with
+#   coefficient +-1 in its time) is eliminated first: TSPTW's `visit(..., now + dist + w)`.
+# * Determined times. If every action time is a * now + c, the times are bounded by propagating
+#   [start, hi] over the steps (2 * now + 1 doubles per step: 1, 3, 7, ..., 127); with `now` and
+#   `time` inside that interval, the other constraints must be in difference form, as above.
+#
+# Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
+# then never calls an answer optimal or infeasible (compiler/api.py).
+MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
+
+
+@dataclass(frozen=True)
+class TimeBound:
+    reach: float  # some execution of every path (an optimal one, if any) lies within [-reach, reach]
+    proven: bool  # False: `reach` is the rule of thumb, not a proof
+    why: str = ""  # when not proven: what defeats both arguments
+
+    def box(self, objective_weight: float = 0.0) -> float:
+        """T for an objective with sum |c| * denominator `objective_weight` (0: one bounded below by
+        the start, like the makespan): large enough that, if the objective is unbounded, the MILP's
+        optimum lies on an unbounded path (its value beats reach |c| + |c0|, which no bounded path
+        exceeds, by at least the ray's gain 1/D for each unit beyond reach)."""
+        return self.reach * (2.0 + 2.0 * objective_weight)
+
+
+def time_bound(aut: Automaton, steps: int) -> TimeBound:
+    """T for executions of at most `steps` steps (one per action edge taken)."""
+    start = aut.model.start
+    scale = max([Fraction(1)] + list(aut.constants))
+    rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
+    found = list(_linear_rows(aut))
+    rows = [(lin, op) for lin, op in found if op != "value"]
+    values = [lin for lin, op in found if op == "value"]
+    registers = {s for lin, _ in found for s in lin.coeffs if not isinstance(s, tuple)}
+    fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
+    unknowns = (steps + 1) * (1 + len(registers) + len(fluents))
+    base = max(Fraction(1), abs(start), scale)
+    # a substituted register is a combination of the others: within spread * reach + its constant
+    spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values])
+    offset = max([Fraction(0)] + [abs(v.const) for v in values])
+    bad = _first_non_difference(rows, {})
+    if bad is None:
+        return _bounded(unknowns * _largest(rows, {}, base) * spread + offset, rule_of_thumb)
+    if all(set(e.time.coeffs) <= {NOW} for n in aut.nodes for e in n.acts):
+        hi = _propagate(aut, steps, float(start))
+        if hi is None:
+            return TimeBound(rule_of_thumb, False, f"action times grow past {MAX_PROVEN_BOUND:g} within {steps} steps")
+        size = max(abs(Fraction(hi)), abs(start))
+        fixed = {NOW: size, TIME: size}
+        if _first_non_difference(rows, fixed) is None:
+            return _bounded(max(size, unknowns * _largest(rows, fixed, base) * spread + offset), rule_of_thumb)
+    lin, where = bad
+    return TimeBound(rule_of_thumb, False, f"the constraint `{_shown_lin(lin, aut)} {where}` relates its unknowns "
+                                           "with coefficients other than +-1 (the model's time bound is then assumed)")
+
+
+def _bounded(reach, rule_of_thumb: float) -> TimeBound:
+    reach = float(reach)
+    if reach > MAX_PROVEN_BOUND:
+        return TimeBound(rule_of_thumb, False, f"the proven bound {reach:.3g} is past what the solvers can represent")
+    return TimeBound(reach, True)
+
+
+def _linear_rows(aut: Automaton):
+    """Every linear constraint of the automaton as (lin, 'op 0'): a chain's own register copies and the
+    slack registers substituted by their values (exact: each is a function of the others), `now` replaced
+    by the start where no action can have happened yet. Also the substituted values (their sizes widen
+    the bound)."""
+    slack = _slack_registers(aut)
+    first = _before_any_action(aut)
+    start = {NOW: Lin.num(aut.model.start)}
+    values: list[Lin] = []
+    for n in aut.nodes:
+        for e in (*n.eps, *n.acts):
+            rows = _edge_rows(aut, e)
+            if isinstance(e, ActEdge):
+                variants = [_eliminated(rows, e, slack, values)]
+            else:
+                variants = [_slack_variants(aut, rows, e, slack, values)]
+            for found in variants:
+                for lin, op in found:
+                    yield (_substitute(lin, start) if n.index in first else lin), op
+    yield from ((v, "value") for v in values)
+
+
+def _slack_variants(aut: Automaton, rows, e, slack: set, values: list):
+    """An action-free edge's rows; one that reads a slack register once for every action that can end the
+    step, with the slack's value on that action (and as it is, if some action does not define it)."""
+    following, can_end = _next_actions(aut, e.dst)
+    for lin, op in rows:
+        mentioned = slack & set(lin.coeffs)
+        if not mentioned:
+            yield lin, op
+            continue
+        for a in following:
+            known = _slack_values(a, slack)
+            if mentioned & set(known):
+                values.extend(known.values())
+                yield _substitute(lin, known), op
+        if can_end or any(not mentioned & set(_slack_values(a, slack)) for a in following):
+            yield lin, op
+
+
+def _edge_rows(aut: Automaton, e, outs: bool = True) -> list:
+    later = aut.nodes[e.dst].registers
+    rows = [(c.lin, f"{c.op} 0") for c in _guard_lins(e.guard)]
+    if not isinstance(e, ActEdge):
+        return rows + [(Lin.var(r) - v, "= 0") for r, v in e.binds]
+    rows += [(Lin.var(TIME) - e.time, "= 0")]
+    rows += [(Lin.var(("fl'", f, k)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
+    own = _chain_values(e)
+    rows = [(_substitute(lin, own), op) for lin, op in rows]
+    if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)
+        fresh = _fresh_outs(e)
+        rows += [(Lin.var(r) - _substitute(v, own), "= 0") for r, v in e.outs if r in later and r not in fresh]
+    return rows
+
+
+def _fresh_outs(e) -> set:
+    """Registers a chain leaves with a new value that none of its rows constrains (a `pi` at its end)."""
+    bound = {r for r, _ in e.binds}
+    used = {s for c in _guard_lins(e.guard) for s in c.lin.coeffs} | set(e.time.coeffs)
+    used |= {s for _, v in e.binds for s in v.coeffs}
+    used |= {s for eff in [e.effects] if eff for _, _, v in eff.numeric for s in v.coeffs}
+    return {r for r, v in e.outs if len(v.coeffs) == 1 and (sym := next(iter(v.coeffs))) not in bound and sym not in used}
+
+
+def _chain_values(e) -> dict:
+    """A chain's own register copies as the values it binds them to (over the symbols where it starts)."""
+    values: dict = {}
+    for r, v in e.binds:
+        values[r] = _substitute(v, values)
+    return values
+
+
+def _slack_registers(aut: Automaton) -> set:
+    """Registers whose value serves one action only: every action edge that reads one has it in its time
+    with coefficient +-1, and an action leaves it in scope only with a fresh value. Within its step such a
+    register is `time` minus the rest of the time (TSPTW's waiting time w in `visit(..., now + dist + w)`,
+    coffee's `wait`)."""
+    seen: set = set()
+    bad: set = set()
+    for n in aut.nodes:
+        for e in n.acts:
+            bad |= set(aut.nodes[e.dst].registers) - _fresh_outs(e)
+            time = _substitute(e.time, _chain_values(e))
+            for lin, _ in _edge_rows(aut, e, outs=False):
+                for s in lin.coeffs:
+                    if isinstance(s, tuple):
+                        continue
+                    seen.add(s)
+                    if abs(time.coeffs.get(s, 0)) != 1:
+                        bad.add(s)
+    return seen - bad
+
+
+def _slack_values(e, slack: set) -> dict:
+    """slack register -> its value (time - rest) / c on the action edge e (one register: the time's
+    other registers stay unknowns)."""
+    time = _substitute(e.time, _chain_values(e))
+    for r in sorted(slack & set(time.coeffs), key=str):
+        c = time.coeffs[r]
+        return {r: (Lin.var(TIME) - (time - Lin({r: c}))).scale(1 / c)}
+    return {}
+
+
+def _eliminated(rows, e, slack: set, values: list):
+    known = _slack_values(e, slack)
+    values.extend(known.values())
+    definition = Lin.var(TIME) - _substitute(e.time, _chain_values(e))
+    for lin, op in rows:
+        if known and lin == definition:
+            continue  # the definition itself
+        yield _substitute(lin, known), op
+
+
+def _substitute(lin: Lin, values: dict) -> Lin:
+    out = Lin.num(lin.const)
+    for s, c in lin.coeffs.items():
+        out = out + (values[s].scale(c) if s in values else Lin({s: c}))
+    return out
+
+
+def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
+    """The action edges reachable from `node` over action-free edges, and whether a final state is."""
+    seen, stack, out, final = {node}, [node], [], False
+    while stack:
+        n = aut.nodes[stack.pop()]
+        out.extend(n.acts)
+        final = final or n.final
+        for e in n.eps:
+            if e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return out, final
+
+
+def _before_any_action(aut: Automaton) -> set[int]:
+    """States that every run reaches before its first action (`now` is the start there)."""
+    after, stack = set(), [e.dst for n in aut.nodes for e in n.acts]
+    while stack:
+        n = stack.pop()
+        if n in after:
+            continue
+        after.add(n)
+        stack.extend(e.dst for e in (*aut.nodes[n].eps, *aut.nodes[n].acts))
+    return {n.index for n in aut.nodes} - after
+
+
+def _guard_lins(guard) -> list[RLin]:
+    if isinstance(guard, RLin):
+        return [guard]
+    if hasattr(guard, "args"):
+        return [c for a in guard.args for c in _guard_lins(a)]
+    return []
+
+
+def _reduced(lin: Lin, fixed: dict) -> tuple[dict, Fraction]:
+    """The unknowns of `lin` other than the fixed (bounded) ones, and a bound on |the rest|."""
+    coeffs = {s: c for s, c in lin.coeffs.items() if s not in fixed}
+    rest = abs(lin.const) + sum(abs(c) * Fraction(fixed[s]) for s, c in lin.coeffs.items() if s in fixed)
+    return coeffs, rest
+
+
+def _first_non_difference(rows, fixed: dict) -> tuple | None:
+    for lin, where in rows:
+        coeffs, _ = _reduced(lin, fixed)
+        values = list(coeffs.values())
+        if len(values) > 2 or (len(values) == 2 and values[0] != -values[1]):
+            return lin, where
+    return None
+
+
+def _largest(rows, fixed: dict, base: Fraction) -> Fraction:
+    """C: the largest constant of a row in difference form (divided by its coefficient), EPS included."""
+    best = base
+    for lin, _ in rows:
+        coeffs, rest = _reduced(lin, fixed)
+        a = min((abs(c) for c in coeffs.values()), default=Fraction(1))
+        best = max(best, rest / a + Fraction(1, 1000))
+    return best
+
+
+def _propagate(aut: Automaton, steps: int, start: float) -> float | None:
+    """An upper bound on the time after `steps` steps when every action time is a * now + c."""
+    hi = start
+    for _ in range(steps):
+        new = hi
+        for n in aut.nodes:
+            for e in n.acts:
+                a, c = float(e.time.coeffs.get(NOW, 0)), float(e.time.const)
+                new = max(new, a * hi + c, a * start + c)
+        if new == hi:
+            return hi
+        hi = new
+        if hi > MAX_PROVEN_BOUND:
+            return None
+    return hi
+
+
+def _shown_lin(lin: Lin, aut: Automaton) -> str:
+    def name(s) -> str:
+        if s == NOW:
+            return "now"
+        if s == TIME:
+            return "time"
+        if isinstance(s, tuple):
+            return str(s[1]) if len(s) > 1 else str(s)
+        return str(aut.registers.get(getattr(s, "register", s), s))
+    terms = [f"{c}*{name(s)}" for s, c in lin.coeffs.items()]
+    return " + ".join(terms + ([str(lin.const)] if lin.const else [])) or "0"

@@ -43,10 +43,11 @@ from tgolc.compiler.backends.milp.encode import (
     _exclusive_groups,
     _objective_lin,
     _reachable,
+    model_bound,
 )
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
 from tgolc.compiler.passes.horizon import action_bounds, once_groups
-from tgolc.compiler.passes.timebounds import edge_times, register_ranges
+from tgolc.compiler.passes.timebounds import edge_times, register_ranges, time_bound
 from tgolc.compiler.semantics.linear import Lin
 
 TIME = ("time",)
@@ -58,6 +59,21 @@ class _Analysis:
     source: dict[int, object]  # state -> its time source: "start", ("group", g) or ("edge", id)
     increments: dict[int, dict]  # action edge id -> {(fluent, key): constant added}
     sinks: set[int]  # states without a way on that are reached through several time sources
+
+
+def supports(aut: Automaton, objective) -> str | None:
+    """None when the arc encoding can serve the program and the objective, else why not (capabilities
+    as data: compiler/api.py asks every encoding before it picks one)."""
+    why = arc_form(aut)
+    if why is None and objective[0] == "expr" and _rewards_later_end(aut, objective[1]):
+        why = (f"the objective `{objective[1].sense} ...` rewards a later end, and the arc encoding's end time "
+               "is only bounded from below (by the last action)")
+    return why
+
+
+def _rewards_later_end(aut: Automaton, obj) -> bool:
+    w = float(_objective_lin(aut, obj).coeffs.get(NOW, 0))
+    return (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0)
 
 
 def arc_form(aut: Automaton) -> str | None:
@@ -200,17 +216,16 @@ class ArcModel(MilpModel):
 class ArcEncoder:
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None):
         found = _analyse(aut)
-        if isinstance(found, str):
-            raise ValueError(found)
+        if isinstance(found, str) or supports(aut, objective) is not None:
+            raise ValueError(supports(aut, objective))  # callers ask `supports` first
         self.a = found
         self.aut = aut
         self.objective = objective
         self.max_actions = max_actions
         self.b = _Builder()
         model = aut.model
-        scale = max([Fraction(1)] + aut.constants)
-        steps = action_bounds(aut)[1] or 0
-        self.bound = float(abs(model.start) + (steps + 2) * scale * 2)
+        self.time_bound = time_bound(aut, action_bounds(aut)[1] or 0)
+        self.bound = model_bound(self.time_bound, aut, objective)
         self.start = float(model.start)
         self.times = edge_times(aut, self.start, self.bound)
         self.ranges = register_ranges(aut, self.start, self.bound)
@@ -425,7 +440,8 @@ class ArcEncoder:
                  "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz),
                  "control_states": len(nodes), "time_bound": self.bound}
         model = ArcModel(0, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub, np.array(b.ub_rhs),
-                         A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats)
+                         A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats,
+                         self.time_bound.proven, self.time_bound.why)
         model.edge_cols, model.root = edge_cols, aut.root
         return model
 
@@ -520,11 +536,7 @@ class ArcEncoder:
         return False
 
     def _now_weight(self, obj) -> float:
-        lin = _objective_lin(self.aut, obj)
-        w = float(lin.coeffs.get(NOW, 0))
-        if (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0):
-            raise ValueError("an objective that rewards a later end")
-        return w
+        return float(_objective_lin(self.aut, obj).coeffs.get(NOW, 0))
 
 
 def _substitute(lin: Lin, values: dict) -> Lin:
@@ -539,5 +551,5 @@ def _shown(e) -> str:
 
 
 def encode_arcs(aut: Automaton, objective, max_actions: int | None = None) -> ArcModel:
-    """The arc MILP of the program's executions (arc_form(aut) must be None)."""
+    """The arc MILP of the program's executions (supports(aut, objective) must be None)."""
     return ArcEncoder(aut, objective, max_actions).build()

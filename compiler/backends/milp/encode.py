@@ -20,8 +20,8 @@ changed instance and step. See docs/encoding.md for the size formulas.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
@@ -51,6 +51,8 @@ class MilpModel:
     tau_cols: list[int]
     bound_cols: list[int]  # columns whose reaching `bound` would make the bound active
     stats: dict = field(default_factory=dict)
+    bound_proven: bool = True  # False: `bound` is assumed (passes/timebounds.py): no optimal/infeasible from it
+    bound_why: str = ""  # why it is not proven
 
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
@@ -127,19 +129,29 @@ def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
     return out
 
 
+def supports(aut: Automaton, objective) -> str | None:
+    """The step encoding serves every program and objective (the arc encoding's counterpart)."""
+    return None
+
+
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
-                 max_actions: int | None = None):
+                 max_actions: int | None = None, prefix_of: int | None = None):
         self.aut = aut
         self.H = horizon
         self.max_actions = max_actions
+        # prefix_of = m: the *prefixes* of executions with at least m actions, ending anywhere, strict
+        # inequalities relaxed to <=: a relaxation, whose least end time bounds every longer execution's
+        self.prefix_of = prefix_of
+        self.eps = EPS if prefix_of is None else 0.0
         from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
         self.b = _Builder()
         model = aut.model
-        scale = max([Fraction(1)] + aut.constants)
-        self.bound = float(abs(model.start) + (horizon + 2) * scale * 2)
+        from tgolc.compiler.passes.timebounds import time_bound
+        self.time_bound = time_bound(aut, horizon)
+        self.bound = model_bound(self.time_bound, aut, objective)
         self.start = float(model.start)
         # the state between steps: only what a step (a chain's net effects) can change from its initial value
         effects = [e.effects or aut.effects[e.action] for n in aut.nodes for e in n.acts]
@@ -159,6 +171,10 @@ class Encoder:
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
         self._static: dict[int, tuple] = {}
+
+    def ends(self, node) -> bool:
+        """Can the modelled run stop in this state? (Any state, for prefixes.)"""
+        return node.final or self.prefix_of is not None
 
     # ----------------------------------------------------------------- reachability
     def active_sets(self) -> list[set[int]]:
@@ -209,7 +225,7 @@ class Encoder:
                         stack.append(m)
             return seen
 
-        finals = {n.index for n in nodes if n.final}
+        finals = {n.index for n in nodes if self.ends(n)}
         backward: list[set[int]] = [set()] * (self.H + 1)
         backward[self.H] = back_closure(finals)
         for k in range(self.H - 1, -1, -1):
@@ -311,12 +327,12 @@ class Encoder:
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, self.eps)
                 if op == "!=":
                     z1, z2 = self.b.binary(f"neq[{k}]"), self.b.binary(f"neq[{k}]")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, EPS)
-                    self.b.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, self.eps)
+                    self.b.implies_le(z2, neg, -const, self.eps)
             case RAnd(args=args):
                 for a in args:
                     self._guard(sel, a, k)
@@ -368,7 +384,7 @@ class Encoder:
             acts: list[tuple[int, object]] = []
             for n in sorted(active[k]):
                 node = aut.nodes[n]
-                if node.final:
+                if self.ends(node):
                     f = b.binary(f"f[{k},n{n}]")
                     finals[f] = 1.0
                     outflow[n][f] = 1.0
@@ -417,6 +433,8 @@ class Encoder:
                 b.le({c: 1.0 for c in cols}, 1.0)
         if self.max_actions is not None:
             b.le({col: float(len(e.actions)) for col, _, e in x_cols}, float(self.max_actions))
+        if self.prefix_of is not None:
+            b.le({col: -float(len(e.actions)) for col, _, e in x_cols}, -float(self.prefix_of))
         self.visit_times(by_edge, x_cols, low, high)
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
@@ -449,7 +467,7 @@ class Encoder:
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
         return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
                          np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
-                         self.bound_cols, stats)
+                         self.bound_cols, stats, self.time_bound.proven, self.time_bound.why)
 
     def lasting_tests(self) -> dict[int, list[RLit]]:
         """Edges taken at most once (not on a cycle) whose guard requires fluent literals that neither the
@@ -679,6 +697,19 @@ def _args(key) -> str:
     return f"({','.join(map(str, key))})" if key else ""
 
 
+def model_bound(bound, aut: Automaton, objective) -> float:
+    """The MILP's T from a TimeBound (passes/timebounds.py): for an objective that may be unbounded, wide
+    enough that an unbounded one shows as an unbounded action sequence (runtime/retime.py proves it)."""
+    if not bound.proven:
+        return bound.reach
+    weight = 0.0
+    if objective[0] == "expr":
+        lin = _objective_lin(aut, objective[1])
+        denominator = math.lcm(*[c.denominator for c in lin.coeffs.values()]) if lin.coeffs else 1
+        weight = float(sum(abs(c) for c in lin.coeffs.values()) * denominator)
+    return bound.box(weight)
+
+
 def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     from tgolc.compiler.passes.ground import _Grounder
     g = _Grounder.__new__(_Grounder)
@@ -695,3 +726,10 @@ def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
 def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None) -> MilpModel:
     """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions)."""
     return Encoder(aut, horizon, objective, max_actions).build()
+
+
+def encode_prefixes(aut: Automaton, horizon: int, min_actions: int) -> MilpModel:
+    """The least end time of a run of at most `horizon` steps with at least `min_actions` actions that need
+    not finish (strict inequalities relaxed): a lower bound on the makespan of every execution with at
+    least `min_actions` actions that takes its first `min_actions` within `horizon` steps."""
+    return Encoder(aut, horizon, ("makespan", None), None, prefix_of=min_actions).build()
