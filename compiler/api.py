@@ -24,6 +24,7 @@ def load_model_text(text: str, name: str = "<string>") -> ir.Model:
 # compile -> solve -> decode -> exact times -> check: the pipeline, written once, top to bottom
 OBJECTIVES = ("makespan", "none", "actions")
 MAX_DEEPENING = 1024
+DEEPER_AFTER_FIRST = 2  # deepening goes on this many doublings past the first horizon with a schedule, while it improves
 
 
 @dataclass
@@ -131,7 +132,8 @@ def continue_model(model: ir.Model, executed: list, objective: tuple = ("makespa
 
 
 ENCODINGS = ("auto", "steps", "arcs")
-AUTO_ORDER = ("arcs", "steps")  # `auto`: the first encoding that supports the program and its objective
+AUTO_ORDER = ("arcs", "steps")
+_ENCODING_NAMES = {"arcs": "arc", "steps": "step"}  # `auto`: the first encoding that supports the program and its objective
 
 
 def _supports(name: str):
@@ -148,7 +150,7 @@ def choose_encoding(aut, obj, encoding: str) -> str:
     if encoding != "auto":
         why = _supports(encoding)(aut, obj)
         if why is not None:
-            raise UsageError(f"the {encoding} encoding cannot serve this program: {why}",
+            raise UsageError(f"the {_ENCODING_NAMES[encoding]} encoding does not apply: {why}",
                              hint="use --encoding steps or auto")
         return encoding
     return next(name for name in AUTO_ORDER if _supports(name)(aut, obj) is None)
@@ -236,9 +238,9 @@ def _assumed_bound(result: CompileResult, milp) -> None:
 
 def _deepen(run: _Run, h: int, most_actions: int | None):
     """Iterative deepening over h, 2h, 4h, ... actions. After the first horizon with a schedule, deepen
-    while the best value improves; `optimal` only where an argument covers every longer execution
-    (`_longer_cannot_win`), else `feasible`, best within the last horizon."""
-    best, best_actions, tried, last = None, None, [], None
+    while the best value improves, at most DEEPER_AFTER_FIRST more times; `optimal` only where an argument
+    covers every longer execution (`_longer_cannot_win`), else `feasible`, best within the last horizon."""
+    best, best_actions, tried, last, first = None, None, [], None, None
     while h <= MAX_DEEPENING:
         result, actions = run.solve(h, h, most_actions is not None and h >= most_actions)
         tried.append(h)
@@ -247,12 +249,13 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
             improved = best is None or _better(result.milp_objective, best.milp_objective, run.obj)
             if improved:
                 best, best_actions = result, actions
+            first = first or h
             best.horizon = h
             if best.status == "optimal" and (result.provably_bounded or _longer_cannot_win(run, h, best)):
                 break
-            if not improved or run.expired():
+            if not improved or run.expired() or h >= first * 2 ** DEEPER_AFTER_FIRST:
                 break
-        elif result.status == "unknown" or run.expired():
+        elif run.expired() or (result.status == "unknown" and result.bound_proven):  # the time limit
             break
         h *= 2
     if best is None:

@@ -83,3 +83,117 @@ def test_scip_agrees_with_highs():
     pytest.importorskip("pyscipopt")
     coffee = ROOT / "examples" / "coffee.gol"
     assert compile_file(coffee, horizon=22, solver="SCIP").objective == 155
+
+
+# ---------------------------------------------------------------------------------------------
+# issue #10: `optimal` and `infeasible` are proofs, or they are not said
+def _text(program: str):
+    from tgolc.compiler.api import load_model_text
+    return load_model_text(program, "p.gol")
+
+
+def _compile_text(program: str, **options):
+    from tgolc.compiler.api import compile_model
+    return compile_model(_text(program), **options)
+
+
+DEEPENING_LOOP = ROOT / "tests" / "cases" / "found" / "deepening_loop.gol"
+
+
+def test_a_deepened_answer_without_a_proof_is_feasible_best_within_its_horizon():
+    """Item 1: deepening used to stop at horizon 1 with a(10) and call it optimal; the loop's branch ends at 2."""
+    result = compile_file(DEEPENING_LOOP)
+    assert result.status == "feasible" and result.objective == 2, result.message
+    assert result.message.startswith(f"best within horizon {result.horizon}:"), result.message
+    assert result.schedule.status == "feasible" and result.check.valid
+    assert compile_file(DEEPENING_LOOP, horizon=4).status == "optimal"  # within a stated horizon: a proof
+
+
+def test_a_deepened_answer_is_optimal_when_longer_executions_cannot_end_earlier():
+    # horizon 1: a(1); every execution with 2 actions or more ends at 5 or later (time never goes back)
+    result = _compile_text("action a(t); action b(t);\nmain { a(1) | { b(5); b(now)* } }\n")
+    assert result.status == "optimal" and result.objective == 1, result.message
+    assert "end no earlier than 5" in result.message, result.message
+    # the same for `minimize now`, and for the fewest actions (a longer execution has more)
+    assert _compile_text("action a(t); action b(t);\nminimize now;\nmain { a(1) | { b(5); b(now)* } }\n").status == "optimal"
+    loop = "action a(t); action b(t); action c(t);\nmain { a(10) | { b(1); c(now)*; c(2) } }\n"
+    assert _compile_text(loop, objective="actions").status == "optimal"
+    # a numeric objective has no such argument
+    counted = ("action a(t); action b(t);\nfluent n: number { initially 0; = n + 1 after b(t); }\n"
+               "maximize n;\nmain { a(1) | { b(5); b(now)* } }\n")
+    assert _compile_text(counted).status == "feasible"
+
+
+def test_the_json_status_of_a_deepened_answer(tmp_path):
+    import json
+
+    from tests.support import run_cli
+    run = run_cli("compile", str(DEEPENING_LOOP), "--json")
+    assert run.status == 0, run
+    doc = json.loads(run.out)
+    doc = doc[0] if isinstance(doc, list) else doc
+    assert doc["status"] == "feasible" and doc["objective"]["value"] == "2", doc
+
+
+SCALED = ROOT / "tests" / "cases" / "found" / "scaled_now.gol"
+
+
+@pytest.mark.parametrize("encoding", ["auto", "steps", "arcs"])
+@pytest.mark.parametrize("horizon", [None, 7])
+def test_times_that_scale_now_are_bounded_by_propagation(encoding, horizon):
+    """Item 2: the model's time bound ignored 2 * now + 1, and the compiler proved a false 'no execution'."""
+    result = compile_file(SCALED, horizon=horizon, encoding=encoding)
+    assert result.status == "optimal" and result.objective == 127, result.message
+    assert result.check.valid
+
+
+def test_a_time_bound_that_is_not_proven_proves_nothing():
+    """3 * now + 1 through registers: neither argument of compiler/passes/timebounds.py holds, the rule of
+    thumb's box is too small for the seventh action (at 1093), and 'no execution' would be false."""
+    from tgolc.runtime.interpreter import interpret
+    step = "pi y [ ?(y >= 3 * now + 1); a(y) ]"
+    program = "action a(t);\nmain { " + "; ".join([step] * 7) + " }\n"
+    assert interpret(_text(program)).executions  # an execution exists
+    result = _compile_text(program)
+    assert result.status == "unknown" and not result.bound_proven, result.message
+    assert "assumed, not proven" in result.message and "no execution" not in result.message.split(":")[0]
+    small = _compile_text("action a(t);\nmain { " + "; ".join([step] * 2) + " }\n")
+    assert small.status == "feasible" and small.objective == 4 and "assumed" in small.message, small.message
+
+
+def test_the_time_bound_of_the_examples_is_proven():
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.passes.timebounds import time_bound
+    for path in PROGRAMS:
+        assert time_bound(compress(ground(load_model(path))), 12).proven, path.name
+
+
+@pytest.mark.parametrize("program, value", [
+    ("maximize now;\nmain { pi t { ?(t <= 7); a(t) } }", 7),
+    ("minimize 10 - now;\nmain { pi t { ?(t <= 7); a(t) } }", 3),
+])
+def test_an_objective_that_rewards_a_later_end_gets_the_step_encoding(program, value):
+    """Item 3: `auto` chose the arc encoding, which cannot express it (internal error: ValueError)."""
+    from tgolc.compiler.errors import UsageError
+    text = "action a(t);\n" + program + "\n"
+    result = _compile_text(text)
+    assert result.status == "optimal" and result.objective == value and result.stats["encoding"] == "steps"
+    with pytest.raises(UsageError, match="arc encoding does not apply: the objective .* rewards a later end"):
+        _compile_text(text, encoding="arcs")
+
+
+def test_an_unbounded_objective_is_reported_as_unbounded():
+    result = _compile_text("action a(t);\nmaximize now;\nmain { pi t { ?(t >= 7); a(t) } }\n")
+    assert result.status == "unbounded" and result.schedule.status == "unbounded", result.message
+    assert result.message.startswith("unbounded: the objective has no maximum"), result.message
+    assert result.check.valid
+    bounded = _compile_text("action a(t);\nmaximize now;\nmain { pi t { ?(t >= 7 and t <= 9); a(t) } }\n")
+    assert bounded.status == "optimal" and bounded.objective == 9
+
+
+def test_an_unbounded_path_is_found_when_a_bounded_one_has_a_large_value():
+    """The MILP's box is wide enough that an unbounded path beats every bounded one (TimeBound.box)."""
+    program = "action a(t); action b(t);\nmaximize now;\nmain { a(30) | pi t { ?(t >= 1); b(t) } }\n"
+    result = _compile_text(program)
+    assert result.status == "unbounded" and result.schedule.actions[0].name == "b", result.message

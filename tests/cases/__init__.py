@@ -496,7 +496,37 @@ VACUOUS_QUANTIFIER = Case(
     features=("universal", "rigid", "found"),
 )
 
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER]
+def _c(n: int) -> list[Step]:
+    """b at 1, n - 1 loop iterations c(now) at 1, then c at 2."""
+    return [("b", (), "1")] + [("c", (), "1")] * (n - 1) + [("c", (), "2")]
+
+
+DEEPENING_LOOP = Case(
+    "deepening_loop", FOUND / "deepening_loop.gol", horizon=4, status="execution", best_makespan=Fraction(2),
+    executions=4, answers=[[("a", (), "10")], _c(1), _c(2), _c(3)], valid=[[("a", (), "10")], _c(1), _c(3)],
+    invalid=[
+        Invalid([("b", (), "1"), ("c", (), "2"), ("c", (), "2")], "finished-early", 3, "the program ends after c(2)"),
+        Invalid([("b", (), "1"), ("c", (), "3")], "constraint", 2, "the last c is at 2"),
+        Invalid([("b", (), "1"), ("c", (), "1"), ("c", (), "3")], "constraint", 3,
+                "a loop's c is at now = 1, the last one at 2"),
+        Invalid([("a", (), "10"), ("c", (), "10")], "finished-early", 2, "a(10) is a whole branch"),
+    ],
+    features=("choice", "star", "now", "rigid", "found"),
+)
+
+SCALED_NOW_ANSWER = [("a", (), str(2 ** k - 1)) for k in range(1, 8)]
+SCALED_NOW = Case(
+    "scaled_now", FOUND / "scaled_now.gol", horizon=7, status="execution", best_makespan=Fraction(127),
+    executions=1, answers=[SCALED_NOW_ANSWER], valid=[SCALED_NOW_ANSWER],
+    invalid=[
+        Invalid(retime(SCALED_NOW_ANSWER, 2, "2"), "constraint", 2, "the second a is at 2 * 1 + 1 = 3"),
+        Invalid(SCALED_NOW_ANSWER[:6], "unfinished", None, "the seventh a missing"),
+        Invalid(retime(SCALED_NOW_ANSWER, 7, "6"), "constraint", 7, "the last a is at 2 * 63 + 1 = 127, not before now"),
+    ],
+    features=("now", "rigid", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
