@@ -31,7 +31,7 @@ from tgolc.runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
-from tests.generators.programs import cases
+from tests.generators.programs import cases, deepening_cases
 
 INTERPRET_SECONDS = 20
 REFUSALS_ALLOWED = 0.05  # of the examples
@@ -82,8 +82,14 @@ def test_compiler_finds_an_execution_within_the_horizon_iff_the_interpreter_does
         if result is None:
             return
         tally[result.status] += 1
+        if not result.bound_proven:  # a time bound assumed, not proven: no proof either way, but never a wrong one
+            tally["assumed bound"] += 1
+            assert result.status in ("feasible", "unknown", "unbounded"), result.message
+            if truth.executions and result.schedule is not None:
+                _assert_checked(model, result, case.horizon)
+            return
         if truth.executions:
-            assert result.status == "optimal", result.message
+            assert result.status in ("optimal", "unbounded") or not result.attained, result.message
             _assert_checked(model, result, case.horizon)
         else:
             assert result.status == "infeasible", result.message
@@ -111,16 +117,27 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
         result = _compile(model, case, tally)
         if result is None:
             return
+        maximize = objective[0] == "expr" and objective[1].sense == "maximize"
+        if not result.bound_proven:  # assumed time bound: never optimal nor infeasible, never better than the truth
+            tally["assumed bound"] += 1
+            assert result.status in ("feasible", "unknown", "unbounded"), result.message
+            if result.status == "feasible" and truth.value is not None and truth.value.value is not None:
+                assert (result.objective <= truth.value.value) if maximize else (result.objective >= truth.value.value)
+            return
         if truth.value is None:
             assert result.status == "infeasible", result.message
             tally["no execution"] += 1
             return
-        assert result.status == "optimal", result.message
-        _assert_checked(model, result, case.horizon)
         best = truth.value
+        if best.value is None:  # unbounded: the compiler says so
+            assert result.status == "unbounded", result.message
+            tally["unbounded"] += 1
+            return
+        assert result.status == "optimal" or (result.status == "feasible" and not best.attained), result.message
+        _assert_checked(model, result, case.horizon)
         note(f"best over {truth.executions} executions: {best}; compiled: {result.objective}")
-        if best.value is None or objective[0] == "none":  # unbounded, or nothing to compare
-            tally["unbounded" if best.value is None else "none"] += 1
+        if objective[0] == "none":  # nothing to compare
+            tally["none"] += 1
             return
         # the compiled action sequence has the same optimum (or infimum) ...
         trace = [(a.name, a.args, None) for a in result.schedule.actions]
@@ -131,7 +148,6 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
             assert result.objective == best.value
             tally["attained"] += 1
         else:
-            maximize = objective[0] == "expr" and objective[1].sense == "maximize"
             assert (result.objective < best.value) if maximize else (result.objective > best.value)
             tally["infimum"] += 1
 
@@ -165,6 +181,55 @@ def test_highs_and_scip_agree_on_status_and_optimal_value():
     agree()
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_SOLVERS)
+
+
+N_DEEPENING = 60
+
+
+def test_deepening_says_optimal_only_when_no_longer_execution_is_better():
+    """Without --horizon the compiler deepens h, 2h, 4h, ...: its answer is the best within the horizon it
+    reports, and `optimal` only when no execution with up to `case.horizon` more actions beats it
+    (tests/cases/found/deepening_loop.gol: the first horizon with a schedule is not the last word)."""
+    tally: Counter = Counter()
+
+    @fixed(N_DEEPENING)
+    @given(deepening_cases())
+    def deepened(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        try:
+            result = compile_model(model, objective=case.objective, time_limit=120)
+        except CompileError as e:
+            tally["refused"] += 1
+            note(f"refused: {e.render()}")
+            return
+        tally[result.status] += 1
+        note(f"compiled: {result.status}, {result.objective}, horizon {result.horizon}: {result.message}")
+        if result.schedule is None:
+            if result.status == "infeasible" and result.horizon is not None:
+                within = best_value(model, objective, result.horizon, seconds=INTERPRET_SECONDS)
+                assume(within.complete)
+                assert within.value is None
+            return
+        assert result.check.valid
+        if result.status not in ("optimal", "feasible") or not result.bound_proven or objective[0] == "none":
+            return
+        maximize = objective[0] == "expr" and objective[1].sense == "maximize"
+        reach = (result.horizon or len(result.schedule.actions)) + (case.horizon if result.status == "optimal" else 0)
+        truth = best_value(model, objective, reach, seconds=INTERPRET_SECONDS)
+        assume(truth.complete and truth.value is not None and truth.value.value is not None)
+        best = truth.value.value
+        if result.status == "optimal":  # over every execution: none within reach is better
+            tally["optimal checked"] += 1
+            assert (result.objective >= best) if maximize else (result.objective <= best), (best, result.message)
+        elif result.attained and result.gap in (None, 0.0):  # the best within its horizon
+            tally["best within horizon checked"] += 1
+            assert result.objective == best, (best, result.message)
+
+    deepened()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_DEEPENING)
+    assert tally["feasible"] >= 1 and tally["optimal checked"] >= 1, tally
 
 
 N_ANSWERS = 150

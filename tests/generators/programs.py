@@ -362,11 +362,14 @@ def _mentioning(draw, dom: Domain, scope: Scope, var: str, sort: str) -> ast.Exp
 
 @st.composite
 def times(draw, dom: Domain, scope: Scope) -> ast.Expr:
-    """An action's time: `now + k`, a constant, a variable (+ k) or the clock."""
+    """An action's time: `now + k`, a constant, a variable (+ k), the clock, or a scaled `k * now + c`
+    (times that grow geometrically along a run: the model's time bound must be proven for them)."""
     bases = [name("now")] + [name(x) for x in scope.numbers] + ([name("last")] if dom.clock else [])
-    base = pick(draw, [bases[0], None] + bases[1:])
+    base = pick(draw, [bases[0], None] + bases[1:] + ["scaled"])
     if base is None:
         return num(draw(st.integers(0, 6)))
+    if base == "scaled":
+        base = ast.Arith(SPAN, "*", num(draw(st.integers(2, 3))), name("now"))
     return plus(base, draw(st.integers(0, 3)))
 
 
@@ -680,6 +683,31 @@ def cases(draw, max_horizon: int = 4, depth: int = 3) -> Case:
         objective = None
     text = program_text(decls)
     return Case(decls, text, draw(st.integers(1, max_horizon)), objective, features(decls))
+
+
+@st.composite
+def deepening_cases(draw, depth: int = 2) -> Case:
+    """Programs for iterative deepening: `{ SLOW | FIRST; LOOP*; LAST }`, an unbounded loop beside a
+    branch of one action at a late time, so that the best execution is often longer than the first
+    horizon that has one (tests/cases/found/deepening_loop.gol). `horizon` is the most actions the
+    oracle looks at beyond the compiler's."""
+    dom = draw(domains())
+    procs = draw(procedures(dom))
+    slow = draw(actions(dom, Scope()))
+    slow = call(slow.name, *slow.args[:-1], num(draw(st.integers(4, 9)))) if isinstance(slow, ast.Call) else slow
+    loop = ast.Star(SPAN, draw(programs(dom, procs, Scope(), depth, True)))
+    if procs.table and draw(st.booleans()):
+        loop = seq(loop, draw(_call(dom, procs, Scope(), 0, False)))
+    fast = seq(draw(actions(dom, Scope())), loop, draw(actions(dom, Scope())))
+    body = ast.Choice(SPAN, (slow, fast) if draw(st.booleans()) else (fast, slow))
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, body)]
+    objective = pick(draw, ["makespan"] + [o for o in OBJECTIVES[1:] if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    return Case(decls, program_text(decls), 2, objective, features(decls) | {"deepening"})
 
 
 def _objective_ok(objective: str, dom: Domain) -> bool:
