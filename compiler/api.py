@@ -47,6 +47,7 @@ class CompileResult:
     longer_checked: bool = False  # deepening: no execution longer than `horizon` can beat this one
     longer_note: str = ""
     milp_objective: float | None = None  # the solver's value (floating point), for comparing horizons
+    unproven_infeasible: bool = False  # `unknown`: the model is infeasible, but its time bound is assumed
 
 
 def _objective(model: ir.Model, spec: str | None, path: str | Path | None, text: str | None):
@@ -216,6 +217,9 @@ class _Run:
         result = CompileResult(solved.status, most if most is not None else None, _obj_name(self.obj), gap=solved.gap,
                                stats=milp.stats, seconds=self.seconds, provably_bounded=bounded)
         _assumed_bound(result, milp)
+        if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
+                lambda: self.milp(encode(self.aut, h, self.obj, most, 0.0))):
+            _margin_unproven(result)
         actions = None
         if solved.values is not None:
             result.bound_active = milp.bound_active(solved.values)
@@ -234,6 +238,7 @@ def _assumed_bound(result: CompileResult, milp) -> None:
         result.status = "feasible"
     elif result.status == "infeasible":
         result.status = "unknown"
+        result.unproven_infeasible = True
 
 
 def _deepen(run: _Run, h: int, most_actions: int | None):
@@ -255,7 +260,7 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
                 break
             if not improved or run.expired() or h >= first * 2 ** DEEPER_AFTER_FIRST:
                 break
-        elif run.expired() or (result.status == "unknown" and result.bound_proven):  # the time limit
+        elif run.expired() or (result.status == "unknown" and not result.unproven_infeasible):  # the time limit
             break
         h *= 2
     if best is None:
@@ -337,12 +342,30 @@ def _solve_arcs(aut, obj, horizon, solver, time_limit, gap, threads, emit_model,
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                            provably_bounded=bounded)
     _assumed_bound(result, milp)
+    if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
+            lambda: backend.solve(encode_arcs(aut, obj, horizon, 0.0), solver, time_limit, gap, threads)):
+        _margin_unproven(result)
     actions = None
     if solved.values is not None:
         result.bound_active = milp.bound_active(solved.values)
         actions = milp.decode(solved.values)
     result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
     return result, actions
+
+
+def _margin_matters(relaxed) -> bool:
+    """Strict inequalities are encoded with a margin (encode.EPS): where it is not proven to lose nothing
+    (TimeBound.margin), an infeasible model proves nothing unless the relaxation without it (`relaxed()`,
+    solved) is infeasible too."""
+    return relaxed().status != "infeasible"
+
+
+def _margin_unproven(result: CompileResult) -> None:
+    from tgolc.compiler.backends.milp.encode import EPS
+    result.status = "unknown"
+    result.unproven_infeasible = True
+    result.bound_note = (f"no execution keeps its strict inequalities {EPS:g} apart, but without that margin the "
+                         "model has one: strict inequalities closer than that may allow an execution")
 
 
 def _sense(obj) -> str:
@@ -408,7 +431,7 @@ def _message(r: CompileResult, horizons) -> str:
         if r.longer_checked and not r.provably_bounded:
             return f"optimal over every execution: none with at most {r.horizon} actions is better, and {r.longer_note}"
         within = "" if r.provably_bounded else f" among executions of at most {r.horizon} actions"
-        return f"optimal{within}" + (" (the time bound of the model was reached: a better schedule may need later times)" if r.bound_active else "")
+        return f"optimal{within}"  # the time bound is proven: reaching it loses nothing
     if r.status == "feasible":
         if not r.bound_proven and r.gap in (None, 0.0):
             return "best with every time inside the model's bound" + assumed
@@ -419,7 +442,9 @@ def _message(r: CompileResult, horizons) -> str:
         tried = [m for _, m in horizons if m is not None and m <= (r.horizon or 0)]
         return (f"no execution within horizon {r.horizon} (at most {r.horizon} actions; tried {', '.join(map(str, tried))}); "
                 "longer executions may exist")
-    if not r.bound_proven and r.gap is None and r.stats:
+    if r.unproven_infeasible and not r.bound_proven:
         within = f" of at most {r.horizon} actions" if r.horizon is not None else ""
         return f"unknown: no execution{within} with every time inside the model's bound, which proves nothing" + assumed
+    if r.unproven_infeasible:
+        return f"unknown: {r.bound_note}"
     return "unknown: the time limit was reached before any schedule was found"

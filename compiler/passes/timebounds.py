@@ -22,6 +22,7 @@ steps at which an edge can never be taken, and keep its big-M coefficients small
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -230,6 +231,10 @@ class TimeBound:
     reach: float  # some execution of every path (an optimal one, if any) lies within [-reach, reach]
     proven: bool  # False: `reach` is the rule of thumb, not a proof
     why: str = ""  # when not proven: what defeats both arguments
+    # strict inequalities may be encoded with any margin up to this one and lose no execution: in
+    # difference form with constants of common denominator D, a strict system is feasible iff every
+    # cycle through a strict row has weight >= 1/D, so a margin of 1/(D (N + 1)) keeps it feasible
+    margin: float = 0.0
 
     def box(self, objective_weight: float = 0.0) -> float:
         """T for an objective with sum |c| * denominator `objective_weight` (0: one bounded below by
@@ -256,7 +261,10 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     offset = max([Fraction(0)] + [abs(v.const) for v in values])
     bad = _first_non_difference(rows, {})
     if bad is None:
-        return _bounded(unknowns * _largest(rows, {}, base) * spread + offset, rule_of_thumb)
+        found = _bounded(unknowns * _largest(rows, {}, base) * spread + offset, rule_of_thumb)
+        denominator = math.lcm(*[x.denominator for lin, _ in rows for x in (lin.const, *lin.coeffs.values())],
+                               aut.model.start.denominator)
+        return TimeBound(found.reach, found.proven, found.why, 1.0 / (denominator * (unknowns + 1)))
     if all(set(e.time.coeffs) <= {NOW} for n in aut.nodes for e in n.acts):
         hi = _propagate(aut, steps, float(start))
         if hi is None:

@@ -43,6 +43,7 @@ from tgolc.compiler.backends.milp.encode import (
     _exclusive_groups,
     _objective_lin,
     _reachable,
+    has_strict,
     model_bound,
 )
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
@@ -214,7 +215,8 @@ class ArcModel(MilpModel):
 
 
 class ArcEncoder:
-    def __init__(self, aut: Automaton, objective, max_actions: int | None = None):
+    def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS):
+        self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         found = _analyse(aut)
         if isinstance(found, str) or supports(aut, objective) is not None:
             raise ValueError(supports(aut, objective))  # callers ask `supports` first
@@ -326,12 +328,12 @@ class ArcEncoder:
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, self.eps)
                 if op == "!=":
                     z1, z2 = self.b.binary("neq"), self.b.binary("neq")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, EPS)
-                    self.b.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, self.eps)
+                    self.b.implies_le(z2, neg, -const, self.eps)
             case RAnd(args=args):
                 strongest: dict[frozenset, tuple[float, dict, float]] = {}
                 for a in args:  # of `lin <= 0` rows over the same columns only the strongest matters
@@ -441,7 +443,7 @@ class ArcEncoder:
                  "control_states": len(nodes), "time_bound": self.bound}
         model = ArcModel(0, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub, np.array(b.ub_rhs),
                          A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats,
-                         self.time_bound.proven, self.time_bound.why)
+                         self.time_bound.proven, self.time_bound.why, self.eps <= self.time_bound.margin or not has_strict(aut))
         model.edge_cols, model.root = edge_cols, aut.root
         return model
 
@@ -550,6 +552,7 @@ def _shown(e) -> str:
     return ";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "eps"
 
 
-def encode_arcs(aut: Automaton, objective, max_actions: int | None = None) -> ArcModel:
-    """The arc MILP of the program's executions (supports(aut, objective) must be None)."""
-    return ArcEncoder(aut, objective, max_actions).build()
+def encode_arcs(aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS) -> ArcModel:
+    """The arc MILP of the program's executions (supports(aut, objective) must be None); `margin` 0: strict
+    inequalities relaxed to <= (a relaxation: if it is infeasible, so is the program)."""
+    return ArcEncoder(aut, objective, max_actions, margin).build()

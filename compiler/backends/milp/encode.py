@@ -53,6 +53,7 @@ class MilpModel:
     stats: dict = field(default_factory=dict)
     bound_proven: bool = True  # False: `bound` is assumed (passes/timebounds.py): no optimal/infeasible from it
     bound_why: str = ""  # why it is not proven
+    margin_proven: bool = True  # the margin of strict inequalities loses no execution (TimeBound.margin)
 
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
@@ -136,14 +137,14 @@ def supports(aut: Automaton, objective) -> str | None:
 
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
-                 max_actions: int | None = None, prefix_of: int | None = None):
+                 max_actions: int | None = None, prefix_of: int | None = None, margin: float = EPS):
         self.aut = aut
         self.H = horizon
         self.max_actions = max_actions
         # prefix_of = m: the *prefixes* of executions with at least m actions, ending anywhere, strict
         # inequalities relaxed to <=: a relaxation, whose least end time bounds every longer execution's
         self.prefix_of = prefix_of
-        self.eps = EPS if prefix_of is None else 0.0
+        self.eps = margin if prefix_of is None else 0.0
         from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
@@ -467,7 +468,8 @@ class Encoder:
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
         return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
                          np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
-                         self.bound_cols, stats, self.time_bound.proven, self.time_bound.why)
+                         self.bound_cols, stats, self.time_bound.proven, self.time_bound.why,
+                         self.eps <= self.time_bound.margin or not has_strict(aut))
 
     def lasting_tests(self) -> dict[int, list[RLit]]:
         """Edges taken at most once (not on a cycle) whose guard requires fluent literals that neither the
@@ -723,9 +725,19 @@ def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     return val
 
 
-def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None) -> MilpModel:
-    """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions)."""
-    return Encoder(aut, horizon, objective, max_actions).build()
+def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None, margin: float = EPS) -> MilpModel:
+    """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions). Strict
+    inequalities get the `margin`; 0 relaxes them to <= (if that is infeasible, so is the program)."""
+    return Encoder(aut, horizon, objective, max_actions, margin=margin).build()
+
+
+def has_strict(aut: Automaton) -> bool:
+    """Does some guard hold a strict inequality (`<`, `!=`), which the MILP encodes with a margin?"""
+    def strict(r) -> bool:
+        if isinstance(r, RLin):
+            return r.op in ("<", "!=")
+        return isinstance(r, (RAnd, ROr)) and any(strict(a) for a in r.args)
+    return any(strict(e.guard) for n in aut.nodes for e in (*n.eps, *n.acts))
 
 
 def encode_prefixes(aut: Automaton, horizon: int, min_actions: int) -> MilpModel:
