@@ -199,22 +199,24 @@ class _Run:
     def expired(self) -> bool:
         return bool(self.deadline) and _time.monotonic() > self.deadline
 
-    def milp(self, milp):
+    def milp(self, milp, emit: bool = False):
+        """Solve one MILP; `emit`: write it to --emit-model (the program's own model, not a check's)."""
         from tgolc.compiler.backends.milp import backend
         if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
             return backend.SolveResult("infeasible", None, None, None, None, 0.0, self.solver)
-        solved = backend.solve(milp, self.solver, self.left(), self.gap, self.threads, self.emit_model)
+        solved = backend.solve(milp, self.solver, self.left(), self.gap, self.threads, self.emit_model if emit else None)
         self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
         return solved
 
     def solve(self, h: int, most: int | None, bounded: bool):
-        """The step MILP over h steps (and at most `most` actions): (result, actions, MILP objective)."""
+        """The step MILP over h steps (and at most `most` actions): (result, actions); the solver's value
+        goes in result.milp_objective."""
         from tgolc.compiler.backends.milp.encode import encode
         t1 = _time.monotonic()
         milp = encode(self.aut, h, self.obj, most)
         self.seconds["encode"] = self.seconds.get("encode", 0) + _time.monotonic() - t1
-        solved = self.milp(milp)
-        result = CompileResult(solved.status, most if most is not None else None, _obj_name(self.obj), gap=solved.gap,
+        solved = self.milp(milp, emit=True)
+        result = CompileResult(solved.status, most, _obj_name(self.obj), gap=solved.gap,
                                stats=milp.stats, seconds=self.seconds, provably_bounded=bounded)
         _assumed_bound(result, milp)
         if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
