@@ -121,7 +121,8 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
         if not result.bound_proven:  # assumed time bound: never optimal nor infeasible, never better than the truth
             tally["assumed bound"] += 1
             assert result.status in ("feasible", "unknown", "unbounded"), result.message
-            if result.status == "feasible" and truth.value is not None and truth.value.value is not None:
+            if result.status == "feasible" and objective[0] != "none" and truth.value is not None \
+                    and truth.value.value is not None:
                 assert (result.objective <= truth.value.value) if maximize else (result.objective >= truth.value.value)
             return
         if truth.value is None:
