@@ -258,7 +258,8 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
                 best, best_actions = result, actions
             first = first or h
             best.horizon = h
-            if best.status == "optimal" and (result.provably_bounded or _longer_cannot_win(run, h, best)):
+            best.provably_bounded = best.provably_bounded or result.provably_bounded  # h covers every execution
+            if best.status == "optimal" and (best.provably_bounded or _longer_cannot_win(run, h, best)):
                 break
             if not improved or run.expired() or h >= first * 2 ** DEEPER_AFTER_FIRST:
                 break
