@@ -262,9 +262,7 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     bad = _first_non_difference(rows, {})
     if bad is None:
         found = _bounded(unknowns * _largest(rows, {}, base) * spread + offset, rule_of_thumb)
-        denominator = math.lcm(*[x.denominator for lin, _ in rows for x in (lin.const, *lin.coeffs.values())],
-                               aut.model.start.denominator)
-        return TimeBound(found.reach, found.proven, found.why, 1.0 / (denominator * (unknowns + 1)))
+        return TimeBound(found.reach, found.proven, found.why, _margin(rows, start, unknowns))
     if all(set(e.time.coeffs) <= {NOW} for n in aut.nodes for e in n.acts):
         hi = _propagate(aut, steps, float(start))
         if hi is None:
@@ -272,10 +270,20 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
         size = max(abs(Fraction(hi)), abs(start))
         fixed = {NOW: size, TIME: size}
         if _first_non_difference(rows, fixed) is None:
-            return _bounded(max(size, unknowns * _largest(rows, fixed, base) * spread + offset), rule_of_thumb)
+            found = _bounded(max(size, unknowns * _largest(rows, fixed, base) * spread + offset), rule_of_thumb)
+            # whole times (start, a and c whole) leave a difference system with the rows' denominators
+            whole = start.denominator == 1 and all(x.denominator == 1 for n in aut.nodes for e in n.acts
+                                                   for x in (e.time.const, *e.time.coeffs.values()))
+            return TimeBound(found.reach, found.proven, found.why, _margin(rows, start, unknowns) if whole else 0.0)
     lin, where = bad
     return TimeBound(rule_of_thumb, False, f"the constraint `{_shown_lin(lin, aut)} {where}` relates its unknowns "
                                            "with coefficients other than +-1 (the model's time bound is then assumed)")
+
+
+def _margin(rows, start: Fraction, unknowns: int) -> float:
+    """1 / (D (N + 1)), D the common denominator of the rows' numbers (TimeBound.margin)."""
+    denominator = math.lcm(start.denominator, *[x.denominator for lin, _ in rows for x in (lin.const, *lin.coeffs.values())])
+    return 1.0 / (denominator * (unknowns + 1))
 
 
 def _bounded(reach, rule_of_thumb: float) -> TimeBound:
