@@ -28,6 +28,7 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sp
+from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
 from tgolc.compiler.semantics.linear import Lin
@@ -306,31 +307,43 @@ def _linear_rows(aut: Automaton):
         for e in (*n.eps, *n.acts):
             rows = _edge_rows(aut, e)
             if isinstance(e, ActEdge):
-                variants = [_eliminated(rows, e, slack, values)]
+                found = _eliminated(rows, e, slack[id(e)], values)
             else:
-                variants = [_slack_variants(aut, rows, e, slack, values)]
-            for found in variants:
-                for lin, op in found:
-                    yield (_substitute(lin, start) if n.index in first else lin), op
+                found = _slack_variants(aut, rows, e, slack, values)
+            for lin, op in found:
+                yield (_substitute(lin, start) if n.index in first else lin), op
     yield from ((v, "value") for v in values)
 
 
-def _slack_variants(aut: Automaton, rows, e, slack: set, values: list):
+def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list):
     """An action-free edge's rows; one that reads a slack register once for every action that can end the
-    step, with the slack's value on that action (and as it is, if some action does not define it)."""
+    step with it as its slack, with its value there (and as it is, if some way on does not define it)."""
     following, can_end = _next_actions(aut, e.dst)
+    rebound = _rebound_after(aut, e.dst)
     for lin, op in rows:
-        mentioned = slack & set(lin.coeffs)
-        if not mentioned:
+        mentioned = set(lin.coeffs) - rebound
+        uses = [(a, _slack_values(a, slack[id(a)] & mentioned)) for a in following]
+        if not any(known for _, known in uses):
             yield lin, op
             continue
-        for a in following:
-            known = _slack_values(a, slack)
-            if mentioned & set(known):
+        for _, known in uses:
+            if known:
                 values.extend(known.values())
                 yield _substitute(lin, known), op
-        if can_end or any(not mentioned & set(_slack_values(a, slack)) for a in following):
+        if can_end or any(not known for _, known in uses):
             yield lin, op
+
+
+def _rebound_after(aut: Automaton, node: int) -> set:
+    """Registers given a value on an action-free edge reachable from `node` without an action."""
+    seen, stack, out = {node}, [node], set()
+    while stack:
+        for e in aut.nodes[stack.pop()].eps:
+            out |= set(e.fresh) | {r for r, _ in e.binds}
+            if e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return out
 
 
 def _edge_rows(aut: Automaton, e, outs: bool = True) -> list:
@@ -365,32 +378,54 @@ def _chain_values(e) -> dict:
     return values
 
 
-def _slack_registers(aut: Automaton) -> set:
-    """Registers whose value serves one action only: every action edge that reads one has it in its time
-    with coefficient +-1, and an action leaves it in scope only with a fresh value. Within its step such a
-    register is `time` minus the rest of the time (TSPTW's waiting time w in `visit(..., now + dist + w)`,
-    coffee's `wait`)."""
-    seen: set = set()
-    bad: set = set()
+def _slack_registers(aut: Automaton) -> dict[int, set]:
+    """Per action edge, its slack registers: in its time with coefficient +-1, given a fresh value on every
+    way into its source since the last action (`_fresh_at`), and not carried on by it (out of scope after
+    it, or given a fresh value by it). Within its step such a register is `time` minus the rest of the
+    time (TSPTW's waiting time w in `visit(..., now + dist + w)`, coffee's `wait`)."""
+    fresh = _fresh_at(aut)
+    out: dict[int, set] = {}
     for n in aut.nodes:
         for e in n.acts:
-            bad |= set(aut.nodes[e.dst].registers) - _fresh_outs(e)
             time = _substitute(e.time, _chain_values(e))
-            for lin, _ in _edge_rows(aut, e, outs=False):
-                for s in lin.coeffs:
-                    if isinstance(s, tuple):
-                        continue
-                    seen.add(s)
-                    if abs(time.coeffs.get(s, 0)) != 1:
-                        bad.add(s)
-    return seen - bad
+            kept = set(aut.nodes[e.dst].registers) - _fresh_outs(e)
+            own = {r for r in time.coeffs if isinstance(r, Local)}  # a chain's own copy left unbound: a pi inside it
+            out[id(e)] = {r for r, c in time.coeffs.items()
+                          if not isinstance(r, tuple) and abs(c) == 1 and (r in fresh[n.index] or r in own)
+                          and r not in kept}
+    return out
+
+
+def _fresh_at(aut: Automaton) -> dict[int, set]:
+    """State -> the registers that got a fresh (unconstrained) value on every way into it since the last
+    action; none at the root. A greatest fixed point: start from every register, intersect over the ways in."""
+    everything = set(aut.registers) | {r for n in aut.nodes for r in n.registers}
+    everything |= {r for n in aut.nodes for e in n.eps for r in e.fresh}
+    fresh = {n.index: (set() if n.index == aut.root else set(everything)) for n in aut.nodes}
+    into: dict[int, list] = {}
+    for n in aut.nodes:
+        for e in (*n.eps, *n.acts):
+            into.setdefault(e.dst, []).append(e)
+    changed = True
+    while changed:
+        changed = False
+        for n in aut.nodes:
+            if n.index == aut.root:
+                continue
+            ways = [(_fresh_outs(e) if isinstance(e, ActEdge) else
+                     (fresh[e.src] | set(e.fresh)) - {r for r, _ in e.binds}) for e in into.get(n.index, [])]
+            new = set.intersection(*ways) if ways else set()
+            if new != fresh[n.index]:
+                fresh[n.index] = new
+                changed = True
+    return fresh
 
 
 def _slack_values(e, slack: set) -> dict:
     """slack register -> its value (time - rest) / c on the action edge e (one register: the time's
     other registers stay unknowns)."""
     time = _substitute(e.time, _chain_values(e))
-    for r in sorted(slack & set(time.coeffs), key=str):
+    for r in sorted(slack & {r for r, c in time.coeffs.items() if abs(c) == 1}, key=str):
         c = time.coeffs[r]
         return {r: (Lin.var(TIME) - (time - Lin({r: c}))).scale(1 / c)}
     return {}
