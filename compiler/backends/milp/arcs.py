@@ -43,11 +43,13 @@ from tgolc.compiler.backends.milp.encode import (
     _exclusive_groups,
     _objective_lin,
     _reachable,
+    has_strict,
+    model_bound,
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
 from tgolc.compiler.passes.horizon import action_bounds, once_groups
-from tgolc.compiler.passes.timebounds import edge_bounds
+from tgolc.compiler.passes.timebounds import edge_bounds, time_bound
 from tgolc.compiler.semantics.linear import Lin
 
 TIME = ("time",)
@@ -59,6 +61,21 @@ class _Analysis:
     source: dict[int, object]  # state -> its time source: "start", ("group", g) or ("edge", id)
     increments: dict[int, dict]  # action edge id -> {(fluent, key): constant added}
     sinks: set[int]  # states without a way on that are reached through several time sources
+
+
+def supports(aut: Automaton, objective) -> str | None:
+    """None when the arc encoding can serve the program and the objective, else why not (capabilities
+    as data: compiler/api.py asks every encoding before it picks one)."""
+    why = arc_form(aut)
+    if why is None and objective[0] == "expr" and _rewards_later_end(aut, objective[1]):
+        why = (f"the objective `{objective[1].sense} ...` rewards a later end, and the arc encoding's end time "
+               "is only bounded from below (by the last action)")
+    return why
+
+
+def _rewards_later_end(aut: Automaton, obj) -> bool:
+    w = float(_objective_lin(aut, obj).coeffs.get(NOW, 0))
+    return (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0)
 
 
 def arc_form(aut: Automaton) -> str | None:
@@ -202,20 +219,21 @@ class ArcModel(MilpModel):
 
 
 class ArcEncoder:
-    def __init__(self, aut: Automaton, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
-        found = _analyse(aut)
+    def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
+                 deadline: Deadline = NO_DEADLINE):
+        self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         self.deadline = deadline
-        if isinstance(found, str):
-            raise ValueError(found)
+        found = _analyse(aut)
+        if isinstance(found, str) or supports(aut, objective) is not None:
+            raise ValueError(supports(aut, objective))  # callers ask `supports` first
         self.a = found
         self.aut = aut
         self.objective = objective
         self.max_actions = max_actions
         self.b = _Builder()
         model = aut.model
-        scale = max([Fraction(1)] + aut.constants)
-        steps = action_bounds(aut)[1] or 0
-        self.bound = float(abs(model.start) + (steps + 2) * scale * 2)
+        self.time_bound = time_bound(aut, action_bounds(aut)[1] or 0)
+        self.bound = model_bound(self.time_bound, aut, objective)
         self.start = float(model.start)
         self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
         self.R: dict[tuple[int, object], int] = {}
@@ -315,12 +333,12 @@ class ArcEncoder:
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, EPS)
+                    self.b.implies_le(sel, coeffs, const, self.eps)
                 if op == "!=":
                     z1, z2 = self.b.binary("neq"), self.b.binary("neq")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, EPS)
-                    self.b.implies_le(z2, neg, -const, EPS)
+                    self.b.implies_le(z1, coeffs, const, self.eps)
+                    self.b.implies_le(z2, neg, -const, self.eps)
             case RAnd(args=args):
                 strongest: dict[frozenset, tuple[float, dict, float]] = {}
                 for a in args:  # of `lin <= 0` rows over the same columns only the strongest matters
@@ -430,7 +448,8 @@ class ArcEncoder:
                  "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz),
                  "control_states": len(nodes), "time_bound": self.bound}
         model = ArcModel(0, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub, np.array(b.ub_rhs),
-                         A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats)
+                         A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats,
+                         self.time_bound.proven, self.time_bound.why, self.eps <= self.time_bound.margin or not has_strict(aut))
         model.edge_cols, model.root = edge_cols, aut.root
         return model
 
@@ -525,11 +544,7 @@ class ArcEncoder:
         return False
 
     def _now_weight(self, obj) -> float:
-        lin = _objective_lin(self.aut, obj)
-        w = float(lin.coeffs.get(NOW, 0))
-        if (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0):
-            raise ValueError("an objective that rewards a later end")
-        return w
+        return float(_objective_lin(self.aut, obj).coeffs.get(NOW, 0))
 
 
 def _substitute(lin: Lin, values: dict) -> Lin:
@@ -543,7 +558,8 @@ def _shown(e) -> str:
     return ";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "eps"
 
 
-def encode_arcs(aut: Automaton, objective, max_actions: int | None = None,
+def encode_arcs(aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
                 deadline: Deadline = NO_DEADLINE) -> ArcModel:
-    """The arc MILP of the program's executions (arc_form(aut) must be None)."""
-    return ArcEncoder(aut, objective, max_actions, deadline).build()
+    """The arc MILP of the program's executions (supports(aut, objective) must be None); `margin` 0: strict
+    inequalities relaxed to <= (a relaxation: if it is infeasible, so is the program)."""
+    return ArcEncoder(aut, objective, max_actions, margin, deadline).build()

@@ -100,6 +100,9 @@ class MilpModel:
     tau_cols: list[int]
     bound_cols: list[int]  # columns whose reaching `bound` would make the bound active
     stats: dict = field(default_factory=dict)
+    bound_proven: bool = True  # False: `bound` is assumed (passes/timebounds.py): no optimal/infeasible from it
+    bound_why: str = ""  # why it is not proven
+    margin_proven: bool = True  # the margin of strict inequalities loses no execution (TimeBound.margin)
 
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
@@ -180,20 +183,31 @@ def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
     return out
 
 
+def supports(aut: Automaton, objective) -> str | None:
+    """The step encoding serves every program and objective (the arc encoding's counterpart)."""
+    return None
+
+
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
-                 max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
+                 max_actions: int | None = None, prefix_of: int | None = None, margin: float = EPS,
+                 deadline: Deadline = NO_DEADLINE):
         self.aut = aut
         self.deadline = deadline
         self.H = horizon
         self.max_actions = max_actions
+        # prefix_of = m: the *prefixes* of executions with at least m actions, ending anywhere, strict
+        # inequalities relaxed to <=: a relaxation, whose least end time bounds every longer execution's
+        self.prefix_of = prefix_of
+        self.eps = margin if prefix_of is None else 0.0
         from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
         self.b = _Builder()
         model = aut.model
-        scale = max([Fraction(1)] + aut.constants)
-        self.bound = float(abs(model.start) + (horizon + 2) * scale * 2)
+        from tgolc.compiler.passes.timebounds import time_bound
+        self.time_bound = time_bound(aut, horizon)
+        self.bound = model_bound(self.time_bound, aut, objective)
         self.start = float(model.start)
         # the state between steps: only what a step (a chain's net effects) can change from its initial value
         effects = [e.effects or aut.effects[e.action] for n in aut.nodes for e in n.acts]
@@ -213,6 +227,10 @@ class Encoder:
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
         self._static: dict[int, tuple] = {}
+
+    def ends(self, node) -> bool:
+        """Can the modelled run stop in this state? (Any state, for prefixes.)"""
+        return node.final or self.prefix_of is not None
 
     # ----------------------------------------------------------------- reachability
     def active_sets(self) -> list[set[int]]:
@@ -263,7 +281,7 @@ class Encoder:
                         stack.append(m)
             return seen
 
-        finals = {n.index for n in nodes if n.final}
+        finals = {n.index for n in nodes if self.ends(n)}
         backward: list[set[int]] = [set()] * (self.H + 1)
         backward[self.H] = back_closure(finals)
         for k in range(self.H - 1, -1, -1):
@@ -384,8 +402,13 @@ class Encoder:
                     self._guard(z, a, k)
 
     def margin(self, lin: Lin) -> float:
-        """The margin of the strict row `lin < 0` (see strict_margin)."""
-        return strict_margin(lin, self.fractional, self.aut.model)
+        """The margin of the strict row `lin < 0`: the distance to the next integer where `lin` is an
+        integer in every execution (exact, see strict_margin), else this model's margin `self.eps`
+        (0 when strict rows are relaxed to <=)."""
+        if self.eps == 0:
+            return 0.0
+        exact = strict_margin(lin, self.fractional, self.aut.model)
+        return exact if exact != EPS else self.eps
 
     def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
         """sel = 1 -> left + lconst = lin(k)."""
@@ -427,7 +450,7 @@ class Encoder:
             acts: list[tuple[int, object]] = []
             for n in sorted(active[k]):
                 node = aut.nodes[n]
-                if node.final:
+                if self.ends(node):
                     f = b.binary(f"f[{k},n{n}]")
                     finals[f] = 1.0
                     outflow[n][f] = 1.0
@@ -476,6 +499,8 @@ class Encoder:
                 b.le({c: 1.0 for c in cols}, 1.0)
         if self.max_actions is not None:
             b.le({col: float(len(e.actions)) for col, _, e in x_cols}, float(self.max_actions))
+        if self.prefix_of is not None:
+            b.le({col: -float(len(e.actions)) for col, _, e in x_cols}, -float(self.prefix_of))
         self.visit_times(by_edge, x_cols, low, high)
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
@@ -508,7 +533,8 @@ class Encoder:
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
         return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
                          np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
-                         self.bound_cols, stats)
+                         self.bound_cols, stats, self.time_bound.proven, self.time_bound.why,
+                         self.eps <= self.time_bound.margin or not has_strict(aut))
 
     def lasting_tests(self) -> dict[int, list[RLit]]:
         """Edges taken at most once (not on a cycle) whose guard requires fluent literals that neither the
@@ -738,6 +764,19 @@ def _args(key) -> str:
     return f"({','.join(map(str, key))})" if key else ""
 
 
+def model_bound(bound, aut: Automaton, objective) -> float:
+    """The MILP's T from a TimeBound (passes/timebounds.py): for an objective that may be unbounded, wide
+    enough that an unbounded one shows as an unbounded action sequence (runtime/retime.py proves it)."""
+    if not bound.proven:
+        return bound.reach
+    weight = 0.0
+    if objective[0] == "expr":
+        lin = _objective_lin(aut, objective[1])
+        denominator = math.lcm(*[c.denominator for c in lin.coeffs.values()]) if lin.coeffs else 1
+        weight = float(sum(abs(c) for c in lin.coeffs.values()) * denominator)
+    return bound.box(weight)
+
+
 def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     from tgolc.compiler.passes.ground import objective_lin
 
@@ -747,7 +786,24 @@ def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
     return val
 
 
-def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None,
+def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None, margin: float = EPS,
            deadline: Deadline = NO_DEADLINE) -> MilpModel:
-    """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions)."""
-    return Encoder(aut, horizon, objective, max_actions, deadline).build()
+    """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions). Strict
+    inequalities get the `margin`; 0 relaxes them to <= (if that is infeasible, so is the program)."""
+    return Encoder(aut, horizon, objective, max_actions, margin=margin, deadline=deadline).build()
+
+
+def has_strict(aut: Automaton) -> bool:
+    """Does some guard hold a strict inequality (`<`, `!=`), which the MILP encodes with a margin?"""
+    def strict(r) -> bool:
+        if isinstance(r, RLin):
+            return r.op in ("<", "!=")
+        return isinstance(r, (RAnd, ROr)) and any(strict(a) for a in r.args)
+    return any(strict(e.guard) for n in aut.nodes for e in (*n.eps, *n.acts))
+
+
+def encode_prefixes(aut: Automaton, horizon: int, min_actions: int, deadline: Deadline = NO_DEADLINE) -> MilpModel:
+    """The least end time of a run of at most `horizon` steps with at least `min_actions` actions that need
+    not finish (strict inequalities relaxed): a lower bound on the makespan of every execution with at
+    least `min_actions` actions that takes its first `min_actions` within `horizon` steps."""
+    return Encoder(aut, horizon, ("makespan", None), None, prefix_of=min_actions, deadline=deadline).build()
