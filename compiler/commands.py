@@ -133,7 +133,7 @@ def model_line(r, checking: bool) -> str:
     """`model: 9 steps, 162 variables ...`: the MILP's size in steps (chains of actions), and the
     most actions when a horizon bounded them (the unit of --horizon)."""
     s = r.stats
-    shape = "arc encoding" if s.get("encoding") == "arcs" else f"{s['steps']} steps"
+    shape = "arc encoding" if s.get("encoding") == "arcs" else f"{s['steps']} step{'' if s['steps'] == 1 else 's'}"
     if r.horizon is not None:
         shape += f" (at most {r.horizon} actions)"
     checked = ""

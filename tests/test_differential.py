@@ -256,14 +256,14 @@ def test_the_generator_draws_the_shapes_of_issue_10():
 
     tally: Counter = Counter()
 
-    @fixed(N_SHAPES)
+    @fixed(N_SHAPES, scaled=False)
     @given(cases())
     def draw(case):
         tally["stride"] += bool(re.search(r"\bp\d+\(T \+ \d+\)", case.text))
         tally["strict"] += bool(re.search(r"poss count < \d|poss \(?count < \d", case.text))
 
     draw()
-    assert tally["stride"] >= 0.05 * examples(N_SHAPES) and tally["strict"] >= 0.05 * examples(N_SHAPES), tally
+    assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
 
 
 # ---------------------------------------------------------------------------------------------

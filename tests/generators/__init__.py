@@ -26,9 +26,11 @@ def examples(n: int) -> int:
     return n * LONG if LONG else max(1, n // QUICK)
 
 
-def fixed(n: int):
-    """Settings for a property over `examples(n)` examples: derandomized, so that a
-    run is reproducible and CI never flakes; no example database; no deadline (solver times vary).
-    Function-scoped fixtures (tmp_path, capsys) are allowed: each example overwrites what it uses."""
-    return settings(max_examples=examples(n), derandomize=True, database=None, deadline=None, print_blob=True,
+def fixed(n: int, scaled: bool = True):
+    """Settings for a property over `examples(n)` examples (exactly n when not `scaled`: a tally of
+    what the generator draws, which needs no solver and must see more than the first, simplest
+    examples): derandomized, so that a run is reproducible and CI never flakes; no example database;
+    no deadline (solver times vary). Function-scoped fixtures (tmp_path, capsys) are allowed: each
+    example overwrites what it uses."""
+    return settings(max_examples=examples(n) if scaled else n, derandomize=True, database=None, deadline=None, print_blob=True,
                     suppress_health_check=HEALTH)
