@@ -308,3 +308,28 @@ def test_a_strict_gap_below_the_margin_is_not_a_proof_of_no_execution():
         assert result.status == "unknown" and "margin" in result.message, result.message
     empty = _compile_text("action a(t);\nmain { pi x [ ?(x > 0 and x < 0); a(x) ] }\n")
     assert empty.status == "infeasible", empty.message  # whole numbers: the margin is proven to lose nothing
+
+
+# ---------------------------------------------------------------------------------------------
+# issue #11: each analysis runs once per compile
+def test_each_analysis_of_the_automaton_runs_once_per_compile(monkeypatch):
+    """The once-groups, the execution-length bounds and the arc encoding's reading used to be
+    recomputed by every reader (up to 7 times per compile): now they are kept on the automaton."""
+    from collections import Counter
+
+    from tgolc.compiler.backends.milp import arcs
+    from tgolc.compiler.passes import horizon
+
+    calls: Counter = Counter()
+    for module, name in ((horizon, "_once_edges"), (horizon, "_action_bounds"), (arcs, "_arc_analysis")):
+        real = getattr(module, name)
+
+        def counted(*args, _real=real, _name=name):
+            calls[(_name, args[1:])] += 1
+            return _real(*args)
+        monkeypatch.setattr(module, name, counted)
+    for program, expected in ((ROOT / "examples" / "coffee.gol", 155), (ROOT / "tests" / "cases" / "found" / "deepening_loop.gol", 2)):
+        calls.clear()
+        result = compile_file(program)
+        assert result.objective == expected
+        assert calls and max(calls.values()) == 1, calls

@@ -151,6 +151,9 @@ class Automaton:
     effects: dict[GroundAction, Effects]
     registers: dict[object, str]  # register -> readable name
     constants: list[Fraction]  # every number of the program and its data (for bounds)
+    # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
+    # complete when it is built (every pass builds a new one), so what is read off it never changes
+    analyses: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:

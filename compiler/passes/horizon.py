@@ -18,8 +18,20 @@ from tgolc.compiler.passes.ground import Automaton, RAnd, RLit
 INF = float("inf")
 
 
+def analysis(aut: Automaton, name: object, compute):
+    """compute(), once per automaton: the encoders, the length bounds and the encoding choice all read
+    the same analyses of one compile (aut.analyses keeps them)."""
+    if name not in aut.analyses:
+        aut.analyses[name] = compute()
+    return aut.analyses[name]
+
+
 def action_bounds(aut: Automaton, count: str = "steps") -> tuple[int | None, int | None]:
     """(shortest, longest) in steps (one per action edge, a chain counting one) or in actions."""
+    return analysis(aut, ("action_bounds", count), lambda: _action_bounds(aut, count))
+
+
+def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
     weight = (lambda e: 1) if count == "steps" else (lambda e: len(e.actions))
     shortest = _shortest(aut, weight)
     if shortest is None:
@@ -37,7 +49,7 @@ def action_bounds(aut: Automaton, count: str = "steps") -> tuple[int | None, int
 def once_groups(aut: Automaton) -> list[set[int]]:
     """Sets of action-edge ids of which an execution takes at most one edge, at most once (valid
     inequalities for the MILP, and the k of the length bound)."""
-    return _once_edges(aut)[1]
+    return analysis(aut, "once_edges", lambda: _once_edges(aut))[1]
 
 
 def _edges(aut: Automaton):

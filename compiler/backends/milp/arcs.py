@@ -48,7 +48,7 @@ from tgolc.compiler.backends.milp.encode import (
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
-from tgolc.compiler.passes.horizon import action_bounds, once_groups
+from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
 from tgolc.compiler.passes.timebounds import edge_bounds, time_bound
 from tgolc.compiler.semantics.linear import Lin
 
@@ -85,6 +85,11 @@ def arc_form(aut: Automaton) -> str | None:
 
 
 def _analyse(aut: Automaton) -> _Analysis | str:
+    """The arc encoding's reading of the automaton (or why it does not apply), once per automaton."""
+    return analysis(aut, "arcs", lambda: _arc_analysis(aut))
+
+
+def _arc_analysis(aut: Automaton) -> _Analysis | str:
     nodes = aut.nodes
     if action_bounds(aut)[1] is None:
         return "some cycle of the program passes no once-edge: a state may be visited more than once"
