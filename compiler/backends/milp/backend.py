@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -49,54 +48,41 @@ TIGHT_TOLERANCES = Tolerances(1e-9, 1e-9)  # after an answer the exact semantics
 MAX_REJECTED = 8  # answers rejected by `executable` before giving up (status unknown)
 
 
-def _scip(gap, time_limit, threads, tol: Tolerances) -> dict:
-    params = {"limits/gap": gap, "numerics/feastol": min(tol.feasibility, tol.integrality)}  # SCIP: one for both
-    if time_limit:
-        params["limits/time"] = float(time_limit)
-    if threads:
-        params["parallel/maxnthreads"] = int(threads)
-    return {"scip_params": params}
-
-
-def _gurobi(gap, time_limit, threads, tol: Tolerances) -> dict:
-    return {"MIPGap": gap, "FeasibilityTol": tol.feasibility, "IntFeasTol": tol.integrality, **({"TimeLimit": float(time_limit)} if time_limit else {}),
-            **({"Threads": int(threads)} if threads else {})}
-
-
-def _cplex(gap, time_limit, threads, tol: Tolerances) -> dict:
-    params = {"mip.tolerances.mipgap": gap, "simplex.tolerances.feasibility": tol.feasibility,
-              "mip.tolerances.integrality": tol.integrality}
-    if time_limit:
-        params["timelimit"] = float(time_limit)
-    if threads:
-        params["threads"] = int(threads)
-    return {"cplex_params": params}
-
-
-def _mosek(gap, time_limit, threads, tol: Tolerances) -> dict:
-    params = {"MSK_DPAR_MIO_TOL_REL_GAP": gap, "MSK_DPAR_MIO_TOL_FEAS": tol.feasibility,
-              "MSK_DPAR_MIO_TOL_ABS_RELAX_INT": tol.integrality}
-    if time_limit:
-        params["MSK_DPAR_MIO_MAX_TIME"] = float(time_limit)
-    if threads:
-        params["MSK_IPAR_NUM_THREADS"] = int(threads)
-    return {"mosek_params": params}
-
-
-def _copt(gap, time_limit, threads, tol: Tolerances) -> dict:
-    return {"RelGap": gap, "FeasTol": tol.feasibility, "IntTol": tol.integrality, **({"TimeLimit": float(time_limit)} if time_limit else {}),
-            **({"Threads": int(threads)} if threads else {})}
-
-
 @dataclass(frozen=True)
 class CvxpySolver:
-    module: str  # the Python module that provides it (its availability is checked without importing it)
-    options: Callable[[float, float | None, int | None, Tolerances], dict]  # (gap, time limit, threads, tol) -> options
+    """A MILP solver reached through cvxpy: the module that provides it (its availability is checked
+    without importing it) and the names of its options. `params`: the cvxpy keyword that takes them
+    as one dict (SCIP, CPLEX, MOSEK), or None when they are keywords themselves (GUROBI, COPT)."""
+
+    module: str
+    params: str | None
+    gap: str
+    time_limit: str
+    threads: str
+    feasibility: str
+    integrality: str  # the same name as `feasibility` where the solver has one tolerance for both
+
+    def options(self, gap: float, time_limit: float | None, threads: int | None, tol: Tolerances) -> dict:
+        """cvxpy's solve options for this solver."""
+        opts: dict = {self.gap: gap, self.feasibility: tol.feasibility}
+        opts[self.integrality] = min(opts.get(self.integrality, tol.integrality), tol.integrality)
+        if time_limit:
+            opts[self.time_limit] = float(time_limit)
+        if threads:
+            opts[self.threads] = int(threads)
+        return {self.params: opts} if self.params else opts
 
 
-CVXPY_SOLVERS = {"SCIP": CvxpySolver("pyscipopt", _scip), "GUROBI": CvxpySolver("gurobipy", _gurobi),
-                 "CPLEX": CvxpySolver("cplex", _cplex), "MOSEK": CvxpySolver("mosek", _mosek),
-                 "COPT": CvxpySolver("coptpy", _copt)}
+CVXPY_SOLVERS = {
+    "SCIP": CvxpySolver("pyscipopt", "scip_params", "limits/gap", "limits/time", "parallel/maxnthreads",
+                        "numerics/feastol", "numerics/feastol"),
+    "GUROBI": CvxpySolver("gurobipy", None, "MIPGap", "TimeLimit", "Threads", "FeasibilityTol", "IntFeasTol"),
+    "CPLEX": CvxpySolver("cplex", "cplex_params", "mip.tolerances.mipgap", "timelimit", "threads",
+                         "simplex.tolerances.feasibility", "mip.tolerances.integrality"),
+    "MOSEK": CvxpySolver("mosek", "mosek_params", "MSK_DPAR_MIO_TOL_REL_GAP", "MSK_DPAR_MIO_MAX_TIME",
+                         "MSK_IPAR_NUM_THREADS", "MSK_DPAR_MIO_TOL_FEAS", "MSK_DPAR_MIO_TOL_ABS_RELAX_INT"),
+    "COPT": CvxpySolver("coptpy", None, "RelGap", "TimeLimit", "Threads", "FeasTol", "IntTol"),
+}
 SOLVERS = {"HIGHS": "highspy", **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
 
 
