@@ -247,8 +247,7 @@ class _Run:
         from tgolc.compiler.backends.milp import backend
         if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
             return backend.SolveResult("infeasible", None, None, None, None, 0.0, self.solver)
-        self.deadline.check("encoding")  # nothing left for the solver
-        solved = backend.solve(milp, self.solver, self.deadline.left(), self.gap, self.threads,
+        solved = backend.solve(milp, self.solver, self.deadline.rest("encoding"), self.gap, self.threads,
                                self.emit_model if emit else None, self.executable if emit else None)
         self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
         return solved
@@ -384,16 +383,15 @@ def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emi
     t1 = _time.monotonic()
     milp = encode_arcs(aut, obj, horizon, deadline=deadline)
     seconds["encode"] = seconds.get("encode", 0) + _time.monotonic() - t1
-    deadline.check("encoding")  # nothing left for the solver
-    solved = backend.solve(milp, solver, deadline.left(), gap, threads, emit_model, executable)
+    solved = backend.solve(milp, solver, deadline.rest("encoding"), gap, threads, emit_model, executable)
     seconds["solve"] = seconds.get("solve", 0) + solved.seconds
     bounded = horizon is None or (most_actions is not None and horizon >= most_actions)
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                            provably_bounded=bounded)
     _assumed_bound(result, milp)
     if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
-            lambda: backend.solve(encode_arcs(aut, obj, horizon, 0.0, deadline=deadline), solver, deadline.left(), gap,
-                                  threads)):
+            lambda: backend.solve(encode_arcs(aut, obj, horizon, 0.0, deadline=deadline), solver,
+                                  deadline.rest("encoding"), gap, threads)):
         _margin_unproven(result)
     actions = None
     if solved.values is not None:

@@ -78,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     cp.set_defaults(run=_check)
 
     from tgolc.compiler import commands  # the compiler's subcommands live beside the compiler
-    commands.register(sub, output_args, positive)
+    commands.register(sub)
     from tgolc.benchmarks.cli import add_parser as add_bench  # `tgolc bench`: the batch benchmark runner
     add_bench(sub)
     return p

@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 
 
-def register(sub, output_args, positive) -> None:
-    from tgolc.compiler.arguments import gap_fraction, seconds
+def register(sub) -> None:
+    from tgolc.compiler.arguments import gap_fraction, output_args, positive, seconds
 
     cp = sub.add_parser("compile", help="compile to one MILP, solve it, print an optimal schedule checked by the runtime")
     cp.add_argument("program")

@@ -39,6 +39,14 @@ class Deadline:
         if self.expired():
             raise self.reached(phase)
 
+    def rest(self, phase: str) -> float | None:
+        """The seconds left for what comes next (above 0; None without a limit), read once: a
+        check followed by a second reading of the clock could hand a solver 0 or less."""
+        left = self.left()
+        if left is not None and left <= 0:
+            raise self.reached(phase)
+        return left
+
     def reached(self, phase: str) -> TimeLimitReached:
         return TimeLimitReached(f"the time limit of {self.seconds:g} s ran out while {phase}", phase=phase,
                                 seconds=self.seconds)

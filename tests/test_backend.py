@@ -285,3 +285,18 @@ def test_the_tolerances_reach_the_solvers():
         opts = solver.options(0.0, None, None, tight)
         flat = {**opts, **next((v for v in opts.values() if isinstance(v, dict)), {})}
         assert sum(v == tight.feasibility for v in flat.values()) >= 1, name
+
+
+def test_the_time_left_for_a_solver_is_read_once_and_never_zero():
+    """Deadline.rest: a check and a second look at the clock could hand the solver 0 s (a usage error
+    from backend.solve); rest raises the time limit instead."""
+    import time
+
+    from tgolc.compiler.errors import TimeLimitReached
+
+    assert Deadline.after(None).rest("encoding") is None
+    assert 0 < Deadline.after(100.0).rest("encoding") <= 100.0
+    passed = Deadline(5.0, time.monotonic() - 1.0)
+    with pytest.raises(TimeLimitReached) as e:
+        passed.rest("encoding")
+    assert e.value.message == "the time limit of 5 s ran out while encoding"

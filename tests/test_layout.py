@@ -7,6 +7,7 @@ import ast
 import subprocess
 import sys
 import tomllib
+from functools import cache
 from pathlib import Path
 
 import tgolc
@@ -100,6 +101,7 @@ ALLOWED = {
 }
 
 
+@cache
 def _modules() -> dict[str, Path]:
     found = {}
     for name, folder in FOLDERS.items():
