@@ -49,6 +49,7 @@ class CompileResult:
     longer_note: str = ""
     milp_objective: float | None = None  # the solver's value (floating point), for comparing horizons
     unproven_infeasible: bool = False  # `unknown`: the model is infeasible, but its time bound is assumed
+    margin_note: str = ""  # `feasible` although the solver said optimal: the strict inequalities' margin hid better
 
     def _repr_html_(self) -> str:
         """Status, objective and model size, then the schedule's table (notebooks)."""
@@ -271,6 +272,11 @@ class _Run:
             result.bound_active = milp.bound_active(solved.values)
             actions = milp.decode(solved.values)
         result.milp_objective = solved.objective
+        if result.status == "optimal" and not milp.margin_proven:
+            def closure():
+                relaxed = encode(self.aut, h, self.obj, most, 0.0, deadline=self.deadline)
+                return relaxed, self.milp(relaxed)
+            actions = _confirm_optimal(result, actions, closure, self.executable, self.obj)
         return result, actions
 
 
@@ -397,6 +403,12 @@ def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emi
     if solved.values is not None:
         result.bound_active = milp.bound_active(solved.values)
         actions = milp.decode(solved.values)
+    result.milp_objective = solved.objective
+    if result.status == "optimal" and not milp.margin_proven:
+        def closure():
+            relaxed = encode_arcs(aut, obj, horizon, 0.0, deadline=deadline)
+            return relaxed, backend.solve(relaxed, solver, deadline.rest("encoding"), gap, threads)
+        actions = _confirm_optimal(result, actions, closure, executable, obj)
     result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
     return result, actions
 
@@ -406,6 +418,64 @@ def _margin_matters(relaxed) -> bool:
     (TimeBound.margin), an infeasible model proves nothing unless the relaxation without it (`relaxed()`,
     solved) is infeasible too."""
     return relaxed().status != "infeasible"
+
+
+def _confirm_optimal(result: CompileResult, actions, closure, exact, obj):
+    """An `optimal` of a model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
+    (TimeBound.margin) holds only if the closure (the model with margin 0, `closure()`: (milp, solved)) has
+    no better optimum: the closure's optimum bounds every execution's objective. If it is better, its action
+    sequence re-timed exactly decides: attained at the closure's value, it is the optimum (its sequence is
+    returned); an open infimum (supremum) there, the answer is `feasible` (that sequence is returned when its
+    schedule is the better one, and `_exact_status` says so once it is timed); else `feasible` with the bound
+    the closure proves. Returns the action sequence to report."""
+    from tgolc.runtime.search import TimeUp
+
+    milp, solved = closure()
+    if solved.status != "optimal" or solved.values is None:
+        result.status = "feasible"
+        result.margin_note = _margin_bound_note(obj, None)
+        return actions
+    if not _better(solved.objective, result.milp_objective, obj):
+        return actions  # no execution is better than the answer: it is the optimum
+    found = milp.decode(solved.values)
+    try:
+        retimed = exact.retime(found) if exact is not None else None
+        mine = exact.retime(actions) if exact is not None else None
+    except TimeUp:
+        retimed = mine = None
+    if retimed is not None and _close(retimed.bound, solved.objective):
+        if retimed.attained:  # the closure's optimum is an execution's: the true optimum
+            result.milp_objective = solved.objective
+            result.bound_active = milp.bound_active(solved.values)
+            return found
+        if mine is None or not _better(float(mine.objective), float(retimed.objective), obj):
+            result.milp_objective = solved.objective
+            return found  # still `optimal`: `_exact_status` reports the open bound once this schedule is timed
+        kind = "infimum" if _sense(obj) == "min" else "supremum"
+        result.status = "feasible"
+        result.attained = False
+        result.margin_note = (f"the {kind} {retimed.bound} is not attained (a strict inequality leaves it open), so no "
+                              f"schedule is optimal; this one has {mine.objective}")
+        return actions
+    result.status = "feasible"
+    result.margin_note = _margin_bound_note(obj, solved.objective)
+    return actions
+
+
+def _close(exact, value: float | None) -> bool:
+    """Is the exact value the solver's (floating point) one, within the solver's tolerances?"""
+    if exact is None or value is None:
+        return False
+    return abs(float(exact) - value) <= 1e-6 * max(1.0, abs(value))
+
+
+def _margin_bound_note(obj, bound: float | None) -> str:
+    from tgolc.compiler.backends.milp.encode import EPS
+    why = f"strict inequalities are kept {EPS:g} apart in the model, and without that margin"
+    if bound is None:
+        return f"{why} the model was not solved to optimality, so a better execution may exist"
+    better = "larger" if _sense(obj) == "max" else "smaller"
+    return f"{why} its optimum is {bound:.6g}: an execution with a {better} {_obj_name(obj)} (not beyond that) may exist"
 
 
 def _margin_unproven(result: CompileResult) -> None:
@@ -540,6 +610,9 @@ def _message(r: CompileResult, horizons) -> str:
         within = "" if r.provably_bounded else f" among executions of at most {r.horizon} actions"
         return f"optimal{within}"  # the time bound is proven: reaching it loses nothing
     if r.status == "feasible":
+        if r.margin_note:
+            within = "" if r.provably_bounded else f"among executions of at most {r.horizon} actions, "
+            return within + r.margin_note
         if not r.bound_proven and r.gap in (None, 0.0):
             return "best with every time inside the model's bound" + assumed
         return f"feasible, gap {r.gap:.3g}" if r.gap is not None else "feasible (stopped before optimality was proven)"
