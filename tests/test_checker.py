@@ -76,6 +76,9 @@ def test_corpus_covers_every_kind_and_feature():
 @pytest.mark.parametrize("case", [c for c in CASES if c.best_makespan is not None], ids=lambda c: c.id)
 def test_best_makespan_is_attained_by_a_valid_schedule(case):
     # the acceptance of every `valid` schedule is tested above
+    if not case.attained:  # an open infimum: every execution is above it
+        assert all(makespan(v) > case.best_makespan for v in case.valid)
+        return
     assert case.best_makespan in {makespan(v) for v in case.valid}
     assert all(makespan(v) >= case.best_makespan for v in case.valid)
 

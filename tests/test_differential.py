@@ -250,8 +250,9 @@ N_SHAPES = 200
 
 
 def test_the_generator_draws_the_shapes_of_issue_10():
-    """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6) and strict bounds on the counter
-    in preconditions (`poss count < 3`, item 4) are among the drawn programs, so the properties above cover them."""
+    """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6), strict bounds on the counter
+    in preconditions (`poss count < 3`, item 4) and real windows narrower than the MILP's margin for strict
+    inequalities (`x0 < now + 1.00005`) are among the drawn programs, so the properties above cover them."""
     import re
 
     tally: Counter = Counter()
@@ -261,9 +262,11 @@ def test_the_generator_draws_the_shapes_of_issue_10():
     def draw(case):
         tally["stride"] += bool(re.search(r"\bp\d+\(T \+ \d+\)", case.text))
         tally["strict"] += bool(re.search(r"poss count < \d|poss \(?count < \d", case.text))
+        tally["close"] += bool(re.search(r"x\d+ <=? now \+ \d\.00005\b", case.text))  # narrower than the margin
 
     draw()
     assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
+    assert tally["close"] >= 0.02 * N_SHAPES, tally
 
 
 # ---------------------------------------------------------------------------------------------
@@ -395,10 +398,15 @@ def test_nothing_can_finish_within_the_horizon(program, solver):
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(strict=True, reason=OPEN_BUGS[c.id])]
                                                if c.id in OPEN_BUGS else []) for c in FOUND_CASES])
-def test_found_case_compiles_to_its_best_makespan(case):
-    result = compile_file(case.program, horizon=case.horizon)
+@pytest.mark.parametrize("encoding", ["auto", "steps"])  # auto: the arc encoding where it applies
+def test_found_case_compiles_to_its_best_makespan(case, encoding):
+    result = compile_file(case.program, horizon=case.horizon, encoding=encoding)
     if case.status == "no-execution":
         assert result.status == "infeasible"
+        return
+    if not case.attained:
+        assert result.status == "feasible" and f"the infimum {case.best_makespan} is not attained" in result.message
+        assert result.objective > case.best_makespan and result.check.valid
         return
     assert result.status == "optimal" and result.objective == case.best_makespan
     assert result.check.valid

@@ -146,7 +146,9 @@ def test_corpus_makespans(case):
         return
     best_chosen = min(m for _, m in got)
     assert best_chosen >= case.best_makespan  # chooseTimes never beats the optimum
-    if "lexicographic" not in case.features:
+    if not case.attained:
+        assert best_chosen > case.best_makespan
+    elif "lexicographic" not in case.features:
         assert best_chosen == case.best_makespan
     else:
         assert best_chosen > case.best_makespan

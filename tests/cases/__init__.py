@@ -14,6 +14,8 @@ worked out by hand from the program text (and, for coffee, from Section 6.1 of R
 * `answers`: those answers, in search order, each with its times fixed by the paper's
   `chooseTimes` (earliest first action, then the next, ...). `makespans` are their last times.
   chooseTimes is lexicographic, so min(makespans) may exceed best_makespan (see lex_vs_makespan).
+* `attained`: False when best_makespan is an infimum that no execution reaches (a strict inequality
+  leaves it open): every execution's makespan is then above it, and none is optimal.
 * `features`: what the program exercises. "rigid": every action time is determined by the actions
   before it, so the executions within the horizon are exactly `answers`.
 * `valid`: executions that the trace checker must accept (not necessarily chooseTimes answers).
@@ -66,6 +68,7 @@ class Case:
     valid: list[list[Step]] = field(default_factory=list)
     invalid: list[Invalid] = field(default_factory=list)
     features: tuple[str, ...] = ()
+    attained: bool = True
 
     def __post_init__(self) -> None:
         assert self.status in ("execution", "no-execution")
@@ -540,7 +543,31 @@ SCALED_NOW = Case(
     features=("now", "rigid", "found"),
 )
 
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW]
+MARGIN_ATTAINED = Case(
+    "margin_attained", FOUND / "margin_attained.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "5")], [("b", (), "100001/20000")]],
+    valid=[[("a", (), "5")], [("a", (), "500001/100000")], [("b", (), "100001/20000")]],
+    invalid=[
+        Invalid([("a", (), "100001/20000")], "constraint", 1, "a is before 5.00005 (strict)"),
+        Invalid([("b", (), "5")], "constraint", 1, "b is at 5.00005 or later"),
+        Invalid([("a", (), "4")], "constraint", 1, "a is at 5 or later"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
+MARGIN_INFIMUM = Case(
+    "margin_infimum", FOUND / "margin_infimum.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "6")], [("b", (), "100001/20000")]], attained=False,
+    valid=[[("a", (), "6")], [("a", (), "500001/100000")], [("b", (), "100001/20000")]],
+    invalid=[
+        Invalid([("a", (), "5")], "constraint", 1, "a is after 5 (strict)"),
+        Invalid([("b", (), "5")], "constraint", 1, "b is at 5.00005 or later"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
+                           MARGIN_INFIMUM]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "

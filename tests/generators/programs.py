@@ -13,7 +13,9 @@ the compiler can run:
   return stack that grows beyond 64 frames); a numeric parameter may change along a tail recursion
   (`p(T + k)`, the actions timed by T), which the compiler must keep as a register;
 * strict inequalities on the counter after it is counted up (`poss count < K`), the shape in which a
-  solver's tolerance once passed count = 2.9999 as `count < 3`;
+  solver's tolerance once passed count = 2.9999 as `count < 3`; real-valued windows narrower than the
+  MILP's margin for strict inequalities (`x > now + k and x < now + k + 1/20000`), in which the margin
+  once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
 * open bugs are steered around until they are fixed (each is pinned by a strict xfail test): a
@@ -503,14 +505,20 @@ def _pi_relation(draw, dom, procs, scope, depth, acting):
     return ast.Pi(SPAN, (param(var),), seq(test(guard), body))
 
 
+CLOSE = Fraction(1, 20000)  # below the MILP's margin EPS = 1e-4: a strict bound this close must not be lost
+
+
 @st.composite
 def _pi_real(draw, dom, procs, scope, depth, acting):
     """`pi x { ?(x >= now + k ...); ... }`: a real-valued unknown under linear constraints."""
     var = f"x{scope.depth}"
     inner = scope.with_number(var)
-    bounds = [compare(pick(draw, [">=", ">"]), name(var), plus(name("now"), draw(st.integers(0, 2))))]
+    low = draw(st.integers(0, 2))
+    bounds = [compare(pick(draw, [">=", ">"]), name(var), plus(name("now"), low))]
     if draw(st.booleans()):
         bounds.append(compare("<=", name(var), plus(name("now"), draw(st.integers(0, 4)))))
+    elif draw(st.booleans()):  # a window narrower than the MILP's margin for strict inequalities (encode.EPS)
+        bounds.append(compare(pick(draw, ["<", "<="]), name(var), plus(name("now"), low + CLOSE)))
     if draw(st.booleans()):
         bounds.append(draw(comparisons(dom, inner)))
     body = draw(programs(dom, procs, inner, depth, acting))
