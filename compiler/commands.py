@@ -7,12 +7,17 @@ import sys
 
 def register(sub) -> None:
     from tgolc.compiler.arguments import gap_fraction, output_args, positive, seconds
+    from tgolc.compiler.pipeline import ENCODINGS, TIMES
+    from tgolc.compiler.result import OBJECTIVE_WORDS
+
+    objectives = ", ".join(f"{w}{' (default)' if w == 'makespan' else ''}" for w in OBJECTIVE_WORDS)
+    objective_help = f"{objectives}, 'minimize EXPR' or 'maximize EXPR'"
 
     cp = sub.add_parser("compile", help="compile to one MILP, solve it, print an optimal schedule checked by the runtime")
     cp.add_argument("program")
     cp.add_argument("--horizon", type=positive, metavar="ACTIONS",
                     help="most actions in an execution (default: computed, or iterative deepening)")
-    cp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
+    cp.add_argument("--objective", help=objective_help)
     from tgolc.compiler.backends.milp.backend import SOLVERS  # a table: no solver, cvxpy or numpy is imported
     cp.add_argument("--solver", default="HIGHS", type=str.upper, choices=list(SOLVERS),
                     help="HIGHS (default, called directly) or, through cvxpy, SCIP or a GUROBI, CPLEX, MOSEK or "
@@ -22,7 +27,7 @@ def register(sub) -> None:
                     help="relative MIP gap in [0, 1) at which to stop (default 0: prove optimality)")
     cp.add_argument("--threads", type=positive, help="threads for the solver")
     cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps", help="write the MILP (HiGHS only)")
-    cp.add_argument("--encoding", choices=("auto", "steps", "arcs"), default="auto",
+    cp.add_argument("--encoding", choices=ENCODINGS, default="auto",
                     help="steps: unroll over a horizon (any program); arcs: one selector per edge (programs that "
                          "visit every control state once, such as a tour); auto (default): arcs where they apply")
     cp.add_argument("--no-check", action="store_true", help="skip the trace checker")
@@ -47,7 +52,7 @@ def register(sub) -> None:
     mp.add_argument("program")
     mp.add_argument("schedule", help="a tgolc-schedule/1 JSON file: the schedule to execute")
     mp.add_argument("--times", choices=TIMES, default="earliest", help="how to time the rest (default earliest)")
-    mp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
+    mp.add_argument("--objective", help=objective_help)
     mp.add_argument("--time-limit", type=seconds, default=10.0, help="seconds for one re-planning search (default 10)")
     mp.add_argument("--max-extra", type=positive, default=200, help="most actions a re-planned continuation may add (default 200)")
     mp.add_argument("--check-every", action="store_true", help="re-check every new schedule with the checker (default: re-plans only)")
@@ -62,16 +67,13 @@ def register(sub) -> None:
     ep.set_defaults(run=_example)
 
 
-TIMES = ("earliest", "latest", "robust")
-
-
 def _example(args) -> int:
     from tgolc.examples import command
     return command(args)
 
 
 def _compile(args) -> int:
-    from tgolc.compiler.api import compile_model, load_model
+    from tgolc.compiler.api import compile_model, load_program
     from tgolc.compiler.arguments import check_output, write_output
     from tgolc.compiler.backends.milp.numbers import check_compilable_numbers, check_objective_numbers
     from tgolc.compiler.deadline import Deadline
@@ -86,17 +88,13 @@ def _compile(args) -> int:
     check_output(args, args.program)
     from tgolc.compiler import schedules
     gantt = schedules.image_target(args.gantt, args.force, args.program) if args.gantt else None
-    model = load_model(args.program)
+    check_objective_numbers(args.objective)  # the option's own text, before it is resolved with the program
+    model, goal = load_program(args.program, args.objective)  # parsed once, resolved once
     check_compilable_numbers(model)  # beyond the MILP's floating point: refused here, at the number's place
-    check_objective_numbers(args.objective)
-    r = compile_model(model, path=args.program, horizon=args.horizon, objective=args.objective, solver=args.solver,
+    r = compile_model(model, path=args.program, horizon=args.horizon, objective=goal, solver=args.solver,
                       gap=args.gap, threads=args.threads, emit_model=args.emit_model, check=not args.no_check,
-                      encoding=args.encoding, deadline=deadline)
-    ranges, notes = None, []
-    if r.schedule is not None and (args.times != "earliest" or args.slack or gantt):
-        objective, model = schedules.resolve_objective(args.program, args.objective)
-        r.schedule, notes = schedules.with_times(model, r.schedule, objective, args.times)
-        ranges = schedules.with_slack(model, r.schedule, objective) if args.slack else None
+                      encoding=args.encoding, deadline=deadline, times=args.times, slack=args.slack)
+    ranges, notes = r.slack, r.notes
     # horizon_actions: the most actions considered (--horizon's unit; null: every execution); model.steps:
     # the steps the MILP unrolls (a step is a chain of actions, docs/encoding.md)
     doc = {"format": "tgolc-schedule/1", "program": args.program, "status": r.status, "horizon_actions": r.horizon,

@@ -1,6 +1,7 @@
-"""Schedules to look at and to execute, for the command line: times to taste, slack, Gantt charts
-and the execution monitor, composed from the runtime (runtime/slack.py, gantt.py, plot.py,
-monitor.py) around a compiled or given schedule."""
+"""Schedules to look at and to execute, for the command line: slack tables, Gantt charts and the
+execution monitor, composed from the runtime (runtime/slack.py, gantt.py, plot.py, monitor.py)
+around a compiled or given schedule (times to taste and slack are computed by the compile itself,
+compiler/pipeline.py's `times` pass)."""
 from __future__ import annotations
 
 import json
@@ -8,16 +9,9 @@ import os
 import sys
 from pathlib import Path
 
-from tgolc.compiler.errors import InternalError
+from tgolc.compiler.result import ObjectiveKind
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
-
-
-def resolve_objective(program: str, spec: str | None) -> tuple[tuple, ir.Model]:
-    """The objective as the compiler resolves it ((kind, ir.Objective | None)) and its model."""
-    from tgolc.compiler.api import _objective, load_model
-
-    return _objective(load_model(program), spec, program, None)
 
 
 def image_target(path: str, force: bool, program: str) -> Path:
@@ -41,27 +35,6 @@ def draw(model: ir.Model, schedule: Schedule, target: Path, title: str, force: b
 
 
 # ---------------------------------------------------------------------------------------------
-def with_times(model: ir.Model, schedule: Schedule, objective: tuple, policy: str) -> tuple[Schedule, list[str]]:
-    """The schedule re-timed by policy, checked by the checker (a rejection is a bug)."""
-    from tgolc.runtime.checker import check_schedule
-    from tgolc.runtime.slack import retimed
-
-    if policy == "earliest":
-        return schedule, []
-    new, notes = retimed(model, schedule, objective, policy)
-    new.status = schedule.status
-    verdict = check_schedule(model, new)
-    if not verdict.valid:
-        raise InternalError(f"the --times {policy} schedule is rejected by the checker", None, notes=[verdict.render()])
-    return new, notes
-
-
-def with_slack(model: ir.Model, schedule: Schedule, objective: tuple):
-    from tgolc.runtime.slack import slack
-
-    return slack(model, schedule, objective)
-
-
 def schedule_doc(base: dict, ranges) -> dict:
     if ranges is not None:
         from tgolc.runtime.slack import slack_json
@@ -82,13 +55,13 @@ def table(schedule: Schedule, ranges) -> str:
 # ---------------------------------------------------------------------------------------------
 def monitor(args) -> int:
     """`tgolc monitor`: observations from stdin, one per line; an update after each."""
+    from tgolc.compiler.api import continue_model, load_program
     from tgolc.runtime.continuations import Search
     from tgolc.runtime.monitor import Monitor
     from tgolc.runtime.trace import load_schedule
 
-    objective, model = resolve_objective(args.program, args.objective)
+    model, objective = load_program(args.program, args.objective)
     schedule = load_schedule(args.schedule)
-    from tgolc.compiler.api import continue_model
 
     search = Search(time_limit=args.time_limit, max_extra=args.max_extra, planner=continue_model)
     mon = Monitor(model, schedule, objective=objective, times=args.times, search=search,
@@ -192,7 +165,7 @@ def plot(args) -> int:
     if not verdict.valid:
         print(f"tgolc: warning: the schedule is not an execution of the program ({_plain(verdict.render())}); "
               "plotting it anyway", file=sys.stderr)
-    name, value = schedule.objective or ("makespan", None)
+    name, value = schedule.objective or (ObjectiveKind.MAKESPAN.value, None)
     title = args.title or f"{args.program}" + (f": {name} {fmt_time(value)}" if value is not None else "")
     draw(model, schedule, target, title, args.force)
     print(f"wrote {target}")

@@ -43,10 +43,12 @@ def branch_times(model: ir.Model, schedule: Schedule, objective: tuple | None) -
     return [BranchTimes(b, sense(objective)) for b in timeline.branches]
 
 
-def slack(model: ir.Model, schedule: Schedule, objective: tuple | None = None) -> list[Range]:
+def slack(model: ir.Model, schedule: Schedule, objective: tuple | None = None,
+          branches: list[BranchTimes] | None = None) -> list[Range]:
     """The objective bound is the sequence's optimum, the best over the branches that perform it;
-    a branch that cannot reach it contributes nothing."""
-    branches = branch_times(model, schedule, objective)
+    a branch that cannot reach it contributes nothing. `branches`: branch_times' answer, when the caller
+    has it already (the same sequence and objective)."""
+    branches = branch_times(model, schedule, objective) if branches is None else branches
     optima = [(bt, bt.optimum(Facts())) for bt in branches]
     optima = [(bt, o) for bt, o in optima if o is not None]
     if not optima:
@@ -93,10 +95,11 @@ def _union(a: Range, b: Range) -> Range:
     return Range(lo, hi, lo_open, hi_open)
 
 
-def retimed(model: ir.Model, schedule: Schedule, objective: tuple | None, policy: str) -> tuple[Schedule, list[str]]:
-    """The schedule's sequence with its times chosen by `policy`, and notes on how."""
+def retimed(model: ir.Model, schedule: Schedule, objective: tuple | None, policy: str,
+            branches: list[BranchTimes] | None = None) -> tuple[Schedule, list[str]]:
+    """The schedule's sequence with its times chosen by `policy`, and notes on how (`branches`: as for slack)."""
     best: Chosen | None = None
-    for bt in branch_times(model, schedule, objective):
+    for bt in branch_times(model, schedule, objective) if branches is None else branches:
         chosen = choose(bt, Facts(), policy)
         if chosen is not None and (best is None or _better(chosen.objective, best.objective, bt.sense)):
             best = chosen

@@ -1,0 +1,634 @@
+"""The compile, pass by pass, read top to bottom. Each pass is a function from one form to the next:
+
+  1. parse       a path or a text                -> declarations (ast)             once per compile
+  2. resolve     declarations, --objective       -> ir.Model and its Objective     once per compile
+  3. ground      ir.Model                        -> Automaton (compiler/passes/ground.py)
+  4. compress    Automaton                       -> Automaton whose edges are chains of actions
+                 (compiler/passes/chains.py); back-map: every edge keeps its chain's actions
+  5. analyse     Automaton                       -> Bounds: fewest/most steps, most actions (passes/horizon.py)
+  6. choose      Automaton, Objective            -> the encoding (each encoder's `supports`)
+  7. encode      Automaton, Objective, horizon   -> MilpModel (backends/milp/encode.py, arcs.py);
+                 back-map: MilpModel.decode, solver values -> edges -> their actions
+  8. solve       MilpModel                       -> SolveResult (backends/milp/backend.py), with the
+                 proofs that make its status honest: an assumed time bound, the strict inequalities'
+                 margin (the closure model), deepening over horizons and the argument that longer
+                 executions cannot win
+  9. map back    SolveResult                     -> the action sequence (through 7's and 4's back-maps)
+ 10. re-time     action sequence                 -> exact Schedule (runtime/retime.py), its objective value
+                 and whether the optimum is attained; the same re-timing judges every solver answer
+ 11. times       Schedule, --times, --slack      -> the same sequence timed by policy, per-action slack
+                 (runtime/slack.py: one timeline of the sequence for both)
+ 12. check       the schedule shown              -> CheckResult (runtime/checker.py)
+
+The reference semantics runs once to re-time (10), once more for 11 when asked, and once to check
+(12). compiler/api.py is the public API over these passes; `continue_model` runs 3 to 9 on the
+program after an executed prefix (compiler/passes/prefix.py).
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+from pathlib import Path
+
+from tgolc.compiler.deadline import Deadline
+from tgolc.compiler.errors import InternalError, TimeLimitReached, UsageError
+from tgolc.compiler.result import OBJECTIVE_WORDS, SENSES, CompileResult, Objective, ObjectiveKind, Status
+from tgolc.compiler.semantics import ir
+
+MAX_DEEPENING = 1024
+DEEPER_AFTER_FIRST = 2  # deepening goes on this many doublings past the first horizon with a schedule, while it improves
+ENCODINGS = ("auto", "steps", "arcs")
+AUTO_ORDER = ("arcs", "steps")  # `auto`: the first encoding that supports the program and its objective
+_ENCODING_NAMES = {"arcs": "arc", "steps": "step"}
+TIMES = ("earliest", "latest", "robust")  # --times: the policies of runtime/slack.py
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to compile: the command line's options (compiler/commands.py) and the API's keywords."""
+
+    horizon: int | None = None
+    solver: str = "HIGHS"
+    gap: float = 0.0
+    threads: int | None = None
+    emit_model: str | None = None
+    check: bool = True
+    encoding: str = "auto"
+    times: str = "earliest"
+    slack: bool = False
+
+
+# ---------------------------------------------------------------------------------------------
+# 1-2. parse and resolve, once: the --objective option's declaration takes the place of the program's
+def parse(path: str | Path | None = None, text: str | None = None, name: str = "<string>"):
+    from tgolc.compiler.frontend.parser import parse_file, parse_string
+    return parse_file(path) if path is not None else parse_string(text or "", name)
+
+
+def resolve_program(decls, name: str, spec: str | None = None) -> tuple[ir.Model, Objective]:
+    """The resolved model and its objective: `spec` (makespan, none, actions, 'minimize EXPR',
+    'maximize EXPR') or, without one, the program's own declaration (else the makespan)."""
+    from tgolc.compiler.semantics.resolve import resolve
+
+    word, extra = _objective_spec(spec)
+    if extra is not None:
+        from tgolc.compiler.frontend import ast
+        decls = tuple(d for d in decls if not isinstance(d, ast.ObjectiveDecl)) + extra
+    model = resolve(decls, name)
+    return model, (word if word is not None else Objective.of_model(model))
+
+
+def load(path: str | Path, spec: str | None = None) -> tuple[ir.Model, Objective]:
+    """Passes 1 and 2 for a .gol file (with its includes)."""
+    return resolve_program(parse(path), str(path), spec)
+
+
+def objective_for(model: ir.Model, spec, path: str | Path | None = None,
+                  text: str | None = None) -> tuple[ir.Model, Objective]:
+    """The objective for a model resolved already (the API's compile_model): an Objective as it is; a
+    plain word or None without further work; an expression by resolving the program again with it
+    (from `path` or `text`: the model does not keep its declarations)."""
+    if isinstance(spec, tuple):
+        return model, Objective.of(spec)
+    word, extra = _objective_spec(spec)
+    if word is not None:
+        return model, word
+    if extra is None:
+        return model, Objective.of_model(model)
+    return resolve_program(parse(path, text), model.path, spec)
+
+
+def _objective_spec(spec: str | None):
+    """(Objective, None) for a plain word, (None, declarations) for an expression, (None, None) for none."""
+    if spec is None:
+        return None, None
+    spec = spec.strip()
+    if spec in OBJECTIVE_WORDS:
+        return Objective.word(spec), None
+    sense, _, expr = spec.partition(" ")
+    if sense not in SENSES or not expr.strip():
+        raise UsageError(f"unknown objective {spec!r}",
+                         hint="use makespan, none, actions, 'minimize EXPR' or 'maximize EXPR'")
+    from tgolc.compiler.frontend.parser import parse_string
+    return None, parse_string(f"{sense} {expr};", "<--objective>")
+
+
+# ---------------------------------------------------------------------------------------------
+# the whole compile of a resolved model: passes 3 to 12
+def compile_resolved(model: ir.Model, goal: Objective, options: Options, deadline: Deadline,
+                     program: str) -> CompileResult:
+    seconds: dict[str, float] = {}
+    t0 = _time.monotonic()
+    exact = Executable(model, goal, program, deadline)
+    try:
+        aut = automaton(model, deadline)  # 3, 4
+        seconds["ground"] = _time.monotonic() - t0
+        result, actions = solve_automaton(aut, goal, options, deadline, seconds, exact)  # 5 to 9
+    except TimeLimitReached as e:
+        seconds["total"] = _time.monotonic() - t0
+        return CompileResult(Status.UNKNOWN, options.horizon, goal.name, seconds=seconds, message=f"unknown: {e.message}",
+                             model=model, goal=goal)
+    result.model, result.goal = model, goal
+    if actions is not None and retime(result, actions, exact, deadline):  # 10
+        shown = times(result, options)  # 11
+        if options.check:
+            check(result, deadline, options.times if shown else None)  # 12
+    if exact.rejected:
+        _report_rejected(result, exact.rejected)
+    seconds["total"] = _time.monotonic() - t0
+    return result
+
+
+# ---------------------------------------------------------------------------------------------
+# 3-4. ground and compress chains
+def automaton(model: ir.Model, deadline: Deadline, prefix=None):
+    """The program's automaton with its chains compressed; with `prefix` (executed actions), the automaton
+    of its continuations (None when the prefix walk does not model the program's state)."""
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+
+    aut = ground(model, deadline=deadline)
+    if prefix is not None:
+        from tgolc.compiler.passes.prefix import after_prefix
+        aut = after_prefix(aut, prefix)
+        if aut is None:
+            return None
+    return compress(aut, deadline=deadline)
+
+
+# ---------------------------------------------------------------------------------------------
+# 5. analyses
+@dataclass(frozen=True)
+class Bounds:
+    """Execution lengths: in steps (a step is a chain of actions between choices) and in actions; None: none
+    (shortest: no path ends; longest and most_actions: unbounded)."""
+
+    shortest: int | None
+    longest: int | None
+    most_actions: int | None
+
+
+def analyse(aut) -> Bounds:
+    from tgolc.compiler.passes.horizon import action_bounds
+    shortest, longest = action_bounds(aut)
+    _, most_actions = action_bounds(aut, "actions")
+    return Bounds(shortest, longest, most_actions)
+
+
+# ---------------------------------------------------------------------------------------------
+# 6. choose the encoding
+def _supports(name: str):
+    """The encoding's `supports(aut, objective) -> None | why not` (each encoder states what it serves)."""
+    from tgolc.compiler.backends.milp import arcs, encode
+    return {"arcs": arcs.supports, "steps": encode.supports}[name]
+
+
+def choose_encoding(aut, goal: Objective, encoding: str) -> str:
+    """The encoding to use: the one asked for if it can serve the program and the objective (else a
+    UsageError naming why), or for `auto` the first of AUTO_ORDER that can."""
+    if encoding not in ENCODINGS:
+        raise UsageError(f"unknown encoding {encoding!r}", hint=f"use one of {', '.join(ENCODINGS)}")
+    if encoding != "auto":
+        why = _supports(encoding)(aut, goal)
+        if why is not None:
+            raise UsageError(f"the {_ENCODING_NAMES[encoding]} encoding does not apply: {why}",
+                             hint="use --encoding steps or auto")
+        return encoding
+    return next(name for name in AUTO_ORDER if _supports(name)(aut, goal) is None)
+
+
+# ---------------------------------------------------------------------------------------------
+# 7-9. encode, solve, map back
+def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, seconds: dict, executable=None):
+    """Unroll, solve and decode, deepening the horizon when no bound is provable: (result, actions).
+    `encoding`: `steps` (the step-indexed unrolling, for every program), `arcs` (one selector per edge,
+    for programs that visit every control state at most once: compiler/backends/milp/arcs.py), `auto`
+    (the first that supports the program and the objective)."""
+    bounds = analyse(aut)
+    run = _Run(aut, goal, options, seconds, deadline, executable)
+    if choose_encoding(aut, goal, options.encoding) == "arcs":
+        return run.arcs(bounds)
+    if bounds.shortest is None:
+        return CompileResult(Status.INFEASIBLE, None, goal.name, provably_bounded=True, seconds=seconds,
+                             message="no execution: the program can never finish (no path of its control graph ends)"), None
+    horizon, longest, most_actions = options.horizon, bounds.longest, bounds.most_actions
+    if horizon is not None or longest is not None:
+        h, most = (horizon, horizon) if horizon is not None else (max(longest, 0), None)
+        result, actions = run.steps(h, most, most is None or (most_actions is not None and most >= most_actions))
+        result.message = _message(result, [(h, most)])
+        return result, actions
+    return _deepen(run, max(bounds.shortest, 1), most_actions)
+
+
+@dataclass
+class _Run:
+    """What every solve of one compile shares."""
+
+    aut: object
+    goal: Objective
+    options: Options
+    seconds: dict
+    deadline: Deadline
+    executable: object = None  # the exact check of an answer's action sequence (Executable), or None
+
+    def expired(self) -> bool:
+        return self.deadline.expired()
+
+    def milp(self, milp, emit: bool = False):
+        """Solve one MILP; `emit`: the program's own model (written to --emit-model, and its answers checked
+        by `executable`), not a check's."""
+        from tgolc.compiler.backends.milp import backend
+        if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
+            return backend.SolveResult("infeasible", None, None, None, None, 0.0, self.options.solver)
+        o = self.options
+        solved = backend.solve(milp, o.solver, self.deadline.rest("encoding"), o.gap, o.threads,
+                               o.emit_model if emit else None, self.executable if emit else None)
+        self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
+        return solved
+
+    def encoded(self, encode, *args, **kwargs):
+        t1 = _time.monotonic()
+        milp = encode(*args, deadline=self.deadline, **kwargs)
+        self.seconds["encode"] = self.seconds.get("encode", 0) + _time.monotonic() - t1
+        return milp
+
+    def steps(self, h: int, most: int | None, bounded: bool):
+        """The step MILP over h steps (and at most `most` actions): (result, actions); the solver's value
+        goes in result.milp_objective."""
+        from tgolc.compiler.backends.milp.encode import encode
+        milp = self.encoded(encode, self.aut, h, self.goal, most)
+        return self.answer(milp, most, bounded, lambda: encode(self.aut, h, self.goal, most, 0.0, deadline=self.deadline))
+
+    def arcs(self, bounds: Bounds):
+        from tgolc.compiler.backends.milp.arcs import encode_arcs
+        horizon = self.options.horizon
+        milp = self.encoded(encode_arcs, self.aut, self.goal, horizon)
+        bounded = horizon is None or (bounds.most_actions is not None and horizon >= bounds.most_actions)
+        result, actions = self.answer(milp, horizon, bounded,
+                                      lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline))
+        result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
+        return result, actions
+
+    def answer(self, milp, horizon: int | None, bounded: bool, closure):
+        """Solve the program's MILP and make its status honest; `closure()`: the same model without the
+        strict inequalities' margin. (result, the action sequence to report or None)."""
+        solved = self.milp(milp, emit=True)
+        result = CompileResult(solved.status, horizon, self.goal.name, gap=solved.gap, stats=milp.stats,
+                               seconds=self.seconds, provably_bounded=bounded)
+        _assumed_bound(result, milp)
+        if result.status == Status.INFEASIBLE and not milp.margin_proven and _margin_matters(
+                lambda: self.milp(closure())):
+            _margin_unproven(result)
+        actions = None
+        if solved.values is not None:
+            result.bound_active = milp.bound_active(solved.values)
+            actions = milp.decode(solved.values)  # 9: through the encoding's and the chains' back-maps
+        result.milp_objective = solved.objective
+        if result.status == Status.OPTIMAL and not milp.margin_proven:
+            def relaxed():
+                m = closure()
+                return m, self.milp(m)
+            actions = _confirm_optimal(result, actions, relaxed, self.executable, self.goal)
+        return result, actions
+
+
+def _assumed_bound(result: CompileResult, milp) -> None:
+    """A model whose time bound is not proven proves nothing: no `optimal`, no `infeasible`."""
+    result.bound_proven = milp.bound_proven
+    if milp.bound_proven:
+        return
+    result.bound_note = milp.bound_why
+    if result.status == Status.OPTIMAL:
+        result.status = Status.FEASIBLE
+    elif result.status == Status.INFEASIBLE:
+        result.status = Status.UNKNOWN
+        result.unproven_infeasible = True
+
+
+def _margin_matters(relaxed) -> bool:
+    """Strict inequalities are encoded with a margin (encode.EPS): where it is not proven to lose nothing
+    (TimeBound.margin), an infeasible model proves nothing unless the relaxation without it (`relaxed()`,
+    solved) is infeasible too."""
+    return relaxed().status != Status.INFEASIBLE
+
+
+def _margin_unproven(result: CompileResult) -> None:
+    from tgolc.compiler.backends.milp.encode import EPS
+    result.status = Status.UNKNOWN
+    result.unproven_infeasible = True
+    result.bound_note = (f"no execution keeps its strict inequalities {EPS:g} apart, but without that margin the "
+                         "model has one: strict inequalities closer than that may allow an execution")
+
+
+def _confirm_optimal(result: CompileResult, actions, closure, exact, goal: Objective):
+    """An `optimal` of a model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
+    (TimeBound.margin) holds only if the closure (the model with margin 0, `closure()`: (milp, solved)) has
+    no better optimum: the closure's optimum bounds every execution's objective. If it is better, its action
+    sequence re-timed exactly decides: attained at the closure's value, it is the optimum (its sequence is
+    returned); an open infimum (supremum) there, the answer is `feasible` (that sequence is returned when its
+    schedule is the better one, and `_exact_status` says so once it is timed); else `feasible` with the bound
+    the closure proves. Returns the action sequence to report."""
+    from tgolc.runtime.search import TimeUp
+
+    milp, solved = closure()
+    if solved.status != Status.OPTIMAL or solved.values is None:
+        result.status = Status.FEASIBLE
+        result.margin_note = _margin_bound_note(goal, None)
+        return actions
+    if not _better(solved.objective, result.milp_objective, goal):
+        return actions  # no execution is better than the answer: it is the optimum
+    found = milp.decode(solved.values)
+    try:
+        retimed = exact.retime(found) if exact is not None else None
+        mine = exact.retime(actions) if exact is not None else None
+    except TimeUp:
+        retimed = mine = None
+    if retimed is not None and _close(retimed.bound, solved.objective):
+        if retimed.attained:  # the closure's optimum is an execution's: the true optimum
+            result.milp_objective = solved.objective
+            result.bound_active = milp.bound_active(solved.values)
+            return found
+        if mine is None or not _better(float(mine.objective), float(retimed.objective), goal):
+            result.milp_objective = solved.objective
+            return found  # still `optimal`: `_exact_status` reports the open bound once this schedule is timed
+        kind = "infimum" if goal.sense == "min" else "supremum"
+        result.status = Status.FEASIBLE
+        result.attained = False
+        result.margin_note = (f"the {kind} {retimed.bound} is not attained (a strict inequality leaves it open), so no "
+                              f"schedule is optimal; this one has {mine.objective}")
+        return actions
+    result.status = Status.FEASIBLE
+    result.margin_note = _margin_bound_note(goal, solved.objective)
+    return actions
+
+
+def _close(exact, value: float | None) -> bool:
+    """Is the exact value the solver's (floating point) one, within the solver's tolerances?"""
+    if exact is None or value is None:
+        return False
+    return abs(float(exact) - value) <= 1e-6 * max(1.0, abs(value))
+
+
+def _margin_bound_note(goal: Objective, bound: float | None) -> str:
+    from tgolc.compiler.backends.milp.encode import EPS
+    why = f"strict inequalities are kept {EPS:g} apart in the model, and without that margin"
+    if bound is None:
+        return f"{why} the model was not solved to optimality, so a better execution may exist"
+    better = "larger" if goal.maximize else "smaller"
+    return f"{why} its optimum is {bound:.6g}: an execution with a {better} {goal.name} (not beyond that) may exist"
+
+
+def _deepen(run: _Run, h: int, most_actions: int | None):
+    """Iterative deepening over h, 2h, 4h, ... actions. After the first horizon with a schedule, deepen
+    while the best value improves, at most DEEPER_AFTER_FIRST more times; `optimal` only where an argument
+    covers every longer execution (`_longer_cannot_win`), else `feasible`, best within the last horizon."""
+    best, best_actions, tried, last, first = None, None, [], None, None
+    while h <= MAX_DEEPENING:
+        result, actions = run.steps(h, h, most_actions is not None and h >= most_actions)
+        tried.append(h)
+        last = result
+        if actions is not None:
+            improved = best is None or _better(result.milp_objective, best.milp_objective, run.goal)
+            if improved:
+                best, best_actions = result, actions
+            first = first or h
+            best.horizon = h
+            best.provably_bounded = best.provably_bounded or result.provably_bounded  # h covers every execution
+            if best.status == Status.OPTIMAL and (best.provably_bounded or _longer_cannot_win(run, h, best)):
+                break
+            if not improved or run.expired() or h >= first * 2 ** DEEPER_AFTER_FIRST:
+                break
+        elif run.expired() or (result.status == Status.UNKNOWN and not result.unproven_infeasible):  # the time limit
+            break
+        h *= 2
+    if best is None:
+        last.message = _message(last, [(t, t) for t in tried])
+        return last, None
+    if best.status == Status.OPTIMAL and not (best.provably_bounded or best.longer_checked):
+        best.status = Status.FEASIBLE
+        best.message = (f"best within horizon {best.horizon}: no proof covers executions of more than "
+                        f"{best.horizon} actions, which may be better")
+    else:
+        best.message = _message(best, [(t, t) for t in tried])
+    return best, best_actions
+
+
+def _better(a: float | None, b: float | None, goal: Objective) -> bool:
+    if a is None or b is None:
+        return False
+    tol = 1e-9 * max(1.0, abs(a), abs(b))
+    return a > b + tol if goal.maximize else a < b - tol
+
+
+def _longer_cannot_win(run: _Run, h: int, best: CompileResult) -> bool:
+    """Can no execution with more than h actions beat `best`? `actions`: it has more actions than `best`;
+    `none`: every execution is as good; makespan (or minimising `now` plus a constant): time never goes back,
+    so such an execution ends no earlier than the least end time of a run of h + 1 actions (a relaxation:
+    encode_prefixes, without the strict inequalities' margin), and if that is no earlier than `best`'s, it
+    cannot win."""
+    from tgolc.compiler.backends.milp.encode import encode_prefixes
+    if not run.goal.valued:
+        best.longer_checked = True
+        return True
+    scale = _end_time_objective(run)
+    if scale is None:
+        return False
+    milp = run.encoded(encode_prefixes, run.aut, h + 1, h + 1)
+    solved = run.milp(milp)
+    if not milp.bound_proven or solved.status not in (Status.OPTIMAL, Status.INFEASIBLE):
+        return False
+    if solved.status == Status.INFEASIBLE:  # no run has h + 1 actions: every execution has at most h
+        best.provably_bounded = True
+        return True
+    a, c = scale
+    reachable = a * solved.objective + c  # the best value an execution of more than h actions can have
+    if not _better(reachable, best.milp_objective, run.goal):
+        best.longer_checked = True
+        best.longer_note = f"executions of more than {h} actions end no earlier than {solved.objective:.6g}"
+        return True
+    return False
+
+
+def _end_time_objective(run: _Run) -> tuple[float, float] | None:
+    """(a, c) when the objective is a * (end time) + c and a later end is worse (makespan: (1, 0)), else None."""
+    goal = run.goal
+    if goal.kind == ObjectiveKind.MAKESPAN:
+        return 1.0, 0.0
+    if goal.kind != ObjectiveKind.EXPR:
+        return None
+    from tgolc.compiler.backends.milp.encode import _objective_lin
+    from tgolc.compiler.passes.ground import NOW
+    lin = _objective_lin(run.aut, goal.expr)
+    if set(lin.coeffs) != {NOW} or (lin.coeffs[NOW] > 0) != (goal.expr.sense == "minimize"):
+        return None
+    return float(lin.coeffs[NOW]), float(lin.const)
+
+
+def _message(r: CompileResult, horizons) -> str:
+    assumed = "" if r.bound_proven else f" (the model's time bound {r.stats.get('time_bound', 0):g} is assumed, not proven: {r.bound_note})"
+    if r.status == Status.OPTIMAL:
+        if r.longer_checked and not r.provably_bounded:
+            return f"optimal over every execution: none with at most {r.horizon} actions is better, and {r.longer_note}"
+        within = "" if r.provably_bounded else f" among executions of at most {r.horizon} actions"
+        return f"optimal{within}"  # the time bound is proven: reaching it loses nothing
+    if r.status == Status.FEASIBLE:
+        if r.margin_note:
+            within = "" if r.provably_bounded else f"among executions of at most {r.horizon} actions, "
+            return within + r.margin_note
+        if not r.bound_proven and r.gap in (None, 0.0):
+            return "best with every time inside the model's bound" + assumed
+        return f"feasible, gap {r.gap:.3g}" if r.gap is not None else "feasible (stopped before optimality was proven)"
+    if r.status == Status.INFEASIBLE:
+        if r.provably_bounded:
+            return "infeasible: the program has no execution (its executions are provably bounded, and none fits)"
+        tried = [m for _, m in horizons if m is not None and m <= (r.horizon or 0)]
+        return (f"no execution within horizon {r.horizon} (at most {r.horizon} actions; tried {', '.join(map(str, tried))}); "
+                "longer executions may exist")
+    if r.unproven_infeasible and not r.bound_proven:
+        within = f" of at most {r.horizon} actions" if r.horizon is not None else ""
+        return f"unknown: no execution{within} with every time inside the model's bound, which proves nothing" + assumed
+    if r.unproven_infeasible:
+        return f"unknown: {r.bound_note}"
+    return "unknown: the time limit was reached before any schedule was found"
+
+
+# ---------------------------------------------------------------------------------------------
+# 10. exact re-timing: of every solver answer (the backend excludes a rejected one by a cut), then of the one shown
+class Executable:
+    """The exact check of a solver's answer (runtime/retime.py: can the reference semantics execute its
+    action sequence?), given to the backend, which excludes a rejected answer by a cut and solves
+    again. It keeps the last re-timing (so `retime` does not repeat it) and the rejected sequences."""
+
+    def __init__(self, model: ir.Model, goal: Objective, program: str, deadline: Deadline | None = None):
+        self.model, self.goal, self.program, self.deadline = model, goal, program, deadline
+        self.rejected: list[str] = []
+        self.last: tuple | None = None
+        self.seconds = 0.0
+
+    def retime(self, actions):
+        from tgolc.runtime.retime import retime
+
+        seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+        if self.last is None or self.last[0] != seq:
+            t = _time.monotonic()
+            at = self.deadline.at if self.deadline is not None else None
+            self.last = (seq, retime(self.model, seq, self.goal, self.program, deadline=at))
+            self.seconds += _time.monotonic() - t
+        return self.last[1]
+
+    def __call__(self, actions) -> bool:
+        from tgolc.runtime.search import TimeUp
+
+        try:
+            if self.retime(actions) is not None:
+                return True
+        except TimeUp:  # no time left to judge it: `retime` reports the answer as unknown
+            return True
+        self.rejected.append(", ".join(map(str, actions)) or "no action")
+        return False
+
+
+def retime(result: CompileResult, actions, exact: Executable, deadline: Deadline) -> bool:
+    """The schedule of the action sequence, timed exactly, into `result` (False: no time was left for it)."""
+    from tgolc.runtime.search import TimeUp
+
+    try:
+        retimed = exact.retime(actions)
+    except TimeUp:  # the solver's times are floats: no schedule is shown until they are exact
+        result.seconds["retime"] = exact.seconds
+        result.message = (f"unknown: {deadline.reached('timing exactly the schedule the solver found').message} "
+                          f"(the solver called it {result.status})")
+        result.status = Status.UNKNOWN
+        return False
+    if retimed is None:
+        shown = ", ".join(str(a) for a in actions)
+        raise InternalError("the MILP chose an action sequence that the reference semantics cannot execute", None,
+                            notes=[f"sequence: {shown}"])
+    sched = retimed.schedule
+    result.schedule, result.objective = sched, retimed.objective
+    _exact_status(result, retimed, exact.goal)
+    sched.status = result.status
+    result.seconds["retime"] = exact.seconds
+    return True
+
+
+def _exact_status(result: CompileResult, retimed, goal: Objective) -> None:
+    """The status once the exact semantics has timed the chosen sequence: `unbounded` when the objective
+    has no bound on it (a proof, whatever the MILP's box: the schedule is an execution, and its times can
+    push the objective past any value); `feasible` when the optimum is an infimum no schedule attains."""
+    if retimed.attained:
+        return
+    result.attained = False
+    if goal.kind == ObjectiveKind.EXPR and retimed.bound is None:
+        more = "larger" if goal.maximize else "smaller"
+        result.status = Status.UNBOUNDED
+        result.message = (f"unbounded: the objective has no {'maximum' if goal.maximize else 'minimum'}; "
+                          f"this action sequence's times make it arbitrarily {more} (this schedule has {retimed.objective})")
+        return
+    if result.status == Status.OPTIMAL:
+        kind = "infimum" if goal.sense == "min" else "supremum"
+        what = f"the {kind} {retimed.bound}" if retimed.bound is not None else f"the {kind}"
+        result.message = (f"{what} is not attained (a strict inequality leaves it open), so no schedule is "
+                          f"optimal; this one has {retimed.objective}")
+        result.status = Status.FEASIBLE
+
+
+def _report_rejected(result: CompileResult, rejected: list[str]) -> None:
+    """Say in the result which answers of the solver the exact semantics rejected, and what that means."""
+    n = len(rejected)
+    shown = "; ".join(rejected[:3]) + ("; ..." if n > 3 else "")
+    what = (f"the solver's first answer ({shown}) is" if n == 1 else f"{n} answers of the solver ({shown}) are") + \
+        " not executable under the exact semantics (a solver tolerance let a row slip)"
+    result.stats["rejected_answers"] = n
+    if result.status == Status.UNKNOWN:
+        result.message = f"unknown: {what}; the compiler gave up after excluding them by cuts and solving again"
+    else:
+        cut = "it was excluded by a cut" if n == 1 else "they were excluded by cuts"
+        result.message += f"; {what}: {cut} and the model solved again with tighter tolerances, so this holds " \
+                          "over every execution"
+
+
+# ---------------------------------------------------------------------------------------------
+# 11. times to taste and slack, for the same action sequence (one timeline of it for both)
+def times(result: CompileResult, options: Options) -> bool:
+    """--times POLICY and --slack on the exact schedule: True when the schedule shown is re-timed."""
+    if options.times not in TIMES:
+        raise UsageError(f"unknown --times policy {options.times!r}", hint=f"use one of {', '.join(TIMES)}")
+    if options.times == "earliest" and not options.slack:
+        return False
+    from tgolc.runtime.slack import branch_times, retimed, slack
+
+    branches = branch_times(result.model, result.schedule, result.goal)
+    if options.times != "earliest":
+        new, result.notes = retimed(result.model, result.schedule, result.goal, options.times, branches=branches)
+        new.status = result.schedule.status
+        result.schedule = new
+    if options.slack:
+        result.slack = slack(result.model, result.schedule, result.goal, branches=branches)
+    return options.times != "earliest"
+
+
+# ---------------------------------------------------------------------------------------------
+# 12. the trace checker, on the schedule shown
+def check(result: CompileResult, deadline: Deadline, policy: str | None = None) -> None:
+    """Check the schedule (a rejection is a compiler bug); `policy`: it was re-timed by --times POLICY."""
+    from tgolc.runtime.checker import check_schedule
+    from tgolc.runtime.search import TimeUp
+
+    sched = result.schedule
+    t = _time.monotonic()
+    try:
+        verdict = check_schedule(result.model, sched, deadline=deadline.at)
+    except TimeUp:
+        result.seconds["check"] = _time.monotonic() - t
+        result.message += f"; unchecked: {deadline.reached('checking it').message}"
+        return
+    result.seconds["check"] = _time.monotonic() - t
+    result.check = verdict
+    if verdict.valid:
+        return
+    if policy is not None:
+        raise InternalError(f"the --times {policy} schedule is rejected by the checker", None, notes=[verdict.render()])
+    raise InternalError("the compiled schedule is rejected by the trace checker (a compiler bug)", None,
+                        notes=["compiler: " + ", ".join(str(a) for a in sched.actions),
+                               "checker: " + verdict.render()])
