@@ -37,6 +37,7 @@ def hidden_steps(n: int, seed: int) -> list[tuple[str, tuple[str, ...]]]:
 
 
 def initial_schedule(model, n: int, seed: int, use_compiler: bool, limit: float):
+    from tgolc.compiler.result import Objective
     from tgolc.runtime.checker import check_schedule
     from tgolc.runtime.slack import retimed
     from tgolc.runtime.trace import Schedule, TimedAction
@@ -51,7 +52,7 @@ def initial_schedule(model, n: int, seed: int, use_compiler: bool, limit: float)
         tried = f"compile_file: {r.status} after {time.monotonic() - t:.0f} s; "
     steps = hidden_steps(n, seed)
     draft = Schedule([TimedAction(name, args, Fraction(0)) for name, args in steps], model.path)
-    schedule, _ = retimed(model, draft, ("makespan", None), "earliest")
+    schedule, _ = retimed(model, draft, Objective.makespan(), "earliest")
     verdict = check_schedule(model, schedule)
     if not verdict.valid:
         raise SystemExit(f"the hidden schedule is not an execution: {verdict.render()}")

@@ -70,12 +70,14 @@ def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict
     """The optimum, wall and CPU seconds per phase, and their totals, of one makespan compile of a
     TSPTW instance (arc encoding)."""
     from tgolc.benchmarks.tsptw.convert import write
-    from tgolc.compiler import api
+    from tgolc.compiler import pipeline
     from tgolc.compiler.backends.milp import arcs, backend
+    from tgolc.compiler.deadline import NO_DEADLINE
     from tgolc.compiler.frontend.parser import parse_file
     from tgolc.compiler.passes import timebounds
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.result import CompileResult, Objective
     from tgolc.compiler.semantics.resolve import resolve
 
     program = str(write(instance, workdir))
@@ -92,10 +94,16 @@ def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
     model = timed("resolve", resolve, timed("parse", parse_file, program), program)
     aut = timed("chains", compress, timed("ground", ground, model))
-    milp = timed("encode", arcs.encode_arcs, aut, ("makespan", None), None)
+    goal = Objective.makespan()
+    milp = timed("encode", arcs.encode_arcs, aut, goal, None)
     solved = timed("solve", backend.solve, milp)
-    result = api.CompileResult(solved.status, None, "makespan")
-    timed("retime+check", api._finish, result, model, milp.decode(solved.values), ("makespan", None), program, True)
+    result = CompileResult(solved.status, None, goal.name, model=model, goal=goal)
+
+    def retime_and_check() -> None:
+        pipeline.retime(result, milp.decode(solved.values), pipeline.Executable(model, goal, program), NO_DEADLINE)
+        pipeline.check(result, NO_DEADLINE)
+
+    timed("retime+check", retime_and_check)
     # the time-bound LPs (compiler/passes/timebounds.py) that encode_arcs ran, once more on their own:
     # a part of "encode", not added to the total
     if hasattr(timebounds, "edge_bounds"):

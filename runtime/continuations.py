@@ -20,6 +20,7 @@ from fractions import Fraction
 from typing import Protocol
 
 import z3
+from tgolc.compiler.result import Objective, ObjectiveKind, Status
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.checker import _PRIORITY, CheckResult, check_schedule
 from tgolc.runtime.search import TimeUp, explore
@@ -101,11 +102,11 @@ def best_continuation(model: ir.Model, executed: list[TimedAction], objective: t
     answer, and to name the constraints that cut every branch when there is no continuation."""
     options = options or Search()
     if options.planner is not None:
-        found = options.planner(model, executed, objective or ("makespan", None), time_limit=options.time_limit,
+        found = options.planner(model, executed, Objective.of(objective), time_limit=options.time_limit,
                                max_actions=options.max_extra)
         if found.steps is not None:
-            return Replanned(found.steps, None, {}, found.status == "optimal" and found.provably_bounded)
-        if found.status == "infeasible" and found.provably_bounded:
+            return Replanned(found.steps, None, {}, found.status == Status.OPTIMAL and found.provably_bounded)
+        if found.status == Status.INFEASIBLE and found.provably_bounded:
             searched = replan(model, executed, objective, options)  # for the reasons; it is the judge
             if isinstance(searched, NoContinuation):
                 searched.complete = True  # the MILP proved it even if the search ran out of time
@@ -131,7 +132,7 @@ def replan(model: ir.Model, executed: list[TimedAction], objective: tuple | None
                 best = Replanned(done, value, {k: d for k, d in sem.deviations.items() if k < len(steps)}, False)
                 if sense(objective) is None:
                     break
-                if (objective or ("makespan",))[0] == "makespan" and value is not None:
+                if Objective.of(objective).kind == ObjectiveKind.MAKESPAN and value is not None:
                     sem.bound = value
     except TimeUp:
         complete = False

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from tgolc.compiler.errors import MonitorError, ScheduleFormatError
+from tgolc.compiler.result import Objective, ObjectiveKind
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.source import SourceFile, Span
 from tgolc.runtime.checker import CheckResult, check_schedule
@@ -84,7 +85,7 @@ class Monitor:
         if times not in POLICIES:
             raise MonitorError(f"unknown --times {times!r}", hint=f"use one of {', '.join(POLICIES)}")
         self.model = model
-        self.objective = objective or ("makespan", None)
+        self.objective = Objective.of(objective)
         self.policy = times
         self.search = search or Search()
         self.check = check  # "always" | "replan" | "never": which new schedules the checker re-checks
@@ -113,11 +114,11 @@ class Monitor:
         return Schedule(self.executed + self.rest, self.model.path, "monitored", self.objective_value())
 
     def objective_value(self) -> tuple[str, Fraction | None]:
-        name = self.objective[0] if self.objective[0] != "expr" else self.objective[1].sense
+        name = self.objective.name
         everything = self.executed + self.rest
-        if self.objective[0] == "makespan":
+        if self.objective.kind == ObjectiveKind.MAKESPAN:
             return name, everything[-1].time if everything else self.model.start
-        if self.objective[0] == "actions":
+        if self.objective.kind == ObjectiveKind.ACTIONS:
             return name, Fraction(len(everything))
         return name, self._value
 

@@ -409,9 +409,9 @@ def test_a_file_that_appears_meanwhile_is_not_overwritten(tmp_path):
 def test_out_of_memory_is_reported_as_such(monkeypatch):
     import tgolc.compiler.api as api
 
-    def huge(path):
+    def huge(path, objective=None):
         raise MemoryError()
-    monkeypatch.setattr(api, "load_model", huge)
+    monkeypatch.setattr(api, "load_program", huge)
     run = run_cli("compile", COFFEE)
     assert run.status == 1 and "out of memory" in run.err, run
     assert "internal error" not in run.err

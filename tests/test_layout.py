@@ -75,7 +75,8 @@ def test_no_generic_top_level_imports():
 
 # ---- layering: language core <- compiler core <- application; runtime <- language core
 CORE = ("tgolc.compiler.frontend", "tgolc.compiler.semantics", "tgolc.compiler.errors", "tgolc.compiler.source",
-        "tgolc.compiler.quiet", "tgolc.compiler.output", "tgolc.compiler.deadline")
+        "tgolc.compiler.quiet", "tgolc.compiler.output", "tgolc.compiler.deadline",
+        "tgolc.compiler.result")  # result: the values every layer passes (Objective, Status, CompileResult)
 COMPILER = ("tgolc.compiler.passes", "tgolc.compiler.backends")
 RUNTIME = ("tgolc.runtime",)
 
