@@ -427,3 +427,29 @@ def test_horizon_is_actions_and_the_model_is_in_steps():
     assert doc["horizon_actions"] == 30 and doc["model"]["steps"] == 30 and "horizon" not in doc
     doc = json.loads(run_cli("compile", COFFEE, "--json").out)
     assert doc["horizon_actions"] is None and doc["model"]["steps"] == 9
+
+
+def test_a_compile_parses_and_resolves_the_program_once(monkeypatch):
+    """`compile --objective EXPR --slack --times latest`: the file is parsed once and the program resolved once
+    (the objective's text is resolved with it), not again for the objective, nor for --times and --slack."""
+    from tgolc.compiler.frontend import parser
+    from tgolc.compiler.semantics import resolve
+
+    parsed: list[str] = []
+    resolved: list[str] = []
+    parse_text, run = parser.parse_text, resolve._Resolver.run
+
+    def counting_parse(file):
+        parsed.append(file.path)
+        return parse_text(file)
+
+    def counting_run(self, decls):
+        resolved.append(self.path)
+        return run(self, decls)
+
+    monkeypatch.setattr(parser, "parse_text", counting_parse)
+    monkeypatch.setattr(resolve._Resolver, "run", counting_run)
+    r = run_cli("compile", COFFEE, "--objective", "minimize now", "--slack", "--times", "latest")
+    assert r.status == 0 and "optimal: minimize = 155" in r.out and "slack" in r.out, r
+    assert parsed.count(str(COFFEE)) == 1, parsed
+    assert len(resolved) == 1, resolved
