@@ -79,6 +79,7 @@ def _compile(args) -> int:
     from tgolc.compiler.deadline import Deadline
     from tgolc.compiler.errors import UsageError
     from tgolc.compiler.output import check_target
+    from tgolc.compiler.result import ObjectiveKind
 
     deadline = Deadline.after(args.time_limit)  # the whole command: reading the program included
     if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
@@ -112,7 +113,7 @@ def _compile(args) -> int:
             for n in notes:
                 print(f"note: {n}")
             name, value = r.schedule.objective
-            shown = f"{name} = {value}" if r.objective_name != "none" else "any execution"
+            shown = f"{name} = {value}" if r.goal is None or r.goal.kind != ObjectiveKind.NONE else "any execution"
             print(f"{r.status}: {shown}  ({r.message})")
         else:
             print(status_line(r.status, r.message))

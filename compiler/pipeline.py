@@ -239,7 +239,7 @@ class _Run:
         by `executable`), not a check's."""
         from tgolc.compiler.backends.milp import backend
         if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
-            return backend.SolveResult("infeasible", None, None, None, None, 0.0, self.options.solver)
+            return backend.SolveResult(Status.INFEASIBLE, None, None, None, None, 0.0, self.options.solver)
         o = self.options
         solved = backend.solve(milp, o.solver, self.deadline.rest("encoding"), o.gap, o.threads,
                                o.emit_model if emit else None, self.executable if emit else None)
