@@ -333,3 +333,37 @@ def test_each_analysis_of_the_automaton_runs_once_per_compile(monkeypatch):
         result = compile_file(program)
         assert result.objective == expected
         assert calls and max(calls.values()) == 1, calls
+
+
+# an `optimal` where the strict inequalities' margin (encode.EPS = 1e-4) is not proven harmless is confirmed by the
+# model without it (the closure); the corpus' margin_attained and margin_infimum cover its first two outcomes
+NARROW_MAX = """action a(t) poss t < 5 and t >= 0;
+action b(t) poss t <= 4.99995 and t >= 0;
+main { pi t [ a(t) ] | pi t [ b(t) ] }
+maximize now;
+"""
+EMPTY_WINDOW = """action a(t) poss t < 5.00001 and t > 5.00001;
+action b(t) poss t >= 7;
+main { pi t [ a(t) ] | pi t [ b(t) ] }
+"""
+
+
+def test_a_supremum_the_margin_hid_is_not_attained():
+    from fractions import Fraction
+
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    result = compile_model(load_model_text(NARROW_MAX, "narrow_max.gol"), encoding="steps")
+    assert result.status == "feasible" and "the supremum 5 is not attained" in result.message, result.message
+    assert result.objective == Fraction(99999, 20000) and result.check.valid
+
+
+@pytest.mark.parametrize("encoding", ["arcs", "steps"])
+def test_a_closure_optimum_no_execution_reaches_leaves_the_answer_feasible(encoding):
+    """Without the margin, a(5.00001) is a solution of the model, not an execution (t < 5.00001 < t): the answer
+    b(7) stands, but only as `feasible` with the closure's bound, since the margin may hide a better one."""
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"), encoding=encoding)
+    assert result.status == "feasible" and result.objective == 7 and result.check.valid
+    assert "without that margin its optimum is 5.00001" in result.message, result.message
