@@ -234,15 +234,15 @@ class _Run:
     def expired(self) -> bool:
         return self.deadline.expired()
 
-    def milp(self, milp, emit: bool = False):
+    def milp(self, milp, emit: bool = False, judge=None):
         """Solve one MILP; `emit`: the program's own model (written to --emit-model, and its answers checked
-        by `executable`), not a check's."""
+        by `executable`), not a check's, whose answers `judge` checks if given (backend.solve's `executable`)."""
         from tgolc.compiler.backends.milp import backend
         if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
             return backend.SolveResult(Status.INFEASIBLE, None, None, None, None, 0.0, self.options.solver)
         o = self.options
         solved = backend.solve(milp, o.solver, self.deadline.rest("encoding"), o.gap, o.threads,
-                               o.emit_model if emit else None, self.executable if emit else None)
+                               o.emit_model if emit else None, self.executable if emit else judge)
         self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
         return solved
 
@@ -285,9 +285,9 @@ class _Run:
             actions = milp.decode(solved.values)  # 9: through the encoding's and the chains' back-maps
         result.milp_objective = solved.objective
         if result.status == Status.OPTIMAL and not milp.margin_proven:
-            def relaxed():
+            def relaxed(judge):
                 m = closure()
-                return m, self.milp(m)
+                return m, self.milp(m, judge=judge)
             actions = _confirm_optimal(result, actions, relaxed, self.executable, self.goal)
         return result, actions
 
@@ -322,43 +322,62 @@ def _margin_unproven(result: CompileResult) -> None:
 
 def _confirm_optimal(result: CompileResult, actions, closure, exact, goal: Objective):
     """An `optimal` of a model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
-    (TimeBound.margin) holds only if the closure (the model with margin 0, `closure()`: (milp, solved)) has
-    no better optimum: the closure's optimum bounds every execution's objective. If it is better, its action
-    sequence re-timed exactly decides: attained at the closure's value, it is the optimum (its sequence is
-    returned); an open infimum (supremum) there, the answer is `feasible` (that sequence is returned when its
-    schedule is the better one, and `_exact_status` says so once it is timed); else `feasible` with the bound
+    (TimeBound.margin) holds only if the closure (the model with margin 0) has no better optimum: the closure's
+    optimum bounds every execution's objective. `closure(judge)` solves it, `judge(actions)` accepting an answer
+    whose action sequence, re-timed exactly, attains its optimum; a rejected one is cut off and the closure
+    solved again, and one whose optimum is open is kept aside with its infimum (supremum). Then: the closure's
+    optimum no better than the answer, the answer stands; attained by an accepted sequence and better than
+    every open bound, that sequence is the optimum; an open bound better than the rest is the infimum no
+    execution attains (`feasible`, with the better of the two schedules); otherwise `feasible`, with the bound
     the closure proves. Returns the action sequence to report."""
     from tgolc.runtime.search import TimeUp
 
-    milp, solved = closure()
-    if solved.status != Status.OPTIMAL or solved.values is None:
-        result.status = Status.FEASIBLE
-        result.margin_note = _margin_bound_note(goal, None)
-        return actions
-    if not _better(solved.objective, result.milp_objective, goal):
-        return actions  # no execution is better than the answer: it is the optimum
-    found = milp.decode(solved.values)
+    opened: list[tuple] = []  # (Retimed, actions) of closure answers whose optimum is open
+
+    def attained(found) -> bool:
+        retimed = exact.retime(found)
+        if retimed is not None and not retimed.attained and retimed.bound is not None:
+            opened.append((retimed, found))
+        return retimed is not None and retimed.attained
+
     try:
-        retimed = exact.retime(found) if exact is not None else None
-        mine = exact.retime(actions) if exact is not None else None
-    except TimeUp:
-        retimed = mine = None
-    if retimed is not None and _close(retimed.bound, solved.objective):
-        if retimed.attained:  # the closure's optimum is an execution's: the true optimum
-            result.milp_objective = solved.objective
-            result.bound_active = milp.bound_active(solved.values)
-            return found
-        if mine is None or not _better(float(mine.objective), float(retimed.objective), goal):
-            result.milp_objective = solved.objective
-            return found  # still `optimal`: `_exact_status` reports the open bound once this schedule is timed
-        kind = "infimum" if goal.sense == "min" else "supremum"
-        result.status = Status.FEASIBLE
-        result.attained = False
-        result.margin_note = (f"the {kind} {retimed.bound} is not attained (a strict inequality leaves it open), so no "
-                              f"schedule is optimal; this one has {mine.objective}")
-        return actions
+        milp, solved = closure(attained if exact is not None else None)
+        best_open = None
+        for retimed, found in opened:
+            if best_open is None or (retimed.bound > best_open[0].bound if goal.maximize else retimed.bound < best_open[0].bound):
+                best_open = (retimed, found)
+        value = solved.objective if solved.status == Status.OPTIMAL and solved.values is not None else None
+        if value is not None and (best_open is None or not _better(float(best_open[0].bound), value, goal)):
+            if not _better(value, result.milp_objective, goal):
+                return actions  # no execution is better than the answer: it is the optimum
+            found = milp.decode(solved.values)
+            retimed = exact.retime(found) if exact is not None else None
+            if retimed is not None and retimed.attained and _close(retimed.objective, value):
+                result.milp_objective = value  # the closure's optimum is an execution's: the true optimum
+                result.bound_active = milp.bound_active(solved.values)
+                return found
+        elif best_open is not None and (value is not None or solved.status == Status.INFEASIBLE):
+            return _open_optimum(result, actions, best_open, exact, goal)
+    except TimeUp:  # no time left to judge: the bound alone
+        value = None
     result.status = Status.FEASIBLE
-    result.margin_note = _margin_bound_note(goal, solved.objective)
+    result.margin_note = _margin_bound_note(goal, value)
+    return actions
+
+
+def _open_optimum(result: CompileResult, actions, best_open, exact, goal: Objective):
+    """No execution attains `best_open`'s bound, the best over the closure: the answer is `feasible`, shown by
+    whichever is better, the answer's schedule or one near the open bound (then `_exact_status` says so)."""
+    retimed, found = best_open
+    mine = exact.retime(actions)
+    if mine is None or not _better(float(mine.objective), float(retimed.objective), goal):
+        result.milp_objective = float(retimed.bound)
+        return found  # still `optimal` here: `_exact_status` reports the open bound once this schedule is timed
+    kind = "infimum" if goal.sense == "min" else "supremum"
+    result.status = Status.FEASIBLE
+    result.attained = False
+    result.margin_note = (f"the {kind} {retimed.bound} is not attained (a strict inequality leaves it open), so no "
+                          f"schedule is optimal; this one has {mine.objective}")
     return actions
 
 

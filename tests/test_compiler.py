@@ -359,11 +359,22 @@ def test_a_supremum_the_margin_hid_is_not_attained():
 
 
 @pytest.mark.parametrize("encoding", ["arcs", "steps"])
-def test_a_closure_optimum_no_execution_reaches_leaves_the_answer_feasible(encoding):
-    """Without the margin, a(5.00001) is a solution of the model, not an execution (t < 5.00001 < t): the answer
-    b(7) stands, but only as `feasible` with the closure's bound, since the margin may hide a better one."""
+def test_a_closure_answer_that_is_no_execution_is_cut_off(encoding):
+    """Without the margin, a(5.00001) is a solution of the model, not an execution (t < 5.00001 < t): it is cut
+    off, and the closure solved again has b(7), the answer's value, so the answer is the optimum."""
     from tgolc.compiler.api import compile_model, load_model_text
 
     result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"), encoding=encoding)
-    assert result.status == "feasible" and result.objective == 7 and result.check.valid
-    assert "without that margin its optimum is 5.00001" in result.message, result.message
+    assert (result.status, result.objective) == ("optimal", 7) and result.check.valid
+    assert "rejected_answers" not in result.stats  # the closure's answers are not the solver's answers
+
+
+def test_a_closure_that_cannot_be_solved_leaves_the_answer_feasible(monkeypatch):
+    """When the closure gives up (here after its first rejected answer), nothing confirms the answer."""
+    from tgolc.compiler.api import compile_model, load_model_text
+    from tgolc.compiler.backends.milp import backend
+
+    monkeypatch.setattr(backend, "MAX_REJECTED", 0)
+    result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"))
+    assert (result.status, result.objective) == ("feasible", 7) and result.check.valid
+    assert "without that margin the model was not solved to optimality" in result.message, result.message

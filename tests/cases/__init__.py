@@ -566,8 +566,19 @@ MARGIN_INFIMUM = Case(
     features=("choice", "strict", "real-pi", "found"),
 )
 
+MARGIN_TIE = Case(
+    "margin_tie", FOUND / "margin_tie.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "6")], [("b", (), "5")]],
+    valid=[[("a", (), "6")], [("a", (), "500001/100000")], [("b", (), "5")]],
+    invalid=[
+        Invalid([("a", (), "5")], "constraint", 1, "a is after 5 (strict)"),
+        Invalid([("b", (), "500001/100000")], "constraint", 1, "b is before 5.00001 (strict)"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
 FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
-                           MARGIN_INFIMUM]
+                           MARGIN_INFIMUM, MARGIN_TIE]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
