@@ -130,6 +130,15 @@ BAD = [
     Bad("misspelt-object-in-effect", {"p.gol": "sort P = {sue, bill};\nfluent w(x: P) { true after go(suee, t); }\n"
                                                "action go(p: P, t);\nmain { go(sue, 1) }\n"}, 2, 32,
         r"error: `suee` is not an object of sort P"),
+    # ---- the initial situation is a closed world (the paper's): a top-level `initially` is a fact, never a
+    # disjunction of facts; the message says why rather than "unexpected 'or'"
+    Bad("initially-disjunction", {"p.gol": "fluent a;\nfluent b;\naction go(t);\ninitially a or b;\nmain { go(1) }\n"},
+        4, 13, r"syntax error: `initially` gives facts, not `or` of facts: the initial situation is a closed world"),
+    Bad("initially-implication", {"p.gol": "sort S = {x};\nfluent a(s: S);\nfluent b;\naction go(t);\n"
+                                           "initially a(x) => b;\nmain { go(1) }\n"},
+        5, 16, r"syntax error: `initially` gives facts, not `=>` of facts: .*closed world"),
+    Bad("initially-conjunction", {"p.gol": "fluent a;\nfluent b;\naction go(t);\ninitially a and b;\nmain { go(1) }\n"},
+        4, 13, r"syntax error: `initially` gives one fact; a conjunction is several facts"),
     # ---- errors about the file as a whole
     # regression (142a2d9): these two were reported as `tgolc: error: ...` without FILE:LINE:COL
     Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main"),

@@ -373,12 +373,41 @@ def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
         if tok.type == "$END":
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
+        if str(tok) in _CONNECTIVES and _in_top_level_initially(e):
+            raise _initially_connective(tok, span) from None
         raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
     _check_nesting(tree, file)
     try:
         return _ToAst(file).transform(tree)
     except lark.exceptions.VisitError as e:
         raise e.orig_exc from None
+
+
+# the connectives that may follow the fact of a top-level `initially` by mistake (as the user wrote them)
+_CONNECTIVES = frozenset({"or", "∨", "and", "∧", "implies", "⊃", "=>", "iff", "≡", "<=>"})
+
+
+def _in_top_level_initially(e: lark.exceptions.UnexpectedToken) -> bool:
+    """Whether the parser stopped inside a top-level `initially F(args)` declaration (the values it
+    has shifted are the items so far, then `initially`, the name, perhaps the arguments)."""
+    parser = getattr(e, "interactive_parser", None)
+    if parser is None:
+        return False
+    stack = [v for v in parser.parser_state.value_stack
+             if not (isinstance(v, lark.Tree) and v.data.startswith("__start"))]
+    return bool(stack) and isinstance(stack[0], lark.Token) and stack[0].type == "INITIALLY"
+
+
+def _initially_connective(tok: lark.Token, span: Span) -> ParseError:
+    """The error for `initially a or b;` (and `and`, `implies`, `iff`): the initial situation is a
+    closed world, as in the paper, so it is a set of facts and a disjunction of them has no place."""
+    if str(tok) in ("and", "∧"):
+        return ParseError("`initially` gives one fact; a conjunction is several facts", span,
+                          hint="write one `initially` declaration for each fact")
+    return ParseError(f"`initially` gives facts, not `{tok}` of facts: the initial situation is a closed "
+                      "world, as in Reiter's GOLOG (exactly the facts given hold, every other instance is "
+                      "false), so it cannot leave open which one holds", span,
+                      hint="state the facts that hold, or let the program choose, e.g. `main { (setA(0) | setB(0)); ... }`")
 
 
 def _first_name(tok: lark.Token) -> lark.Token:
