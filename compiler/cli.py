@@ -69,6 +69,8 @@ def _parser() -> argparse.ArgumentParser:
     ip.add_argument("--max-unfold", type=positive, default=2_000,
                     help="most procedure calls and loop iterations between two actions (default 2000)")
     ip.add_argument("--time-limit", type=seconds, default=None, help="seconds before the search gives up")
+    ip.add_argument("--objective", help="what to report of each execution: makespan (default, unless the program "
+                                        "declares one), none, actions, 'minimize EXPR' or 'maximize EXPR'")
     output_args(ip)
     ip.set_defaults(run=_interpret)
 
@@ -85,20 +87,24 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _interpret(args) -> int:
-    from tgolc.compiler.api import load_model
+    from tgolc.compiler.api import load_program
     from tgolc.runtime.interpreter import interpret
     from tgolc.runtime.semantics import Limits
 
     check_output(args, args.program)
-    model = load_model(args.program)
-    result = interpret(model, all=args.all, limits=Limits(args.max_steps, args.max_unfold), time_limit=args.time_limit)
-    docs = [e.schedule.to_json() for e in result.executions]
+    model, goal = load_program(args.program, args.objective)
+    result = interpret(model, all=args.all, limits=Limits(args.max_steps, args.max_unfold), time_limit=args.time_limit,
+                       objective=goal)
+    docs = [_interpreted_json(e) for e in result.executions]
     human = not args.json
+    show_objective = args.all or args.objective is not None or model.objective is not None
     for i, ex in enumerate(result.executions, 1):
         if human:
             if args.all:
                 print(f"execution {i}:")
             print(ex.schedule.table())
+            if show_objective and goal.valued:
+                print(_objective_line(ex))
             for n in ex.notes:
                 print(f"note: {n}")
     if docs:
@@ -123,9 +129,45 @@ def _interpret(args) -> int:
         if explanation is not None:
             print(explanation, file=status_out)
         return 1
-    if args.all and human and result.exhausted and not result.cut:
-        print(f"{len(docs)} execution(s)", file=out)
+    if args.all and human:
+        best = result.best()
+        complete = result.exhausted and not result.cut
+        if best is not None:
+            i, opt = best
+            print(f"best{'' if complete else ' of these'}: {goal.name} = {_optimum_text(opt)} (execution {i})",
+                  file=out if complete else status_out)
+        if complete:
+            print(f"{len(docs)} execution(s)", file=out)
     return 0
+
+
+def _objective_line(ex) -> str:
+    """`makespan = 165`, and what the action sequence allows at best when chooseTimes' times do not reach it."""
+    from tgolc.runtime.trace import fmt_time
+    name, value = ex.schedule.objective
+    text = f"{name} = {fmt_time(value) if value is not None else 'not fixed by these times'}"
+    if ex.best is not None and not (ex.best.attained and ex.best.bound == value):
+        text += f" at these times; at best {_optimum_text(ex.best)} for these actions"
+    return text
+
+
+def _optimum_text(opt) -> str:
+    from tgolc.runtime.trace import fmt_time
+    if opt.bound is None:
+        return "unbounded" if not opt.attained else "none"
+    return fmt_time(opt.bound) if opt.attained else f"{fmt_time(opt.bound)}, an infimum or supremum not attained"
+
+
+def _interpreted_json(ex) -> dict:
+    """An execution's schedule document; with --all also the objective's optimum for its actions."""
+    from dataclasses import replace
+
+    from tgolc.runtime.trace import fmt_time
+    if ex.best is None:
+        return ex.schedule.to_json()
+    bound = fmt_time(ex.best.bound) if ex.best.bound is not None else None
+    optimum = {"value": bound, "attained": ex.best.attained}
+    return replace(ex.schedule, extra={**ex.schedule.extra, "optimum": optimum}).to_json()
 
 
 def _check(args) -> int:

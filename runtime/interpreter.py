@@ -5,8 +5,12 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from fractions import Fraction
 
+from tgolc.compiler.result import Objective, ObjectiveKind
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.runtime.retime import Optimum, better, optimum, value_at
 from tgolc.runtime.search import TimeUp, explore
 from tgolc.runtime.semantics import Failure, GroundAction, Limits, Semantics
 from tgolc.runtime.store import Store
@@ -18,6 +22,9 @@ class Execution:
     actions: list[GroundAction]
     schedule: Schedule
     notes: list[str] = field(default_factory=list)  # e.g. an infimum that a strict inequality leaves unattained
+    # the objective's optimum over every time this action sequence allows (None unless asked for):
+    # what the compiler optimises, where `schedule.objective` is its value at chooseTimes' times
+    best: Optimum | None = None
 
 
 @dataclass
@@ -29,6 +36,17 @@ class InterpretResult:
     limits: Limits
     seconds: float
     deepest: Failure | None = None  # the failure with the most actions behind it: why there is no execution
+    objective: Objective = Objective.makespan()  # what each execution's schedule reports
+
+    def best(self) -> tuple[int, Optimum] | None:
+        """The execution (1-based) whose times can reach the best objective value, and that value; None
+        without executions, without their optima, or for an objective with no value (none, actions:
+        the first execution)."""
+        found = None
+        for i, ex in enumerate(self.executions, 1):
+            if ex.best is not None and (found is None or better(ex.best, found[1], self.objective)):
+                found = (i, ex.best)
+        return found
 
     def explanation(self) -> str | None:
         """Where the search got furthest and what failed there, with its place and a caret; None if
@@ -68,8 +86,12 @@ def _after(actions: list[GroundAction]) -> str:
 
 
 def executions(model: ir.Model, limits: Limits | None = None, deadline: float | None = None,
-               sem_out: list | None = None) -> Iterator[Execution]:
-    """Every execution in the paper's search order, each with its times chosen."""
+               sem_out: list | None = None, objective: Objective | None = None,
+               optima: bool = False) -> Iterator[Execution]:
+    """Every execution in the paper's search order, each with its times chosen. Its schedule reports
+    `objective` (default: the program's declaration, else the makespan) at those times; `optima`:
+    each also carries the objective's optimum over the times its action sequence allows."""
+    goal = objective or Objective.of_model(model)
     store = Store()
     sem = Semantics(model, store, limits or Limits())
     if sem_out is not None:
@@ -81,13 +103,30 @@ def executions(model: ir.Model, limits: Limits | None = None, deadline: float | 
                  f"(a strict inequality); chose {fmt_time(c.value)}"
                  for i, (a, c) in enumerate(zip(actions, chosen), 1) if not c.attained and c.infimum is not None]
         timed = [TimedAction(a.name, tuple(str(x) for x in a.args), c.value) for a, c in zip(actions, chosen)]
-        sched = Schedule(timed, model.path, "execution",
-                         ("makespan", timed[-1].time if timed else model.start))
-        yield Execution(actions, sched, notes)
+        value = _objective_value(model, store, sem, sit, goal, chosen)
+        sched = Schedule(timed, model.path, "execution", (goal.name, value))
+        best = optimum(store, sem, sit, goal) if optima and goal.valued else None
+        yield Execution(actions, sched, notes, best)
+
+
+def _objective_value(model: ir.Model, store: Store, sem: Semantics, sit, goal: Objective, chosen) -> Fraction | None:
+    """The objective's value when the actions take the chosen times (none: no value)."""
+    if goal.kind is ObjectiveKind.MAKESPAN:
+        return chosen[-1].value if chosen else model.start
+    if goal.kind is ObjectiveKind.ACTIONS:
+        return Fraction(len(chosen))
+    if goal.kind is ObjectiveKind.NONE:
+        return None
+    lin: Lin = sem.value(goal.expr.expr, {}, sit)
+    return value_at(store, lin, sit, chosen)
 
 
 def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = None,
-              time_limit: float | None = None) -> InterpretResult:
+              time_limit: float | None = None, objective: Objective | None = None) -> InterpretResult:
+    """The first execution (`all`: every one, each with its objective's optimum, so that the best
+    compares with the compiler's). `objective`: what to report (default: the program's declaration,
+    else the makespan)."""
+    goal = objective or Objective.of_model(model)
     limits = limits or Limits()
     start = time.monotonic()
     deadline = start + time_limit if time_limit else None
@@ -95,7 +134,7 @@ def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = Non
     holder: list[Semantics] = []
     exhausted = timed_out = False
     try:
-        for ex in executions(model, limits, deadline, holder):
+        for ex in executions(model, limits, deadline, holder, goal, optima=all):
             found.append(ex)
             if not all:
                 break
@@ -105,4 +144,4 @@ def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = Non
         timed_out = True
     sem = holder[0] if holder else None
     return InterpretResult(found, exhausted, sem.cut if sem else False, timed_out, limits, time.monotonic() - start,
-                           sem.deepest if sem else None)
+                           sem.deepest if sem else None, goal)

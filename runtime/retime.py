@@ -27,7 +27,7 @@ class Retimed:
 
 
 @dataclass
-class _Optimum:
+class Optimum:
     """The objective on one branch: its optimum or open bound, and the constraints that fix the value
     the schedule takes (the optimum, or a value near the open bound)."""
 
@@ -46,8 +46,8 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     store = Store()
     sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
     for sit in explore(sem, deadline):
-        opt = _optimum(store, sem, sit, objective)
-        if best is None or _better(opt, best[0], objective):
+        opt = optimum(store, sem, sit, objective)
+        if best is None or better(opt, best[0], objective):
             times = store.choose_times_with([a.time for a in sit.actions()], opt.fixed)
             best = (opt, times, sit)
     if best is None:
@@ -61,7 +61,7 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     if objective[0] == "actions":
         value = Fraction(len(timed))
     if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
-        value = _value_at(store, sem.value(objective[1].expr, {}, sit), sit, times)
+        value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times)
     return Retimed(Schedule(timed, program, "", (name, value)), value, opt.attained, opt.bound)
 
 
@@ -70,7 +70,7 @@ def _maximize(objective) -> bool:
     return kind == "expr" and obj.sense == "maximize"
 
 
-def _better(a: _Optimum, b: _Optimum, objective) -> bool:
+def better(a: Optimum, b: Optimum, objective) -> bool:
     """Is branch a's optimum better than branch b's? An open bound loses to the same bound attained;
     unbounded beats every bound; without an objective the first branch stays."""
     if objective[0] in ("none", "actions"):
@@ -85,16 +85,16 @@ def _better(a: _Optimum, b: _Optimum, objective) -> bool:
     return a.attained and not b.attained
 
 
-def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimum:
+def optimum(store: Store, sem: Semantics, sit: Situation, objective) -> Optimum:
     """The exact optimum of the objective on this branch (or its open bound), and the rows fixing it.
     The store's shortest paths give it when the objective is one point in time (the makespan) and
     every constraint a difference; else one certified LP; else (an open bound, a `!=`) z3's Optimize."""
     kind, obj = objective
     if kind in ("none", "actions"):
-        return _Optimum(None, True, [])
+        return Optimum(None, True, [])
     lin = sit.start if kind == "makespan" else sem.value(obj.expr, {}, sit)
     if lin.is_const:
-        return _Optimum(lin.const, True, [], lin.const)
+        return Optimum(lin.const, True, [], lin.const)
     maximize = _maximize(objective)
     bound = store.bound(lin, maximize)
     if bound is None:
@@ -102,13 +102,13 @@ def _optimum(store: Store, sem: Semantics, sit: Situation, objective) -> _Optimu
     if bound is None:
         bound = _z3_bound(store, lin, maximize)
         if bound is None:  # cannot happen: explore yields feasible branches only
-            return _Optimum(None, True, [])
+            return Optimum(None, True, [])
     if bound.value is None:
-        return _Optimum(None, False, [])
+        return Optimum(None, False, [])
     if bound.attained:
-        return _Optimum(bound.value, True, [_fix(lin, bound.value)], bound.value)
+        return Optimum(bound.value, True, [_fix(lin, bound.value)], bound.value)
     near = _near(store, lin, bound.value, -1 if maximize else 1)
-    return _Optimum(bound.value, False, [] if near is None else [_fix(lin, near)], near)
+    return Optimum(bound.value, False, [] if near is None else [_fix(lin, near)], near)
 
 
 def _lp_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:
@@ -151,7 +151,7 @@ def _near(store: Store, lin: Lin, bound: Fraction, direction: int) -> Fraction |
     return None
 
 
-def _value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
+def value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
     """The objective's value when the actions take these times (None if they do not fix it)."""
     if lin.is_const:
         return lin.const

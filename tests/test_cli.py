@@ -85,10 +85,46 @@ def test_interpret_all_prints_every_execution(coffee_all):
     assert len(blocks) == 2
     first, rest = blocks
     assert first.startswith("execution 1:\n")
-    second, summary = rest.rsplit("\n", 2)[0], rest.rstrip("\n").rsplit("\n", 1)[1]
-    assert _parse_table(first[len("execution 1:\n"):]) == COFFEE_PAPER
+    first, first_value = first[len("execution 1:\n"):].rstrip("\n").rsplit("\n", 1)
+    second, second_value, best, summary = rest.rstrip("\n").rsplit("\n", 3)
+    assert _parse_table(first) == COFFEE_PAPER
     assert _parse_table(second) == COFFEE_SECOND
+    assert (first_value, second_value) == ("makespan = 165", "makespan = 155")
+    assert best == "best: makespan = 155 (execution 2)"
     assert summary == "2 execution(s)"
+
+
+def test_interpret_all_reports_the_declared_objective_and_its_best_as_compile_finds_it(tmp_path):
+    """Regression (issue 14): `interpret --all` reported the makespan whatever the program declared.
+    Each execution reports the declared objective at chooseTimes' times and what its actions allow at best;
+    the best of these is the compiler's optimum."""
+    path = tmp_path / "late.gol"
+    path.write_text("action a(t) poss t >= 1 and t <= 3;\naction b(t) poss t <= now + 4;\n"
+                    "fluent done: number { initially 0; = t after b(t); }\nmaximize done;\n"
+                    "main { { a(1) | pi x [ ?(x >= 1); a(x) ] }; pi y [ b(y) ] }\n", encoding="utf-8")
+    run = run_cli("interpret", path, "--all")
+    assert run.status == 0, run
+    lines = run.out.splitlines()
+    assert "maximize = 1 at these times; at best 5 for these actions" in lines
+    assert "maximize = 1 at these times; at best 7 for these actions" in lines
+    assert "best: maximize = 7 (execution 2)" in lines
+    docs = [json.loads(line) for line in run_cli("interpret", path, "--all", "--json").out.splitlines()]
+    assert [(d["objective"], d["optimum"]) for d in docs] == [
+        ({"name": "maximize", "value": "1"}, {"value": "5", "attained": True}),
+        ({"name": "maximize", "value": "1"}, {"value": "7", "attained": True})]
+    compiled = json.loads(run_cli("compile", path, "--json").out)
+    assert compiled["status"] == "optimal" and compiled["objective"]["value"] == "7"
+
+
+def test_interpret_objective_option_replaces_the_declared_one(tmp_path):
+    path = tmp_path / "late.gol"
+    path.write_text("action a(t) poss t >= 2;\nmaximize now;\nmain { pi x [ a(x) ] }\n", encoding="utf-8")
+    run = run_cli("interpret", path, "--objective", "minimize now")
+    assert run.status == 0 and run.out.splitlines()[-1] == "minimize = 2", run
+    run = run_cli("interpret", path, "--all")
+    assert "maximize = 2 at these times; at best unbounded for these actions" in run.out.splitlines(), run
+    run = run_cli("interpret", path, "--objective", "maximize nosuch")
+    assert run.status == 2 and "nosuch" in run.err, run
 
 
 def test_interpret_json_is_one_schedule_document(tmp_path):

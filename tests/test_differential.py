@@ -23,6 +23,7 @@ from hypothesis import assume, given, note
 from hypothesis import strategies as st
 from tgolc.compiler.api import compile_file, compile_model, load_model_text
 from tgolc.compiler.errors import CompileError
+from tgolc.compiler.result import Objective
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.semantics import Limits
@@ -156,6 +157,38 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_OPTIMUM)
     assert tally["attained"] >= 0.2 * examples(N_OPTIMUM), tally
+
+
+N_INTERPRET_BEST = 120
+
+
+def test_interpret_all_best_is_the_best_value_over_every_execution_and_time():
+    """`interpret --all` (issue 14): the best of its executions' optima, for the program's objective or
+    --objective, is the oracle's best value, which the compiled optimum equals (the test above)."""
+    seen: Counter = Counter()
+
+    @fixed(N_INTERPRET_BEST)
+    @given(cases())
+    def agree(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        assume(truth.complete)
+        result = interpret(model, all=True, limits=Limits(max_steps=case.horizon), time_limit=INTERPRET_SECONDS,
+                           objective=Objective.of(objective))
+        assume(result.exhausted and not result.timed_out)
+        assert all(e.schedule.objective[0] == result.objective.name for e in result.executions)
+        best = result.best()
+        if truth.value is None or not result.objective.valued:
+            assert best is None
+            return
+        seen[objective[0]] += 1
+        _, opt = best
+        assert (opt.bound, opt.attained) == (truth.value.value, truth.value.attained), case.text
+
+    agree()
+    print(f"compared: {dict(seen)}")
+    assert seen["expr"] >= 1 and seen["makespan"] >= 1, seen
 
 
 N_SOLVERS = 100
