@@ -15,8 +15,8 @@ def register(sub) -> None:
     cp.add_argument("--objective", help="makespan (default), none, actions, 'minimize EXPR' or 'maximize EXPR'")
     from tgolc.compiler.backends.milp.backend import SOLVERS  # a table: no solver, cvxpy or numpy is imported
     cp.add_argument("--solver", default="HIGHS", type=str.upper, choices=list(SOLVERS),
-                    help="HIGHS (default, called directly) or, through cvxpy, SCIP or a GUROBI, CPLEX, MOSEK or "
-                         "COPT installed for it")
+                    help="HIGHS (default, called directly), Z3 (exact: rational numbers, no tolerances; small "
+                         "models) or, through cvxpy, SCIP or a GUROBI, CPLEX, MOSEK or COPT installed for it")
     cp.add_argument("--time-limit", type=seconds, metavar="SECONDS", help="seconds for the whole compile and solve (every phase)")
     cp.add_argument("--gap", type=gap_fraction, default=0.0,
                     help="relative MIP gap in [0, 1) at which to stop (default 0: prove optimality)")

@@ -225,7 +225,8 @@ class ArcModel(MilpModel):
 
 class ArcEncoder:
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
-                 deadline: Deadline = NO_DEADLINE):
+                 deadline: Deadline = NO_DEADLINE, exact: bool = False):
+        self.args = (aut, objective, max_actions, margin, deadline)
         self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         self.deadline = deadline
         found = _analyse(aut)
@@ -235,11 +236,13 @@ class ArcEncoder:
         self.aut = aut
         self.objective = objective
         self.max_actions = max_actions
-        self.b = _Builder()
+        self.b = _Builder(exact)
         model = aut.model
         self.time_bound = time_bound(aut, action_bounds(aut)[1] or 0)
         self.bound = model_bound(self.time_bound, aut, objective)
+        self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
+        self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows
         self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
@@ -252,7 +255,7 @@ class ArcEncoder:
 
     # ----------------------------------------------------------------- columns
     def time_of(self, source) -> int | float:
-        return self.start if source == "start" else self.T[source]
+        return self.start_value if source == "start" else self.T[source]
 
     def reg(self, n: int, r) -> int:
         if (n, r) not in self.R:
@@ -299,10 +302,11 @@ class ArcEncoder:
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
         lin = _substitute(_substitute(lin, self.bindings(e)), self.slack(e))
+        exact = self.b.exact  # Fractions in exact mode, else floats
         coeffs: dict[int, float] = {}
-        const = float(lin.const)
+        const = lin.const if exact else float(lin.const)
         for sym, c in lin.coeffs.items():
-            c = float(c)
+            c = c if exact else float(c)
             if sym == NOW:
                 t = self.time_of(self.a.source[e.src])
             elif sym == TIME:
@@ -311,10 +315,10 @@ class ArcEncoder:
                 t = self.reg(e.dst, sym)  # an action-free path reads what it binds as bound (chains.py)
             else:
                 t = self.reg(e.src, sym)
-            if isinstance(t, float):
+            if not isinstance(t, int):  # a value, not a column
                 const += c * t
             else:
-                coeffs[t] = coeffs.get(t, 0.0) + c
+                coeffs[t] = coeffs.get(t, 0) + c
         return coeffs, const
 
     def key(self, e) -> object:
@@ -322,7 +326,7 @@ class ArcEncoder:
 
     # ----------------------------------------------------------------- rows (big-M from the builder: encode._Builder.implies_le)
     def equal_if(self, sel: int, left: dict[int, float], coeffs: dict[int, float], const: float) -> None:
-        diff = _add(left, coeffs, -1.0)
+        diff = _add(left, coeffs, -1)
         self.b.implies_le(sel, diff, -const)
         self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const)
 
@@ -337,13 +341,14 @@ class ArcEncoder:
                     self.b.implies_le(sel, coeffs, const)
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
+                strict = self.eps > 0  # else strict rows are relaxed to <=
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, self.eps)
+                    self.b.implies_le(sel, coeffs, const, self.eps, strict)
                 if op == "!=":
                     z1, z2 = self.b.binary("neq"), self.b.binary("neq")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, self.eps)
-                    self.b.implies_le(z2, neg, -const, self.eps)
+                    self.b.implies_le(z1, coeffs, const, self.eps, strict)
+                    self.b.implies_le(z2, neg, -const, self.eps, strict)
             case RAnd(args=args):
                 strongest: dict[frozenset, tuple[float, dict, float]] = {}
                 for a in args:  # of `lin <= 0` rows over the same columns only the strongest matters
@@ -456,6 +461,10 @@ class ArcEncoder:
                          A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats,
                          self.time_bound.proven, self.time_bound.why, self.eps <= self.time_bound.margin or not has_strict(aut))
         model.edge_cols, model.root = edge_cols, aut.root
+        if b.exact:
+            model.exact = b.exact_model(self.terms, self.sense)
+        args = self.args
+        model.rebuild_exact = lambda: ArcEncoder(*args, exact=True).build()
         return model
 
     def prune(self, edges: list) -> list:
@@ -490,7 +499,7 @@ class ArcEncoder:
         if not still:
             return
         K = float(len(self.T) + 1)
-        u = {k: self.b.col(f"u[{k[0]}{k[1]}]", 0.0, K) for k in self.T}
+        u = {k: self.b.col(f"u[{k[0]}{k[1]}]", 0.0, K, exact=(Fraction(0), Fraction(K))) for k in self.T}
         for e in still:
             src, dst = self.a.source[e.src], self.key(e)
             if src == dst:
@@ -513,7 +522,7 @@ class ArcEncoder:
                         continue
                     t = self.T[self.key(e)]
                     M = b.upper[t] - self.start
-                    b.le({t: 1.0, last: -1.0, X[id(e)]: M}, M)
+                    b.if_any_le([X[id(e)]], {t: 1.0, last: -1.0}, 0.0, M)
                 self.T[("end",)] = last
             if kind == "makespan":
                 terms[last] = 1.0
@@ -522,17 +531,19 @@ class ArcEncoder:
                 lin = _objective_lin(self.aut, obj)
                 for sym, coef in lin.coeffs.items():
                     if sym == NOW:
-                        terms[last] = terms.get(last, 0.0) + float(coef)
+                        terms[last] = terms.get(last, 0) + (coef if b.exact else float(coef))
                         continue
                     for e in acts:
                         inc = self.a.increments[id(e)].get((sym[1], sym[2]), 0)
                         if inc:
-                            terms[X[id(e)]] = terms.get(X[id(e)], 0.0) + float(coef) * float(inc)
+                            w = coef * inc if b.exact else float(coef) * float(inc)
+                            terms[X[id(e)]] = terms.get(X[id(e)], 0) + w
         elif kind == "actions":
             terms = {X[id(e)]: float(len(e.actions)) for e in acts}
+        self.terms = terms
         c = np.zeros(len(b.names))
         for col, v in terms.items():
-            c[col] += v
+            c[col] += float(v)
         return c
 
     def can_end(self, e) -> bool:

@@ -1,7 +1,8 @@
 """Solve a MilpModel and map the solver's answer to an honest status.
 
 HiGHS, the default, is called directly (highspy takes the encoder's sparse rows as they are: no
-cvxpy import, no canonicalisation). Every other MILP solver goes through cvxpy, which is imported
+cvxpy import, no canonicalisation); so is Z3, the exact backend (compiler/backends/z3: the model's
+exact form, rational numbers and strict rows, solved by z3's optimiser). Every other MILP solver goes through cvxpy, which is imported
 only when one of them is chosen: SCIP, and a user's GUROBI, CPLEX, MOSEK or COPT (`CVXPY_SOLVERS`:
 the module each needs, checked without importing it, and how the gap, time limit and threads are
 passed to it).
@@ -83,12 +84,13 @@ CVXPY_SOLVERS = {
                          "MSK_IPAR_NUM_THREADS", "MSK_DPAR_MIO_TOL_FEAS", "MSK_DPAR_MIO_TOL_ABS_RELAX_INT"),
     "COPT": CvxpySolver("coptpy", None, "RelGap", "TimeLimit", "Threads", "FeasTol", "IntTol"),
 }
-SOLVERS = {"HIGHS": "highspy", **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
+DIRECT_SOLVERS = {"HIGHS": "highspy", "Z3": "z3"}  # called directly, not through cvxpy: name -> module
+SOLVERS = {**DIRECT_SOLVERS, **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
 
 
 def available(name: str) -> bool:
     import importlib.util
-    return importlib.util.find_spec(SOLVERS[name]) is not None and (name == "HIGHS" or _has_cvxpy())
+    return importlib.util.find_spec(SOLVERS[name]) is not None and (name in DIRECT_SOLVERS or _has_cvxpy())
 
 
 def _has_cvxpy() -> bool:
@@ -180,7 +182,8 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
     if not available(solver):
-        needs = SOLVERS[solver] if solver == "HIGHS" or _has_cvxpy() else f"cvxpy {SOLVERS[solver]}"
+        needs = SOLVERS[solver] if solver in DIRECT_SOLVERS or _has_cvxpy() else f"cvxpy {SOLVERS[solver]}"
+        needs = "z3-solver" if solver == "Z3" else needs  # the package that installs the module z3
         raise SolverError(f"the {solver} solver is not installed", hint=f"pip install {needs}")
     deadline = called + time_limit if time_limit else None
     cuts: list[tuple[list[int], list[int]]] = []
@@ -191,6 +194,9 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
             return SolveResult("unknown", None, None, None, None, spent, solver, len(cuts))
         if solver == "HIGHS":
             result = _solve_highs(m, left, gap, threads, tolerances, cuts)
+        elif solver == "Z3":  # exact: no tolerances (compiler/backends/z3)
+            from tgolc.compiler.backends.z3.optimize import solve_exact
+            result = solve_exact(m, left, cuts)
         else:
             result = _solve_cvxpy(m, solver, left, gap, threads, tolerances, cuts)
         spent += result.seconds

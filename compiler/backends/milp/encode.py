@@ -21,6 +21,7 @@ changed instance and step. See docs/encoding.md for the size formulas.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -103,6 +104,21 @@ class MilpModel:
     bound_proven: bool = True  # False: `bound` is assumed (passes/timebounds.py): no optimal/infeasible from it
     bound_why: str = ""  # why it is not proven
     margin_proven: bool = True  # the margin of strict inequalities loses no execution (TimeBound.margin)
+    exact: ExactModel | None = None  # the same model with exact numbers (built by an encoder in exact mode)
+    rebuild_exact: Callable[[], MilpModel] | None = None  # this model's encoder again, in exact mode
+
+    def exact_form(self) -> ExactModel:
+        """The model with exact rational numbers and strict rows (the exact backend's input), built on
+        first use by the same encoder in exact mode, so that the floating-point path does no rational
+        arithmetic."""
+        if self.exact is None:
+            if self.rebuild_exact is None:
+                raise ValueError("this model has no exact form")
+            again = self.rebuild_exact()
+            if again.names != self.names:  # the encoders are deterministic: the same columns in the same order
+                raise ValueError("the exact model's columns differ from the model's")
+            self.exact = again.exact
+        return self.exact
 
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
@@ -116,8 +132,48 @@ class MilpModel:
         return any(abs(values[c]) >= self.bound * (1 - 1e-9) - 1e-6 for c in self.bound_cols)
 
 
+@dataclass(frozen=True)
+class ExactRow:
+    """One row of the exact model: coeffs.x op rhs, with `op` one of <=, <, =, holding when some column
+    of `on` (binaries, at most one of them 1) is 1, if `on` is given, and every column of `off` is 0:
+    an indicator row, with no big-M, so no bound the encoder derived in floating point enters it."""
+
+    coeffs: dict[int, Fraction]
+    op: str
+    rhs: Fraction
+    on: tuple[int, ...] = ()
+    off: tuple[int, ...] = ()
+
+
+@dataclass
+class ExactModel:
+    """The MILP with exact rational numbers: the rows the program's constructs give (guards with `<` kept
+    strict, time equations, bindings, effects, the flow), as indicator rows instead of big-M rows, and
+    column bounds that are exact: binaries and integers as built, other columns the model's box (the
+    stated limit) unless the encoder gave exact bounds (the start time). The valid inequalities the
+    encoder derives from floating-point bounds (`_Builder.implied`) are left out: a relaxation of them
+    has the same integer solutions, so the model is exact."""
+
+    lower: list[Fraction]
+    upper: list[Fraction]
+    integer: list[bool]
+    rows: list[ExactRow]
+    objective: dict[int, Fraction]
+    sense: str  # "min" | "max"
+
+
+def exact_number(v) -> Fraction:
+    """A coefficient as a rational: Fractions (from the program) as they are, floats (0, +-1, the counts
+    the encoder writes) read exactly."""
+    return v if isinstance(v, Fraction) else Fraction(v)
+
+
 class _Builder:
-    def __init__(self):
+    """Columns and rows in floating point (the MILP's matrices), and, when `exact`, the same rows with
+    exact coefficients as an `ExactModel`'s rows (recorded as they are added, so the float path does
+    not change and does no rational arithmetic)."""
+
+    def __init__(self, exact: bool = False):
         self.names: list[str] = []
         self.lower: list[float] = []
         self.upper: list[float] = []
@@ -126,18 +182,38 @@ class _Builder:
         self.ub_rhs: list[float] = []
         self.eq_rows: list[dict[int, float]] = []
         self.eq_rhs: list[float] = []
+        self.exact = exact
+        self.exact_rows: list[ExactRow] = []
+        self.exact_bounds: dict[int, tuple[Fraction, Fraction]] = {}
+        self.box: tuple[Fraction, Fraction] = (Fraction(0), Fraction(0))  # the exact bounds of other columns
 
-    def col(self, name: str, lo: float, hi: float, integer: bool = False) -> int:
+    def col(self, name: str, lo: float, hi: float, integer: bool = False,
+            exact: tuple[Fraction, Fraction] | None = None) -> int:
+        """A column; `exact`: its bounds in the exact model (default: as given for an integer column,
+        else the model's box, as `lo` and `hi` may be derived in floating point)."""
         self.names.append(name)
         self.lower.append(lo)
         self.upper.append(hi)
         self.integer.append(integer)
+        if self.exact and (exact is not None or integer):
+            self.exact_bounds[len(self.names) - 1] = exact or (Fraction(lo), Fraction(hi))
         return len(self.names) - 1
 
     def binary(self, name: str) -> int:
         return self.col(name, 0.0, 1.0, True)
 
-    def le(self, coeffs: dict[int, float], rhs: float) -> None:
+    def record(self, coeffs: dict, op: str, rhs, on=(), off=()) -> None:
+        if self.exact:
+            exact = {k: exact_number(v) for k, v in coeffs.items() if v != 0}
+            self.exact_rows.append(ExactRow(exact, op, exact_number(rhs), tuple(on), tuple(off)))
+
+    def le(self, coeffs: dict[int, float], rhs: float, implied: bool = False) -> None:
+        """coeffs.x <= rhs. `implied`: a valid inequality whose numbers the encoder derived in floating
+        point (it cuts no integer solution off), left out of the exact model."""
+        if self.exact:
+            if not implied:
+                self.record(coeffs, "<=", rhs)
+            coeffs, rhs = _floats(coeffs), float(rhs)
         coeffs = {k: v for k, v in coeffs.items() if v != 0}
         if coeffs:
             self.ub_rows.append(coeffs)
@@ -147,6 +223,9 @@ class _Builder:
             self.ub_rhs.append(rhs)  # an infeasible constant row: keep it, the model is infeasible
 
     def eq(self, coeffs: dict[int, float], rhs: float) -> None:
+        if self.exact:
+            self.record(coeffs, "=", rhs)
+            coeffs, rhs = _floats(coeffs), float(rhs)
         self.eq_rows.append({k: v for k, v in coeffs.items() if v != 0})
         self.eq_rhs.append(rhs)
 
@@ -158,12 +237,37 @@ class _Builder:
             hi += max(a, b)
         return lo, hi
 
-    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0) -> None:
-        """sel = 1  ->  coeffs.x + const + margin <= 0."""
+    def implies_le(self, sel: int, coeffs: dict[int, float], const: float, margin: float = 0.0,
+                   strict: bool = False) -> None:
+        """sel = 1  ->  coeffs.x + const + margin <= 0, a big-M row; in the exact model the indicator row
+        sel = 1 -> coeffs.x + const <= 0, or < 0 when `strict` (the margin is the float model's way
+        of writing a strict inequality)."""
+        if self.exact:
+            self.record(coeffs, "<" if strict else "<=", -const, on=(sel,))
+            coeffs, const = _floats(coeffs), float(const)
         _, hi = self.interval(coeffs, const + margin)
         if hi <= 1e-12:
             return
-        self.le(_add(coeffs, {sel: hi}), hi - const - margin)
+        self.le(_add(coeffs, {sel: hi}), hi - const - margin, implied=True)
+
+    def unless_le(self, off: list[int], coeffs: dict[int, float], rhs: float, big: float) -> None:
+        """Every column of `off` = 0  ->  coeffs.x <= rhs: the big-M row coeffs.x - big sum(off) <= rhs
+        (big from bounds the encoder derived), in the exact model an indicator row."""
+        self.record(coeffs, "<=", rhs, off=off)
+        self.le(_add(coeffs, {c: -big for c in off}), rhs, implied=True)
+
+    def if_any_le(self, on: list[int], coeffs: dict[int, float], rhs: float, big: float) -> None:
+        """Some column of `on` (at most one is 1) = 1  ->  coeffs.x <= rhs: the big-M row
+        coeffs.x + big sum(on) <= rhs + big, in the exact model an indicator row."""
+        self.record(coeffs, "<=", rhs, on=on)
+        self.le(_add(coeffs, {c: big for c in on}), rhs + big, implied=True)
+
+    def exact_model(self, objective: dict, sense: str) -> ExactModel:
+        lo, hi = self.box
+        lower = [self.exact_bounds.get(i, (lo, hi))[0] for i in range(len(self.names))]
+        upper = [self.exact_bounds.get(i, (lo, hi))[1] for i in range(len(self.names))]
+        return ExactModel(lower, upper, list(self.integer), self.exact_rows,
+                          {k: exact_number(v) for k, v in objective.items() if v != 0}, sense)
 
     @staticmethod
     def matrix(rows, ncols):
@@ -176,10 +280,18 @@ class _Builder:
         return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
 
 
-def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
+def _value(v, exact: bool):
+    return Fraction(v) if exact else float(v)
+
+
+def _floats(coeffs: dict) -> dict[int, float]:
+    return {k: float(v) for k, v in coeffs.items()}
+
+
+def _add(a: dict, b: dict, scale: float = 1) -> dict:
     out = dict(a)
     for k, v in b.items():
-        out[k] = out.get(k, 0.0) + scale * v
+        out[k] = out.get(k, 0) + scale * v  # 0, not 0.0: Fractions stay exact
     return out
 
 
@@ -191,7 +303,8 @@ def supports(aut: Automaton, objective) -> str | None:
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
                  max_actions: int | None = None, prefix_of: int | None = None, margin: float = EPS,
-                 deadline: Deadline = NO_DEADLINE):
+                 deadline: Deadline = NO_DEADLINE, exact: bool = False):
+        self.args = (aut, horizon, objective, max_actions, prefix_of, margin, deadline)
         self.aut = aut
         self.deadline = deadline
         self.H = horizon
@@ -203,11 +316,12 @@ class Encoder:
         from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
-        self.b = _Builder()
+        self.b = _Builder(exact)
         model = aut.model
         from tgolc.compiler.passes.timebounds import time_bound
         self.time_bound = time_bound(aut, horizon)
         self.bound = model_bound(self.time_bound, aut, objective)
+        self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         # the state between steps: only what a step (a chain's net effects) can change from its initial value
         effects = [e.effects or aut.effects[e.action] for n in aut.nodes for e in n.acts]
@@ -315,30 +429,34 @@ class Encoder:
         return self.s[(k, g)]
 
     def num(self, k: int, g):
+        """The column of a numeric-fluent instance at boundary k, or its value if no step changes it."""
         if g not in self._num_set:
             fl = self.aut.model.fluents[g[0]]
-            return float(fl.initial.get(g[1], fl.default))
+            value = fl.initial.get(g[1], fl.default)
+            return Fraction(value) if self.b.exact else float(value)
         return self.v[(k, g)]
 
     def lin(self, lin: Lin, k: int) -> tuple[dict[int, float], float]:
-        """Columns and constant of a residual's linear expression evaluated at boundary k."""
+        """Columns and constant of a residual's linear expression evaluated at boundary k (Fractions in
+        exact mode, else floats)."""
+        exact = self.b.exact
         coeffs: dict[int, float] = {}
-        const = float(lin.const)
+        const = lin.const if exact else float(lin.const)
         for sym, c in lin.coeffs.items():
-            c = float(c)
+            c = c if exact else float(c)
             if sym == NOW:
                 col = self.tau[k]
             elif sym == ("time",):
                 col = self.tau[k + 1]
             elif isinstance(sym, tuple) and sym and sym[0] == "fl":
                 target = self.num(k, (sym[1], sym[2]))
-                if isinstance(target, float):
+                if not isinstance(target, int):  # a value, not a column
                     const += c * target
                     continue
                 col = target
             else:
                 col = self.reg(k, sym)
-            coeffs[col] = coeffs.get(col, 0.0) + c
+            coeffs[col] = coeffs.get(col, 0) + c
         return coeffs, const
 
     def static(self, r):
@@ -382,13 +500,14 @@ class Encoder:
                     self.b.implies_le(sel, coeffs, const)
                 if op == "=":
                     self.b.implies_le(sel, neg, -const)
+                strict = self.eps > 0  # else strict rows are relaxed to <=
                 if op == "<":
-                    self.b.implies_le(sel, coeffs, const, self.margin(lin))
+                    self.b.implies_le(sel, coeffs, const, self.margin(lin), strict)
                 if op == "!=":
                     z1, z2 = self.b.binary(f"neq[{k}]"), self.b.binary(f"neq[{k}]")
                     self.b.le({z1: -1.0, z2: -1.0, sel: 1.0}, 0.0)
-                    self.b.implies_le(z1, coeffs, const, self.margin(lin))
-                    self.b.implies_le(z2, neg, -const, self.margin(-lin))
+                    self.b.implies_le(z1, coeffs, const, self.margin(lin), strict)
+                    self.b.implies_le(z2, neg, -const, self.margin(-lin), strict)
             case RAnd(args=args):
                 for a in args:
                     self._guard(sel, a, k)
@@ -413,7 +532,9 @@ class Encoder:
     def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
         """sel = 1 -> left + lconst = lin(k)."""
         coeffs, const = self.lin(lin, k)
-        diff = _add(left, coeffs, -1.0)
+        if self.b.exact:
+            lconst = Fraction(lconst)
+        diff = _add(left, coeffs, -1)
         self.b.implies_le(sel, diff, lconst - const)
         self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const - lconst)
 
@@ -423,11 +544,13 @@ class Encoder:
         self._rel_set, self._num_set = set(self.rel_inst), set(self.num_inst)
         active = self.active_sets()
         low, high = self.time_bounds(active)
-        self.tau = [b.col(f"tau[{k}]", low[k], high[k]) for k in range(H + 1)]
+        start = (Fraction(aut.model.start),) * 2  # the start time, exactly; the other bounds are derived
+        self.tau = [b.col(f"tau[{k}]", low[k], high[k], exact=start if k == 0 else None) for k in range(H + 1)]
         self.bound_cols += self.tau[1:]  # times only: registers of steps not taken are free
         for k in range(H + 1):
             for g in self.rel_inst:
-                self.s[(k, g)] = b.col(f"s[{k},{g[0]}{_args(g[1])}]", 0.0, 1.0)  # integral when the x are (SSA rows)
+                self.s[(k, g)] = b.col(f"s[{k},{g[0]}{_args(g[1])}]", 0.0, 1.0,  # integral when the x are (SSA rows)
+                                       exact=(Fraction(0), Fraction(1)))
             for g in self.num_inst:
                 self.v[(k, g)] = b.col(f"v[{k},{g[0]}{_args(g[1])}]", -self.bound, self.bound)
 
@@ -436,7 +559,7 @@ class Encoder:
             b.eq({self.s[(0, g)]: 1.0}, 1.0 if fl.initial.get(g[1], fl.default) else 0.0)
         for g in self.num_inst:
             fl = aut.model.fluents[g[0]]
-            b.eq({self.v[(0, g)]: 1.0}, float(fl.initial.get(g[1], fl.default)))
+            b.eq({self.v[(0, g)]: 1.0}, _value(fl.initial.get(g[1], fl.default), b.exact))
 
         lasting = self.lasting_tests()
         ending: dict[int, tuple[object, list[int]]] = {}
@@ -505,25 +628,25 @@ class Encoder:
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
             b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
-            span = high[k + 1] - low[k]
-            b.le({self.tau[k + 1]: 1.0, self.tau[k]: -1.0, **{c: -span for c in step}}, 0.0)
+            span = high[k + 1] - low[k]  # no action at step k+1: tau[k+1] = tau[k]
+            b.unless_le(step, {self.tau[k + 1]: 1.0, self.tau[k]: -1.0}, 0.0, span)
             self.step_times(k, acts_at[k], low, high)
             self.persist_registers(k, active, x_cols)
             self.successor_state(k, acts_at[k])
 
-        c = np.zeros(len(b.names))
+        terms: dict[int, float] = {}
         sense = "min"
         kind, obj = self.objective
         if kind == "makespan":
-            c[self.tau[H]] = 1.0
+            terms[self.tau[H]] = 1.0
         elif kind == "actions":
-            for col, _, _ in x_cols:
-                c[col] = 1.0
+            terms = {col: 1.0 for col, _, _ in x_cols}
         elif kind == "expr":
-            coeffs, _ = self.lin(_objective_lin(aut, obj), H)
-            for col, v in coeffs.items():
-                c[col] += v
+            terms, _ = self.lin(_objective_lin(aut, obj), H)
             sense = "min" if obj.sense == "minimize" else "max"
+        c = np.zeros(len(b.names))
+        for col, v in terms.items():
+            c[col] += float(v)
         n = len(b.names)
         A_ub = _Builder.matrix(b.ub_rows, n)
         A_eq = _Builder.matrix(b.eq_rows, n)
@@ -531,10 +654,15 @@ class Encoder:
         stats = {"encoding": "steps", "steps": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
                  "nonzeros": int(A_ub.nnz + A_eq.nnz), "control_states": len(aut.nodes),
                  "active_states": sum(len(a) for a in active), "time_bound": self.bound}
-        return MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
-                         np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
-                         self.bound_cols, stats, self.time_bound.proven, self.time_bound.why,
-                         self.eps <= self.time_bound.margin or not has_strict(aut))
+        model = MilpModel(H, self.bound, b.names, np.array(b.lower), np.array(b.upper), integer, A_ub,
+                          np.array(b.ub_rhs), A_eq, np.array(b.eq_rhs), c, sense, x_cols, self.tau,
+                          self.bound_cols, stats, self.time_bound.proven, self.time_bound.why,
+                          self.eps <= self.time_bound.margin or not has_strict(aut))
+        if b.exact:
+            model.exact = b.exact_model(terms, sense)
+        args = self.args
+        model.rebuild_exact = lambda: Encoder(*args, exact=True).build()
+        return model
 
     def lasting_tests(self) -> dict[int, list[RLit]]:
         """Edges taken at most once (not on a cycle) whose guard requires fluent literals that neither the
@@ -633,8 +761,8 @@ class Encoder:
             for k in range(H):
                 cols = [c for c, step, e in x_cols if step == k and group_of.get(id(e)) == g]
                 if cols:  # T_G = tau[k+1] when the group's edge is step k+1
-                    b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1])
-                    b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo)
+                    b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1], True)
+                    b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo, True)
         for e in taken:
             (src,) = last[e.src] if len(last[e.src]) == 1 else (None,)
             if src not in T:
@@ -647,9 +775,9 @@ class Encoder:
                 row = {target: -1.0, **{c: M for c in X}}
                 if isinstance(T[src], int):
                     row[T[src]] = row.get(T[src], 0.0) + 1.0
-                    b.le(row, M - tb.wait)
+                    b.le(row, M - tb.wait, implied=True)
                 else:
-                    b.le(row, M - tb.wait - T[src])
+                    b.le(row, M - tb.wait - T[src], implied=True)
 
     def step_times(self, k: int, acts: list, low: list[float], high: list[float]) -> None:
         """Valid rows tying the step's times to its edges' bounds (one edge at most is taken):
@@ -669,10 +797,8 @@ class Encoder:
             lower[col] = max(tb.lo, src_earliest + tb.wait) - lo1
             upper[col] = hi1 - min(tb.hi, hi1)
             before[col] = hi0 - min(max(tb.hi - tb.wait, low[k]), hi0)
-        b.le(wait, 0.0)
-        b.le(lower, -lo1)
-        b.le(upper, hi1)
-        b.le(before, hi0)
+        for row, rhs in ((wait, 0.0), (lower, -lo1), (upper, hi1), (before, hi0)):
+            b.le(row, rhs, implied=True)
 
     def persist_registers(self, k: int, active, x_cols) -> None:
         carried: dict[object, list[int]] = {}
@@ -687,10 +813,9 @@ class Encoder:
                     carried.setdefault(r, []).append(col)
         for r, cols in carried.items():
             now, nxt = self.reg(k, r), self.reg(k + 1, r)
-            big = self.b.upper[now] - self.b.lower[now]
-            sel = {c: big for c in cols}
-            self.b.le({nxt: 1.0, now: -1.0, **sel}, big)
-            self.b.le({nxt: -1.0, now: 1.0, **sel}, big)
+            big = self.b.upper[now] - self.b.lower[now]  # an edge of step k+1 that does not define r carries it
+            self.b.if_any_le(cols, {nxt: 1.0, now: -1.0}, 0.0, big)
+            self.b.if_any_le(cols, {nxt: -1.0, now: 1.0}, 0.0, big)
 
     def successor_state(self, k: int, acts: list) -> None:
         """F(do(a,s)) = gamma+ or (F(s) and not gamma-), linearised; numeric: new value or persist.
@@ -719,10 +844,9 @@ class Encoder:
         for g in self.num_inst:
             v0, v1 = self.v[(k, g)], self.v[(k + 1, g)]
             big = 2 * self.bound
-            cols = [c for cs, _ in assigns.get(g, []) for c in cs]
-            sel = {c: -big for c in cols}
-            b.le({v1: 1.0, v0: -1.0, **sel}, 0.0)
-            b.le({v1: -1.0, v0: 1.0, **sel}, 0.0)
+            cols = [c for cs, _ in assigns.get(g, []) for c in cs]  # none assigns g at step k+1: it persists
+            b.unless_le(cols, {v1: 1.0, v0: -1.0}, 0.0, big)
+            b.unless_le(cols, {v1: -1.0, v0: 1.0}, 0.0, big)
             for cs, val in assigns.get(g, []):
                 for c in cs:
                     self.equal_if(c, {v1: 1.0}, 0.0, val, k)
