@@ -263,7 +263,7 @@ class _Run:
         result = CompileResult(solved.status, most, _obj_name(self.obj), gap=solved.gap,
                                stats=milp.stats, seconds=self.seconds, provably_bounded=bounded)
         _assumed_bound(result, milp)
-        if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
+        if result.status == "infeasible" and not (milp.margin_proven or solved.strict) and _margin_matters(
                 lambda: self.milp(encode(self.aut, h, self.obj, most, 0.0, deadline=self.deadline))):
             _margin_unproven(result)
         actions = None
@@ -389,7 +389,7 @@ def _solve_arcs(aut, obj, horizon, solver, deadline: Deadline, gap, threads, emi
     result = CompileResult(solved.status, horizon, _obj_name(obj), gap=solved.gap, stats=milp.stats, seconds=seconds,
                            provably_bounded=bounded)
     _assumed_bound(result, milp)
-    if result.status == "infeasible" and not milp.margin_proven and _margin_matters(
+    if result.status == "infeasible" and not (milp.margin_proven or solved.strict) and _margin_matters(
             lambda: backend.solve(encode_arcs(aut, obj, horizon, 0.0, deadline=deadline), solver,
                                   deadline.rest("encoding"), gap, threads)):
         _margin_unproven(result)

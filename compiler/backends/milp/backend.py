@@ -108,6 +108,7 @@ class SolveResult:
     seconds: float
     solver: str
     excluded: int = 0  # answers the exact semantics rejected, excluded by cuts (see solve)
+    strict: bool = False  # strict inequalities were solved as strict (no margin): the exact backend
 
 
 def write_model(m, path: str) -> None:
