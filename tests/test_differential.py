@@ -5,7 +5,8 @@ For every generated case (a domain, a program, a horizon H and an objective):
 * every compiled schedule is accepted by the checker;
 * the compiled optimum (makespan, fewest actions, a numeric objective) equals the best value over
   every interpreter execution and every time assignment it allows (tests/generators/oracle.py);
-* HiGHS and SCIP agree on the status and the optimal value;
+* HiGHS and SCIP agree on the status and the optimal value; so do HiGHS and Z3 (the exact backend), the
+  optima equal as Fractions;
 * the checker accepts every interpreter answer;
 * the checker rejects a mutated schedule (time shifted, actions swapped, dropped, duplicated,
   argument changed, action appended) unless the mutant is itself an execution.
@@ -182,6 +183,34 @@ def test_highs_and_scip_agree_on_status_and_optimal_value():
     agree()
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_SOLVERS)
+
+
+N_EXACT = 40  # the exact backend is slower: fewer examples (10 in the default run)
+
+
+def test_highs_and_z3_agree_on_status_and_exact_optimal_value():
+    """Z3 solves the same model with rational numbers and strict rows kept strict (compiler/backends/z3): the
+    statuses agree, and the exact optima (Fractions, re-timed by the reference semantics) are equal."""
+    pytest.importorskip("z3")
+    tally: Counter = Counter()
+
+    @fixed(N_EXACT)
+    @given(cases())
+    def agree(case):
+        model = _model(case)
+        highs = _compile(model, case, tally)
+        if highs is None:
+            return
+        exact = _compile(model, case, tally, solver="Z3")
+        assert exact.status == highs.status, (exact.message, highs.message)
+        assert exact.objective == highs.objective
+        tally[highs.status] += 1
+        if exact.schedule is not None:
+            _assert_checked(model, exact, case.horizon)
+
+    agree()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_EXACT)
 
 
 N_DEEPENING = 60
