@@ -56,6 +56,18 @@ def test_a_strict_bound_closer_than_the_float_margin_is_an_open_infimum_with_z3(
     assert result.check.valid
 
 
+@pytest.mark.parametrize("solver", [
+    pytest.param("HIGHS", marks=pytest.mark.xfail(strict=True, reason="issue 15: the float path's margin of 1e-4 makes "
+                                                  "a need t >= 5.0001 and calls b(5.00005) optimal (fixed in compiler/api.py "
+                                                  "by another branch; remove this mark when it is merged)")),
+    "Z3"])
+@pytest.mark.parametrize("encoding", ["steps", "arcs"])
+def test_a_strict_bound_closer_than_the_margin_is_never_called_optimal(solver, encoding):
+    result = compile_model(load_model_text(CLOSE_STRICT, "close.gol"), solver=solver, encoding=encoding)
+    assert result.status != "optimal", result.message
+    assert result.check.valid
+
+
 @pytest.mark.parametrize("encoding", ["steps", "arcs"])
 def test_a_point_window_that_float_bounds_would_close_is_found(encoding):
     """The window [5.00005, 5.00005] as a float is not 5.00005: an exact model that took the LP-derived float
