@@ -151,8 +151,8 @@ class ExactModel:
     strict, time equations, bindings, effects, the flow), as indicator rows instead of big-M rows, and
     column bounds that are exact: binaries and integers as built, other columns the model's box (the
     stated limit) unless the encoder gave exact bounds (the start time). The valid inequalities the
-    encoder derives from floating-point bounds (`_Builder.implied`) are left out: a relaxation of them
-    has the same integer solutions, so the model is exact."""
+    encoder derives from floating-point bounds (`_Builder.le(..., implied=True)`) are left out: without
+    them the model has the same solutions, and no float-derived number is read as exact."""
 
     lower: list[Fraction]
     upper: list[Fraction]
@@ -185,7 +185,7 @@ class _Builder:
         self.exact = exact
         self.exact_rows: list[ExactRow] = []
         self.exact_bounds: dict[int, tuple[Fraction, Fraction]] = {}
-        self.box: tuple[Fraction, Fraction] = (Fraction(0), Fraction(0))  # the exact bounds of other columns
+        self.box: tuple[Fraction, Fraction] | None = None  # the exact bounds of other columns (the encoder's box)
 
     def col(self, name: str, lo: float, hi: float, integer: bool = False,
             exact: tuple[Fraction, Fraction] | None = None) -> int:
@@ -203,6 +203,7 @@ class _Builder:
         return self.col(name, 0.0, 1.0, True)
 
     def record(self, coeffs: dict, op: str, rhs, on=(), off=()) -> None:
+        """In exact mode, the row as an ExactRow (see there for `on` and `off`)."""
         if self.exact:
             exact = {k: exact_number(v) for k, v in coeffs.items() if v != 0}
             self.exact_rows.append(ExactRow(exact, op, exact_number(rhs), tuple(on), tuple(off)))
@@ -263,6 +264,8 @@ class _Builder:
         self.le(_add(coeffs, {c: big for c in on}), rhs + big, implied=True)
 
     def exact_model(self, objective: dict, sense: str) -> ExactModel:
+        if self.box is None:
+            raise ValueError("the encoder set no box for the exact model's columns")
         lo, hi = self.box
         lower = [self.exact_bounds.get(i, (lo, hi))[0] for i in range(len(self.names))]
         upper = [self.exact_bounds.get(i, (lo, hi))[1] for i in range(len(self.names))]
