@@ -35,6 +35,11 @@ def test_the_corpus_compiles_with_z3_to_its_best_makespan(case):
         assert result.status == "infeasible", result.message
         assert result.schedule is None
         return
+    if not case.attained:  # an infimum no execution reaches
+        assert result.status == "feasible", result.message
+        assert f"the infimum {case.best_makespan} is not attained" in result.message
+        assert result.objective > case.best_makespan and result.check.valid
+        return
     assert result.status == "optimal", result.message
     assert result.objective == case.best_makespan
     assert result.check is not None and result.check.valid
@@ -56,11 +61,7 @@ def test_a_strict_bound_closer_than_the_float_margin_is_an_open_infimum_with_z3(
     assert result.check.valid
 
 
-@pytest.mark.parametrize("solver", [
-    pytest.param("HIGHS", marks=pytest.mark.xfail(strict=True, reason="issue 15: the float path's margin of 1e-4 makes "
-                                                  "a need t >= 5.0001 and calls b(5.00005) optimal (fixed in compiler/api.py "
-                                                  "by another branch; remove this mark when it is merged)")),
-    "Z3"])
+@pytest.mark.parametrize("solver", ["HIGHS", "Z3"])
 @pytest.mark.parametrize("encoding", ["steps", "arcs"])
 def test_a_strict_bound_closer_than_the_margin_is_never_called_optimal(solver, encoding):
     result = compile_model(load_model_text(CLOSE_STRICT, "close.gol"), solver=solver, encoding=encoding)
