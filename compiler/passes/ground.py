@@ -101,6 +101,7 @@ class Eps:
     binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
     span: object = None
     fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
+    where: tuple = ()  # a test's edge: (variable name, object or number) of its own variables (explanations)
 
 
 @dataclass
@@ -252,7 +253,8 @@ class _Grounder:
             node.final = True
             return out
         prog, rest = stack
-        add_eps = lambda st, e, guard=TRUE, binds=(), span=None: out.append(self._eps(n, (st, e, ostate), guard, binds, span))
+        add_eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(): out.append(
+            self._eps(n, (st, e, ostate), guard, binds, span, where))
         match prog:
             case ("restore", saved):
                 add_eps(rest, saved)
@@ -268,7 +270,7 @@ class _Grounder:
                     add_eps((item, rest), env)
             case ir.Test(cond=c):
                 for env2, guard in self.holds(nnf(c), env, ostate):
-                    add_eps(rest, env2, guard, span=prog.span)
+                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2))
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 add_eps((yes, (t, rest)), env)
@@ -336,10 +338,10 @@ class _Grounder:
                 "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
                 "the program")
 
-    def _eps(self, src, config, guard, binds, span) -> int:
+    def _eps(self, src, config, guard, binds, span, where=()) -> int:
         dst = self.node(config)
         if guard != FALSE:
-            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span))
+            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span, where=where))
         return dst
 
     def tests(self, prog):
@@ -939,6 +941,19 @@ def _walk(node):
 
 
 _FREE: dict = {}
+
+
+def _bindings(cond, env) -> tuple:
+    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
+    to, by name: which instance of the test an edge is."""
+    out = []
+    for v in sorted(_free(cond), key=lambda v: v.name):
+        val = env.get(v) if v.role != "param" else None
+        if isinstance(val, Lin) and not val.coeffs:
+            val = val.const
+        if isinstance(val, (ir.Obj, Fraction)):
+            out.append((v.name, val))
+    return tuple(out)
 
 
 def _free(node) -> frozenset:
