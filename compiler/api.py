@@ -126,6 +126,17 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
     return result
 
 
+def explain_model(model: ir.Model, *, horizon: int | None = None, objective: str | None = None, solver: str = "HIGHS",
+                  time_limit: float | None = None, path: str | Path | None = None, text: str | None = None,
+                  deadline: Deadline | None = None):
+    """Why the program has no execution: the least relaxation of its tests and preconditions that gives
+    one, and the schedule then (compiler/explain.py: an `Explanation`)."""
+    from tgolc.compiler import explain
+
+    obj, model = _objective(model, objective, path, text)
+    return explain.explain_model(model, obj, horizon, solver, deadline or Deadline.after(time_limit))
+
+
 @dataclass
 class Continuation:
     """What `continue_model` found: the whole action sequence (the prefix, then the rest), untimed."""

@@ -32,6 +32,9 @@ def register(sub) -> None:
     cp.add_argument("--slack", action="store_true",
                     help="each action's earliest and latest time for this action sequence and objective (table and JSON)")
     cp.add_argument("--gantt", metavar="FILE.png|FILE.svg", help="draw the schedule as a Gantt chart")
+    cp.add_argument("--explain", action="store_true",
+                    help="when there is no execution: the least relaxation of the tests and preconditions that gives "
+                         "one, with places, amounts and the schedule then (a short form is shown by default)")
     output_args(cp)
     cp.set_defaults(run=_compile)
 
@@ -107,6 +110,9 @@ def _compile(args) -> int:
         doc["status"] = r.status
         doc["times"] = args.times
         doc = schedules.schedule_doc(doc, ranges)
+    why = _explanation(args, model, r, deadline)
+    if why is not None:
+        doc["explanation"] = why.to_json()
     human = not args.json
     if human:
         if r.schedule is not None:
@@ -120,6 +126,10 @@ def _compile(args) -> int:
             print(status_line(r.status, r.message))
         if r.stats:
             print(model_line(r, checking=not args.no_check))
+        if why is not None:
+            print(why.render(short=not args.explain))
+        elif args.explain and r.schedule is not None:
+            print("nothing to explain: the program has an execution")
     if r.schedule is not None or args.json:
         write_output(args, [doc], args.program)
     if gantt is not None and r.schedule is not None:
@@ -127,6 +137,30 @@ def _compile(args) -> int:
         schedules.draw(model, r.schedule, gantt, f"{args.program}: {r.status}, {name} = {value}", args.force)
         print(f"wrote {gantt}", file=sys.stdout if human else sys.stderr)
     return 0 if r.schedule is not None else 1
+
+
+SHORT_EXPLANATION_SECONDS = 10.0  # the default explanation of "no execution" gives up after this (--explain: none)
+
+
+def _explanation(args, model, r, deadline):
+    """The explanation of no execution (compiler/explain.py): with --explain, or by default (short) when the
+    answer is infeasible; None when there is nothing to explain."""
+    from tgolc.compiler.api import explain_model
+    from tgolc.compiler.deadline import Deadline
+    from tgolc.compiler.errors import TimeLimitReached
+    from tgolc.compiler.explain import Explanation
+
+    if r.schedule is not None or not (r.status == "infeasible" or args.explain and r.unproven_infeasible):
+        return None
+    if not args.explain:
+        left = deadline.left()
+        deadline = Deadline.after(SHORT_EXPLANATION_SECONDS if left is None else max(min(left, SHORT_EXPLANATION_SECONDS), 1e-3))
+    horizon = args.horizon or (None if r.provably_bounded else r.horizon)
+    try:
+        return explain_model(model, horizon=horizon, objective=args.objective, solver=args.solver, path=args.program,
+                             deadline=deadline)
+    except TimeLimitReached as e:
+        return Explanation("unknown", horizon or 0, message=f"no explanation: {e.message}")
 
 
 def model_line(r, checking: bool) -> str:

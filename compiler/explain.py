@@ -106,8 +106,9 @@ def explain_model(model: ir.Model, objective: tuple, horizon: int | None = None,
     aut = ground(model, deadline=deadline)
     shortest, longest = action_bounds(aut, "actions")
     if shortest is None:
-        return Explanation("none", horizon or 0, message="no relaxation of the tests and preconditions helps: "
-                           "no path of the program's control graph ends")
+        return Explanation("none", horizon or 0, message="no explanation: no path of the program's control graph "
+                           "ends (a test or precondition false in every state, such as `?(false)`, is removed by "
+                           "grounding, before the elastic model could relax it)")
     if horizon is None:
         horizon = longest
     if horizon is None:

@@ -548,6 +548,22 @@ _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a
 OPEN_BUGS: dict[str, str] = {}  # fixed: every action of a chain, the first too, is no earlier than now
 _FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
 
-CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES]  # the corpus, appended
-BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES)})
+# coffee.gol with sue's window moved out of reach (examples/coffee_late.gol): she wants her coffee by 8, the
+# robot starts at 1 and her office is 15 from the machine. The least relaxation (tgolc compile --explain): 8 more
+# on her window, and then this schedule (makespan 130).
+SUE_BY_16 = (_delivery("sue", 1, 15) + _delivery("joe", 80, 10) + _delivery("bill", 100, 8)
+             + _delivery("mary", 120, 10, back=False))
+COFFEE_WINDOW_MISSED = Case(
+    "coffee_late", EXAMPLES / "coffee_late.gol", horizon=22, status="no-execution", best_makespan=None, executions=0,
+    answers=[], valid=[],
+    invalid=[
+        Invalid(SUE_BY_16, "constraint", 1,
+                "sue first, from 1: her coffee arrives at 16, after her window [0, 8]; a pickup at 1 fits no one else"),
+        Invalid(SUE_BY_16[6:] , "unfinished", None, "joe, bill and mary served in their windows, sue never"),
+    ],
+    features=("paper", "no-execution", "pi-relation", "real-pi", "recursion", "now"),
+)
+
+CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES, COFFEE_WINDOW_MISSED]  # the corpus, appended
+BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES, COFFEE_WINDOW_MISSED)})
 __all__ += ["FOUND_CASES", "OPEN_BUGS"]
