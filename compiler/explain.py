@@ -77,7 +77,7 @@ class Explanation:
             if not short:
                 if r.span:
                     lines.append(r.span.excerpt())
-                lines.extend(f"    row {row} violated by {amount}" for row, amount in r.rows)
+                lines.extend(f"    its ground row `{row}` is violated by {amount}" for row, amount in r.rows)
         if short:
             if self.relaxations:
                 lines.append("(tgolc compile --explain shows the rows and the schedule then)")
