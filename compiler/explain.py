@@ -60,6 +60,7 @@ class Explanation:
     objective_name: str = "makespan"
     objective: Fraction | None = None
     message: str = ""
+    time_bound: float | None = None  # every time of the elastic model lies within it (a stated limit)
 
     def headline(self) -> str:
         if self.status in ("none", "unknown"):
@@ -92,7 +93,7 @@ class Explanation:
         return {"status": self.status, "message": self.headline(), "horizon_actions": self.horizon,
                 "relaxations": [r.to_json() for r in self.relaxations],
                 "schedule": [{"action": a, "time": str(t)} for a, t in self.schedule],
-                "objective": None if self.objective is None else str(self.objective)}
+                "objective": None if self.objective is None else str(self.objective), "time_bound": self.time_bound}
 
 
 def explain_model(model: ir.Model, objective: tuple, horizon: int | None = None, solver: str = "HIGHS",
@@ -155,7 +156,8 @@ class _Phases:
         proven = first.status == "optimal" and second.status == "optimal" and milp.bound_proven
         note = "" if milp.bound_proven else f"times within the model's bound {milp.bound:g}, which is assumed"
         out = Explanation("least" if proven else "relaxation", horizon, self.relaxations(final.values),
-                          self.schedule(final.values), _objective_name(objective), message=note)
+                          self.schedule(final.values), _objective_name(objective), message=note,
+                          time_bound=milp.bound)
         if third.values is not None and objective[0] != "none":
             out.objective = self.exact(third.objective)
         return out

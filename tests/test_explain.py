@@ -16,7 +16,7 @@ from tests.support import copy_examples, run_cli
 # per no-execution case of the corpus: the construct the least relaxation names (file, line, column, what
 # the instance is), its amount, the row it loosens, and that change written into the program's text
 EDITS = {
-    "no_execution": dict(place=("no_execution.gol", 11, 23), what="the test (hi = 6, k = t1, lo = 5)", amount="1",
+    "no_execution": dict(place=("no_execution.gol", 11, 23), what="the test (k = t1, lo = 5, hi = 6)", amount="1",
                          row="-x <= -5", old="window(t1, 5, 6);", new="window(t1, 4, 6);"),
     "coffee_late": dict(place=("coffee_robot.gol", 55, 9), what="the test (p = sue, t1 = 0, t2 = 8)", amount="8",
                         row="wait <= -8", old="wantsCoffee(sue, 0, 8);", new="wantsCoffee(sue, 0, 16);"),

@@ -947,7 +947,7 @@ def _bindings(cond, env) -> tuple:
     """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
     to, by name: which instance of the test an edge is."""
     out = []
-    for v in sorted(_free(cond), key=lambda v: v.name):
+    for v in dict.fromkeys(_free_vars(cond)):  # in the order the test mentions them
         val = env.get(v) if v.role != "param" else None
         if isinstance(val, Lin) and not val.coeffs:
             val = val.const
