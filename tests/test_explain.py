@@ -5,12 +5,17 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections import Counter
 from fractions import Fraction
 
 import pytest
-from tgolc.compiler.api import compile_file, explain_model, load_model
+from hypothesis import given, note
+from tgolc.compiler.api import compile_file, compile_model, explain_model, load_model, load_model_text
+from tgolc.compiler.errors import CompileError
 
 from tests.cases import BY_ID, CASES
+from tests.generators import examples, fixed
+from tests.generators.programs import cases
 from tests.support import copy_examples, run_cli
 
 # per no-execution case of the corpus: the construct the least relaxation names (file, line, column, what
@@ -134,3 +139,39 @@ def test_interpret_names_the_failed_test_with_its_place():
     run = run_cli("interpret", BY_ID["coffee_late"].program)
     assert run.status == 1
     assert "coffee_robot.gol:55:9: the deepest point reached" in run.out and "violate this test" in run.out
+
+
+N_GENERATED = 80
+
+
+def test_on_generated_programs_an_explanation_relaxes_something_iff_the_compile_finds_no_execution():
+    """Differential, on random programs (tests/generators): when the compile proves an optimum, the
+    elastic model relaxes nothing and has the same optimum; when it proves there is no execution within
+    the horizon, the explanation relaxes at least one construct, each named at a place (or says that no
+    relaxation helps)."""
+    tally: Counter = Counter()
+
+    @fixed(N_GENERATED)
+    @given(cases())
+    def agree(case):
+        model = load_model_text(case.text, "generated.gol")
+        try:
+            compiled = compile_model(model, horizon=case.horizon, objective=case.objective, time_limit=120)
+        except CompileError:
+            return
+        if not compiled.bound_proven or compiled.status not in ("optimal", "infeasible"):
+            return
+        why = explain_model(model, horizon=case.horizon, objective=case.objective, time_limit=120)
+        note(why.render())
+        tally[compiled.status] += 1
+        if compiled.status == "optimal":
+            assert why.relaxations == []
+            if compiled.objective_name != "none":
+                assert why.objective == compiled.objective
+        else:
+            assert why.status == "none" or why.relaxations
+            assert all(r.span is not None for r in why.relaxations)
+
+    agree()
+    print(f"outcomes: {dict(tally)}")
+    assert tally["optimal"] >= 0.2 * examples(N_GENERATED) and tally["infeasible"] >= 1, tally
