@@ -11,7 +11,9 @@ from fractions import Fraction
 import pytest
 from hypothesis import given, note
 from tgolc.compiler.api import compile_file, compile_model, explain_model, load_model, load_model_text
+from tgolc.compiler.backends.milp.encode import has_strict
 from tgolc.compiler.errors import CompileError
+from tgolc.compiler.passes.ground import ground
 
 from tests.cases import BY_ID, CASES
 from tests.generators import examples, fixed
@@ -66,10 +68,14 @@ def test_the_relaxation_named_then_applied_compiles_to_the_schedule_shown(case, 
 
 @pytest.mark.parametrize("case", WITH_EXECUTION, ids=lambda c: c.id)
 def test_a_program_with_an_execution_needs_no_relaxation(case):
-    """With nothing relaxed the elastic model is the step model: its optimum is the case's best makespan."""
+    """With nothing relaxed the elastic model is the step model: its optimum is the case's best makespan
+    (no better where strict inequalities keep their margin: a window narrower than it is lost)."""
     why = explain_model(load_model(case.program), horizon=case.horizon)
     assert why.relaxations == []
-    assert why.objective == case.best_makespan
+    if "strict" in case.features:
+        assert why.objective >= case.best_makespan
+    else:
+        assert why.objective == case.best_makespan
 
 
 def test_the_human_explanation_shows_the_place_the_row_and_the_schedule(tmp_path):
@@ -166,8 +172,11 @@ def test_on_generated_programs_an_explanation_relaxes_something_iff_the_compile_
         tally[compiled.status] += 1
         if compiled.status == "optimal":
             assert why.relaxations == []
-            if compiled.objective_name != "none":
-                assert why.objective == compiled.objective
+            if compiled.objective_name != "none" and why.objective != compiled.objective:
+                # the elastic model keeps the margin of strict inequalities (no narrower window is seen) ...
+                assert has_strict(ground(model)), (why.objective, compiled.objective)
+                # ... so its schedule can only be worse
+                assert why.objective < compiled.objective if compiled.goal.maximize else why.objective > compiled.objective
         else:
             assert why.status == "none" or why.relaxations
             assert all(r.span is not None for r in why.relaxations)
