@@ -139,6 +139,19 @@ BAD = [
         5, 16, r"syntax error: `initially` gives facts, not `=>` of facts: .*closed world"),
     Bad("initially-conjunction", {"p.gol": "fluent a;\nfluent b;\naction go(t);\ninitially a and b;\nmain { go(1) }\n"},
         4, 13, r"syntax error: `initially` gives one fact; a conjunction is several facts"),
+    # ---- poss(a(...)) in formulas and exogenous actions (issue 14)
+    Bad("poss-cycle", {"p.gol": "action a(t) poss poss(b(t));\naction b(t) poss poss(a(t));\nmain { a(1) }\n"}, 1, 1,
+        r"error: the precondition of `a` depends on itself through `poss` \(a -> b -> a\)"),
+    Bad("poss-of-a-fluent", {"p.gol": "fluent f;\naction a(t);\nmain { ?(poss(f)); a(1) }\n"}, 3, 15,
+        r"error: `f` is a fluent, not an action"),
+    Bad("poss-of-an-unknown-action", {"p.gol": "action a(t);\nmain { ?(poss(b(1))); a(1) }\n"}, 2, 15,
+        r"error: unknown action `b`"),
+    Bad("poss-without-the-time", {"p.gol": "action a(t);\nmain { ?(poss(a)); a(1) }\n"}, 2, 15,
+        r"error: `a` takes 1 argument, given 0"),
+    Bad("poss-as-a-term", {"p.gol": "action a(t);\nmain { ?(poss(a(1)) = 1); a(1) }\n"}, 2, 10,
+        r"error: expected a term \(an object or a number\), found a formula"),
+    Bad("program-performs-an-exogenous-action", {"p.gol": "exogenous action alarm(t);\naction a(t);\nmain { alarm(1); a(1) }\n"},
+        3, 8, r"error: `alarm` is an exogenous action: the world performs it, not the program"),
     # ---- errors about the file as a whole
     # regression (142a2d9): these two were reported as `tgolc: error: ...` without FILE:LINE:COL
     Bad("missing-main", {"p.gol": "action a(t);\nproc p a(1) endproc\n"}, None, None, r"error: .*main"),

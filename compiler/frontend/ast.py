@@ -27,6 +27,13 @@ class App(Node):
 
 
 @dataclass(frozen=True)
+class Poss(Node):
+    """`poss(a(args, t))` as a formula: the precondition of that action, in the current situation."""
+
+    call: Call
+
+
+@dataclass(frozen=True)
 class Not(Node):
     arg: Expr
 
@@ -80,7 +87,7 @@ class Negate(Node):
     arg: Expr
 
 
-Expr = Num | App | Not | And | Or | Implies | Iff | Quant | Compare | Arith | Negate
+Expr = Num | App | Poss | Not | And | Or | Implies | Iff | Quant | Compare | Arith | Negate
 
 
 # ---- programs
@@ -208,6 +215,7 @@ class ActionDecl(Node):
     name: str
     params: tuple[Param, ...]
     poss: Expr | None
+    exogenous: bool = False  # `exogenous action ...`: the world performs it, never the program
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,6 @@ the resolver where they are used)."""
 from __future__ import annotations
 
 KEYWORDS = frozenset(
-    "include sort relation function fluent action proc endproc main initially minimize maximize poss after "
+    "include sort relation function fluent action exogenous proc endproc main initially minimize maximize poss after "
     "when true false if then else endif while do endwhile pi nil some all not and or implies iff now start "
     "number real time".split())

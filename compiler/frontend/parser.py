@@ -31,8 +31,8 @@ _READABLE = {
 
 # words the grammar itself uses: never a name (number, real, time, now, true, false are names it gives meaning)
 GRAMMAR_KEYWORDS = frozenset(
-    "include sort relation function fluent action proc endproc main initially minimize maximize poss after when "
-    "if then else endif while do endwhile pi nil some all not and or implies iff".split())
+    "include sort relation function fluent action exogenous proc endproc main initially minimize maximize poss after "
+    "when if then else endif while do endwhile pi nil some all not and or implies iff".split())
 
 
 _ROW_PIECE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?")  # the names and numbers of a FACT_ROW
@@ -231,6 +231,9 @@ class _ToAst(Transformer):
     def action_decl(self, meta, name, params, poss=None):
         return ast.ActionDecl(self._s(meta), self._declared(name), params, poss)
 
+    def exogenous_action_decl(self, meta, name, params, poss=None):
+        return ast.ActionDecl(self._s(meta), self._declared(name), params, poss, exogenous=True)
+
     def proc_decl(self, meta, name, *rest):
         params, body = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
         return ast.ProcDecl(self._s(meta), self._declared(name), params, body)
@@ -290,6 +293,9 @@ class _ToAst(Transformer):
         if len(tok) > 400:
             raise ParseError(f"a number of {len(tok)} digits is too long", self._s(meta), hint="at most 400 digits")
         return ast.Num(self._s(meta), _number(str(tok)))
+
+    def poss(self, meta, call):
+        return ast.Poss(self._s(meta), call)
 
     def app(self, meta, name, args=None):
         return ast.App(self._s(meta), str(name), args)

@@ -53,6 +53,8 @@ def expr(e: ast.Expr) -> str:
             return n
         case ast.App(name=n, args=args):
             return f"{n}({', '.join(expr(a) for a in args)})"
+        case ast.Poss(call=ast.Call(name=n, args=args)):
+            return f"poss({n}({', '.join(expr(a) for a in args)}))"
         case ast.Iff(left=l, right=r):
             return f"{_at(l, IMPLIES)} iff {_at(r, IMPLIES)}"
         case ast.Implies(left=l, right=r):
@@ -189,9 +191,9 @@ def decl(d: ast.Decl) -> str:
         case ast.InitiallyDecl(name=n, args=args, value=v):
             value = f" = {expr(v)}" if v is not None else ""
             return f"initially {_applied(n, args)}{value};"
-        case ast.ActionDecl(name=n, params=ps, poss=poss):
+        case ast.ActionDecl(name=n, params=ps, poss=poss, exogenous=exo):
             cond = f"\n{INDENT}poss {expr(poss)}" if poss is not None else ""
-            return f"action {n}({params(ps)}){cond};"
+            return f"{'exogenous ' if exo else ''}action {n}({params(ps)}){cond};"
         case ast.ProcDecl(name=n, params=ps, body=b):
             head = f"proc {n}({params(ps)})" if ps else f"proc {n}"
             return f"{head}\n{INDENT}{prog(b, INDENT)}\nendproc"

@@ -90,6 +90,7 @@ class Action:
     time: Var
     poss: Formula
     span: Span | None = None
+    exogenous: bool = False  # performed by the world (observed by the monitor), never by the program
 
 
 @dataclass(eq=False)

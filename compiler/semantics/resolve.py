@@ -14,6 +14,7 @@ from tgolc.compiler.errors import ResolveError, TgolcError
 from tgolc.compiler.frontend import ast
 from tgolc.compiler.frontend.keywords import KEYWORDS
 from tgolc.compiler.semantics import ir, tables
+from tgolc.compiler.semantics.instantiate import instantiate
 from tgolc.compiler.source import Span
 
 NUMBER = ir.NUMBER
@@ -60,6 +61,8 @@ class _Resolver:
         self.fluents: dict[str, ir.Fluent] = {}
         self.actions: dict[str, ir.Action] = {}
         self.procs: dict[str, ir.Proc] = {}
+        self.poss_decls: dict[str, ast.ActionDecl] = {}  # preconditions not resolved yet (see `precondition`)
+        self.poss_resolving: list[str] = []  # the preconditions being resolved, outermost first
         self.declared_at: dict[str, object] = {}
         self.start = Fraction(0)
         self.start_decl: ast.InitiallyDecl | None = None
@@ -89,10 +92,9 @@ class _Resolver:
             self.initially(d)
         for d in by_kind(ast.FluentDecl):
             self.check_initial(d)
+        self.poss_decls = {d.name: d for d in by_kind(ast.ActionDecl)}
         for d in by_kind(ast.ActionDecl):
-            act = self.actions[d.name]
-            scope = _Scope({v.name: v for v in (*act.params, act.time)})
-            act.poss = self.formula(d.poss, scope) if d.poss is not None else ir.TrueF(d.span)
+            self.precondition(self.actions[d.name])
         for d in by_kind(ast.ProcDecl):
             proc = self.procs[d.name]
             proc.body = self.prog(d.body, _Scope({v.name: v for v in proc.params}))
@@ -204,7 +206,23 @@ class _Resolver:
         last = d.params[-1]
         time = ir.Var(last.name, NUMBER, "param", last.span)
         self.check_distinct(d.params)
-        self.actions[d.name] = ir.Action(d.name, tuple(params), time, ir.TrueF(d.span), d.span)
+        self.actions[d.name] = ir.Action(d.name, tuple(params), time, ir.TrueF(d.span), d.span, d.exogenous)
+
+    def precondition(self, act: ir.Action) -> ir.Formula:
+        """The action's precondition, resolved when first needed: a `poss(b(...))` in it needs b's
+        first. One that needs itself (through `poss`) has no meaning and is refused."""
+        d = self.poss_decls.pop(act.name, None)
+        if d is None:
+            if act.name in self.poss_resolving:
+                cycle = " -> ".join([*self.poss_resolving[self.poss_resolving.index(act.name):], act.name])
+                raise ResolveError(f"the precondition of `{act.name}` depends on itself through `poss` ({cycle})",
+                                   act.span, hint="`poss(b(...))` stands for b's precondition, so a chain of them must end")
+            return act.poss
+        self.poss_resolving.append(act.name)
+        scope = _Scope({v.name: v for v in (*act.params, act.time)})
+        act.poss = self.formula(d.poss, scope) if d.poss is not None else ir.TrueF(d.span)
+        self.poss_resolving.pop()
+        return act.poss
 
     def proc_params(self, d: ast.ProcDecl) -> tuple[ir.Var, ...]:
         self.check_distinct(d.params)
@@ -429,10 +447,11 @@ class _Resolver:
     def call(self, c: ast.Call, scope: _Scope) -> ir.Prog:
         if c.name in self.actions:
             act = self.actions[c.name]
-            sorts = tuple(v.sort for v in act.params) + (NUMBER,)
-            self.check_arity(c.name, sorts, c.args, c.span)
-            args = tuple(self.typed_term(a, s, scope) for a, s in zip(c.args, sorts))
-            return ir.Act(act, args[:-1], args[-1], c.span)
+            if act.exogenous:
+                raise ResolveError(f"`{c.name}` is an exogenous action: the world performs it, not the program",
+                                   c.span, hint=f"to wait for it or react to it, test its effects, e.g. `?(...)`, "
+                                                f"or test `poss({c.name}(...))`")
+            return ir.Act(act, *self.action_args(act, c, scope), c.span)
         if c.name in self.procs:
             proc = self.procs[c.name]
             sorts = tuple(v.sort for v in proc.params)
@@ -444,6 +463,25 @@ class _Resolver:
                                hint=f"to test it, write `?({c.name}{'(...)' if c.args else ''})`")
         raise ResolveError(f"unknown action or procedure `{c.name}`", c.span,
                            hint=self.suggest(c.name, {**self.actions, **self.procs}))
+
+    def action_args(self, act: ir.Action, c: ast.Call, scope: _Scope) -> tuple[tuple[ir.Term, ...], ir.Term]:
+        """The arguments of a call of `act` and its time, sorts checked."""
+        sorts = tuple(v.sort for v in act.params) + (NUMBER,)
+        self.check_arity(c.name, sorts, c.args, c.span)
+        args = tuple(self.typed_term(a, s, scope) for a, s in zip(c.args, sorts))
+        return args[:-1], args[-1]
+
+    def poss(self, e: ast.Poss, scope: _Scope) -> ir.Formula:
+        """`poss(a(args, t))`: a's precondition for these arguments, in the situation the formula is
+        evaluated in (the paper's restoreSitArg(poss(A), S, poss(A, S)))."""
+        c = e.call
+        act = self.actions.get(c.name)
+        if act is None:
+            what = self.kind_of(c.name)
+            raise ResolveError(f"`{c.name}` is a {what}, not an action" if what else f"unknown action `{c.name}`",
+                               c.span, hint=None if what else self.suggest(c.name, self.actions))
+        args, time = self.action_args(act, c, scope)
+        return instantiate(self.precondition(act), {**dict(zip(act.params, args)), act.time: time})
 
     def binders(self, params: tuple[ast.Param, ...], body, where: str) -> list[ir.Var]:
         self.check_distinct(params)
@@ -575,6 +613,8 @@ class _Resolver:
                 return self.compare(e, scope)
             case ast.App():
                 return self.atom(e, scope)
+            case ast.Poss():
+                return self.poss(e, scope)
         raise ResolveError("expected a formula (a test that is true or false), found a number", e.span,
                            hint="compare it with something, e.g. `x <= 10`")
 

@@ -415,6 +415,35 @@ SMALL = [
              Invalid([("arm", (), "1"), ("fire", (), "2"), ("fire", (), "3")], "finished-early", 3, "fires twice"),
          ],
          features=("choice", "test", "rigid")),
+    # poss(a(...)) as a formula (issue 14): the precondition of a in the situation the test is in
+    Case("poss_test", _p("poss_test.gol"), horizon=2, status="execution", best_makespan=Fraction(5), executions=1,
+         answers=[[("enter", ("r2",), "4"), ("enter", ("r1",), "5")]],
+         valid=[[("enter", ("r2",), "4"), ("enter", ("r1",), "5")]],
+         invalid=[
+             Invalid([("enter", ("r1",), "4"), ("enter", ("r1",), "5")], "mismatch", 1,
+                     "r1's door is closed at 4, so poss(enter(r1, 4)) is false and the pi takes r2"),
+             Invalid([("enter", ("r2",), "4"), ("wait", (), "5")], "mismatch", 2,
+                     "poss(enter(r1, 5)) holds, so the if enters r1 and does not wait"),
+             Invalid([("enter", ("r2",), "4"), ("enter", ("r1",), "6")], "constraint", 2, "the program says now + 1 = 5"),
+             Invalid([("enter", ("r2",), "4")], "unfinished", None, "the if has not run"),
+         ],
+         features=("poss", "pi-sort", "if-else", "start", "rigid")),
+    Case("poss_window", _p("poss_window.gol"), horizon=3, status="execution", best_makespan=Fraction(6), executions=2,
+         # wait's precondition `not poss(enter(r1, t))` is `inside(r1)` or the time outside the window (t > 8 here):
+         # one derivation each
+         answers=[[("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "6")],
+                  [("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "9")]],
+         valid=[[("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "6")],
+                [("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "9")],
+                [("wait", (), "1"), ("enter", ("r1",), "8"), ("wait", (), "9")]],
+         invalid=[
+             Invalid([("wait", (), "1"), ("enter", ("r1",), "4"), ("wait", (), "9")], "constraint", 2,
+                     "poss(enter(r1, t)) is r1's window 5 <= t <= 8"),
+             Invalid([("wait", (), "6"), ("enter", ("r1",), "7"), ("wait", (), "9")], "constraint", 1,
+                     "the program says now + 1 = 1 (and 6 is inside the window, where wait is impossible)"),
+             Invalid([("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "7")], "constraint", 3, "u >= now + 1 = 8"),
+         ],
+         features=("poss", "real-pi", "test")),
 ]
 
 CASES: list[Case] = [COFFEE, SINGING, *SMALL]
