@@ -233,10 +233,8 @@ def can_do(model: ir.Model, executed: list[TimedAction], step: Step) -> Why | No
     sem = LabelledSemantics(model, LabelledStore(), steps, observed={k: a.time for k, a in enumerate(executed)},
                             open_end=True, max_extra=1, stop_at_end=True)
     try:
-        for _ in explore(sem):
-            if sem.reached_end:
-                return None
-            break
+        for _ in explore(sem):  # a branch that performed every step (the last one may be the world's) and ended
+            return None
     except ReachedEnd:
         return None
     if sem.reached_end:

@@ -6,7 +6,9 @@ In: a model, a schedule to execute, and observed occurrences one at a time. Out,
   * on-schedule   the action happened when planned: the rest stands;
   * retimed       the same action sequence still fits: its rest re-timed exactly (an LP over the
                   timeline's constraints, runtime/timing.py: no search, milliseconds);
-  * replanned     it does not fit, or the robot did something else the program allows: a new
+  * replanned     it does not fit, or the robot did something else the program allows, or the
+                  world performed an exogenous action (declared `exogenous action`; its effects
+                  apply, and the program goes on from the situation it leaves): a new
                   continuation from everything that happened (runtime/continuations.py);
   * failed        no continuation exists: the constraints that can no longer be met, by name;
   * rejected      the observation contradicts the program (an action it cannot do there, time
@@ -166,6 +168,8 @@ class Monitor:
         why = can_do(self.model, self.executed, obs.step)
         if why is not None:
             return Update("rejected", obs, why.message, self.rest)
+        if self.model.actions[obs.name].exogenous:  # the world acted: the program goes on from what it did
+            return self.replan(obs, f"the world performed {obs.name}, an exogenous action", "")
         return self.replan(obs, self.elsewhere(k), "")
 
     def conflict(self, k: int, obs: Observation) -> tuple[str, str]:

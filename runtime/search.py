@@ -38,6 +38,9 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
         count += 1
         if deadline is not None and count % 256 == 0 and time.monotonic() > deadline:
             raise TimeUp()
+        if cfg.stack is None and sem.exogenous_next(cfg.sit) is not None:  # the program is done, the world is not
+            stack.append((sem.successors(cfg), store.level))
+            continue
         if cfg.stack is None:
             if sem.trace is not None and cfg.sit.length < len(sem.trace):
                 name, args, t = sem.trace[cfg.sit.length]

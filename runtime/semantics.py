@@ -485,6 +485,10 @@ class Semantics:
 
     # ----------------------------------------------------------------- program transitions
     def successors(self, cfg: Config) -> Iterator[tuple[Config, tuple, Why | None]]:
+        world = self.exogenous_next(cfg.sit)
+        if world is not None:  # the world acts first; the program goes on from the situation it leaves
+            yield from self.world_acts(world, cfg)
+            return
         (prog, rest), env, sit = cfg.stack, cfg.env, cfg.sit
         match prog:
             case ("restore", saved):
@@ -602,6 +606,33 @@ class Semantics:
             yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
+
+    # ----------------------------------------------------------------- exogenous actions
+    def exogenous_next(self, sit: Situation) -> ir.Action | None:
+        """The exogenous action a given trace (a schedule, the monitor's history) has next, if any.
+        The world performed it there: the program does not, and it takes place as soon as the
+        action before it has (ConGolog's exogenous actions, for the one interleaving the trace shows)."""
+        if self.trace is None or sit.length >= len(self.trace):
+            return None
+        act = self.model.actions.get(self.trace[sit.length][0])
+        return act if act is not None and act.exogenous else None
+
+    def world_acts(self, act: ir.Action, cfg: Config) -> Iterator[tuple[Config, tuple, Why | None]]:
+        """The trace's exogenous action performed in cfg's situation: its precondition and `now <=
+        its time` must hold (else the history is not one the domain allows), its effects apply, and
+        the program's continuation and bindings are unchanged."""
+        name, args, time = self.trace[cfg.sit.length]
+        objects = self.memo("objects", self.model, lambda: {str(o): o for o in self.model.objects})
+        values = tuple(objects.get(text) for text in args)
+        if len(values) != len(act.params) or any(v is None or self.model.objects[v] != p.sort
+                                                  for v, p in zip(values, act.params)):
+            self.fail(cfg.sit, Why("mismatch", f"{name}({', '.join(args)}) is no instance of the exogenous action {name}", act.span))
+            return
+        ga = GroundAction(act, values, Lin.num(time) if time is not None else self.store.new_var(f"time({name})"))
+        # the action as a statement, for the places and labels `perform` reports (it does not evaluate it)
+        prog = ir.Act(act, tuple(ir.Const(v, act.span) for v in values),
+                      ir.Num(time, act.span) if time is not None else ir.Now(act.span), act.span)
+        yield from self.perform(ga, cfg.sit, cfg.stack, cfg.env, (), prog)
 
     def name_time(self, ga: GroundAction, cs: tuple) -> tuple[GroundAction, tuple]:
         """The action at a new unknown T, and cs with T = its time, when its time is a sum of

@@ -148,7 +148,7 @@ class LabelledSemantics(Semantics):
 
     # ------------------------------------------------------------- transitions, labelled
     def successors(self, cfg):
-        prog = cfg.stack[0]
+        prog = cfg.stack[0] if cfg.stack is not None else None  # None: the world acts after the program's end
         for nxt, cs, why in super().successors(cfg):
             if cs and isinstance(prog, ir.Test):
                 label = Label("test", cfg.sit.length, prog.span, self.windows_text(prog.cond, nxt.env, cfg.sit))

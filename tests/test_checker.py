@@ -461,3 +461,24 @@ def test_rejecting_coffee_schedules_needs_no_solver(without_z3, case, i):
     bad = case.invalid[i]
     result = check_schedule(load(case.program), to_schedule(bad.schedule))
     assert (result.valid, result.kind, result.index) == (False, bad.kind, bad.index), bad.why
+
+
+# ---------------------------------------------------------------------------------------------
+# exogenous actions in a schedule (issue 14): the world performed them where the schedule has them; the
+# program goes on from the situation they leave (their effects apply, `now` is their time)
+@pytest.mark.parametrize("steps", [
+    [("work", (), "2"), ("alarm", (), "3"), ("evacuate", (), "4")],  # the program reacts to the alarm
+    [("work", (), "2"), ("alarm", (), "3"), ("alarm", (), "3"), ("evacuate", (), "4")],  # twice: possible again
+    [("work", (), "2"), ("work", (), "5"), ("alarm", (), "6")],  # after the program has ended
+], ids=["react", "twice", "after-the-end"])
+def test_a_history_with_the_worlds_actions_is_an_execution(steps):
+    result = check_schedule(load(BY_ID["exogenous_alarm"].program), to_schedule(steps))
+    assert result.valid, result.render()
+
+
+def test_the_world_acts_before_the_programs_next_test():
+    """The alarm at 1 comes before the program's first test, so `now + 2` is 3 there (not 2): the world's
+    action takes place right after the action before it."""
+    model = load(BY_ID["exogenous_alarm"].program)
+    result = check_schedule(model, to_schedule([("alarm", (), "1"), ("work", (), "2")]))
+    assert not result.valid and result.kind == "constraint" and result.index == 2

@@ -449,3 +449,47 @@ def test_an_action_after_the_schedule_is_complete_names_no_none(model, plan):
     u = mon.observe("pickupCoffee", (), F(160))
     assert u.status == "rejected" and "None" not in u.message, u.message
     assert u.message == "the program has finished, but the schedule goes on with pickupCoffee"
+
+
+# ---------------------------------------------------------------------------------------------
+# exogenous actions (issue 14): an observed action of the world is no rejection; its effects apply and the
+# program goes on from the situation it leaves
+ALARM = ROOT / "tests" / "cases" / "programs" / "exogenous_alarm.gol"
+
+
+@pytest.fixture(scope="module")
+def alarm_model():
+    return load_model(ALARM)
+
+
+def _alarm_monitor(alarm_model) -> Monitor:
+    plan = interpret(alarm_model).executions[0].schedule
+    assert [(a.name, a.time) for a in plan.actions] == [("work", 2), ("work", 5)]
+    return Monitor(alarm_model, plan, search=Search(planner=continue_model))
+
+
+def test_an_observed_exogenous_action_replans_the_reaction(alarm_model):
+    mon = _alarm_monitor(alarm_model)
+    assert mon.observe("work", (), F(2)).status == "on-schedule"
+    update = mon.observe("alarm", (), F(3))
+    assert update.status == "replanned", update.message
+    assert "the world performed alarm, an exogenous action" in update.message
+    assert update.rest == [TimedAction("evacuate", (), F(4))]
+    assert update.verdict is not None and update.verdict.valid
+    assert mon.observe("evacuate", (), F(4)).status == "on-schedule"
+    assert check_schedule(alarm_model, mon.schedule).valid
+
+
+def test_an_exogenous_action_that_leaves_no_continuation_fails(alarm_model):
+    mon = _alarm_monitor(alarm_model)
+    update = mon.observe("alarm", (), F(1))
+    assert update.status == "failed"
+    assert any("the precondition of work" in r for r in update.reasons), update.reasons
+
+
+def test_an_exogenous_action_going_back_in_time_is_rejected(alarm_model):
+    mon = _alarm_monitor(alarm_model)
+    mon.observe("work", (), F(2))
+    update = mon.observe("alarm", (), F(1))
+    assert update.status == "rejected" and "time goes backwards" in update.message
+    assert mon.rest == [TimedAction("work", (), F(5))]

@@ -444,6 +444,21 @@ SMALL = [
              Invalid([("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "7")], "constraint", 3, "u >= now + 1 = 8"),
          ],
          features=("poss", "real-pi", "test")),
+    # an exogenous action (issue 14): never performed offline; in a schedule (what happened) the world's
+    # action, which the program reacts to (tests/test_checker.py and tests/test_monitor.py check such histories)
+    Case("exogenous_alarm", _p("exogenous_alarm.gol"), horizon=2, status="execution", best_makespan=Fraction(5),
+         executions=1, answers=[[("work", (), "2"), ("work", (), "5")]],
+         valid=[[("work", (), "2"), ("work", (), "5")], [("work", (), "3"), ("work", (), "7")]],
+         invalid=[
+             Invalid([("alarm", (), "1"), ("work", (), "4")], "precondition", 2, "after the alarm work is impossible"),
+             Invalid([("work", (), "2"), ("alarm", (), "3"), ("work", (), "6")], "mismatch", 3,
+                     "after the alarm the if evacuates"),
+             Invalid([("work", (), "2"), ("work", (), "5"), ("alarm", (), "4")], "time", 3,
+                     "the world's action too is no earlier than now"),
+             Invalid([("work", (), "2"), ("evacuate", (), "3")], "mismatch", 2, "no alarm: the if works"),
+             Invalid([("work", (), "2"), ("alarm", (), "3")], "unfinished", None, "the program has still to evacuate"),
+         ],
+         features=("exogenous", "real-pi", "if-else", "test")),
 ]
 
 CASES: list[Case] = [COFFEE, SINGING, *SMALL]
