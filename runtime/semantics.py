@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import partial
 from itertools import product
 
 from tgolc.compiler.errors import ExecutionError
@@ -538,8 +539,156 @@ class Semantics:
                     yield Config(_push(p.body, _push(("restore", env2), rest)), callee, sit, cfg.unfold + 1), (), None
             case ir.Act():
                 yield from self.act(prog, rest, env, sit)
+            case ConcFrame() | ir.Conc() | ir.PConc() | ir.ConcStar() | ir.Interrupts():
+                for nxt, cs, why, _ in self.concurrent_moves(cfg):
+                    yield nxt, cs, why
             case _:
                 raise AssertionError(prog)  # pragma: no cover
+
+    # ----------------------------------------------------------------- concurrency (ConGolog)
+    # A running `||`, `>>`, `||*` or `prioritized_interrupts` is a ConcFrame on the stack: each
+    # branch is a thread with its own continuation and bindings, and the situation is shared. A
+    # *step* of a thread is ConGolog's Trans: the moves without an action that lead to a primitive
+    # action or a test `?(c)`, and that action or test (the condition of an `if` or `while` is taken
+    # with the first step of its branch, as ConGolog's synchronised conditionals are). A thread is
+    # *final* (ConGolog's Final) when moves without an action and without a test end it.
+    def moves(self, cfg: Config) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
+        """`successors`, each flagged True when it completes a step (an action, a test, a branch's step)."""
+        prog = cfg.stack[0]
+        if isinstance(prog, (ConcFrame, *ir.CONCURRENT)):
+            yield from self.concurrent_moves(cfg)
+            return
+        atomic = isinstance(prog, ir.Act) or type(prog) is ir.Test
+        for nxt, cs, why in self.successors(cfg):
+            yield nxt, cs, why, atomic
+
+    def closure(self, cfg: Config, acc: tuple = ()) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
+        """A thread's steps (flag False) and its ways to end without one (flag True: the Config's
+        stack is None), each with the constraints gathered on the way, in search order."""
+        if cfg.stack is None:
+            yield cfg, acc, None, True
+            return
+        todo = [(self.moves(cfg), acc)]
+        while todo:
+            it, base = todo[-1]
+            move = next(it, None)
+            if move is None:
+                todo.pop()
+                continue
+            nxt, cs, why, atomic = move
+            both = base + cs
+            if cs and not self.store.feasible_with(both):
+                if why is not None:
+                    self.fail(nxt.sit if why.kind != "constraint" or nxt.sit.parent is None else nxt.sit.parent, why)
+                continue
+            if atomic:
+                yield nxt, both, why, False
+            elif nxt.stack is None:
+                yield nxt, both, why, True
+            else:
+                todo.append((self.moves(nxt), both))
+
+    def steps(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()):
+        return ((c, cs, why) for c, cs, why, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc)
+                if not done)
+
+    def finals(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()) -> list[tuple]:
+        """The constraints of each way the thread can end without a step (none: it cannot)."""
+        out: list[tuple] = []
+        for _, cs, _, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc):
+            if done and cs not in out:
+                out.append(cs)
+        return out
+
+    def can_step(self, steps) -> bool:
+        """Has a branch a step here (`steps()` gives its steps), whatever the schedule being checked
+        says next? A step is possible when its constraints are consistent with those so far; when
+        they also bind unknowns from before this point, another choice of those times could make it
+        impossible, which a search that relies on it does not try: then `cut` is set (the search's
+        "no more executions" would not be proven)."""
+        saved, self.trace = self.trace, None  # a higher-priority branch's steps, judged without the schedule
+        mark = len(getattr(self.store, "names", ()))
+        try:
+            found = next(iter(steps()), None)
+        finally:
+            self.trace = saved
+        if found is not None and any(ground_truth(c) is None and any(k < mark for k in c[0].coeffs) for c in found[1]):
+            self.cut = True
+        return found is not None
+
+    def concurrent_moves(self, cfg: Config):
+        (prog, rest), env, sit = cfg.stack, cfg.env, cfg.sit
+        match prog:
+            case ir.Conc(items=items) | ir.PConc(items=items):
+                prog = ConcFrame(prog, tuple(Thread((i, None), env) for i in items), isinstance(prog, ir.PConc), env)
+            case ir.Interrupts(items=items):
+                prog = ConcFrame(prog, (None,) * len(items), True, env)
+            case ir.ConcStar():
+                yield from self.conc_star_moves(prog, rest, env, sit, cfg.unfold)
+                return
+        if isinstance(prog.node, ir.Interrupts):
+            yield from self.interrupts_moves(prog, rest, env, sit, cfg.unfold)
+        else:
+            yield from self.frame_moves(prog, rest, env, sit, cfg.unfold)
+
+    def frame_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
+        """ConGolog's Final first (every branch ends: the program goes on after the frame), then the
+        steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step."""
+        for cs in self.all_final(frame.threads, sit, unfold):
+            yield Config(rest, env, sit, unfold), cs, None, False
+        for i, thread in enumerate(frame.threads):
+            if thread is None:
+                continue
+            for c, cs, why in self.steps(thread, sit, unfold):
+                yield Config((frame.replace(i, c), rest), env, c.sit, c.unfold), cs, why, True
+            if frame.prioritized and self.can_step(partial(self.steps, thread, sit, unfold)):
+                return
+
+    def all_final(self, threads, sit: Situation, unfold: int) -> list[tuple]:
+        combos: list[tuple] = [()]
+        for thread in threads:
+            if thread is not None:
+                combos = list(dict.fromkeys(a + b for a in combos for b in self.finals(thread, sit, unfold)))
+        return combos
+
+    def conc_star_moves(self, prog: ir.ConcStar, rest, env: Env, sit: Situation, unfold: int):
+        """`p ||*`: it ends (first), or p takes a step and runs on concurrently with a new `p ||*`."""
+        yield Config(rest, env, sit, unfold), (), None, False
+        if not self.unfold_ok(Config(None, env, sit, unfold)):
+            return
+        again = Thread((prog, None), env)
+        for c, cs, why in self.steps(Thread((prog.body, None), env), sit, unfold + 1):
+            frame = ConcFrame(prog, (Thread(c.stack, c.env) if c.stack is not None else None, again), False, env)
+            yield Config((frame, rest), env, c.sit, c.unfold), cs, why, True
+
+    def interrupts_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
+        """Interrupt 1's steps (its running body's, then, where that body can end, a new firing),
+        interrupt 2's only if interrupt 1 has none, ...; when none has a step, the step `stop`: the
+        loops end, and the bodies still running go on under `>>` in the interrupts' order."""
+        for i, (interrupt, thread) in enumerate(zip(frame.node.items, frame.threads)):
+            for c, cs, why in self.interrupt_steps(interrupt, thread, sit, unfold, frame.env):
+                yield Config((frame.replace(i, c), rest), env, c.sit, c.unfold), cs, why, True
+            if self.can_step(partial(self.interrupt_steps, interrupt, thread, sit, unfold, frame.env)):
+                return
+        running = tuple(t for t in frame.threads if t is not None)
+        after = (ConcFrame(frame.node, running, True, frame.env), rest) if running else rest
+        yield Config(after, env, sit, unfold), (), None, True
+
+    def interrupt_steps(self, interrupt: ir.Interrupt, thread: Thread | None, sit: Situation, unfold: int, env: Env):
+        """The steps of one interrupt: of its running body, and, where that can end (or none runs),
+        of `pi vars [?(cond); body]` anew (ConGolog's `while running do ...`)."""
+        ends = [()] if thread is None else []
+        if thread is not None:
+            for c, cs, why, done in self.closure(Config(thread.stack, thread.env, sit, unfold)):
+                if done:
+                    ends.append(cs)
+                else:
+                    yield c, cs, why
+        if not ends or not self.unfold_ok(Config(None, env, sit, unfold)):
+            return
+        fire = self.memo("fire", interrupt, lambda: _firing(interrupt))
+        for acc in dict.fromkeys(ends):
+            yield from self.steps(Thread((fire, None), env), sit, unfold + 1, acc)
 
     def unfold_ok(self, cfg: Config) -> bool:
         if cfg.unfold >= self.limits.max_unfold:
@@ -622,14 +771,54 @@ class Semantics:
         return _show_lin(sit.start)
 
 
+@dataclass(frozen=True, eq=False)
+class Thread:
+    """One branch of a running concurrent program: its continuation and its variable bindings."""
+
+    stack: tuple | None
+    env: Env
+
+
+@dataclass(frozen=True, eq=False)
+class ConcFrame:
+    """A running `||`, `>>`, `||*` or `prioritized_interrupts` (`node`): one thread per branch (for
+    interrupts: per interrupt, None while its body is not running), and the bindings it began with."""
+
+    node: object
+    threads: tuple[Thread | None, ...]
+    prioritized: bool
+    env: Env
+
+    @property
+    def span(self):
+        return self.node.span
+
+    def replace(self, i: int, cfg: Config) -> ConcFrame:
+        """This frame with thread i continued as `cfg` says (None when it has ended)."""
+        thread = Thread(cfg.stack, cfg.env) if cfg.stack is not None else None
+        return ConcFrame(self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.prioritized, self.env)
+
+
+def _firing(interrupt: ir.Interrupt) -> ir.Prog:
+    """`pi vars [?(cond); body]`: one firing of an interrupt."""
+    guarded = ir.Seq((ir.Test(interrupt.cond, interrupt.span), interrupt.body), interrupt.span)
+    return ir.Pi(interrupt.vars, guarded, interrupt.span) if interrupt.vars else guarded
+
+
 @dataclass(frozen=True)
 class _Params:
     params: tuple
 
 
+@dataclass(frozen=True)
+class _Condition(ir.Test):
+    """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
+    conditionals and loops test their condition together with the first step of the branch)."""
+
+
 def _tests(prog: ir.If | ir.While) -> tuple[ir.Test, ir.Test]:
     """`if c` and `while c` as the tests `?(c)` and `?(not c)` (the paper's macro expansions)."""
-    return ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)
+    return _Condition(prog.cond, prog.span), _Condition(ir.NotF(prog.cond, prog.span), prog.span)
 
 
 def _split_guard(q: ir.Exists):

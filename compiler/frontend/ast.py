@@ -134,7 +134,44 @@ class Star(Node):
     body: Prog
 
 
-Prog = Test | If | While | Pi | Call | Nil | Seq | Choice | Star
+@dataclass(frozen=True)
+class Conc(Node):
+    """`p1 || p2 || ...`: the branches interleave (ConGolog's concurrency)."""
+
+    items: tuple[Prog, ...]
+
+
+@dataclass(frozen=True)
+class PConc(Node):
+    """`p1 >> p2 >> ...`: prioritised concurrency; a branch acts only when no earlier one can."""
+
+    items: tuple[Prog, ...]
+
+
+@dataclass(frozen=True)
+class ConcStar(Node):
+    """`p ||*`: concurrent iteration, any number of copies of p interleaved."""
+
+    body: Prog
+
+
+@dataclass(frozen=True)
+class Interrupt(Node):
+    """`<x, y : cond -> body>` (params empty: `<cond -> body>`), only inside `prioritized_interrupts`."""
+
+    params: tuple[Param, ...]
+    cond: Expr
+    body: Prog
+
+
+@dataclass(frozen=True)
+class Interrupts(Node):
+    """`prioritized_interrupts { i1; i2; ... }`: the interrupts, the first with the highest priority."""
+
+    items: tuple[Interrupt, ...]
+
+
+Prog = Test | If | While | Pi | Call | Nil | Seq | Choice | Star | Conc | PConc | ConcStar | Interrupts
 
 
 # ---- declarations

@@ -4,5 +4,5 @@ from __future__ import annotations
 
 KEYWORDS = frozenset(
     "include sort relation function fluent action proc endproc main initially minimize maximize poss after "
-    "when true false if then else endif while do endwhile pi nil some all not and or implies iff now start "
+    "when true false if then else endif while do endwhile pi nil prioritized_interrupts some all not and or implies iff now start "
     "number real time".split())

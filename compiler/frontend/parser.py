@@ -25,14 +25,15 @@ _READABLE = {
     "SEMICOLON": "';'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'", "RBRACE": "'}'",
     "LSQB": "'['", "RSQB": "']'", "NAME": "a name", "NUMBER": "a number", "STRING": "a string",
     "CMP": "a comparison", "EQ": "'='", "ADDOP": "'+' or '-'", "MULOP": "'*' or '/'", "EQUAL": "'='", "COLON": "':'",
-    "VBAR": "'|'", "_IFF_ARROW": "'<=>'", "_IMPLIES_ARROW": "'=>'", "STAR": "'*'", "QMARK": "'?'", "MINUS": "'-'", "$END": "end of file",
+    "VBAR": "'|'", "_IFF_ARROW": "'<=>'", "_IMPLIES_ARROW": "'=>'", "STAR": "'*'", "QMARK": "'?'", "_PCONC": "'>>'", "_CONC": "'||'", "_CONC_STAR": "'||*'", "_ARROW": "'->'",
+    "_LANGLE": "'<'", "MINUS": "'-'", "$END": "end of file",
 }
 
 
 # words the grammar itself uses: never a name (number, real, time, now, true, false are names it gives meaning)
 GRAMMAR_KEYWORDS = frozenset(
     "include sort relation function fluent action proc endproc main initially minimize maximize poss after when "
-    "if then else endif while do endwhile pi nil some all not and or implies iff".split())
+    "if then else endif while do endwhile pi nil prioritized_interrupts some all not and or implies iff".split())
 
 
 _ROW_PIECE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?")  # the names and numbers of a FACT_ROW
@@ -100,6 +101,9 @@ def _readable(terminal: str) -> str:
 
 
 def _expected(names) -> str:
+    names = set(names)
+    if {"CMP", "_PCONC"} <= names:  # after the body of an interrupt, the comparison terminal is its closing '>'
+        names = (names - {"CMP"}) | {"'>'"}
     shown = sorted({_readable(n) for n in names if not n.startswith("__") and n != "FACT_ROW"})  # a NAME's fast path
     return ", ".join(shown[:12]) + (", ..." if len(shown) > 12 else "")
 
@@ -264,6 +268,27 @@ class _ToAst(Transformer):
                              hint="`*` after a statement repeats it; `/` divides terms only")
         return ast.Star(self._s(meta), body)
 
+    def conc(self, meta, *items):
+        return ast.Conc(self._s(meta), tuple(items))
+
+    def pconc(self, meta, *items):
+        return ast.PConc(self._s(meta), tuple(items))
+
+    def conc_star(self, meta, body):
+        return ast.ConcStar(self._s(meta), body)
+
+    def interrupts(self, meta, *items):
+        return ast.Interrupts(self._s(meta), tuple(items))
+
+    def interrupt(self, meta, *parts):
+        names, cond, body, close = parts[:-3], parts[-3], parts[-2], parts[-1]
+        if str(close) != ">":
+            raise ParseError(f"unexpected {str(close)!r}", Span(self.file, close.line, close.column, close.line,
+                                                                 close.column + len(close)), hint="expected '>'")
+        params = tuple(ast.Param(Span(self.file, n.line, n.column, n.end_line or n.line, n.end_column or n.column + len(n)),
+                                 str(n), None) for n in names)
+        return ast.Interrupt(self._s(meta), params, cond, body)
+
     def test(self, meta, cond):
         return ast.Test(self._s(meta), cond)
 
@@ -373,6 +398,9 @@ def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
         if tok.type == "$END":
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
+        if str(tok) == "<" and "QMARK" in e.expected:  # where a statement may start
+            raise ParseError("an interrupt `<cond -> body>` stands only inside `prioritized_interrupts { ... }`", span,
+                             hint="write `prioritized_interrupts { <cond -> body>; ... }`") from None
         raise ParseError(f"unexpected {str(tok)!r}", span, hint=f"expected {_expected(e.expected)}") from None
     _check_nesting(tree, file)
     try:

@@ -2,8 +2,8 @@
 
 In: declarations, programs or expressions of `compiler.frontend.ast`. Out: text that parses back to
 the same tree (spans aside) and prints to the same text again. Parentheses and braces are written
-exactly where the grammar needs them to rebuild the tree: `;` binds tighter than `|`, `*` takes one
-simple statement, comparisons chain, `implies` associates to the right, `iff` not at all.
+exactly where the grammar needs them to rebuild the tree: `;` binds tighter than `|`, `|` than `||`,
+`||` than `>>`; `*` and `||*` take one simple statement, comparisons chain, `implies` associates to the right, `iff` not at all.
 
 Numbers are exact: a rational with a finite decimal expansion is written as that decimal (`1.5`);
 any other rational, which no .gol literal denotes, as the quotient `(1 / 3)`.
@@ -117,18 +117,23 @@ def params(ps) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# programs: CHOICE (items are sequences), SEQ (items are statements), STMT (simple or starred),
-# SIMPLE (anything else); a lower-level program in a tighter place gets braces
-CHOICE, SEQ, STMT, SIMPLE = range(4)
+# programs: PCONC (items are CONC), CONC (items are choices), CHOICE (items are sequences), SEQ
+# (items are statements), STMT (simple or starred), SIMPLE (anything else); a lower-level program
+# in a tighter place gets braces
+PCONC, CONC, CHOICE, SEQ, STMT, SIMPLE = range(6)
 
 
 def prog_level(p: ast.Prog) -> int:
     match p:
+        case ast.PConc():
+            return PCONC
+        case ast.Conc():
+            return CONC
         case ast.Choice():
             return CHOICE
         case ast.Seq():
             return SEQ
-        case ast.Star():
+        case ast.Star() | ast.ConcStar():
             return STMT
     return SIMPLE
 
@@ -137,6 +142,15 @@ def prog(p: ast.Prog, indent: str = "") -> str:
     """A program; nested blocks and bodies on their own lines, indented."""
     inner = indent + INDENT
     match p:
+        case ast.PConc(items=items):
+            return f"\n{indent}>> ".join(_block_at(x, CONC, indent) for x in items)
+        case ast.Conc(items=items):
+            return f"\n{indent}|| ".join(_block_at(x, CHOICE, indent) for x in items)
+        case ast.ConcStar(body=b):
+            return f"{_block_at(b, SIMPLE, indent)} ||*"
+        case ast.Interrupts(items=items):
+            lines = "".join(f"{inner}{_interrupt(i, inner)};\n" for i in items)
+            return f"prioritized_interrupts {{\n{lines}{indent}}}"
         case ast.Choice(items=items):
             return f"\n{indent}| ".join(_block_at(x, SEQ, indent) for x in items)
         case ast.Seq(items=items):
@@ -159,6 +173,11 @@ def prog(p: ast.Prog, indent: str = "") -> str:
         case ast.Nil():
             return "nil"
     raise TypeError(f"not a program: {p!r}")
+
+
+def _interrupt(i: ast.Interrupt, indent: str) -> str:
+    head = f"{', '.join(p.name for p in i.params)} : " if i.params else ""
+    return f"<{head}{expr(i.cond)} -> {_block_at(i.body, CONC, indent)}>"
 
 
 def _block_at(p: ast.Prog, least: int, indent: str) -> str:

@@ -337,7 +337,54 @@ class Nil:
     span: Span | None = None
 
 
-Prog = Test | Act | Call | Pi | Seq | Choice | If | While | Star | Nil
+@dataclass(frozen=True)
+class Conc:
+    """ConGolog's `p1 || p2 || ...`: the branches' steps interleave; it ends when every branch can."""
+
+    items: tuple[Prog, ...]
+    span: Span | None = None
+
+
+@dataclass(frozen=True)
+class PConc:
+    """ConGolog's prioritised concurrency `p1 >> p2 >> ...`: branch i takes a step only when no
+    branch before it can take one; it ends when every branch can."""
+
+    items: tuple[Prog, ...]
+    span: Span | None = None
+
+
+@dataclass(frozen=True)
+class ConcStar:
+    """ConGolog's concurrent iteration `p ||*`: it may end at any time, or start a new copy of p
+    that runs concurrently with the rest."""
+
+    body: Prog
+    span: Span | None = None
+
+
+@dataclass(frozen=True)
+class Interrupt:
+    """`<vars : cond -> body>`: while the interrupts run, `pi vars [?(cond); body]` again and again."""
+
+    vars: tuple[Var, ...]
+    cond: Formula
+    body: Prog
+    span: Span | None = None
+
+
+@dataclass(frozen=True)
+class Interrupts:
+    """`prioritized_interrupts { i1; ...; in }`: `i1 >> ... >> in >> stop`, where the step `stop`
+    (no action) ends the interrupts' loops: it happens when none of them can take a step."""
+
+    items: tuple[Interrupt, ...]
+    span: Span | None = None
+
+
+CONCURRENT = (Conc, PConc, ConcStar, Interrupts)  # the constructs of ConGolog's concurrency
+
+Prog = Test | Act | Call | Pi | Seq | Choice | If | While | Star | Nil | Conc | PConc | ConcStar | Interrupts
 
 
 @dataclass(frozen=True)

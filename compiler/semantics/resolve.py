@@ -424,7 +424,22 @@ class _Resolver:
                 return ir.Pi(tuple(vs), self.prog(b, scope.child({v.name: v for v in vs})), p.span)
             case ast.Call():
                 return self.call(p, scope)
+            case ast.Conc(items=items):
+                return ir.Conc(tuple(self.prog(i, scope) for i in items), p.span)
+            case ast.PConc(items=items):
+                return ir.PConc(tuple(self.prog(i, scope) for i in items), p.span)
+            case ast.ConcStar(body=b):
+                return ir.ConcStar(self.prog(b, scope), p.span)
+            case ast.Interrupts(items=items):
+                return ir.Interrupts(tuple(self.interrupt(i, scope) for i in items), p.span)
         raise AssertionError(p)  # pragma: no cover
+
+    def interrupt(self, i: ast.Interrupt, scope: _Scope) -> ir.Interrupt:
+        """`<x : cond -> body>` binds x as `pi x [?(cond); body]` does (the same inference of sorts)."""
+        guarded = ast.Seq(i.span, (ast.Test(i.cond.span, i.cond), i.body))
+        vs = self.binders(i.params, guarded, "pi")
+        inner = scope.child({v.name: v for v in vs})
+        return ir.Interrupt(tuple(vs), self.formula(i.cond, inner), self.prog(i.body, inner), i.span)
 
     def call(self, c: ast.Call, scope: _Scope) -> ir.Prog:
         if c.name in self.actions:
@@ -501,7 +516,7 @@ class _Resolver:
                     else:
                         scope[name] = outer
                 continue
-            if isinstance(node, (ast.Quant, ast.Pi)):
+            if isinstance(node, (ast.Quant, ast.Pi, ast.Interrupt)):
                 stack.append((None, {q.name: scope.get(q.name) for q in node.params}))
                 table[id(node.body)] = (node.body, {})
                 scope.update({q.name: id(node.body) for q in node.params})
