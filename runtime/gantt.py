@@ -228,7 +228,7 @@ def program_formulas(model: ir.Model) -> list[ir.Formula]:
         prog = stack.pop()
         if isinstance(prog, ir.Test):
             out.append(prog.cond)
-        elif isinstance(prog, (ir.If, ir.While)):
+        elif isinstance(prog, (ir.If, ir.While, ir.Interrupt)):
             out.append(prog.cond)
         for name in getattr(prog, "__dataclass_fields__", {}):
             child = getattr(prog, name)
@@ -240,7 +240,8 @@ def program_formulas(model: ir.Model) -> list[ir.Formula]:
 
 
 def _is_prog(x) -> bool:
-    return isinstance(x, (ir.Seq, ir.Choice, ir.Test, ir.If, ir.While, ir.Star, ir.Pi, ir.Call, ir.Act, ir.Nil))
+    return isinstance(x, (ir.Seq, ir.Choice, ir.Test, ir.If, ir.While, ir.Star, ir.Pi, ir.Call, ir.Act, ir.Nil,
+                          ir.Interrupt, *ir.CONCURRENT))
 
 
 def _atoms(f) -> list[ir.Atom]:

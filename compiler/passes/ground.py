@@ -157,7 +157,36 @@ class Automaton:
 
 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
+    refuse_concurrency(model)
     return _Grounder(model, max_nodes, deadline).run()
+
+
+_CONCURRENT_NAMES = {ir.Conc: "||", ir.PConc: ">>", ir.ConcStar: "||*", ir.Interrupts: "prioritized_interrupts"}
+
+
+def refuse_concurrency(model: ir.Model) -> None:
+    """Refuse, at the first one the main program reaches (through its procedures), a construct of
+    ConGolog's concurrency: the automaton has one control position, not one per branch."""
+    stack: list = [model.main]
+    seen: set[int] = set()
+    while stack:
+        prog = stack.pop()
+        if id(prog) in seen:
+            continue
+        seen.add(id(prog))
+        if isinstance(prog, ir.CONCURRENT):
+            name = _CONCURRENT_NAMES[type(prog)]
+            raise CompileError(f"the compiler does not yet encode concurrency (`{name}`); `tgolc interpret` runs it",
+                               prog.span, hint="interpret the program, or check a schedule of it with `tgolc check`")
+        if isinstance(prog, ir.Call) and prog.proc.body is not None:
+            stack.append(prog.proc.body)
+        for name in prog.__dataclass_fields__:
+            child = getattr(prog, name)
+            children = child if isinstance(child, tuple) else (child,)
+            stack.extend(c for c in reversed(children) if isinstance(c, _PROGRAMS))
+
+
+_PROGRAMS = (ir.Test, ir.Act, ir.Call, ir.Pi, ir.Seq, ir.Choice, ir.If, ir.While, ir.Star, ir.Nil, ir.Interrupt, *ir.CONCURRENT)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
