@@ -25,11 +25,11 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
     count = 0
     while stack:
         it, level = stack[-1]
+        store.pop_to(level)  # before the generator goes on: it may consult the store (checks, concurrent branches)
         nxt = next(it, None)
         if nxt is None:
             stack.pop()
             continue
-        store.pop_to(level)
         cfg, cs, why = nxt
         if not store.push(cs):
             if why is not None:

@@ -552,23 +552,35 @@ class Semantics:
     # action or a test `?(c)`, and that action or test (the condition of an `if` or `while` is taken
     # with the first step of its branch, as ConGolog's synchronised conditionals are). A thread is
     # *final* (ConGolog's Final) when moves without an action and without a test end it.
-    def moves(self, cfg: Config) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
-        """`successors`, each flagged True when it completes a step (an action, a test, a branch's step)."""
+    def moves(self, cfg: Config, finals: bool = False) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
+        """`successors`, each flagged True when it completes a step (an action, a test, a branch's
+        step); with `finals`, only the moves that complete no step."""
         prog = cfg.stack[0]
         if isinstance(prog, (ConcFrame, *ir.CONCURRENT)):
-            yield from self.concurrent_moves(cfg)
+            for move in self.concurrent_moves(cfg, finals):
+                if not (finals and move[3]):
+                    yield move
             return
-        atomic = isinstance(prog, ir.Act) or type(prog) is ir.Test
+        atomic = isinstance(prog, (ir.Act, _Firing)) or (type(prog) is ir.Test and self.reads_situation(prog.cond))
+        if finals and atomic:
+            return
         for nxt, cs, why in self.successors(cfg):
             yield nxt, cs, why, atomic
 
-    def closure(self, cfg: Config, acc: tuple = ()) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
+    def reads_situation(self, f: ir.Formula) -> bool:
+        """Does the formula read a fluent or `now`? A test that does not holds or fails alike at every
+        point of an interleaving, so it is taken with the branch's next step rather than as a step of
+        its own: one derivation for each order of the actions, not one per place of the test."""
+        return self.memo("reads", f, lambda: _reads_situation(f))
+
+    def closure(self, cfg: Config, acc: tuple = (), finals: bool = False) -> Iterator[tuple[Config, tuple, Why | None, bool]]:
         """A thread's steps (flag False) and its ways to end without one (flag True: the Config's
-        stack is None), each with the constraints gathered on the way, in search order."""
+        stack is None), each with the constraints gathered on the way, in search order; with
+        `finals`, only the ways to end (no step is tried)."""
         if cfg.stack is None:
             yield cfg, acc, None, True
             return
-        todo = [(self.moves(cfg), acc)]
+        todo = [(self.moves(cfg, finals), acc)]
         while todo:
             it, base = todo[-1]
             move = next(it, None)
@@ -586,7 +598,7 @@ class Semantics:
             elif nxt.stack is None:
                 yield nxt, both, why, True
             else:
-                todo.append((self.moves(nxt), both))
+                todo.append((self.moves(nxt, finals), both))
 
     def steps(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()):
         return ((c, cs, why) for c, cs, why, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc)
@@ -595,7 +607,7 @@ class Semantics:
     def finals(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()) -> list[tuple]:
         """The constraints of each way the thread can end without a step (none: it cannot)."""
         out: list[tuple] = []
-        for _, cs, _, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc):
+        for _, cs, _, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc, finals=True):
             if done and cs not in out:
                 out.append(cs)
         return out
@@ -616,32 +628,37 @@ class Semantics:
             self.cut = True
         return found is not None
 
-    def concurrent_moves(self, cfg: Config):
+    def concurrent_moves(self, cfg: Config, finals: bool = False):
+        """The moves of a concurrent program or frame (with `finals`, its ways to end first; the
+        steps may be left out)."""
         (prog, rest), env, sit = cfg.stack, cfg.env, cfg.sit
         match prog:
             case ir.Conc(items=items) | ir.PConc(items=items):
-                prog = ConcFrame(prog, tuple(Thread((i, None), env) for i in items), isinstance(prog, ir.PConc), env)
+                prog = ConcFrame(prog, tuple(Thread((i, None), env) for i in items), ">>" if isinstance(prog, ir.PConc) else "||", env)
             case ir.Interrupts(items=items):
-                prog = ConcFrame(prog, (None,) * len(items), True, env)
+                prog = ConcFrame(prog, (None,) * len(items), "interrupts", env)
             case ir.ConcStar():
-                yield from self.conc_star_moves(prog, rest, env, sit, cfg.unfold)
+                yield from self.conc_star_moves(prog, rest, env, sit, cfg.unfold, finals)
                 return
-        if isinstance(prog.node, ir.Interrupts):
-            yield from self.interrupts_moves(prog, rest, env, sit, cfg.unfold)
+        if prog.kind == "interrupts":
+            if not finals:  # while they run, the interrupts never end without a step (`stop` is one)
+                yield from self.interrupts_moves(prog, rest, env, sit, cfg.unfold)
         else:
-            yield from self.frame_moves(prog, rest, env, sit, cfg.unfold)
+            yield from self.frame_moves(prog, rest, env, sit, cfg.unfold, finals)
 
-    def frame_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
+    def frame_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
         """ConGolog's Final first (every branch ends: the program goes on after the frame), then the
         steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step."""
         for cs in self.all_final(frame.threads, sit, unfold):
             yield Config(rest, env, sit, unfold), cs, None, False
+        if finals:
+            return
         for i, thread in enumerate(frame.threads):
             if thread is None:
                 continue
             for c, cs, why in self.steps(thread, sit, unfold):
                 yield Config((frame.replace(i, c), rest), env, c.sit, c.unfold), cs, why, True
-            if frame.prioritized and self.can_step(partial(self.steps, thread, sit, unfold)):
+            if frame.kind == ">>" and self.can_step(partial(self.steps, thread, sit, unfold)):
                 return
 
     def all_final(self, threads, sit: Situation, unfold: int) -> list[tuple]:
@@ -651,14 +668,14 @@ class Semantics:
                 combos = list(dict.fromkeys(a + b for a in combos for b in self.finals(thread, sit, unfold)))
         return combos
 
-    def conc_star_moves(self, prog: ir.ConcStar, rest, env: Env, sit: Situation, unfold: int):
+    def conc_star_moves(self, prog: ir.ConcStar, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
         """`p ||*`: it ends (first), or p takes a step and runs on concurrently with a new `p ||*`."""
         yield Config(rest, env, sit, unfold), (), None, False
-        if not self.unfold_ok(Config(None, env, sit, unfold)):
+        if finals or not self.unfold_ok(Config(None, env, sit, unfold)):
             return
         again = Thread((prog, None), env)
         for c, cs, why in self.steps(Thread((prog.body, None), env), sit, unfold + 1):
-            frame = ConcFrame(prog, (Thread(c.stack, c.env) if c.stack is not None else None, again), False, env)
+            frame = ConcFrame(prog, (Thread(c.stack, c.env) if c.stack is not None else None, again), "||", env)
             yield Config((frame, rest), env, c.sit, c.unfold), cs, why, True
 
     def interrupts_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
@@ -671,7 +688,7 @@ class Semantics:
             if self.can_step(partial(self.interrupt_steps, interrupt, thread, sit, unfold, frame.env)):
                 return
         running = tuple(t for t in frame.threads if t is not None)
-        after = (ConcFrame(frame.node, running, True, frame.env), rest) if running else rest
+        after = (ConcFrame(frame.node, running, ">>", frame.env), rest) if running else rest
         yield Config(after, env, sit, unfold), (), None, True
 
     def interrupt_steps(self, interrupt: ir.Interrupt, thread: Thread | None, sit: Situation, unfold: int, env: Env):
@@ -786,7 +803,7 @@ class ConcFrame:
 
     node: object
     threads: tuple[Thread | None, ...]
-    prioritized: bool
+    kind: str  # "||"; ">>" (also the bodies still running after interrupts stop); "interrupts"
     env: Env
 
     @property
@@ -796,12 +813,17 @@ class ConcFrame:
     def replace(self, i: int, cfg: Config) -> ConcFrame:
         """This frame with thread i continued as `cfg` says (None when it has ended)."""
         thread = Thread(cfg.stack, cfg.env) if cfg.stack is not None else None
-        return ConcFrame(self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.prioritized, self.env)
+        return ConcFrame(self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.kind, self.env)
+
+
+@dataclass(frozen=True)
+class _Firing(ir.Test):
+    """The test that fires an interrupt: always a step of its own, as in ConGolog."""
 
 
 def _firing(interrupt: ir.Interrupt) -> ir.Prog:
     """`pi vars [?(cond); body]`: one firing of an interrupt."""
-    guarded = ir.Seq((ir.Test(interrupt.cond, interrupt.span), interrupt.body), interrupt.span)
+    guarded = ir.Seq((_Firing(interrupt.cond, interrupt.span), interrupt.body), interrupt.span)
     return ir.Pi(interrupt.vars, guarded, interrupt.span) if interrupt.vars else guarded
 
 
@@ -845,6 +867,16 @@ def _show(ga: GroundAction, time=None) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
+def _reads_situation(node) -> bool:
+    if isinstance(node, (ir.Now, ir.FluentVal)) or (isinstance(node, ir.Atom) and isinstance(node.symbol, ir.Fluent)):
+        return True
+    if isinstance(node, tuple):
+        return any(_reads_situation(x) for x in node)
+    if not hasattr(node, "__dataclass_fields__") or isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Var, ir.Obj)):
+        return False
+    return any(_reads_situation(getattr(node, name)) for name in node.__dataclass_fields__ if name != "span")
+
+
 def _free_vars(node, bound=frozenset()):
     if isinstance(node, ir.VarRef):
         if node.var not in bound:
