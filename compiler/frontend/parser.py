@@ -102,8 +102,8 @@ def _readable(terminal: str) -> str:
 
 def _expected(names) -> str:
     names = set(names)
-    if {"CMP", "_PCONC"} <= names:  # after the body of an interrupt, the comparison terminal is its closing '>'
-        names = (names - {"CMP"}) | {"'>'"}
+    if names == {"CMP"}:  # only after the body of an interrupt: the comparison terminal is its closing '>'
+        names = {"'>'"}
     shown = sorted({_readable(n) for n in names if not n.startswith("__") and n != "FACT_ROW"})  # a NAME's fast path
     return ", ".join(shown[:12]) + (", ..." if len(shown) > 12 else "")
 

@@ -551,3 +551,55 @@ _FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
 CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES]  # the corpus, appended
 BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES)})
 __all__ += ["FOUND_CASES", "OPEN_BUGS"]
+
+# ---------------------------------------------------------------------------------------------
+# ConGolog's concurrency (De Giacomo, Lesperance and Levesque, AIJ 2000), worked out from its Trans
+# and Final: the interpreter only (`tgolc compile` refuses these programs; tests/test_concurrency.py)
+CONC_ANSWERS = [
+    [("a", (), "1"), ("b", (), "3"), ("c", (), "3")],
+    [("a", (), "1"), ("c", (), "2"), ("b", (), "3")],
+    [("c", (), "2"), ("a", (), "2"), ("b", (), "3")],
+]
+CONC_INTERLEAVE = Case(
+    "conc_interleave", _p("conc_interleave.gol"), horizon=3, status="execution", best_makespan=Fraction(3),
+    executions=3, answers=CONC_ANSWERS,
+    valid=[*CONC_ANSWERS, [("a", (), "1"), ("c", (), "5"), ("b", (), "6")]],
+    invalid=[
+        Invalid([("b", (), "3"), ("a", (), "3"), ("c", (), "3")], "mismatch", 1, "b before a: the left branch is a; b"),
+        Invalid([("a", (), "1"), ("c", (), "1"), ("b", (), "3")], "constraint", 2, "c is at 2 at the earliest"),
+        Invalid([("a", (), "1"), ("b", (), "3")], "unfinished", None, "the right branch never acts: c is missing"),
+        Invalid([*CONC_ANSWERS[0], ("c", (), "4")], "finished-early", 4, "c twice: each branch has one c"),
+        Invalid([("c", (), "2"), ("a", (), "1"), ("b", (), "3")], "time", 2, "a at 1 after c at 2: time goes backwards"),
+    ],
+    features=("concurrency",),
+)
+PCONC_ANSWER = [("b", (), "1"), ("a", (), "2"), ("a", (), "4"), ("c", (), "4")]
+PCONC = Case(
+    "pconc", _p("pconc.gol"), horizon=4, status="execution", best_makespan=Fraction(4), executions=1,
+    answers=[PCONC_ANSWER], valid=[PCONC_ANSWER, retime(PCONC_ANSWER, 4, "9")],
+    invalid=[
+        Invalid([("b", (), "1"), ("c", (), "1"), ("a", (), "2"), ("a", (), "4")], "mismatch", 2,
+                "c while the high-priority branch can do a(2): the low branch must wait"),
+        Invalid([("a", (), "2"), ("b", (), "2"), ("a", (), "4"), ("c", (), "4")], "precondition", 1,
+                "a before b: a needs ready, which only b makes true"),
+        Invalid(PCONC_ANSWER[:3], "unfinished", None, "the low branch's c is missing"),
+    ],
+    features=("concurrency", "prioritised"),
+)
+INTERRUPTS_ANSWER = [("charge", (), "1"), ("work", ("j1",), "3"), ("work", ("j2",), "5")]
+INTERRUPTS = Case(
+    "interrupts", _p("interrupts.gol"), horizon=4, status="execution", best_makespan=Fraction(5), executions=1,
+    answers=[INTERRUPTS_ANSWER], valid=[INTERRUPTS_ANSWER],
+    invalid=[
+        Invalid(swap(INTERRUPTS_ANSWER, 1, 2), "mismatch", 1,
+                "work before charge: the charging interrupt has the higher priority and fires first (low holds)"),
+        Invalid(INTERRUPTS_ANSWER[:2], "unfinished", None, "j2 is never done: its interrupt can still fire"),
+        Invalid([*INTERRUPTS_ANSWER, ("charge", (), "6")], "finished-early", 4,
+                "a second charge: low is false, no interrupt can fire, the interrupts have stopped"),
+    ],
+    features=("concurrency", "interrupts", "pi-relation"),
+)
+CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS]
+CASES += CONCURRENT_CASES
+BY_ID.update({c.id: c for c in CONCURRENT_CASES})
+__all__ += ["CONCURRENT_CASES"]

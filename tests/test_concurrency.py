@@ -1,0 +1,226 @@
+"""ConGolog's concurrency (De Giacomo, Lesperance and Levesque, AIJ 2000) in the language, the
+interpreter and the checker, on cases worked out by hand from its Trans and Final; and the
+compiler's refusal. The corpus cases conc_interleave, pconc and interrupts (tests/cases) are run by
+the interpreter's and the checker's corpus tests as well."""
+from __future__ import annotations
+
+import json
+
+import pytest
+from tgolc.compiler.api import load_model_text
+from tgolc.compiler.errors import CompileError, ParseError
+from tgolc.compiler.frontend import ast
+from tgolc.compiler.frontend.parser import parse_string
+from tgolc.compiler.frontend.printer import program_text
+from tgolc.compiler.passes.ground import ground
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.semantics import Limits
+
+from tests.cases import BY_ID, from_schedule, to_schedule
+from tests.support import run_cli
+
+ACTIONS = "action a(t);\naction b(t);\naction c(t);\naction d(t);\n"
+
+
+def _shape(p):
+    match p:
+        case ast.Call(name=n):
+            return n
+        case ast.Seq(items=items):
+            return ("seq", *map(_shape, items))
+        case ast.Choice(items=items):
+            return ("choice", *map(_shape, items))
+        case ast.Conc(items=items):
+            return ("||", *map(_shape, items))
+        case ast.PConc(items=items):
+            return (">>", *map(_shape, items))
+        case ast.ConcStar(body=b):
+            return ("||*", _shape(b))
+        case ast.Star(body=b):
+            return ("*", _shape(b))
+    raise AssertionError(p)
+
+
+# ---------------------------------------------------------------------------------------------- syntax
+@pytest.mark.parametrize("body, expected", [
+    ("a; b || c", ("||", ("seq", "a", "b"), "c")),                    # ';' binds tighter than '||'
+    ("a | b || c", ("||", ("choice", "a", "b"), "c")),                # '|' binds tighter than '||'
+    ("a || b >> c", (">>", ("||", "a", "b"), "c")),                   # '||' binds tighter than '>>'
+    ("a >> b >> c", (">>", "a", "b", "c")),
+    ("a || { b >> c }", ("||", "a", (">>", "b", "c"))),
+    ("a ||*; b", ("seq", ("||*", "a"), "b")),                          # '||*' takes one statement
+    ("{ a; b } ||* || c*", ("||", ("||*", ("seq", "a", "b")), ("*", "c"))),
+])
+def test_precedence(body, expected):
+    (main,) = [d for d in parse_string(ACTIONS + f"main {{ {body} }}") if isinstance(d, ast.MainDecl)]
+    assert _shape(main.body) == expected
+
+
+def test_interrupts_parse_and_print_back():
+    text = (ACTIONS + "relation r(number);\nfluent f;\n"
+            "main { prioritized_interrupts { <x : r(x) and x > 1 -> a(x); b(x)>; <f -> c(1) || d(2)>; } >> d(3) }\n")
+    decls = parse_string(text)
+    (main,) = [d for d in decls if isinstance(d, ast.MainDecl)]
+    block = main.body.items[0]
+    assert isinstance(block, ast.Interrupts) and [p.name for p in block.items[0].params] == ["x"]
+    assert block.items[1].params == ()
+    printed = program_text(decls)
+    assert program_text(parse_string(printed)) == printed
+    assert _strip(parse_string(printed)) == _strip(decls)
+
+
+def _strip(decls):
+    """The declarations without spans (the printer keeps everything else)."""
+    from tgolc.compiler.frontend.printer import decl
+    return [decl(d) for d in decls]
+
+
+@pytest.mark.parametrize("body, message", [
+    ("<f -> a(1)>", "an interrupt `<cond -> body>` stands only inside `prioritized_interrupts"),
+    ("prioritized_interrupts { <f -> a(1) }", "unexpected '}'"),
+    ("a(1) ||", "unexpected '}'"),
+])
+def test_misuse_is_a_parse_error_with_a_place(body, message):
+    with pytest.raises(ParseError) as e:
+        parse_string(ACTIONS + "fluent f;\n" + f"main {{ {body} }}\n")
+    assert message in str(e.value)
+    assert e.value.span is not None and e.value.span.line == 6
+
+
+def test_missing_closing_angle_is_named():
+    with pytest.raises(ParseError) as e:
+        parse_string(ACTIONS + "fluent f;\nmain { prioritized_interrupts { <f -> a(1) } }\n")
+    assert "expected '>'" in str(e.value)
+
+
+def test_prioritized_interrupts_is_a_keyword():
+    with pytest.raises(ParseError, match="keyword"):
+        parse_string("action prioritized_interrupts(t);\n")
+
+
+# ---------------------------------------------------------------------------------------------- interpreter
+def _runs(text: str, horizon: int = 6):
+    result = interpret(load_model_text(text), all=True, limits=Limits(max_steps=horizon))
+    return result, [[(n, t) for n, _, t in from_schedule(e.schedule)] for e in result.executions]
+
+
+def test_interleavings_in_congologs_order():
+    # Trans of (a; b) || c: the left branch first (a, then b or c), then the right (c, then a; b)
+    _, runs = _runs(ACTIONS + "main { { a(1); b(2) } || c(1) }")
+    assert runs == [[("a", "1"), ("c", "1"), ("b", "2")], [("c", "1"), ("a", "1"), ("b", "2")]]
+
+
+def test_conc_is_final_when_both_branches_are():
+    # Final(nil || a*) holds at once; then each a is a step of the right branch before b
+    result, runs = _runs(ACTIONS + "main { { nil || a(1)* }; b(2) }", horizon=3)
+    assert runs == [[("b", "2")], [("a", "1"), ("b", "2")], [("a", "1"), ("a", "1"), ("b", "2")]]
+    assert result.cut  # a* has more within a longer horizon
+
+
+def test_a_branch_that_cannot_end_blocks_the_end():
+    result, runs = _runs(ACTIONS + "main { a(1) || ?(false) }")
+    assert runs == [] and result.status == "no-execution"
+
+
+def test_low_priority_never_acts_while_the_high_one_can():
+    text = ACTIONS + "main { { a(1); a(2); a(3) } OP pi t { b(t) } }"
+    _, plain = _runs(text.replace("OP", "||"))
+    assert len(plain) == 4  # b before, between and after the a's
+    result, prioritised = _runs(text.replace("OP", ">>"))
+    assert prioritised == [[("a", "1"), ("a", "2"), ("a", "3"), ("b", "3")]]
+    assert result.status == "execution" and not result.cut
+
+
+def test_the_low_branch_acts_when_the_high_one_cannot():
+    _, runs = _runs(BY_ID["pconc"].program.read_text())
+    assert runs == [[("b", "1"), ("a", "2"), ("a", "4"), ("c", "4")]]
+
+
+def test_an_interrupt_fires_when_its_condition_holds():
+    text = ("fluent alarm { initially false; true after ring(t); false after silence(t); }\n"
+            "action ring(t); action silence(t); action work(t);\n"
+            "main { ring(1); prioritized_interrupts { <alarm -> silence(2)>; } ; work(3) }")
+    _, runs = _runs(text)
+    assert runs == [[("ring", "1"), ("silence", "2"), ("work", "3")]]
+    _, quiet = _runs(text.replace("ring(1); ", ""))  # the condition never holds: the interrupts stop at once
+    assert quiet == [[("work", "3")]]
+
+
+def test_concurrent_iteration():
+    # a ||* may end at once, or start a copy of a (and may start another, ...)
+    result, runs = _runs(ACTIONS + "main { a(1) ||*; b(2) }", horizon=3)
+    assert runs == [[("b", "2")], [("a", "1"), ("b", "2")], [("a", "1"), ("a", "1"), ("b", "2")]]
+
+
+def test_branches_keep_their_own_bindings():
+    text = ("sort S = {s1, s2};\naction go(x: S, t);\n"
+            "proc twice(x: S) go(x, 1); go(x, 2) endproc\n"
+            "main { pi x: S { ?(x = s1); twice(x) } || pi x: S { ?(x = s2); twice(x) } }")
+    result = interpret(load_model_text(text), all=True)
+    runs = [[(a.args[0], str(a.time)) for a in e.schedule.actions] for e in result.executions]
+    # each branch's x (and twice's x, called from both) stays its own; time never goes back
+    assert runs == [[("s1", "1"), ("s2", "1"), ("s1", "2"), ("s2", "2")], [("s1", "1"), ("s2", "1"), ("s2", "2"), ("s1", "2")],
+                    [("s2", "1"), ("s1", "1"), ("s1", "2"), ("s2", "2")], [("s2", "1"), ("s1", "1"), ("s2", "2"), ("s1", "2")]]
+    assert result.status == "execution" and result.exhausted
+
+
+def test_a_priority_that_depends_on_unknown_times_is_not_proven():
+    # with s > 5 the high branch cannot act, c(7) may, and then d(8): an execution. The search takes
+    # the high branch as able whenever its step is consistent (s <= 5), so it misses that execution;
+    # its answer must then not be "no execution".
+    text = (ACTIONS + "fluent cdone { true after c(t); }\n"
+            "main { pi s { b(s); { a(5) | { ?(cdone); d(8) } } >> c(7); ?(s > 5) } }")
+    result, runs = _runs(text)
+    assert runs == [] and result.status == "unknown"
+    schedule = to_schedule([("b", (), "6"), ("c", (), "7"), ("d", (), "8")])
+    assert check_schedule(load_model_text(text), schedule).valid
+
+
+# ---------------------------------------------------------------------------------------------- checker
+def test_the_checker_judges_priority_without_the_schedule():
+    # the schedule goes on with b, but the program can do a(2) there: b must wait, whatever comes next
+    text = ACTIONS + "main { { a(1); a(2) } >> pi t { b(t) } }"
+    bad = check_schedule(load_model_text(text), to_schedule([("a", (), "1"), ("b", (), "1"), ("a", (), "2")]))
+    assert not bad.valid and (bad.kind, bad.index) == ("mismatch", 2)
+    assert "it can do a(2)" in bad.reason
+    good = check_schedule(load_model_text(text), to_schedule([("a", (), "1"), ("a", (), "2"), ("b", (), "7")]))
+    assert good.valid, good.render()
+
+
+def test_the_checker_accepts_every_interleaving_and_rejects_an_order_no_branch_has():
+    text = ACTIONS + "main { { a(1); b(1) } || { c(1); d(1) } }"
+    model = load_model_text(text)
+    result = interpret(model, all=True)
+    assert len(result.executions) == 6  # the orders of a b among c d
+    for e in result.executions:
+        assert check_schedule(model, e.schedule).valid
+    bad = check_schedule(model, to_schedule([("a", (), "1"), ("d", (), "1"), ("c", (), "1"), ("b", (), "1")]))
+    assert not bad.valid and (bad.kind, bad.index) == ("mismatch", 2)
+
+
+# ---------------------------------------------------------------------------------------------- CLI and compiler
+def test_interpret_all_lists_exactly_the_interleavings():
+    run = run_cli("interpret", BY_ID["conc_interleave"].program, "--all", "--json")
+    assert run.status == 0, run.err
+    got = [[(s["name"], s["time"]) for s in json.loads(line)["actions"]] for line in run.out.splitlines()]
+    assert got == [[("a", "1"), ("b", "3"), ("c", "3")], [("a", "1"), ("c", "2"), ("b", "3")],
+                   [("c", "2"), ("a", "2"), ("b", "3")]]
+
+
+@pytest.mark.parametrize("body, construct", [
+    ("a(1) || b(2)", "||"), ("a(1) >> b(2)", ">>"), ("a(1) ||*", "||*"),
+    ("prioritized_interrupts { <true -> a(1)> }", "prioritized_interrupts"),
+])
+def test_compile_refuses_concurrency_up_front(body, construct, tmp_path):
+    text = ACTIONS + "proc p\n    " + body + "\nendproc\nmain { d(0); p }\n"
+    with pytest.raises(CompileError) as e:
+        ground(load_model_text(text))
+    assert f"the compiler does not yet encode concurrency (`{construct}`)" in e.value.message
+    assert e.value.span.line == 6
+    path = tmp_path / "conc.gol"
+    path.write_text(text)
+    run = run_cli("compile", path)
+    assert run.status == 2 and "Traceback" not in run.err
+    assert f"conc.gol:6:5: unsupported: the compiler does not yet encode concurrency (`{construct}`); " \
+           "`tgolc interpret` runs it" in run.err
