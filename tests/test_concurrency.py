@@ -224,3 +224,26 @@ def test_compile_refuses_concurrency_up_front(body, construct, tmp_path):
     assert run.status == 2 and "Traceback" not in run.err
     assert f"conc.gol:6:5: unsupported: the compiler does not yet encode concurrency (`{construct}`); " \
            "`tgolc interpret` runs it" in run.err
+
+
+COFFEE_CONCURRENT = [  # the first answer: alice's call between two trips, bob's after the last delivery
+    ("pickupCoffee", (), "80"), ("startGo", ("cm", "office(joe)"), "80"), ("endGo", ("cm", "office(joe)"), "90"),
+    ("giveCoffee", ("joe",), "90"), ("answer", ("alice",), "90"), ("startGo", ("office(joe)", "cm"), "90"),
+    ("endGo", ("office(joe)", "cm"), "100"), ("pickupCoffee", (), "100"), ("startGo", ("cm", "office(bill)"), "100"),
+    ("endGo", ("cm", "office(bill)"), "108"), ("giveCoffee", ("bill",), "108"), ("answer", ("bob",), "112"),
+]
+
+
+def test_the_concurrent_coffee_example():
+    # regression: the search let a branch's generator go on with the constraints of the sibling
+    # explored before it still in the store, and found no execution of this program at all
+    from tgolc.compiler.api import load_model
+
+    from tests.cases import EXAMPLES
+
+    model = load_model(EXAMPLES / "coffee_concurrent.gol")
+    result = interpret(model)
+    assert [from_schedule(e.schedule) for e in result.executions] == [COFFEE_CONCURRENT]
+    assert check_schedule(model, to_schedule(COFFEE_CONCURRENT)).valid
+    late = check_schedule(model, to_schedule([*COFFEE_CONCURRENT[:4], ("answer", ("alice",), "96"), *COFFEE_CONCURRENT[5:]]))
+    assert not late.valid and late.index == 5  # alice's call rings in [85, 95]
