@@ -29,7 +29,8 @@ EDITS = {
                         row="wait <= -8", old="wantsCoffee(sue, 0, 8);", new="wantsCoffee(sue, 0, 16);"),
 }
 NO_EXECUTION = [c for c in CASES if c.status == "no-execution"]
-WITH_EXECUTION = [c for c in CASES if c.status == "execution"]
+# the compiler refuses concurrent programs (tests/test_concurrency.py) until it encodes them (issue 14)
+WITH_EXECUTION = [c for c in CASES if c.status == "execution" and "concurrency" not in c.features]
 
 
 def test_every_no_execution_case_has_its_edit():
