@@ -235,6 +235,12 @@ def test_highs_and_z3_agree_on_status_and_exact_optimal_value():
         if highs is None:
             return
         exact = _compile(model, case, tally, solver="Z3")
+        if highs.status == "unknown" and exact.status in ("optimal", "feasible") and "margin" in highs.message:
+            # HiGHS's margin for strict inequalities hid the only executions (a window narrower than it): it
+            # says unknown, which is honest; Z3 keeps strict rows strict and answers
+            tally["margin: HiGHS unknown"] += 1
+            _assert_checked(model, exact, case.horizon)
+            return
         assert exact.status == highs.status, (exact.message, highs.message)
         assert exact.objective == highs.objective
         tally[highs.status] += 1
@@ -326,8 +332,12 @@ def test_the_generator_draws_the_shapes_of_issue_10():
         tally["strict"] += bool(re.search(r"poss count < \d|poss \(?count < \d", case.text))
         tally["close"] += bool(re.search(r"x\d+ <=? now \+ \d\.00005\b", case.text))  # narrower than the margin
 
+        tally["poss"] += "Poss" in case.features  # issue 14: poss(a(...)) in tests, exogenous actions declared
+        tally["exogenous"] += "exogenous" in case.features
+
     draw()
     assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
+    assert tally["poss"] >= 0.05 * N_SHAPES and tally["exogenous"] >= 0.05 * N_SHAPES, tally
     assert tally["close"] >= 0.02 * N_SHAPES, tally
 
 

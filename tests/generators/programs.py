@@ -18,6 +18,9 @@ the compiler can run:
   once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
+* `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
+  any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
+  so that its effects must never happen offline, in the compiler as in the interpreter;
 * open bugs are steered around until they are fixed (each is pinned by a strict xfail test): a
   quantifier's body always mentions its variable (tests/test_differential.py); `GUARD_TIMES`
   guards action times against a bug of the backwards_chain kind (off: that one is fixed).
@@ -104,6 +107,11 @@ class Domain:
     place: str | None  # the sort of `loc`, the object fluent set by `move(o, t)`
     actions: dict[str, str | None]  # action -> its object parameter's sort (None: only the time)
     decls: list = field(default_factory=list)
+    exogenous: frozenset[str] = frozenset()  # actions the world performs: never in a program (never offline)
+
+    def performed(self) -> list[str]:
+        """The actions a program may call, sorted."""
+        return sorted(a for a in self.actions if a not in self.exogenous)
 
 
 @dataclass(frozen=True)
@@ -178,6 +186,8 @@ def domains(draw) -> Domain:
         dom.actions["mark"] = None
     if dom.place:
         dom.actions["move"] = dom.place
+    if len(dom.actions) > 1 and draw(st.integers(0, 3)) == 0:  # one of them the world's: its effects never happen offline
+        dom.exogenous = frozenset({pick(draw, sorted(a for a in dom.actions if a.startswith("act")))})
     _fluents(draw, dom)
     _actions(draw, dom)
     if draw(st.integers(0, 3)) == 0:
@@ -274,7 +284,7 @@ def _actions(draw, dom: Domain) -> None:
             bound = compare("<", name("count"), num(draw(st.integers(1, 3))))  # strict, after ticks count up
             poss = bound if poss is None else conj(bound, poss)
         params = ((param("o", sort),) if sort else ()) + (param("t"),)
-        dom.decls.append(ast.ActionDecl(SPAN, action, params, poss))
+        dom.decls.append(ast.ActionDecl(SPAN, action, params, poss, exogenous=action in dom.exogenous))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,7 +320,13 @@ def comparisons(draw, dom: Domain, scope: Scope) -> ast.Expr:
 @st.composite
 def atoms(draw, dom: Domain, scope: Scope) -> ast.Expr:
     kinds = ["flag", "compare"] + (["relation"] if dom.relations else []) + ["equal", "constant"]
+    kinds += ["poss"] if scope.time is None and scope.now else []  # not in preconditions: no cycles
     kind = pick(draw, kinds)
+    if kind == "poss":  # `poss(a(o, now + k))`: a's precondition there (an exogenous action's too)
+        action = pick(draw, sorted(dom.actions))
+        sort = dom.actions[action]
+        args = [pick(draw, objects_of(dom, scope, sort))] if sort else []
+        return ast.Poss(SPAN, call(action, *args, plus(name("now"), draw(st.integers(0, 3)))))
     if kind == "flag":
         flag = pick(draw, sorted(dom.flags))
         sort = dom.flags[flag]
@@ -412,7 +428,7 @@ def _not_before_now(time: ast.Expr) -> bool:
 
 @st.composite
 def actions(draw, dom: Domain, scope: Scope) -> ast.Prog:
-    action = pick(draw, sorted(dom.actions))
+    action = pick(draw, dom.performed())
     sort = dom.actions[action]
     args = [pick(draw, objects_of(dom, scope, sort))] if sort else []
     return timed(call(action, *args, draw(times(dom, scope))))
@@ -445,7 +461,7 @@ def _available(kind: str, dom: Domain, procs: Procs, acting: bool) -> bool:
     if kind == "pi-relation":
         return bool(dom.relations)
     if kind == "pi-window":
-        return dom.window is not None and any(s in (None, dom.window) for s in dom.actions.values())
+        return dom.window is not None and any(dom.actions[a] in (None, dom.window) for a in dom.performed())
     if kind == "while":
         return dom.counter
     if kind == "call":
@@ -533,7 +549,7 @@ def _pi_window(draw, dom, procs, scope, depth, acting):
     o, lo, hi, x = f"o{d}", f"lo{d}", f"hi{d}", f"x{d}"
     inner = scope.with_object(o, dom.window).with_number(lo).with_number(hi)
     window = ast.Compare(SPAN, ("<=", "<="), (name(lo), name(x), name(hi)))
-    acts = [a for a, s in sorted(dom.actions.items()) if s in (None, dom.window)]
+    acts = [a for a in dom.performed() if dom.actions[a] in (None, dom.window)]
     act = pick(draw, acts)
     step = timed(call(act, *([name(o)] if dom.actions[act] else []), name(x)))
     in_window = ast.Pi(SPAN, (param(x),), seq(test(window), step))
@@ -754,6 +770,8 @@ def features(decls) -> frozenset[str]:
             seen.add("window")
         if isinstance(node, ast.Effect) and node.when is not None:
             seen.add("when")
+        if isinstance(node, ast.ActionDecl) and node.exogenous:
+            seen.add("exogenous")
     procs = {d.name: d for d in decls if isinstance(d, ast.ProcDecl)}
     if any(_calls(d.body) & {p, p + "b"} for p, d in procs.items()):
         seen.add("recursion")
