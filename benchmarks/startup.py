@@ -68,12 +68,12 @@ def commands(repeat: int, workdir: Path) -> list[tuple[str, float, float]]:
 
 def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict[str, float], dict[str, float]]:
     """The optimum, wall and CPU seconds per phase, and their totals, of one makespan compile of a
-    TSPTW instance (arc encoding)."""
+    TSPTW instance (horizon 2n + 2, as the tsptw suite runs it): parse, resolve and chains timed here;
+    ground (chains included), encode (time bounds included), solve, retime and check as `compile_model`
+    reports them (wall seconds; their CPU is the compile's CPU split in the same proportions)."""
     from tgolc.benchmarks.tsptw.convert import write
-    from tgolc.compiler import api
-    from tgolc.compiler.backends.milp import arcs, backend
+    from tgolc.compiler.api import compile_model
     from tgolc.compiler.frontend.parser import parse_file
-    from tgolc.compiler.passes import timebounds
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.semantics.resolve import resolve
@@ -82,29 +82,26 @@ def phases(instance: Path, workdir: Path) -> tuple[float, dict[str, float], dict
     out: dict[str, float] = {}  # wall seconds per phase
     cpu: dict[str, float] = {}  # CPU seconds of this process (every thread) per phase
 
-    def timed(name, f, *args):
+    def timed(name, f, *args, **kwargs):
         t, c = time.perf_counter(), time.process_time()
-        value = f(*args)
+        value = f(*args, **kwargs)
         out[name] = time.perf_counter() - t
         cpu[name] = time.process_time() - c
         return value
 
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
     model = timed("resolve", resolve, timed("parse", parse_file, program), program)
-    aut = timed("chains", compress, timed("ground", ground, model))
-    milp = timed("encode", arcs.encode_arcs, aut, ("makespan", None), None)
-    solved = timed("solve", backend.solve, milp)
-    result = api.CompileResult(solved.status, None, "makespan")
-    timed("retime+check", api._finish, result, model, milp.decode(solved.values), ("makespan", None), program, True)
-    # the time-bound LPs (compiler/passes/timebounds.py) that encode_arcs ran, once more on their own:
-    # a part of "encode", not added to the total
-    if hasattr(timebounds, "edge_bounds"):
-        bounds = timebounds.edge_bounds
-    else:  # an older checkout: two passes
-        def bounds(aut, start, bound):
-            return timebounds.edge_times(aut, start, bound), timebounds.register_ranges(aut, start, bound)
+    grounded = ground(model)
+    timed("chains", compress, grounded)
+    horizon = 2 * (len(model.domain("Node")) - 1) + 2  # every execution: 2n + 2 actions
+    result = timed("compile", compile_model, model, horizon=horizon, path=program)
+    parts = {p: result.seconds.get(p, 0.0) for p in ("ground", "encode", "solve", "retime", "check")}
+    share = cpu.pop("compile") / max(out.pop("compile"), 1e-9)
+    for p, seconds in parts.items():
+        out[p], cpu[p] = seconds, seconds * share
+    out["ground"] -= out["chains"]  # compile_model's "ground" includes the chains
+    cpu["ground"] -= cpu["chains"]
     total = {"wall": sum(out.values()), "CPU": sum(cpu.values())}
-    timed("of which time bounds", bounds, aut, float(aut.model.start), milp.bound)
     return float(result.objective), out, cpu, total
 
 

@@ -33,7 +33,7 @@ from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
-from tgolc.compiler.semantics.linear import Lin
+from tgolc.compiler.semantics.linear import Lin, combine
 
 TIME = ("time",)
 
@@ -499,10 +499,11 @@ def _eliminated(rows, e, slack: set, values: list):
 
 
 def _substitute(lin: Lin, values: dict) -> Lin:
-    out = Lin.num(lin.const)
-    for s, c in lin.coeffs.items():
-        out = out + (values[s].scale(c) if s in values else Lin({s: c}))
-    return out
+    """lin with each symbol in `values` replaced by its value (a Lin), in one pass (adding term by term
+    copied the growing sum once per term)."""
+    if not values or values.keys().isdisjoint(lin.coeffs):
+        return lin
+    return combine(lin.const, [(values[s], c) if s in values else (Lin.var(s), c) for s, c in lin.coeffs.items()])
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
@@ -541,6 +542,8 @@ def _guard_lins(guard) -> list[RLin]:
 
 def _reduced(lin: Lin, fixed: dict) -> tuple[dict, Fraction]:
     """The unknowns of `lin` other than the fixed (bounded) ones, and a bound on |the rest|."""
+    if not fixed:
+        return lin.coeffs, abs(lin.const)
     coeffs = {s: c for s, c in lin.coeffs.items() if s not in fixed}
     rest = abs(lin.const) + sum(abs(c) * Fraction(fixed[s]) for s, c in lin.coeffs.items() if s in fixed)
     return coeffs, rest
@@ -557,12 +560,16 @@ def _first_non_difference(rows, fixed: dict) -> tuple | None:
 
 def _largest(rows, fixed: dict, base: Fraction) -> Fraction:
     """C: the largest constant of a row in difference form (divided by its coefficient), EPS included."""
-    best = base
+    best = base - _EPS
     for lin, _ in rows:
         coeffs, rest = _reduced(lin, fixed)
-        a = min((abs(c) for c in coeffs.values()), default=Fraction(1))
-        best = max(best, rest / a + Fraction(1, 1000))
-    return best
+        a = min((abs(c) for c in coeffs.values()), default=1)
+        if rest > best * a:  # rest / a > best, without dividing for every row
+            best = rest / a
+    return best + _EPS
+
+
+_EPS = Fraction(1, 1000)
 
 
 def _propagate(aut: Automaton, steps: int, start: float) -> float | None:
