@@ -1,14 +1,15 @@
 """The exact linear expressions of compiler/semantics/linear.py against plain dictionaries of
 Fractions: every operation gives the same expression, zero coefficients dropped, every coefficient
 and constant a Fraction, and `combine` the same Lin (coefficients in the same order) as adding the
-scaled terms one after the other."""
+scaled terms one after the other (`replace`: combine over every term, the Lin itself when nothing
+is replaced)."""
 from __future__ import annotations
 
 from fractions import Fraction
 
 from hypothesis import given
 from hypothesis import strategies as st
-from tgolc.compiler.semantics.linear import Lin, combine
+from tgolc.compiler.semantics.linear import Lin, combine, replace
 
 KEYS = st.sampled_from(["x", "y", "z", ("fl", "f", ()), 3])
 NUMS = st.one_of(st.integers(-5, 5), st.fractions(max_denominator=7).filter(lambda f: abs(f) < 10))
@@ -65,6 +66,24 @@ def test_combine_is_the_sum_of_the_scaled_terms(const, terms):
     got = combine(const, terms)
     _exact(got)
     assert got == expected and list(got.coeffs) == list(expected.coeffs)
+
+
+@given(LINS, st.dictionaries(KEYS, LINS, max_size=3))
+def test_replace_is_combine_over_every_term(a, values):
+    expected = combine(a.const, [(values.get(s, Lin.var(s)), c) for s, c in a.coeffs.items()])
+    got = replace(a, values.get)
+    _exact(got)
+    assert got == expected and list(got.coeffs) == list(expected.coeffs)
+    if values.keys().isdisjoint(a.coeffs):
+        assert got is a  # nothing to replace: no new Lin
+
+
+def test_whole_and_fractional_numbers_stay_exact():
+    third, two = Fraction(1, 3), Fraction(2)
+    got = combine(Fraction(1, 2), [(Lin({"x": two}, third), third), (Lin({"x": 1}, 1), Fraction(-2, 3))])
+    _exact(got)
+    assert got.coeffs == {}  # 2/3 x - 2/3 x: dropped
+    assert got.const == Fraction(1, 2) + Fraction(1, 9) - Fraction(2, 3)
 
 
 def test_integer_coefficients_are_fractions_so_that_division_stays_exact():

@@ -35,7 +35,7 @@ from tgolc.compiler.passes.ground import (
     r_and,
     r_or,
 )
-from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
+from tgolc.compiler.semantics.linear import Lin, ground_truth, replace
 
 MAX_CHAIN = 64
 TIME = ("time",)
@@ -172,20 +172,16 @@ class _Compressor:
                 w.read.add(sym)
 
     def lin(self, lin: Lin, w: _Walk, time: Lin | None = None) -> Lin:
-        """The expression over the chain's starting boundary."""
-        terms = []
-        for sym, c in lin.coeffs.items():
+        """The expression over the chain's starting boundary (lin itself where no symbol changes)."""
+        def value_of(sym) -> Lin | None:
             if sym == NOW:
-                terms.append((w.now, c))
-            elif sym == TIME:
-                terms.append((time if time is not None else Lin.var(TIME), c))
-            elif isinstance(sym, tuple) and sym and sym[0] == "fl" and (sym[1], sym[2]) in w.num:
-                terms.append((w.num[(sym[1], sym[2])], c))
-            elif w.local and sym in w.bound:
-                terms.append((Lin.var(Local(sym)), c))
-            else:
-                terms.append((Lin.var(sym), c))
-        return combine(lin.const, terms)
+                return w.now
+            if sym == TIME:
+                return time
+            if isinstance(sym, tuple):
+                return w.num.get((sym[1], sym[2])) if sym and sym[0] == "fl" else None
+            return Lin.var(Local(sym)) if w.local and sym in w.bound else None
+        return replace(lin, value_of)
 
     def residual(self, r, w: _Walk):
         match r:

@@ -33,7 +33,7 @@ from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
-from tgolc.compiler.semantics.linear import Lin, combine
+from tgolc.compiler.semantics.linear import Lin, replace
 
 TIME = ("time",)
 
@@ -501,9 +501,7 @@ def _eliminated(rows, e, slack: set, values: list):
 def _substitute(lin: Lin, values: dict) -> Lin:
     """lin with each symbol in `values` replaced by its value (a Lin), in one pass (adding term by term
     copied the growing sum once per term)."""
-    if not values or values.keys().isdisjoint(lin.coeffs):
-        return lin
-    return combine(lin.const, [(values[s], c) if s in values else (Lin.var(s), c) for s, c in lin.coeffs.items()])
+    return replace(lin, values.get) if values else lin
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:

@@ -12,6 +12,21 @@ def _fraction(x) -> Fraction:
     return x if type(x) is Fraction else Fraction(x)
 
 
+# Whole numbers are the common case (TSPTW's distances, coffee's times): their sum and product built
+# directly, without Fraction's generic operator dispatch and gcd (about twice as fast; the results
+# are the same Fractions).
+def _plus(a: Fraction, b: Fraction) -> Fraction:
+    if a.denominator == 1 and b.denominator == 1:
+        return Fraction(a.numerator + b.numerator)
+    return a + b
+
+
+def _times(a: Fraction, b: Fraction) -> Fraction:
+    if a.denominator == 1 and b.denominator == 1:
+        return Fraction(a.numerator * b.numerator)
+    return a * b
+
+
 class Lin:
     """sum(coeff * x_i) + const, immutable and hashable. Unknowns are any hashable keys.
 
@@ -105,7 +120,7 @@ def _accumulate(coeffs: dict, more: dict, sign) -> None:
         if old is None:
             coeffs[k] = v
         else:
-            total = old + v
+            total = _plus(old, v)
             if total:
                 coeffs[k] = total
             else:
@@ -118,13 +133,39 @@ def combine(const, terms) -> Lin:
     coeffs: dict = {}
     total = _fraction(const)
     for lin, c in terms:
-        if c == 1:
-            _accumulate(coeffs, lin.coeffs, None)
-            total = total + lin.const
-        elif c:
-            _accumulate(coeffs, {k: v * c for k, v in lin.coeffs.items()}, None)
-            total = total + lin.const * c
-    return Lin._make(coeffs, _fraction(total))
+        _add_scaled(coeffs, lin, c)
+        if lin.const and c:
+            total = _plus(total, _times(lin.const, _fraction(c)))
+    return Lin._make(coeffs, total)
+
+
+def _add_scaled(coeffs: dict, lin: Lin, c) -> None:
+    """coeffs += c * lin.coeffs in place."""
+    if c == 1:
+        _accumulate(coeffs, lin.coeffs, None)
+    elif c == -1:
+        _accumulate(coeffs, lin.coeffs, -1)
+    elif c:
+        c = _fraction(c)
+        _accumulate(coeffs, {k: _times(v, c) for k, v in lin.coeffs.items()}, None)
+
+
+def replace(lin: Lin, value_of) -> Lin:
+    """lin with every unknown x for which value_of(x) is a Lin replaced by that Lin; lin itself when
+    none is (the same Lin, coefficients in the same order, as `combine` over every term)."""
+    found = [(s, c, value_of(s)) for s, c in lin.coeffs.items()]
+    if all(v is None for _, _, v in found):
+        return lin
+    coeffs: dict = {}
+    total = lin.const
+    for s, c, v in found:
+        if v is None:
+            _accumulate(coeffs, {s: c}, None)
+            continue
+        _add_scaled(coeffs, v, c)
+        if v.const:
+            total = _plus(total, _times(v.const, c))
+    return Lin._make(coeffs, total)
 
 
 # A constraint is (lin, op) meaning `lin op 0`, op in <= < = != (>= and > are normalised away).
