@@ -227,12 +227,12 @@ class _Basis:
         for lin, _ in cs:
             a = lin.coeffs.get(w)
             if a is not None and all(k == w or k in self.form for k in lin.coeffs):
-                rests.append((a, self.nodes_of(lin, skip=w)))
-        candidates: list[tuple[int, Fraction] | None] = [None]
+                rests.append((_num(a), self.nodes_of(lin, skip=w)))
+        candidates: list[tuple[int, Fraction | int] | None] = [None]
         for a, rest in rests:
             if len(rest) == 1:
                 (n, b), = rest.items()
-                r = Fraction(b) / a
+                r = _ratio(b, a)
                 if r != -1 and (n, r) not in candidates:
                     candidates.append((n, r))
         node = self.nodes
@@ -245,14 +245,22 @@ class _Basis:
         return ((node, 1),) if best is None else ((node, 1), (best[0], _num(-best[1])))
 
 
-def _difference_with(rest: dict, a: Fraction, cand: tuple[int, Fraction] | None) -> bool:
+def _ratio(b: Fraction | int, a: Fraction | int) -> Fraction | int:
+    """b / a exactly, an int when it is whole (the common case: coefficients +-1)."""
+    if type(a) is int and type(b) is int and b % a == 0:
+        return b // a
+    return _num(Fraction(b) / a)
+
+
+def _difference_with(rest: dict, a: Fraction | int, cand: tuple[int, Fraction | int] | None) -> bool:
     """Is a*w + rest a bound or a difference once w = N - r*n (cand = (n, r); None: w = N)?"""
     if cand is None:
         return not rest or (len(rest) == 1 and next(iter(rest.values())) == -a)
     n, r = cand
-    others = len(rest) - (n in rest)
+    if len(rest) - (n in rest):  # another node stays: neither (decided before any arithmetic)
+        return False
     c = rest.get(n, 0) - a * r
-    return others == 0 and (c == 0 or c == -a)
+    return c == 0 or c == -a
 
 
 def _is_difference(nodes: dict) -> bool:
