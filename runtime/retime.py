@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-import z3
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Constraint, Lin, constraint
 from tgolc.runtime.lp import certified_minimum
@@ -120,6 +119,7 @@ def _lp_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:
 
 
 def _z3_bound(store: Store, lin: Lin, maximize: bool) -> Bound | None:
+    import z3  # the fallback only: a compile whose re-timing the graph or the LP decides never loads it
     opt = z3.Optimize()
     opt.add(*store.solver.assertions())
     expr = store.z3(lin)
@@ -155,6 +155,7 @@ def _value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
     """The objective's value when the actions take these times (None if they do not fix it)."""
     if lin.is_const:
         return lin.const
+    import z3
     solver = z3.Solver()
     solver.add(*store.solver.assertions())
     solver.add(*[store.z3(a.time) == _real(t.value) for a, t in zip(sit.actions(), times)])
@@ -164,4 +165,5 @@ def _value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
 
 
 def _real(value: Fraction):
+    import z3
     return z3.RealVal(f"{value.numerator}/{value.denominator}")

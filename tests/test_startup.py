@@ -69,6 +69,7 @@ def test_compile_with_the_default_solver_does_not_import_cvxpy():
     status, roots = _imported("compile", COFFEE)
     assert status == 0
     assert "highspy" in roots and "cvxpy" not in roots
+    assert "z3" not in roots  # the exact re-timing of coffee.gol is decided by the store's graph: z3 is a fallback
 
 
 def test_compile_with_scip_goes_through_cvxpy():
