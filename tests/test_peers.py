@@ -143,6 +143,14 @@ def test_without_ortools_the_cpsat_peer_skips(monkeypatch, capsys):
     assert "skipping the CP-SAT peer" in capsys.readouterr().out
 
 
+def test_repeated_runs_report_the_run_of_median_seconds():
+    runs = [tsptw.Outcome("optimal", "523", s) for s in (9.0, 3.0, 5.0)]
+    assert tsptw._median_run(runs).seconds == 5.0
+    killed = [tsptw.Outcome("optimal", "523", 4.0), tsptw._killed()]  # even count: the lower one
+    assert tsptw._median_run(killed).seconds == 4.0
+    assert tsptw._median_run([tsptw._killed(), *killed]).status == "timeout"
+
+
 def test_tsptw_data_must_be_found(tmp_path):
     with pytest.raises(UsageError, match="no best_known.csv"):
         tsptw.data_dir(str(tmp_path))

@@ -1,7 +1,7 @@
 """tgolc against the CP-SAT TSPTW model (cpsat_tsptw.py), whole runs, on the same instances.
 
     python -m tgolc.benchmarks.peers.tsptw [--data DIR] [--instances dumas/n20w20.001.txt ...]
-        [--time-limit 60] [--ortools-python PYTHON] [--out FILE.md]
+        [--time-limit 60] [--ortools-python PYTHON] [--repeat K] [--out FILE.md]
 
 Per instance, one after the other, each as processes of their own with a hard timeout of the time
 limit + 30 s:
@@ -9,7 +9,8 @@ limit + 30 s:
           FILE.gol --horizon 2n+2 --time-limit L --json` (the compile checks its schedule with the
           trace checker, as it does by default); its seconds are the two processes' together;
   CP-SAT  `PYTHON benchmarks/peers/cpsat_tsptw.py FILE --time-limit L` (read, model, solve).
-Both objectives (makespan) are compared with best_known.csv (benchmarks/report.py's verdicts).
+With --repeat K each tool runs K times per instance, alternating which goes first, and the run of
+median seconds is reported. Both objectives (makespan) are compared with best_known.csv (benchmarks/report.py's verdicts).
 PYTHON is a Python with OR-Tools: --ortools-python, else this Python if it has OR-Tools (the
 `peers` extra); without one the script says so and exits 0.
 
@@ -122,6 +123,11 @@ def run_tgolc(file: Path, customers: int, limit: float, workdir: Path) -> Outcom
     return Outcome(doc.get("status", "unknown"), value, total, conv.seconds)
 
 
+def _median_run(runs: list[Outcome]) -> Outcome:
+    """The run of median seconds (the lower one of an even count; a killed run counts as infinite)."""
+    return sorted(runs, key=lambda o: o.seconds)[(len(runs) - 1) // 2]
+
+
 def run_cpsat(python: str, file: Path, limit: float, workers: int | None) -> Outcome:
     cmd = [python, str(CPSAT), str(file), "--time-limit", f"{limit:g}"]
     if workers:
@@ -179,6 +185,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--instances", nargs="+", default=DEFAULT_INSTANCES, help="set/file, glob patterns allowed")
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds per tool and instance")
     p.add_argument("--ortools-python", help="a Python with OR-Tools for the CP-SAT peer")
+    p.add_argument("--repeat", type=int, default=1, help="runs of each tool per instance (the median run is shown)")
     p.add_argument("--cpsat-workers", type=int, help="CP-SAT search workers (default: the CPUs)")
     p.add_argument("--out", help="write the Markdown here instead of stdout")
     p.add_argument("--force", action="store_true", help="let --out overwrite an existing file")
@@ -198,12 +205,19 @@ def run(opts) -> int:
         for file in select(data, opts.instances):
             n = parse(file).customers
             k = known.get((file.parent.name, file.name, "makespan"))
-            tg = run_tgolc(file, n, opts.time_limit, Path(tmp))
-            cp = run_cpsat(python, file, opts.time_limit, opts.cpsat_workers)
+            tgs, cps = [], []
+            for i in range(opts.repeat):  # back to back, alternating which goes first
+                if i % 2:
+                    cps.append(run_cpsat(python, file, opts.time_limit, opts.cpsat_workers))
+                tgs.append(run_tgolc(file, n, opts.time_limit, Path(tmp)))
+                if not i % 2:
+                    cps.append(run_cpsat(python, file, opts.time_limit, opts.cpsat_workers))
+            tg, cp = _median_run(tgs), _median_run(cps)
             rows.append(Row(file.parent.name, file.name, n, k and k.value, k and k.proven, tg, cp))
             print(f"{file.parent.name}/{file.name}: tgolc {tg.status} {tg.objective} {seconds(tg.seconds)} s, "
                   f"CP-SAT {cp.status} {cp.objective} {seconds(cp.seconds)} s", file=sys.stderr)
-    header = f"### TSPTW: tgolc and the CP-SAT model\n\nMachine: {machine_line()}"
+    runs = f"; each tool's median run of {opts.repeat}" if opts.repeat > 1 else ""
+    header = f"### TSPTW: tgolc and the CP-SAT model\n\nMachine: {machine_line()}{runs}"
     write_output(report(rows, opts.time_limit, header), opts.out, opts.force)
     return 1 if bugs(rows) else 0
 
