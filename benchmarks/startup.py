@@ -7,10 +7,9 @@ before and after, since the machine may be shared:
   compiled first), `tgolc compile examples/coffee.gol`. Wall seconds and CPU seconds (user + system of
   the child; less disturbed by other load than wall time). One untimed run of each comes first, with
   Python's bytecode caches allowed (PYTHONDONTWRITEBYTECODE unset), as on a user's machine.
-* the phases of one TSPTW compile (default Dumas n40w20.001 from the shared data), in this process:
-  parse, resolve, ground, chains, the arc encoding, the solve, and the exact re-time plus check;
-  then the time-bound LPs (compiler/passes/timebounds.py) that the encoding ran, once more on their
-  own (a part of the encoding, not counted twice in the total).
+* the phases of one TSPTW compile (default Dumas n40w20.001 from the shared data, horizon 2n + 2),
+  in this process: parse, resolve and chains timed here, then ground, encode (the arc encoding, its
+  time-bound LPs included), solve, retime and check as `compile_model` reports them.
 
 Run it from another checkout's package (PYTHONPATH=that/package/root python path/to/startup.py) to
 measure that version under the same load: the script uses only the compiler's public stages.
