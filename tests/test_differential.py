@@ -5,7 +5,8 @@ For every generated case (a domain, a program, a horizon H and an objective):
 * every compiled schedule is accepted by the checker;
 * the compiled optimum (makespan, fewest actions, a numeric objective) equals the best value over
   every interpreter execution and every time assignment it allows (tests/generators/oracle.py);
-* HiGHS and SCIP agree on the status and the optimal value;
+* HiGHS and SCIP agree on the status and the optimal value; so do HiGHS and Z3 (the exact backend), the
+  optima equal as Fractions;
 * the checker accepts every interpreter answer;
 * the checker rejects a mutated schedule (time shifted, actions swapped, dropped, duplicated,
   argument changed, action appended) unless the mutant is itself an execution.
@@ -184,6 +185,34 @@ def test_highs_and_scip_agree_on_status_and_optimal_value():
     _assert_refusals_rare(tally, N_SOLVERS)
 
 
+N_EXACT = 40  # the exact backend is slower: fewer examples (10 in the default run)
+
+
+def test_highs_and_z3_agree_on_status_and_exact_optimal_value():
+    """Z3 solves the same model with rational numbers and strict rows kept strict (compiler/backends/z3): the
+    statuses agree, and the exact optima (Fractions, re-timed by the reference semantics) are equal."""
+    pytest.importorskip("z3")
+    tally: Counter = Counter()
+
+    @fixed(N_EXACT)
+    @given(cases())
+    def agree(case):
+        model = _model(case)
+        highs = _compile(model, case, tally)
+        if highs is None:
+            return
+        exact = _compile(model, case, tally, solver="Z3")
+        assert exact.status == highs.status, (exact.message, highs.message)
+        assert exact.objective == highs.objective
+        tally[highs.status] += 1
+        if exact.schedule is not None:
+            _assert_checked(model, exact, case.horizon)
+
+    agree()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_EXACT)
+
+
 N_DEEPENING = 60
 
 
@@ -250,8 +279,9 @@ N_SHAPES = 200
 
 
 def test_the_generator_draws_the_shapes_of_issue_10():
-    """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6) and strict bounds on the counter
-    in preconditions (`poss count < 3`, item 4) are among the drawn programs, so the properties above cover them."""
+    """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6), strict bounds on the counter
+    in preconditions (`poss count < 3`, item 4) and real windows narrower than the MILP's margin for strict
+    inequalities (`x0 < now + 1.00005`) are among the drawn programs, so the properties above cover them."""
     import re
 
     tally: Counter = Counter()
@@ -261,9 +291,11 @@ def test_the_generator_draws_the_shapes_of_issue_10():
     def draw(case):
         tally["stride"] += bool(re.search(r"\bp\d+\(T \+ \d+\)", case.text))
         tally["strict"] += bool(re.search(r"poss count < \d|poss \(?count < \d", case.text))
+        tally["close"] += bool(re.search(r"x\d+ <=? now \+ \d\.00005\b", case.text))  # narrower than the margin
 
     draw()
     assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
+    assert tally["close"] >= 0.02 * N_SHAPES, tally
 
 
 # ---------------------------------------------------------------------------------------------
@@ -395,10 +427,15 @@ def test_nothing_can_finish_within_the_horizon(program, solver):
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(strict=True, reason=OPEN_BUGS[c.id])]
                                                if c.id in OPEN_BUGS else []) for c in FOUND_CASES])
-def test_found_case_compiles_to_its_best_makespan(case):
-    result = compile_file(case.program, horizon=case.horizon)
+@pytest.mark.parametrize("encoding", ["auto", "steps"])  # auto: the arc encoding where it applies
+def test_found_case_compiles_to_its_best_makespan(case, encoding):
+    result = compile_file(case.program, horizon=case.horizon, encoding=encoding)
     if case.status == "no-execution":
         assert result.status == "infeasible"
+        return
+    if not case.attained:
+        assert result.status == "feasible" and f"the infimum {case.best_makespan} is not attained" in result.message
+        assert result.objective > case.best_makespan and result.check.valid
         return
     assert result.status == "optimal" and result.objective == case.best_makespan
     assert result.check.valid

@@ -101,6 +101,7 @@ class Eps:
     binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
     span: object = None
     fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
+    where: tuple = ()  # a test's edge: (variable name, object or number) of its own variables (explanations)
 
 
 @dataclass
@@ -157,7 +158,36 @@ class Automaton:
 
 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
+    refuse_concurrency(model)
     return _Grounder(model, max_nodes, deadline).run()
+
+
+_CONCURRENT_NAMES = {ir.Conc: "||", ir.PConc: ">>", ir.ConcStar: "||*", ir.Interrupts: "prioritized_interrupts"}
+
+
+def refuse_concurrency(model: ir.Model) -> None:
+    """Refuse, at the first one the main program reaches (through its procedures), a construct of
+    ConGolog's concurrency: the automaton has one control position, not one per branch."""
+    stack: list = [model.main]
+    seen: set[int] = set()
+    while stack:
+        prog = stack.pop()
+        if id(prog) in seen:
+            continue
+        seen.add(id(prog))
+        if isinstance(prog, ir.CONCURRENT):
+            name = _CONCURRENT_NAMES[type(prog)]
+            raise CompileError(f"the compiler does not yet encode concurrency (`{name}`); `tgolc interpret` runs it",
+                               prog.span, hint="interpret the program, or check a schedule of it with `tgolc check`")
+        if isinstance(prog, ir.Call) and prog.proc.body is not None:
+            stack.append(prog.proc.body)
+        for name in prog.__dataclass_fields__:
+            child = getattr(prog, name)
+            children = child if isinstance(child, tuple) else (child,)
+            stack.extend(c for c in reversed(children) if isinstance(c, _PROGRAMS))
+
+
+_PROGRAMS = (ir.Test, ir.Act, ir.Call, ir.Pi, ir.Seq, ir.Choice, ir.If, ir.While, ir.Star, ir.Nil, ir.Interrupt, *ir.CONCURRENT)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
@@ -252,7 +282,8 @@ class _Grounder:
             node.final = True
             return out
         prog, rest = stack
-        add_eps = lambda st, e, guard=TRUE, binds=(), span=None: out.append(self._eps(n, (st, e, ostate), guard, binds, span))
+        add_eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(): out.append(
+            self._eps(n, (st, e, ostate), guard, binds, span, where))
         match prog:
             case ("restore", saved):
                 add_eps(rest, saved)
@@ -268,7 +299,7 @@ class _Grounder:
                     add_eps((item, rest), env)
             case ir.Test(cond=c):
                 for env2, guard in self.holds(nnf(c), env, ostate):
-                    add_eps(rest, env2, guard, span=prog.span)
+                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2))
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 add_eps((yes, (t, rest)), env)
@@ -336,10 +367,10 @@ class _Grounder:
                 "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
                 "the program")
 
-    def _eps(self, src, config, guard, binds, span) -> int:
+    def _eps(self, src, config, guard, binds, span, where=()) -> int:
         dst = self.node(config)
         if guard != FALSE:
-            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span))
+            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span, where=where))
         return dst
 
     def tests(self, prog):
@@ -939,6 +970,19 @@ def _walk(node):
 
 
 _FREE: dict = {}
+
+
+def _bindings(cond, env) -> tuple:
+    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
+    to, by name: which instance of the test an edge is."""
+    out = []
+    for v in dict.fromkeys(_free_vars(cond)):  # in the order the test mentions them
+        val = env.get(v) if v.role != "param" else None
+        if isinstance(val, Lin) and not val.coeffs:
+            val = val.const
+        if isinstance(val, (ir.Obj, Fraction)):
+            out.append((v.name, val))
+    return tuple(out)
 
 
 def _free(node) -> frozenset:

@@ -14,6 +14,8 @@ worked out by hand from the program text (and, for coffee, from Section 6.1 of R
 * `answers`: those answers, in search order, each with its times fixed by the paper's
   `chooseTimes` (earliest first action, then the next, ...). `makespans` are their last times.
   chooseTimes is lexicographic, so min(makespans) may exceed best_makespan (see lex_vs_makespan).
+* `attained`: False when best_makespan is an infimum that no execution reaches (a strict inequality
+  leaves it open): every execution's makespan is then above it, and none is optimal.
 * `features`: what the program exercises. "rigid": every action time is determined by the actions
   before it, so the executions within the horizon are exactly `answers`.
 * `valid`: executions that the trace checker must accept (not necessarily chooseTimes answers).
@@ -66,6 +68,7 @@ class Case:
     valid: list[list[Step]] = field(default_factory=list)
     invalid: list[Invalid] = field(default_factory=list)
     features: tuple[str, ...] = ()
+    attained: bool = True
 
     def __post_init__(self) -> None:
         assert self.status in ("execution", "no-execution")
@@ -540,7 +543,42 @@ SCALED_NOW = Case(
     features=("now", "rigid", "found"),
 )
 
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW]
+MARGIN_ATTAINED = Case(
+    "margin_attained", FOUND / "margin_attained.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "5")], [("b", (), "100001/20000")]],
+    valid=[[("a", (), "5")], [("a", (), "500001/100000")], [("b", (), "100001/20000")]],
+    invalid=[
+        Invalid([("a", (), "100001/20000")], "constraint", 1, "a is before 5.00005 (strict)"),
+        Invalid([("b", (), "5")], "constraint", 1, "b is at 5.00005 or later"),
+        Invalid([("a", (), "4")], "constraint", 1, "a is at 5 or later"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
+MARGIN_INFIMUM = Case(
+    "margin_infimum", FOUND / "margin_infimum.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "6")], [("b", (), "100001/20000")]], attained=False,
+    valid=[[("a", (), "6")], [("a", (), "500001/100000")], [("b", (), "100001/20000")]],
+    invalid=[
+        Invalid([("a", (), "5")], "constraint", 1, "a is after 5 (strict)"),
+        Invalid([("b", (), "5")], "constraint", 1, "b is at 5.00005 or later"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
+MARGIN_TIE = Case(
+    "margin_tie", FOUND / "margin_tie.gol", horizon=1, status="execution", best_makespan=Fraction(5),
+    executions=2, answers=[[("a", (), "6")], [("b", (), "5")]],
+    valid=[[("a", (), "6")], [("a", (), "500001/100000")], [("b", (), "5")]],
+    invalid=[
+        Invalid([("a", (), "5")], "constraint", 1, "a is after 5 (strict)"),
+        Invalid([("b", (), "500001/100000")], "constraint", 1, "b is before 5.00001 (strict)"),
+    ],
+    features=("choice", "strict", "real-pi", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
+                           MARGIN_INFIMUM, MARGIN_TIE]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
@@ -548,6 +586,74 @@ _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a
 OPEN_BUGS: dict[str, str] = {}  # fixed: every action of a chain, the first too, is no earlier than now
 _FIXED = {"start_chain": _CHAIN_BUG, "backwards_chain": _CHAIN_BUG}
 
-CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES]  # the corpus, appended
-BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES)})
+# coffee.gol with sue's window moved out of reach (examples/coffee_late.gol): she wants her coffee by 8, the
+# robot starts at 1 and her office is 15 from the machine. The least relaxation (tgolc compile --explain): 8 more
+# on her window, and then this schedule (makespan 130).
+SUE_BY_16 = (_delivery("sue", 1, 15) + _delivery("joe", 80, 10) + _delivery("bill", 100, 8)
+             + _delivery("mary", 120, 10, back=False))
+COFFEE_WINDOW_MISSED = Case(
+    "coffee_late", EXAMPLES / "coffee_late.gol", horizon=22, status="no-execution", best_makespan=None, executions=0,
+    answers=[], valid=[],
+    invalid=[
+        Invalid(SUE_BY_16, "constraint", 1,
+                "sue first, from 1: her coffee arrives at 16, after her window [0, 8]; a pickup at 1 fits no one else"),
+        Invalid(SUE_BY_16[6:] , "unfinished", None, "joe, bill and mary served in their windows, sue never"),
+    ],
+    features=("paper", "no-execution", "pi-relation", "real-pi", "recursion", "now"),
+)
+
+CASES += [WINDOWS, RECURSION_PARAMETER, *FOUND_CASES, COFFEE_WINDOW_MISSED]  # the corpus, appended
+BY_ID.update({c.id: c for c in (WINDOWS, RECURSION_PARAMETER, *FOUND_CASES, COFFEE_WINDOW_MISSED)})
 __all__ += ["FOUND_CASES", "OPEN_BUGS"]
+
+# ---------------------------------------------------------------------------------------------
+# ConGolog's concurrency (De Giacomo, Lesperance and Levesque, AIJ 2000), worked out from its Trans
+# and Final: the interpreter only (`tgolc compile` refuses these programs; tests/test_concurrency.py)
+CONC_ANSWERS = [
+    [("a", (), "1"), ("b", (), "3"), ("c", (), "3")],
+    [("a", (), "1"), ("c", (), "2"), ("b", (), "3")],
+    [("c", (), "2"), ("a", (), "2"), ("b", (), "3")],
+]
+CONC_INTERLEAVE = Case(
+    "conc_interleave", _p("conc_interleave.gol"), horizon=3, status="execution", best_makespan=Fraction(3),
+    executions=3, answers=CONC_ANSWERS,
+    valid=[*CONC_ANSWERS, [("a", (), "1"), ("c", (), "5"), ("b", (), "6")]],
+    invalid=[
+        Invalid([("b", (), "3"), ("a", (), "3"), ("c", (), "3")], "mismatch", 1, "b before a: the left branch is a; b"),
+        Invalid([("a", (), "1"), ("c", (), "1"), ("b", (), "3")], "constraint", 2, "c is at 2 at the earliest"),
+        Invalid([("a", (), "1"), ("b", (), "3")], "unfinished", None, "the right branch never acts: c is missing"),
+        Invalid([*CONC_ANSWERS[0], ("c", (), "4")], "finished-early", 4, "c twice: each branch has one c"),
+        Invalid([("c", (), "2"), ("a", (), "1"), ("b", (), "3")], "time", 2, "a at 1 after c at 2: time goes backwards"),
+    ],
+    features=("concurrency",),
+)
+PCONC_ANSWER = [("b", (), "1"), ("a", (), "2"), ("a", (), "4"), ("c", (), "4")]
+PCONC = Case(
+    "pconc", _p("pconc.gol"), horizon=4, status="execution", best_makespan=Fraction(4), executions=1,
+    answers=[PCONC_ANSWER], valid=[PCONC_ANSWER, retime(PCONC_ANSWER, 4, "9")],
+    invalid=[
+        Invalid([("b", (), "1"), ("c", (), "1"), ("a", (), "2"), ("a", (), "4")], "mismatch", 2,
+                "c while the high-priority branch can do a(2): the low branch must wait"),
+        Invalid([("a", (), "2"), ("b", (), "2"), ("a", (), "4"), ("c", (), "4")], "precondition", 1,
+                "a before b: a needs ready, which only b makes true"),
+        Invalid(PCONC_ANSWER[:3], "unfinished", None, "the low branch's c is missing"),
+    ],
+    features=("concurrency", "prioritised"),
+)
+INTERRUPTS_ANSWER = [("charge", (), "1"), ("work", ("j1",), "3"), ("work", ("j2",), "5")]
+INTERRUPTS = Case(
+    "interrupts", _p("interrupts.gol"), horizon=4, status="execution", best_makespan=Fraction(5), executions=1,
+    answers=[INTERRUPTS_ANSWER], valid=[INTERRUPTS_ANSWER],
+    invalid=[
+        Invalid(swap(INTERRUPTS_ANSWER, 1, 2), "mismatch", 1,
+                "work before charge: the charging interrupt has the higher priority and fires first (low holds)"),
+        Invalid(INTERRUPTS_ANSWER[:2], "unfinished", None, "j2 is never done: its interrupt can still fire"),
+        Invalid([*INTERRUPTS_ANSWER, ("charge", (), "6")], "finished-early", 4,
+                "a second charge: low is false, no interrupt can fire, the interrupts have stopped"),
+    ],
+    features=("concurrency", "interrupts", "pi-relation"),
+)
+CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS]
+CASES += CONCURRENT_CASES
+BY_ID.update({c.id: c for c in CONCURRENT_CASES})
+__all__ += ["CONCURRENT_CASES"]
