@@ -5,7 +5,8 @@ configurations one transition away, in the paper's search order (left branch of 
 `while` try to stop first, relation tuples in source order, sorts in declaration order). Temporal
 constraints are collected as exact linear constraints for the store. Formulas are evaluated the way
 the paper's `holds` does (Lloyd-Topor, negation as failure under the closed world), with negation
-pushed to the atoms so that it is exact also for linear constraints.
+pushed to the atoms so that it is exact also for linear constraints: by the evaluator the compiler's
+grounding shares (compiler/semantics/evaluate.py), here over a situation.
 
 The interpreter (search for executions) and the checker (search restricted to a given schedule)
 both drive `Search`, so there is one semantics.
@@ -18,25 +19,13 @@ from itertools import product
 
 from tgolc.compiler.errors import ExecutionError
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.evaluate import Env, Evaluator
+from tgolc.compiler.semantics.ir import GroundAction
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
-from tgolc.compiler.semantics.normal import COMPLEMENT
-from tgolc.compiler.semantics.normal import nnf as _nnf
 from tgolc.compiler.semantics.tables import Undefined  # a function outside its table: the atom is false
 from tgolc.runtime.store import Store
 
 Value = ir.Obj | Lin
-Env = dict  # ir.Var -> Value
-
-
-@dataclass(frozen=True)
-class GroundAction:
-    action: ir.Action
-    args: tuple[ir.Obj, ...]
-    time: Lin
-
-    @property
-    def name(self) -> str:
-        return self.action.name
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,40 +110,23 @@ def _push(prog, rest):
 
 
 # ---------------------------------------------------------------------------------------------
-class Semantics:
-    """Evaluation of terms, formulas, actions and program transitions for one model."""
+class Semantics(Evaluator):
+    """Evaluation of terms, formulas, actions and program transitions for one model: the shared
+    rules (compiler/semantics/evaluate.py) over a situation, numbers exact over the store's
+    unknowns, a residual the tuple of linear constraints that must hold."""
 
     name_times = True  # see `name_time`
+    error_class = ExecutionError
+    TRUE: tuple = ()
 
     def __init__(self, model: ir.Model, store: Store, limits: Limits, trace: list | None = None):
-        self.model = model
+        super().__init__(model)
         self.store = store
         self.limits = limits
         self.trace = trace  # for checking: [(name, args, time Fraction)], else None
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
         self.failures: list[tuple[int, Why]] = []  # under a schedule: every failure (the checker picks)
         self.deepest: Failure | None = None  # otherwise: the one that got furthest (the interpreter reports it)
-        self._memo: dict[tuple[str, int], tuple[object, object]] = {}
-        self._numbers: dict = {}
-
-    def memo(self, kind: str, node, compute):
-        """Per-node derived forms (NNF, free variables, ...). The node is kept alive with its entry,
-        so its id cannot be reused by another object."""
-        key = (kind, id(node))
-        hit = self._memo.get(key)
-        if hit is None:
-            hit = self._memo[key] = (node, compute())
-        return hit[1]
-
-    def num(self, v) -> Lin:
-        """The constant term for a number (one per number: terms are immutable)."""
-        lin = self._numbers.get(v)
-        if lin is None:
-            lin = self._numbers[v] = Lin.num(v)
-        return lin
-
-    def as_value(self, v) -> Value:
-        return v if isinstance(v, ir.Obj) else self.num(v)
 
     def fail(self, sit: Situation, why: Why) -> None:
         if self.trace is not None:
@@ -164,170 +136,22 @@ class Semantics:
         if failure.outranks(self.deepest):
             self.deepest = failure
 
-    # ----------------------------------------------------------------- terms
-    def value(self, t: ir.Term, env: Env, sit: Situation) -> Value:
-        match t:
-            case ir.Const(value=v):
-                return v
-            case ir.Num(value=v):
-                return self.num(v)
-            case ir.VarRef(var=v):
-                if v not in env:
-                    raise ExecutionError(f"`{v.name}` is used before anything binds it", t.span,
-                                         hint="bind it first with a relation atom earlier in the same test, or give it a sort")
-                return env[v]
-            case ir.Now():
-                return sit.start
-            case ir.Ctor(name=n, args=args):
-                return ir.Obj(n, tuple(self.value(a, env, sit) for a in args))
-            case ir.FunApp(function=f, args=args):
-                key = tuple(self.value(a, env, sit) for a in args)
-                if key not in f.table:
-                    raise Undefined()
-                return self.as_value(f.table[key])
-            case ir.FluentVal(fluent=f, args=args):
-                return sit.values[f.name][tuple(self.value(a, env, sit) for a in args)]
-            case ir.Add(left=l, right=r):
-                return self.value(l, env, sit) + self.value(r, env, sit)
-            case ir.Neg(arg=a):
-                return -self.value(a, env, sit)
-            case ir.Mul(left=l, right=r):
-                a, b = self.value(l, env, sit), self.value(r, env, sit)
-                if a.is_const:
-                    return b.scale(a.const)
-                if b.is_const:
-                    return a.scale(b.const)
-                raise ExecutionError("non-linear product: both factors are unknown here", t.span)
-            case ir.Div(left=l, right=r):
-                a, b = self.value(l, env, sit), self.value(r, env, sit)
-                if not b.is_const or b.const == 0:
-                    raise ExecutionError("division by zero or by an unknown", t.span)
-                return a.scale(1 / b.const)
-        raise AssertionError(t)  # pragma: no cover
+    # ----------------------------------------------------------------- the state: a situation
+    def now(self, sit: Situation) -> Lin:
+        return sit.start
 
-    def free_vars(self, node) -> frozenset:
-        return self.memo("free", node, lambda: frozenset(_free_vars(node)))
+    def fluent_value(self, fluent: ir.Fluent, key: tuple, sit: Situation) -> Value:
+        return sit.values[fluent.name][key]
 
-    def ground(self, node, env: Env) -> Iterator[Env]:
-        """Env extended, in sort order, with values for the unbound object variables of `node`."""
-        unbound = [v for v in self.free_vars(node) if v not in env and v.sort != ir.NUMBER]
-        if not unbound:
-            yield env
-            return
-        unbound.sort(key=lambda v: v.name)
-        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
-            yield {**env, **dict(zip(unbound, vals))}
+    def fluent_atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
+        yield from self.table_atom(a, env, sit, lambda: sit.values[a.symbol.name], lambda: self.rows(a, sit))
 
-    def match(self, t: ir.Term, val, env: Env, sit: Situation) -> tuple[Env, tuple] | None:
-        """Unify a term with a ground value: binds unbound variables; a number against an unknown
-        gives an equality constraint. None: no match."""
-        if isinstance(t, ir.VarRef) and t.var not in env:
-            return {**env, t.var: self.as_value(val) if not isinstance(val, Lin) else val}, ()
-        if isinstance(t, ir.Ctor):
-            if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
-                return None
-            cs: tuple = ()
-            for a, v in zip(t.args, val.args):
-                m = self.match(a, v, env, sit)
-                if m is None:
-                    return None
-                env, cs = m[0], cs + m[1]
-            return env, cs
-        mine = self.value(t, env, sit)
-        if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
-            return (env, ()) if mine == val else None
-        c = constraint(mine, "=", val if isinstance(val, Lin) else self.num(val))
-        truth = ground_truth(c)
-        if truth is None:
-            return env, (c,)
-        return (env, ()) if truth else None
-
-    # ----------------------------------------------------------------- formulas
-    def nnf(self, f: ir.Formula) -> ir.Formula:
-        return self.memo("nnf", f, lambda: _nnf(f, True))
-
-    def holds(self, f: ir.Formula, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        """Every way the formula holds: bindings and the linear constraints that must hold with them."""
-        yield from self._holds(self.nnf(f), env, sit)
-
-    def _holds(self, f: ir.Formula, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        match f:
-            case ir.TrueF():
-                yield env, ()
-            case ir.FalseF():
-                return
-            case ir.Atom():
-                yield from self.atom(f, env, sit)
-            case ir.NotF(arg=ir.Atom() as a):
-                yield from self.not_atom(a, env, sit)
-            case ir.NotF(arg=ir.Exists() as q):
-                yield from self.none_of(q, env, sit)
-            case ir.Eq():
-                yield from self.eq(f, env, sit)
-            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
-                for env2 in self.ground(e, env):
-                    try:
-                        same = self.value(l, env2, sit) == self.value(r, env2, sit)
-                    except Undefined:
-                        yield env2, ()  # the atom fails, so its negation holds
-                        continue
-                    if same == neg:
-                        yield env2, ()
-            case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
-                yield from self.compare(c, COMPLEMENT[op], l, r, env, sit, undefined=True)
-            case ir.Cmp(op=op, left=l, right=r):
-                yield from self.compare(f, op, l, r, env, sit, undefined=False)
-            case ir.AndF(args=args):
-                yield from self.conj(args, 0, env, sit, ())
-            case ir.OrF(args=args):
-                seen = set()
-                for a in args:
-                    for env2, cs in self._holds(a, env, sit):
-                        key = (frozenset(env2.items()), cs)
-                        if key not in seen:
-                            seen.add(key)
-                            yield env2, cs
-            case ir.Exists(vars=vs, body=b):
-                for env2, cs in self._holds(b, self.bind_fresh(vs, env), sit):
-                    if all(self.model.domain(v.sort) for v in vs if v.sort != ir.NUMBER and v not in env2):
-                        yield env2, cs
-            case _:
-                raise AssertionError(f)  # pragma: no cover
-
-    def compare(self, node, op, l, r, env, sit, undefined: bool):
-        """l op r; `undefined` is the truth value when a function in it has no entry."""
-        for env2 in self.ground(node, env):
-            try:
-                c = constraint(self.value(l, env2, sit), op, self.value(r, env2, sit))
-            except Undefined:
-                if undefined:
-                    yield env2, ()
-                continue
-            truth = ground_truth(c)
-            if truth is None:
-                yield env2, (c,)
-            elif truth:
-                yield env2, ()
-
-    def conj(self, args, i, env, sit, acc) -> Iterator[tuple[Env, tuple]]:
-        if i == len(args):
-            yield env, acc
-            return
-        for env2, cs in self._holds(args[i], env, sit):
-            yield from self.conj(args, i + 1, env2, sit, acc + cs)
-
-    def bind_fresh(self, vs, env: Env) -> Env:
-        env = {k: v for k, v in env.items() if k not in vs}
-        for v in vs:
-            if v.role == "real":
-                env[v] = self.store.new_var(v.name)
-        return env
+    def fresh(self, var: ir.Var, site) -> Lin:
+        return self.store.new_var(var.name)
 
     def rows(self, a: ir.Atom, sit: Situation):
-        """A relation's tuples in source order; a fluent's true tuples in declaration order of its sorts."""
+        """A fluent's true tuples in declaration order of its sorts."""
         sym = a.symbol
-        if isinstance(sym, ir.Relation):
-            return sym.rows
         true = sit.values[sym.name]
         if len(true) <= 1:
             return true
@@ -335,98 +159,31 @@ class Semantics:
             product(*(self.model.domain(v.sort) for v in sym.params)))})
         return sorted(true, key=order.__getitem__)
 
-    def atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        try:
-            if self.free_vars(a) <= env.keys():
-                key = tuple(self.value(t, env, sit) for t in a.args)
-                if all(isinstance(k, ir.Obj) or k.is_const for k in key):
-                    key = tuple(k if isinstance(k, ir.Obj) else k.const for k in key)
-                    members = sit.values[a.symbol.name] if isinstance(a.symbol, ir.Fluent) else self.memo(
-                        "rowset", a.symbol, lambda: set(a.symbol.rows))
-                    if key in members:
-                        yield env, ()
-                    return
-            for row in self.rows(a, sit):
-                m = self.match_row(a.args, row, env, sit)
-                if m is not None:
-                    yield m
-        except Undefined:
-            return
+    # ----------------------------------------------------------------- residuals: tuples of constraints
+    def constrained(self, c) -> tuple:
+        return (c,)
 
-    def match_row(self, args, row, env, sit):
-        cs: tuple = ()
-        for t, v in zip(args, row):
-            m = self.match(t, v, env, sit)
-            if m is None:
-                return None
-            env, cs = m[0], cs + m[1]
-        return env, cs
+    def constraints(self, cs: tuple) -> tuple:
+        return cs
 
-    def not_atom(self, a: ir.Atom, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        for env2 in self.ground(a, env):
-            numbers = [v for v in self.free_vars(a) if v not in env2]
-            if numbers:
-                raise ExecutionError(f"`{numbers[0].name}` must be bound before this negated atom", a.span)
-            alternatives = list(self.atom(a, env2, sit))
-            if not alternatives:
-                yield env2, ()
-            elif all(cs for _, cs in alternatives):
-                if len(alternatives) == 1 and len(alternatives[0][1]) == 1:
-                    lin, op = alternatives[0][1][0]
-                    yield env2, ((lin, "!="),)
-                else:
-                    raise ExecutionError("negation of an atom over unknown numbers is not supported", a.span)
+    def both(self, a: tuple, b: tuple) -> tuple:
+        return a + b
 
-    def eq(self, f: ir.Eq, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        l_free = not (self.free_vars(f.left) <= env.keys())
-        r_free = not (self.free_vars(f.right) <= env.keys())
-        try:
-            if not f.negated and l_free != r_free:
-                pattern, other = (f.left, f.right) if l_free else (f.right, f.left)
-                m = self.match(pattern, self.value(other, env, sit), env, sit)
-                if m is not None:
-                    yield m
-                return
-            for env2 in self.ground(f, env):
-                same = self.value(f.left, env2, sit) == self.value(f.right, env2, sit)
-                if same != f.negated:
-                    yield env2, ()
-        except Undefined:
-            return
+    def is_true(self, r: tuple) -> bool:
+        return not r
 
-    def none_of(self, q: ir.Exists, env: Env, sit: Situation) -> Iterator[tuple[Env, tuple]]:
-        """not (some vs (body)): for every binding of vs that the body's positive atoms allow, the
-        rest of the body must fail. Exact under the closed world: atoms are ground-valued."""
-        real = [v for v in q.vars if v.role == "real"]
-        if real:
-            raise ExecutionError(f"`{real[0].name}` is real-valued: a universal quantifier (or `not some`) over the reals "
-                                 "is not supported", q.span, hint="quantify over a sort or a relation's tuples")
-        guard, rest, negated_rest = self.memo("none_of", q, lambda: _split_guard(q))
-        for env0 in self.ground(q, env):
-            inner = self.bind_fresh(q.vars, env0)
-            cases = []
-            for env1, cs in self.conj(guard, 0, inner, sit, ()):
-                if cs:
-                    raise ExecutionError("a universally quantified atom over unknown numbers is not supported", q.span)
-                for env2 in self.ground(rest, env1):
-                    if self.some_binding(q.vars, env2, q.span):
-                        cases.append(env2)
-            yield from self.every(cases, negated_rest, 0, env0, sit, ())
+    def negation(self, alternatives: list, span) -> tuple | None:
+        if not alternatives:
+            return ()
+        if all(cs for cs in alternatives):
+            if len(alternatives) == 1 and len(alternatives[0]) == 1:
+                lin, _ = alternatives[0][0]
+                return ((lin, "!="),)
+            raise ExecutionError("negation of an atom over unknown numbers is not supported", span)
+        return None
 
-    def some_binding(self, vs, env: Env, span) -> bool:
-        """Can the quantified variables that are still unbound take a value? They occur nowhere in the
-        body (every variable the body mentions is bound by its atoms or enumerated over its sort), so
-        the body's truth does not depend on them: one case stands for every value, and an empty sort
-        gives none (`all v: S (...)` true, `some v: S (...)` false)."""
-        unbound = [v for v in vs if v not in env]
-        numbers = [v for v in unbound if v.sort == ir.NUMBER]
-        if numbers:
-            raise ExecutionError(
-                f"`{numbers[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
-                "atom that binds it", span, hint="write `all x (r(x) implies ...)`")
-        return all(self.model.domain(v.sort) for v in unbound)
-
-    def every(self, cases, f, i, env0, sit, acc):
+    def every(self, cases: list[Env], f: ir.Formula, env0: Env, sit: Situation, i: int = 0, acc: tuple = ()):
+        """Each answer: one way f holds in every case (the constraints of each way, once per case)."""
         if i == len(cases):
             yield env0, acc
             return
@@ -435,7 +192,7 @@ class Semantics:
             if cs in seen:
                 continue
             seen.add(cs)
-            yield from self.every(cases, f, i + 1, env0, sit, acc + cs)
+            yield from self.every(cases, f, env0, sit, i + 1, acc + cs)
 
 
     # ----------------------------------------------------------------- actions
@@ -455,7 +212,7 @@ class Semantics:
             m = self.match_row(e.pattern, ga.args, base, sit)
             if m is None:
                 continue
-            for env in self.ground(self.memo("params", fl, lambda: _Params(fl.params)), m[0]):
+            for env in self.ground_vars(fl.params, m[0]):
                 if not self.deterministic(e.when, env, sit):
                     continue
                 key = tuple(env[v] for v in fl.params)
@@ -521,7 +278,7 @@ class Semantics:
                 if self.unfold_ok(cfg):
                     yield Config(_push(b, _push(prog, rest)), env, sit, cfg.unfold + 1), (), None
             case ir.Pi(vars=vs, body=b):
-                inner = self.bind_fresh(vs, env)
+                inner = self.bind_fresh(vs, env, prog)
                 enum = [v for v in vs if v.role == "enum"]
                 for vals in product(*(self.model.domain(v.sort) for v in enum)):
                     yield Config(_push(b, rest), {**inner, **dict(zip(enum, vals))}, sit, cfg.unfold), (), None
@@ -622,23 +379,9 @@ class Semantics:
         return _show_lin(sit.start)
 
 
-@dataclass(frozen=True)
-class _Params:
-    params: tuple
-
-
 def _tests(prog: ir.If | ir.While) -> tuple[ir.Test, ir.Test]:
     """`if c` and `while c` as the tests `?(c)` and `?(not c)` (the paper's macro expansions)."""
     return ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)
-
-
-def _split_guard(q: ir.Exists):
-    """The positive atoms of an existential's body (they enumerate its bindings), the rest, and
-    the rest negated."""
-    parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
-    guard = tuple(p for p in parts if isinstance(p, ir.Atom))
-    rest = ir.AndF(tuple(p for p in parts if not isinstance(p, ir.Atom)), q.span)
-    return guard, rest, _nnf(rest, False)
 
 
 def _show_lin(lin: Lin) -> str:
@@ -653,28 +396,3 @@ def _show(ga: GroundAction, time=None) -> str:
     t = time if time is not None else (ga.time.const if ga.time.is_const else None)
     parts = [str(a) for a in ga.args] + ([str(t)] if t is not None else [])
     return f"{ga.name}({', '.join(parts)})" if parts else ga.name
-
-
-# ---------------------------------------------------------------------------------------------
-def _free_vars(node, bound=frozenset()):
-    if isinstance(node, ir.VarRef):
-        if node.var not in bound:
-            yield node.var
-        return
-    if isinstance(node, _Params):
-        yield from (v for v in node.params if v not in bound)
-        return
-    if isinstance(node, (ir.Exists, ir.Forall, ir.Pi)):
-        bound = bound | set(node.vars)
-    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
-        return
-    if isinstance(node, tuple):
-        for x in node:
-            yield from _free_vars(x, bound)
-        return
-    if not hasattr(node, "__dataclass_fields__"):
-        return
-    for name in node.__dataclass_fields__:
-        if name == "span":
-            continue
-        yield from _free_vars(getattr(node, name), bound)

@@ -341,6 +341,24 @@ Prog = Test | Act | Call | Pi | Seq | Choice | If | While | Star | Nil
 
 
 @dataclass(frozen=True)
+class GroundAction:
+    """An action with object arguments: as the interpreter performs it (with its time, a linear term
+    over the constraint store's unknowns) or as an edge of the compiler's automaton (time None: the
+    edge carries it)."""
+
+    action: Action
+    args: tuple[Obj, ...]
+    time: object = None  # a Lin (compiler/semantics/linear.py) or None
+
+    @property
+    def name(self) -> str:
+        return self.action.name
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join(map(str, self.args))})" if self.args else self.name
+
+
+@dataclass(frozen=True)
 class Objective:
     sense: str  # "minimize" | "maximize"
     expr: Term

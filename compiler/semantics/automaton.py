@@ -1,0 +1,309 @@
+"""The control automaton: the IR between grounding (compiler/passes/ground.py) and the MILP encoders.
+
+Nodes are program positions (continuation, object bindings, numeric registers in scope, the values
+of the finite-sorted functional fluents); edges are
+  - `Eps`: a move without an action, guarded by a residual formula,
+  - `ActEdge`: a ground action (or, after `chains.compress`, a chain of them) at a linear time,
+    guarded by the residual of its precondition,
+  - final nodes (`Node.final`): the program may end there.
+Residual formulas (`RLit`, `RLin`, `RAnd`, `ROr`) mention only relational-fluent literals and linear
+constraints over the symbols below: `NOW` (the time of the last action), `TIME` (an action's own
+time), `FluentSymbol` (a numeric fluent's value) and registers (`Register` and the copies the
+passes make of them: any other symbol is a register).
+
+Every edge has an id (`eid`), unique within its automaton and kept by the passes that reuse it;
+readers key their tables by it. An automaton is complete when it is built: every pass builds a new one.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.ir import GroundAction
+from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
+
+__all__ = ["GroundAction"]  # the one ground action (defined with the IR: the interpreter uses it too)
+
+
+# ---- the symbols of linear expressions
+@dataclass(frozen=True)
+class NowSymbol:
+    """`now`: the time of the last action (the start time before the first)."""
+
+    def __repr__(self) -> str:
+        return "now"
+
+
+@dataclass(frozen=True)
+class TimeSymbol:
+    """An action's own time, inside its precondition, its effects and its edge."""
+
+    def __repr__(self) -> str:
+        return "time"
+
+
+@dataclass(frozen=True)
+class FluentSymbol:
+    """The value of one instance of a numeric fluent."""
+
+    fluent: str
+    key: tuple
+
+    def __repr__(self) -> str:
+        return f"{self.fluent}({', '.join(map(str, self.key))})" if self.key else self.fluent
+
+    @property
+    def instance(self) -> tuple[str, tuple]:
+        return self.fluent, self.key
+
+
+@dataclass(frozen=True)
+class Register:
+    """A numeric register: a real-valued pi variable or a numeric parameter, one per (variable, site).
+    `site` numbers the program points that introduce registers in the order grounding meets them, so
+    the register's name is the same in every run."""
+
+    var: ir.Var
+    site: int
+    alternate: bool = False  # the other of two registers of one site (`count(n - 1)` from count itself)
+
+    def __repr__(self) -> str:
+        return f"{self.var.name}#{self.site}{'b' if self.alternate else ''}"
+
+
+NOW = NowSymbol()
+TIME = TimeSymbol()
+_NOT_REGISTERS = (NowSymbol, TimeSymbol, FluentSymbol)
+
+
+def is_register(sym) -> bool:
+    """A register or a pass's copy of one (every symbol but now, time and numeric fluents)."""
+    return not isinstance(sym, _NOT_REGISTERS)
+
+
+def substitute(lin: Lin, lookup: Callable[[object], Lin | None]) -> Lin:
+    """lin with every symbol s for which lookup(s) is a Lin replaced by it (the others kept)."""
+    terms = []
+    for sym, c in lin.coeffs.items():
+        new = lookup(sym)
+        terms.append((Lin.var(sym) if new is None else new, c))
+    return combine(lin.const, terms)
+
+
+def substitute_values(lin: Lin, values: dict) -> Lin:
+    """lin with the symbols in `values` (symbol -> Lin) replaced."""
+    if not values or not any(s in values for s in lin.coeffs):
+        return lin
+    return substitute(lin, values.get)
+
+
+# ---- residual formulas
+@dataclass(frozen=True)
+class RLit:
+    fluent: str
+    key: tuple
+    positive: bool
+
+
+@dataclass(frozen=True)
+class RLin:
+    lin: Lin  # lin op 0
+    op: str  # <= < = !=
+
+
+@dataclass(frozen=True)
+class RAnd:
+    args: tuple
+
+
+@dataclass(frozen=True)
+class ROr:
+    args: tuple
+
+
+Residual = RLit | RLin | RAnd | ROr
+TRUE = RAnd(())
+FALSE = ROr(())
+
+
+def r_and(parts) -> Residual:
+    flat = []
+    for p in parts:
+        if p == FALSE:
+            return FALSE
+        flat.extend(p.args if isinstance(p, RAnd) else (p,))
+    return flat[0] if len(flat) == 1 else RAnd(tuple(dict.fromkeys(flat)))
+
+
+def r_or(parts) -> Residual:
+    flat = []
+    for p in parts:
+        if p == TRUE:
+            return TRUE
+        flat.extend(p.args if isinstance(p, ROr) else (p,))
+    return flat[0] if len(flat) == 1 else ROr(tuple(dict.fromkeys(flat)))
+
+
+def r_not(g: Residual) -> Residual:
+    """The negation, pushed to the literals and constraints."""
+    if g == TRUE:
+        return FALSE
+    if isinstance(g, RLit):
+        return RLit(g.fluent, g.key, not g.positive)
+    if isinstance(g, RLin):
+        if g.op in ("=", "!="):
+            return RLin(g.lin, "!=" if g.op == "=" else "=")
+        return RLin(-g.lin, "<" if g.op == "<=" else "<=")
+    if isinstance(g, RAnd):
+        return r_or([r_not(a) for a in g.args])
+    return r_and([r_not(a) for a in g.args])
+
+
+def r_constraint(lin: Lin, op: str) -> Residual:
+    """`lin op 0`, decided when it has no unknowns."""
+    truth = ground_truth((lin, op))
+    if truth is None:
+        return RLin(lin, op)
+    return TRUE if truth else FALSE
+
+
+def substitute_residual(r: Residual, lookup: Callable[[object], Lin | None],
+                        literal: Callable[[str, tuple], bool | None] | None = None) -> Residual:
+    """The residual with the symbols substituted (`substitute`), the constraints that became ground
+    decided, and the literals whose instance `literal` knows (True/False) decided."""
+    match r:
+        case RLit(fluent=f, key=key, positive=pos):
+            known = literal(f, key) if literal is not None else None
+            return r if known is None else (TRUE if known == pos else FALSE)
+        case RLin(lin=lin, op=op):
+            return r_constraint(substitute(lin, lookup), op)
+        case RAnd(args=args):
+            return r_and([substitute_residual(a, lookup, literal) for a in args])
+        case ROr(args=args):
+            return r_or([substitute_residual(a, lookup, literal) for a in args])
+    raise AssertionError(r)  # pragma: no cover
+
+
+def residual_symbols(r: Residual) -> set:
+    """The symbols a residual's constraints mention."""
+    if isinstance(r, RLin):
+        return set(r.lin.coeffs)
+    if isinstance(r, (RAnd, ROr)):
+        return set().union(*(residual_symbols(a) for a in r.args)) if r.args else set()
+    return set()
+
+
+# ---- the automaton
+@dataclass
+class Eps:
+    src: int
+    dst: int
+    guard: Residual
+    binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
+    span: object = None
+    fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
+    eid: int = -1  # the edge's id in its automaton (given by Automaton)
+
+
+@dataclass
+class ActEdge:
+    """One action (as grounded) or, after `chains.compress`, a chain of actions taken in one step."""
+
+    src: int
+    dst: int
+    action: GroundAction  # the first action
+    time: Lin  # the time of the last action
+    guard: Residual
+    span: object = None
+    chain: tuple = ()  # all actions, in order (compressed edges)
+    effects: Effects | None = None  # net effects of the chain (compressed edges)
+    binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
+    outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
+    eid: int = -1  # the edge's id in its automaton (given by Automaton)
+
+    @property
+    def actions(self) -> tuple:
+        return self.chain or (self.action,)
+
+
+Edge = Eps | ActEdge
+
+
+@dataclass
+class Node:
+    index: int
+    registers: frozenset  # registers in scope (kept across an action into this node)
+    ostate: tuple  # values of the finite-sorted functional fluents
+    final: bool = False
+    eps: list[Eps] = field(default_factory=list)
+    acts: list[ActEdge] = field(default_factory=list)
+    label: str = ""
+
+    @property
+    def edges(self) -> tuple[Edge, ...]:
+        return (*self.eps, *self.acts)
+
+
+@dataclass
+class Effects:
+    """The successor state axioms instantiated for one ground action."""
+
+    adds: list[tuple[str, tuple]]
+    dels: list[tuple[str, tuple]]
+    numeric: list[tuple[str, tuple, Lin]]  # fluent, key, new value over pre-state symbols and TIME
+
+
+@dataclass
+class Automaton:
+    model: ir.Model
+    nodes: list[Node]
+    root: int
+    effects: dict[GroundAction, Effects]
+    registers: dict[object, str]  # register -> readable name
+    constants: list[Fraction]  # every number of the program and its data (for bounds)
+    # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
+    # complete when it is built (every pass builds a new one), so what is read off it never changes
+    analyses: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        """Give the edges without an id one: after the greatest id already given (edges a pass
+        keeps from the automaton before keep theirs)."""
+        edges = [e for n in self.nodes for e in (*n.eps, *n.acts)]
+        nxt = max((e.eid for e in edges), default=-1) + 1
+        for e in edges:
+            if e.eid < 0:
+                e.eid = nxt
+                nxt += 1
+
+    def edges(self):
+        for n in self.nodes:
+            yield from n.eps
+            yield from n.acts
+
+
+def edge_constants(nodes: list[Node]) -> set:
+    """The sizes of the linear expressions the MILP will see (`a(1 + 1 + ... + 1)` has time 10, though
+    its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
+    covers every time a program can state."""
+    out = set()
+
+    def add(lin: Lin) -> None:
+        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
+
+    def walk(r) -> None:
+        if isinstance(r, RLin):
+            add(r.lin)
+        elif isinstance(r, (RAnd, ROr)):
+            for a in r.args:
+                walk(a)
+
+    for n in nodes:
+        for e in (*n.eps, *n.acts):
+            walk(e.guard)
+            for _, v in e.binds:
+                add(v)
+            if isinstance(e, ActEdge):
+                add(e.time)
+    return out

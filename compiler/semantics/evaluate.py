@@ -1,0 +1,413 @@
+"""The one evaluator of terms and formulas over the IR: every semantic rule written once.
+
+In: a term or formula of `ir`, variable bindings (`Env`: ir.Var -> value) and a *state*. Out: the
+term's value (an `ir.Obj`, or a `Lin` for a number), or every way the formula holds: the bindings it
+makes and a *residual*, what must still hold of the unknowns (times, real-valued variables).
+
+Two kinds of state drive it (subclasses of `Evaluator`):
+  - the interpreter's (runtime/semantics.py): a situation, fluents known, numbers exact `Lin`s over
+    the constraint store's unknowns; a residual is a tuple of linear constraints (a conjunction),
+    and a disjunction is several answers, in the paper's search order;
+  - grounding's (compiler/passes/ground.py): the object part of the state known, numeric fluents,
+    `now` and registers symbols; a residual is a formula over relational-fluent literals and linear
+    constraints (compiler/semantics/automaton.py).
+A subclass says what a state gives (`now`, a fluent's value, a fluent atom, a fresh unknown) and
+how residuals combine; the rules below (Lloyd-Topor, negation as failure under the closed world,
+negation pushed to the atoms, a function outside its table making its atom false) are shared.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from itertools import product
+
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
+from tgolc.compiler.semantics.normal import COMPLEMENT, nnf
+from tgolc.compiler.semantics.tables import Undefined
+
+Env = dict  # ir.Var -> value
+
+
+class Evaluator:
+    """The rules; the state and the residuals are the subclass's (the methods marked `state` and `residuals`)."""
+
+    error_class: type[Exception]  # the error raised for a program the evaluation cannot serve
+
+    def __init__(self, model: ir.Model):
+        self.model = model
+        self._memo: dict[tuple[str, int], tuple[object, object]] = {}
+        self._numbers: dict = {}
+
+    # ----------------------------------------------------------------- state (subclass)
+    def now(self, state) -> Lin:
+        raise NotImplementedError
+
+    def fluent_value(self, fluent: ir.Fluent, key: tuple, state):
+        raise NotImplementedError
+
+    def fluent_atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
+        """A relational-fluent atom: every way it holds in the state."""
+        raise NotImplementedError
+
+    def fresh(self, var: ir.Var, site) -> object:
+        """A new unknown for a real-valued variable introduced at `site` (a pi or a quantifier)."""
+        raise NotImplementedError
+
+    def bound_value(self, val, state):
+        """A variable's binding as a term value."""
+        return val
+
+    def binding(self, val):
+        """How a value a match gives a variable is bound."""
+        return self.as_value(val) if not isinstance(val, Lin) else val
+
+    def guard_atom(self, atom: ir.Atom) -> bool:
+        """Does a positive atom of `not some vs (body)` enumerate the quantified bindings?"""
+        return True
+
+    # ----------------------------------------------------------------- residuals (subclass)
+    TRUE: object
+
+    def constrained(self, c) -> object:
+        """The residual of one linear constraint (not ground)."""
+        raise NotImplementedError
+
+    def constraints(self, cs: tuple) -> object:
+        """The residual of a conjunction of linear constraints (those of a match)."""
+        raise NotImplementedError
+
+    def both(self, a, b) -> object:
+        raise NotImplementedError
+
+    def is_true(self, r) -> bool:
+        return r == self.TRUE
+
+    def negation(self, alternatives: list, span) -> object | None:
+        """The residual of `not atom` given the atom's residuals (one per way it holds), None when it is false."""
+        raise NotImplementedError
+
+    def every(self, cases: list[Env], f: ir.Formula, env0: Env, state) -> Iterator[tuple[Env, object]]:
+        """f holds in every case (`not some`): the answers, with the bindings env0."""
+        raise NotImplementedError
+
+    # ----------------------------------------------------------------- helpers
+    def error(self, message: str, span, hint: str | None = None) -> Exception:
+        return self.error_class(message, span, hint=hint)
+
+    def memo(self, kind: str, node, compute):
+        """Per-node derived forms (NNF, free variables, ...). The node is kept alive with its entry,
+        so its id cannot be reused by another object."""
+        key = (kind, id(node))
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = (node, compute())
+        return hit[1]
+
+    def num(self, v) -> Lin:
+        """The constant term for a number (one per number: terms are immutable)."""
+        lin = self._numbers.get(v)
+        if lin is None:
+            lin = self._numbers[v] = Lin.num(v)
+        return lin
+
+    def as_value(self, v):
+        return v if isinstance(v, ir.Obj) else self.num(v)
+
+    def free_vars(self, node) -> frozenset:
+        return self.memo("free", node, lambda: frozenset(free_vars(node)))
+
+    def ground(self, node, env: Env) -> Iterator[Env]:
+        """Env extended, in sort order, with values for the unbound object variables of `node`."""
+        return self.ground_vars(self.free_vars(node), env)
+
+    def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterator[Env]:
+        """Env extended with every value of the given variables that it does not bind (object sorts;
+        variables by name, each over its sort in declaration order)."""
+        unbound = [v for v in variables if v not in env and v.sort != ir.NUMBER]
+        if not unbound:
+            yield env
+            return
+        unbound.sort(key=lambda v: v.name)
+        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
+            yield {**env, **dict(zip(unbound, vals))}
+
+    def bind_fresh(self, vs, env: Env, site) -> Env:
+        env = {k: v for k, v in env.items() if k not in vs}
+        for v in vs:
+            if v.role == "real":
+                env[v] = self.fresh(v, site)
+        return env
+
+    # ----------------------------------------------------------------- terms
+    def value(self, t: ir.Term, env: Env, state):
+        match t:
+            case ir.Const(value=v):
+                return v
+            case ir.Num(value=v):
+                return self.num(v)
+            case ir.VarRef(var=v):
+                if v not in env:
+                    raise self.error(f"`{v.name}` is used before anything binds it", t.span,
+                                     hint="bind it first with a relation atom earlier in the same test, or give it a sort")
+                return self.bound_value(env[v], state)
+            case ir.Now():
+                return self.now(state)
+            case ir.Ctor(name=n, args=args):
+                return ir.Obj(n, tuple(self.value(a, env, state) for a in args))
+            case ir.FunApp(function=f, args=args):
+                key = tuple(self.value(a, env, state) for a in args)
+                if key not in f.table:
+                    raise Undefined()
+                return self.as_value(f.table[key])
+            case ir.FluentVal(fluent=f, args=args):
+                return self.fluent_value(f, tuple(self.value(a, env, state) for a in args), state)
+            case ir.Add(left=l, right=r):
+                return self.value(l, env, state) + self.value(r, env, state)
+            case ir.Neg(arg=a):
+                return -self.value(a, env, state)
+            case ir.Mul(left=l, right=r):
+                a, b = self.value(l, env, state), self.value(r, env, state)
+                if a.is_const:
+                    return b.scale(a.const)
+                if b.is_const:
+                    return a.scale(b.const)
+                raise self.error("non-linear product: both factors are unknown here", t.span)
+            case ir.Div(left=l, right=r):
+                a, b = self.value(l, env, state), self.value(r, env, state)
+                if not b.is_const or b.const == 0:
+                    raise self.error("division by zero or by an unknown", t.span)
+                return a.scale(1 / b.const)
+        raise AssertionError(t)  # pragma: no cover
+
+    def match(self, t: ir.Term, val, env: Env, state) -> tuple[Env, tuple] | None:
+        """Unify a term with a ground value: binds unbound variables; a number against an unknown
+        gives an equality constraint. None: no match."""
+        if isinstance(t, ir.VarRef) and t.var not in env:
+            return {**env, t.var: self.binding(val)}, ()
+        if isinstance(t, ir.Ctor):
+            if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
+                return None
+            cs: tuple = ()
+            for a, v in zip(t.args, val.args):
+                m = self.match(a, v, env, state)
+                if m is None:
+                    return None
+                env, cs = m[0], cs + m[1]
+            return env, cs
+        mine = self.value(t, env, state)
+        if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
+            return (env, ()) if mine == val else None
+        c = constraint(mine, "=", val if isinstance(val, Lin) else self.num(val))
+        truth = ground_truth(c)
+        if truth is None:
+            return env, (c,)
+        return (env, ()) if truth else None
+
+    def match_row(self, args, row, env: Env, state) -> tuple[Env, tuple] | None:
+        cs: tuple = ()
+        for t, v in zip(args, row):
+            m = self.match(t, v, env, state)
+            if m is None:
+                return None
+            env, cs = m[0], cs + m[1]
+        return env, cs
+
+    # ----------------------------------------------------------------- formulas
+    def holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
+        """Every way the formula holds: bindings and the residual that must hold with them."""
+        yield from self._holds(self.memo("nnf", f, lambda: nnf(f, True)), env, state)
+
+    def _holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
+        """f in negation normal form."""
+        match f:
+            case ir.TrueF():
+                yield env, self.TRUE
+            case ir.FalseF():
+                return
+            case ir.Atom():
+                yield from self.atom(f, env, state)
+            case ir.NotF(arg=ir.Atom() as a):
+                yield from self.not_atom(a, env, state)
+            case ir.NotF(arg=ir.Exists() as q):
+                yield from self.none_of(q, env, state)
+            case ir.Eq():
+                yield from self.eq(f, env, state)
+            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
+                for env2 in self.ground(e, env):
+                    try:
+                        same = self.value(l, env2, state) == self.value(r, env2, state)
+                    except Undefined:
+                        yield env2, self.TRUE  # the atom fails, so its negation holds
+                        continue
+                    if same == neg:
+                        yield env2, self.TRUE
+            case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
+                yield from self.compare(c, COMPLEMENT[op], l, r, env, state, undefined=True)
+            case ir.Cmp(op=op, left=l, right=r):
+                yield from self.compare(f, op, l, r, env, state, undefined=False)
+            case ir.AndF(args=args):
+                yield from self.conj(args, 0, env, state, self.TRUE)
+            case ir.OrF(args=args):
+                seen = set()
+                for a in args:
+                    for env2, r in self._holds(a, env, state):
+                        key = (frozenset(env2.items()), r)
+                        if key not in seen:
+                            seen.add(key)
+                            yield env2, r
+            case ir.Exists(vars=vs, body=b):
+                for env2, r in self._holds(b, self.bind_fresh(vs, env, f), state):
+                    if all(self.model.domain(v.sort) for v in vs if v.sort != ir.NUMBER and v not in env2):
+                        yield env2, r
+            case _:
+                raise AssertionError(f)  # pragma: no cover
+
+    def compare(self, node, op, l, r, env: Env, state, undefined: bool):
+        """l op r; `undefined` is the truth value when a function in it has no entry."""
+        for env2 in self.ground(node, env):
+            try:
+                c = constraint(self.value(l, env2, state), op, self.value(r, env2, state))
+            except Undefined:
+                if undefined:
+                    yield env2, self.TRUE
+                continue
+            truth = ground_truth(c)
+            if truth is None:
+                yield env2, self.constrained(c)
+            elif truth:
+                yield env2, self.TRUE
+
+    def conj(self, args, i: int, env: Env, state, acc) -> Iterator[tuple[Env, object]]:
+        if i == len(args):
+            yield env, acc
+            return
+        for env2, r in self._holds(args[i], env, state):
+            yield from self.conj(args, i + 1, env2, state, self.both(acc, r))
+
+    def atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
+        sym = a.symbol
+        if isinstance(sym, ir.Fluent):
+            yield from self.fluent_atom(a, env, state)
+            return
+        yield from self.table_atom(a, env, state, lambda: self.memo("rowset", sym, lambda: set(sym.rows)),
+                                   lambda: sym.rows)
+
+    def table_atom(self, a: ir.Atom, env: Env, state, members: Callable[[], set], rows: Callable[[], Iterable]):
+        """An atom over a table of tuples: a membership test when its arguments are known, else
+        every tuple it matches, in the table's order."""
+        try:
+            if self.free_vars(a) <= env.keys():
+                key = tuple(self.value(t, env, state) for t in a.args)
+                if all(isinstance(k, ir.Obj) or k.is_const for k in key):
+                    key = tuple(k if isinstance(k, ir.Obj) else k.const for k in key)
+                    if key in members():
+                        yield env, self.TRUE
+                    return
+            for row in rows():
+                m = self.match_row(a.args, row, env, state)
+                if m is not None:
+                    yield m[0], self.constraints(m[1])
+        except Undefined:
+            return
+
+    def not_atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
+        for env2 in self.ground(a, env):
+            numbers = [v for v in self.free_vars(a) if v not in env2]
+            if numbers:
+                raise self.error(f"`{numbers[0].name}` must be bound before this negated atom", a.span)
+            r = self.negation([r for _, r in self.atom(a, env2, state)], a.span)
+            if r is not None:
+                yield env2, r
+
+    def eq(self, f: ir.Eq, env: Env, state) -> Iterator[tuple[Env, object]]:
+        l_free = not (self.free_vars(f.left) <= env.keys())
+        r_free = not (self.free_vars(f.right) <= env.keys())
+        try:
+            if not f.negated and l_free != r_free:
+                pattern, other = (f.left, f.right) if l_free else (f.right, f.left)
+                m = self.match(pattern, self.value(other, env, state), env, state)
+                if m is not None:
+                    yield m[0], self.constraints(m[1])
+                return
+            for env2 in self.ground(f, env):
+                same = self.value(f.left, env2, state) == self.value(f.right, env2, state)
+                if same != f.negated:
+                    yield env2, self.TRUE
+        except Undefined:
+            return
+
+    def none_of(self, q: ir.Exists, env: Env, state) -> Iterator[tuple[Env, object]]:
+        """not (some vs (body)): for every binding of vs that the body's enumerating atoms allow, the
+        rest of the body must fail. Exact under the closed world: atoms are ground-valued."""
+        real = [v for v in q.vars if v.role == "real"]
+        if real:
+            raise self.error(f"`{real[0].name}` is real-valued: a universal quantifier (or `not some`) over the reals "
+                             "is not supported", q.span, hint="quantify over a sort or a relation's tuples")
+        guard, rest, negated_rest = self.memo("none_of", q, lambda: self.split_guard(q))
+        for env0 in self.ground(q, env):
+            inner = self.bind_fresh(q.vars, env0, q)
+            cases = []
+            for env1, r in self.conj(guard, 0, inner, state, self.TRUE):
+                if not self.is_true(r):
+                    raise self.error("a universally quantified atom over unknown numbers is not supported", q.span)
+                for env2 in self.ground(rest, env1):
+                    if self.some_binding(q.vars, env2, q.span):
+                        cases.append(env2)
+            yield from self.every(cases, negated_rest, env0, state)
+
+    def split_guard(self, q: ir.Exists):
+        """The enumerating atoms of an existential's body, the rest, and the rest negated."""
+        parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
+        guard = tuple(p for p in parts if isinstance(p, ir.Atom) and self.guard_atom(p))
+        rest = ir.AndF(tuple(p for p in parts if p not in guard), q.span)
+        return guard, rest, nnf(rest, False)
+
+    def some_binding(self, vs, env: Env, span) -> bool:
+        """Can the quantified variables that are still unbound take a value? They occur nowhere in the
+        body (every variable the body mentions is bound by its atoms or enumerated over its sort), so
+        the body's truth does not depend on them: one case stands for every value, and an empty sort
+        gives none (`all v: S (...)` true, `some v: S (...)` false)."""
+        unbound = [v for v in vs if v not in env]
+        numbers = [v for v in unbound if v.sort == ir.NUMBER]
+        if numbers:
+            raise self.error(
+                f"`{numbers[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
+                "atom that binds it", span, hint="write `all x (r(x) implies ...)`")
+        return all(self.model.domain(v.sort) for v in unbound)
+
+
+def free_vars(node, bound=frozenset()):
+    """The variables a term, formula or program mentions outside the quantifiers and pis that bind them."""
+    if isinstance(node, ir.VarRef):
+        if node.var not in bound:
+            yield node.var
+        return
+    if isinstance(node, (ir.Exists, ir.Forall, ir.Pi)):
+        bound = bound | set(node.vars)
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from free_vars(x, bound)
+        return
+    if not hasattr(node, "__dataclass_fields__"):
+        return
+    for name in node.__dataclass_fields__:
+        if name == "span":
+            continue
+        yield from free_vars(getattr(node, name), bound)
+
+
+def walk(node):
+    """Every IR node under `node` (symbols not entered)."""
+    yield node
+    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
+        return
+    if isinstance(node, tuple):
+        for x in node:
+            yield from walk(x)
+        return
+    if hasattr(node, "__dataclass_fields__"):
+        for name in node.__dataclass_fields__:
+            if name != "span":
+                yield from walk(getattr(node, name))
