@@ -366,9 +366,9 @@ def _end_time_objective(run: _Run) -> tuple[float, float] | None:
         return 1.0, 0.0
     if kind != "expr":
         return None
-    from tgolc.compiler.backends.milp.encode import _objective_lin
-    from tgolc.compiler.passes.ground import NOW
-    lin = _objective_lin(run.aut, obj)
+    from tgolc.compiler.backends.milp.encode import objective_expression
+    from tgolc.compiler.semantics.automaton import NOW
+    lin = objective_expression(run.aut, obj)
     if set(lin.coeffs) != {NOW} or (lin.coeffs[NOW] > 0) != (obj.sense == "minimize"):
         return None
     return float(lin.coeffs[NOW]), float(lin.const)

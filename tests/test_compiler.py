@@ -171,16 +171,17 @@ def test_the_margin_of_a_strict_row():
     from tgolc.compiler.api import load_model_text
     from tgolc.compiler.backends.milp.encode import EPS, fractional_fluents, strict_margin
     from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.semantics.automaton import NOW, FluentSymbol
     from tgolc.compiler.semantics.linear import Lin
 
     aut = ground(load_model_text(STRICT_COUNT.replace("cost + 3", "cost + 1/2"), "m.gol"))
     fractional = fractional_fluents(aut)
     assert fractional == {("cost", ())}
-    cnt, cost = Lin.var(("fl", "cnt", ())), Lin.var(("fl", "cost", ()))
+    cnt, cost = Lin.var(FluentSymbol("cnt", ())), Lin.var(FluentSymbol("cost", ()))
     assert strict_margin(cnt - Lin.num(3), fractional, aut.model) == 1.0  # cnt < 3: cnt <= 2
     assert strict_margin(cnt.scale(2) - Lin.num(Fraction(5, 2)), fractional, aut.model) == 0.5  # 2 cnt <= 2
     assert strict_margin(cost - Lin.num(3), fractional, aut.model) == EPS
-    assert strict_margin(cnt - Lin.var(("now",)), fractional, aut.model) == EPS
+    assert strict_margin(cnt - Lin.var(NOW), fractional, aut.model) == EPS
 
 
 # ---------------------------------------------------------------------------------------------

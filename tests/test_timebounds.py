@@ -9,7 +9,8 @@ import pytest
 from tgolc.compiler.api import load_model
 from tgolc.compiler.passes import timebounds
 from tgolc.compiler.passes.chains import compress
-from tgolc.compiler.passes.ground import NOW, ground
+from tgolc.compiler.passes.ground import ground
+from tgolc.compiler.semantics.automaton import NOW, TIME, is_register
 
 ROOT = Path(__file__).resolve().parent.parent
 PROGRAMS = [ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",
@@ -24,7 +25,7 @@ def _automaton(path):
 def _alone(edge, start, bound):
     """(lo, hi, wait) of one edge from its own LP, or None if its guard is infeasible."""
     blocks = timebounds._Blocks([edge], start, bound)
-    time, now = blocks.col(0, timebounds.TIME), blocks.col(0, NOW)
+    time, now = blocks.col(0, TIME), blocks.col(0, NOW)
     lo, hi = blocks.optimise({time: 1.0}), blocks.optimise({time: -1.0})
     wait = blocks.optimise({time: 1.0, now: -1.0})
     if lo is None:
@@ -41,7 +42,7 @@ def test_edge_times_together_equal_each_edge_alone(path, bound):
     assert len(together) == len(edges)
     for e in edges:
         alone = _alone(e, 0.0, bound)
-        got = together[id(e)]
+        got = together[e.eid]
         assert (got is None) == (alone is None)
         if alone is not None:
             assert (got.lo, got.hi, got.wait) == pytest.approx(alone, abs=1e-6)
@@ -60,7 +61,7 @@ def test_register_ranges_are_the_hull_of_each_edge_alone(path):
     for e in (e for n in aut.nodes for e in (*n.eps, *n.acts)):
         blocks = timebounds._Blocks([e], 0.0, 1000.0)
         for (_, reg), col in list(blocks.cols.items()):
-            if isinstance(reg, tuple):
+            if not is_register(reg):
                 continue
             low, high = blocks.optimise({col: 1.0}), blocks.optimise({col: -1.0})
             if low is None:

@@ -19,26 +19,27 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.passes.ground import (
+from tgolc.compiler.semantics.automaton import (
     FALSE,
     NOW,
-    TRUE,
+    TIME,
     ActEdge,
     Automaton,
     Effects,
     Eps,
+    FluentSymbol,
     Node,
     RAnd,
     RLin,
-    RLit,
     ROr,
+    is_register,
     r_and,
-    r_or,
+    substitute,
+    substitute_residual,
 )
-from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
+from tgolc.compiler.semantics.linear import Lin, ground_truth
 
 MAX_CHAIN = 64
-TIME = ("time",)
 
 
 def compress(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
@@ -168,42 +169,27 @@ class _Compressor:
 
     def note_lin(self, lin: Lin, w: _Walk) -> None:
         for sym in lin.coeffs:
-            if not isinstance(sym, tuple):
+            if is_register(sym):
                 w.read.add(sym)
 
     def lin(self, lin: Lin, w: _Walk, time: Lin | None = None) -> Lin:
         """The expression over the chain's starting boundary."""
-        terms = []
-        for sym, c in lin.coeffs.items():
-            if sym == NOW:
-                terms.append((w.now, c))
-            elif sym == TIME:
-                terms.append((time if time is not None else Lin.var(TIME), c))
-            elif isinstance(sym, tuple) and sym and sym[0] == "fl" and (sym[1], sym[2]) in w.num:
-                terms.append((w.num[(sym[1], sym[2])], c))
-            elif w.local and sym in w.bound:
-                terms.append((Lin.var(Local(sym)), c))
-            else:
-                terms.append((Lin.var(sym), c))
-        return combine(lin.const, terms)
+        return substitute(lin, lambda sym: self.lookup(sym, w, time))
+
+    @staticmethod
+    def lookup(sym, w: _Walk, time: Lin | None) -> Lin | None:
+        if sym == NOW:
+            return w.now
+        if sym == TIME:
+            return time
+        if isinstance(sym, FluentSymbol):
+            return w.num.get(sym.instance)
+        if w.local and sym in w.bound:
+            return Lin.var(Local(sym))
+        return None
 
     def residual(self, r, w: _Walk):
-        match r:
-            case RLit(fluent=f, key=key, positive=pos):
-                if (f, key) in w.rel:
-                    return TRUE if w.rel[(f, key)] == pos else FALSE
-                return r
-            case RLin(lin=lin, op=op):
-                new = self.lin(lin, w)
-                truth = ground_truth((new, op))
-                if truth is None:
-                    return RLin(new, op)
-                return TRUE if truth else FALSE
-            case RAnd(args=args):
-                return r_and([self.residual(a, w) for a in args])
-            case ROr(args=args):
-                return r_or([self.residual(a, w) for a in args])
-        raise AssertionError(r)  # pragma: no cover
+        return substitute_residual(r, lambda sym: self.lookup(sym, w, None), lambda f, key: w.rel.get((f, key)))
 
     # ----------------------------------------------------------------- the compressed edge
     def emit(self, nodes: list[Node], src: int, dst: int, w: _Walk) -> None:

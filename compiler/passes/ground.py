@@ -21,161 +21,84 @@ one that does not stays finite.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
-from itertools import product
+from itertools import count, product
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
+from tgolc.compiler.passes.liveness import live_registers
+from tgolc.compiler.passes.simplify import static_literals
 from tgolc.compiler.semantics import ir
-from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
-from tgolc.compiler.semantics.normal import COMPLEMENT, nnf
-from tgolc.compiler.semantics.tables import Undefined as _Undefined
+from tgolc.compiler.semantics.automaton import (
+    FALSE,
+    NOW,
+    TIME,
+    TRUE,
+    ActEdge,
+    Automaton,
+    Effects,
+    Eps,
+    FluentSymbol,
+    GroundAction,
+    Node,
+    Register,
+    RLin,
+    RLit,
+    TimeSymbol,
+    edge_constants,
+    r_and,
+    r_not,
+    r_or,
+)
+from tgolc.compiler.semantics.evaluate import Env, Evaluator, walk
+from tgolc.compiler.semantics.linear import Lin
+from tgolc.compiler.semantics.tables import Undefined
 
-NOW = ("now",)
 MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
 MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter before it becomes a register
 
 
-# ---- residual formulas
-@dataclass(frozen=True)
-class RLit:
-    fluent: str
-    key: tuple
-    positive: bool
-
-
-@dataclass(frozen=True)
-class RLin:
-    lin: Lin  # lin op 0
-    op: str  # <= < = !=
-
-
-@dataclass(frozen=True)
-class RAnd:
-    args: tuple
-
-
-@dataclass(frozen=True)
-class ROr:
-    args: tuple
-
-
-TRUE = RAnd(())
-FALSE = ROr(())
-
-
-def r_and(parts) -> object:
-    flat = []
-    for p in parts:
-        if p == FALSE:
-            return FALSE
-        flat.extend(p.args if isinstance(p, RAnd) else (p,))
-    return flat[0] if len(flat) == 1 else RAnd(tuple(dict.fromkeys(flat)))
-
-
-def r_or(parts) -> object:
-    flat = []
-    for p in parts:
-        if p == TRUE:
-            return TRUE
-        flat.extend(p.args if isinstance(p, ROr) else (p,))
-    return flat[0] if len(flat) == 1 else ROr(tuple(dict.fromkeys(flat)))
-
-
-# ---- the automaton
-@dataclass(frozen=True)
-class GroundAction:
-    name: str
-    args: tuple[ir.Obj, ...]
-
-    def __str__(self) -> str:
-        return f"{self.name}({', '.join(map(str, self.args))})" if self.args else self.name
-
-
-@dataclass
-class Eps:
-    src: int
-    dst: int
-    guard: object
-    binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
-    span: object = None
-    fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
-
-
-@dataclass
-class ActEdge:
-    """One action (as grounded) or, after `chains.compress`, a chain of actions taken in one step."""
-
-    src: int
-    dst: int
-    action: GroundAction  # the first action
-    time: Lin  # the time of the last action
-    guard: object
-    span: object = None
-    chain: tuple = ()  # all actions, in order (compressed edges)
-    effects: Effects | None = None  # net effects of the chain (compressed edges)
-    binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
-    outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
-
-    @property
-    def actions(self) -> tuple:
-        return self.chain or (self.action,)
-
-
-@dataclass
-class Node:
-    index: int
-    registers: frozenset  # registers in scope (kept across an action into this node)
-    ostate: tuple  # values of the finite-sorted functional fluents
-    final: bool = False
-    eps: list[Eps] = field(default_factory=list)
-    acts: list[ActEdge] = field(default_factory=list)
-    label: str = ""
-
-
-@dataclass
-class Effects:
-    """The successor state axioms instantiated for one ground action."""
-
-    adds: list[tuple[str, tuple]]
-    dels: list[tuple[str, tuple]]
-    numeric: list[tuple[str, tuple, Lin]]  # fluent, key, new value over pre-state symbols and ("time",)
-
-
-@dataclass
-class Automaton:
-    model: ir.Model
-    nodes: list[Node]
-    root: int
-    effects: dict[GroundAction, Effects]
-    registers: dict[object, str]  # register -> readable name
-    constants: list[Fraction]  # every number of the program and its data (for bounds)
-    # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
-    # complete when it is built (every pass builds a new one), so what is read off it never changes
-    analyses: dict = field(default_factory=dict, compare=False, repr=False)
-
-
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
-    return _Grounder(model, max_nodes, deadline).run()
+    """The automaton, its static literals decided (passes/simplify.py) and its live registers
+    computed (passes/liveness.py)."""
+    aut = _Grounder(model, max_nodes, deadline).run()
+    aut = live_registers(static_literals(aut, deadline))
+    constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
+    return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
     """The objective's expression as a Lin over `now` and numeric-fluent symbols (the encoders' form).
     An undefined function entry or an object-valued fluent has no number: refused at the objective."""
     try:
-        return _Grounder(model, max_nodes=0).value(obj.expr, {}, ())
-    except (_Undefined, KeyError):
+        return _Grounder(model, max_nodes=0).value(obj.expr, {}, GroundState((), None))
+    except (Undefined, KeyError):
         raise CompileError("an objective may use numbers, numeric fluents and `now` only", obj.span) from None
 
 
-def _freeze(env: dict) -> tuple:
-    return tuple(sorted(((id(k), k, v) for k, v in env.items()), key=lambda x: x[0]))
+@dataclass(frozen=True)
+class GroundState:
+    """What grounding knows of a state: the values of the finite-sorted functional fluents; and, inside
+    an action's precondition, its time (None: the symbol TIME)."""
+
+    ostate: tuple
+    time: Lin | None = None
 
 
-class _Grounder:
+def _freeze(env: dict) -> frozenset:
+    return frozenset(env.items())
+
+
+class _Grounder(Evaluator):
+    """Grounding as a state of the shared evaluator (compiler/semantics/evaluate.py): objects known,
+    numbers linear over NOW, TIME, registers and numeric-fluent symbols, residuals formulas."""
+
+    error_class = CompileError
+    TRUE = TRUE
+
     def __init__(self, model: ir.Model, max_nodes: int, deadline: Deadline = NO_DEADLINE):
-        self.model = model
+        super().__init__(model)
         self.max_nodes = max_nodes
         self.deadline = deadline
         self.nodes: list[Node] = []
@@ -183,7 +106,7 @@ class _Grounder:
         self.configs: list[tuple] = []
         self.effects: dict[GroundAction, Effects] = {}
         self.registers: dict[object, str] = {}
-        self.memo: dict = {}
+        self.sites = count()  # program points that introduce registers, numbered as grounding meets them
         self.linear_params = linear_params(model)
         self.recursive_calls = recursive_calls(model)
         self.unrolled: dict[tuple[int, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
@@ -197,7 +120,8 @@ class _Grounder:
 
     def static_formula(self, f) -> bool:
         return not any(isinstance(x, (ir.FluentVal, ir.Now)) or (isinstance(x, ir.Atom) and isinstance(x.symbol, ir.Fluent))
-                       for x in _walk(f))
+                       for x in walk(f))
+
 
     # ------------------------------------------------------------------ driver
     def run(self) -> Automaton:
@@ -216,10 +140,7 @@ class _Grounder:
                 if succ not in done:
                     work.append(succ)
         self.check_eps_acyclic()
-        _simplify_static(self.nodes, self.effects, self.model, self.deadline)
-        _liveness(self.nodes)
-        constants = sorted({abs(c) for c in _numbers(self.model)} | _edge_constants(self.nodes))
-        return Automaton(self.model, self.nodes, root, self.effects, self.registers, constants)
+        return Automaton(self.model, self.nodes, root, self.effects, self.registers, [])
 
     def node(self, config) -> int:
         stack, env, ostate = config
@@ -239,7 +160,7 @@ class _Grounder:
                                hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
-        regs = frozenset(v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, _Reg))
+        regs = frozenset(v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, Register))
         self.nodes.append(Node(i, regs, ostate, label=_label(stack)))
         self.configs.append(config)
         return i
@@ -267,7 +188,7 @@ class _Grounder:
                 for item in items:
                     add_eps((item, rest), env)
             case ir.Test(cond=c):
-                for env2, guard in self.holds(nnf(c), env, ostate):
+                for env2, guard in self.holds(c, env, GroundState(ostate)):
                     add_eps(rest, env2, guard, span=prog.span)
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
@@ -294,10 +215,10 @@ class _Grounder:
             case ir.Call(proc=p, args=args):
                 tail = _is_tail(rest)
                 self.nontail_recursion |= not tail and id(prog) in self.recursive_calls
-                for env2 in self.ground_vars(prog, env):
+                for env2 in self.ground(prog, env):
                     try:
-                        vals = [self.value(a, env2, ostate) for a in args]
-                    except _Undefined:
+                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
+                    except Undefined:
                         continue
                     callee, binds = {}, []
                     for param, val in zip(p.params, vals):
@@ -343,32 +264,30 @@ class _Grounder:
         return dst
 
     def tests(self, prog):
-        key = ("tests", id(prog))
-        if key not in self.memo:
-            self.memo[key] = (prog, (ir.Test(prog.cond, prog.span), ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
-        return self.memo[key][1]
+        return self.memo("tests", prog, lambda: (ir.Test(prog.cond, prog.span),
+                                                 ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
 
-    def register(self, var: ir.Var, site, alternate: bool = False) -> _Reg:
-        reg = _Reg(var, id(site), alternate)
+    def register(self, var: ir.Var, site, alternate: bool = False) -> Register:
+        """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
+        in the order grounding first meets them, so names and their order are the same in every run."""
+        reg = Register(var, self.memo("site", site, lambda: next(self.sites)), alternate)
         self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
-        self.memo.setdefault(("site", id(site)), site)
         return reg
 
     # ------------------------------------------------------------------ actions
     def act(self, n, prog: ir.Act, rest, env, ostate) -> list[int]:
         out = []
-        for env2 in self.ground_vars(prog, env):
+        state = GroundState(ostate)
+        for env2 in self.ground(prog, env):
             try:
-                args = tuple(self.value(a, env2, ostate) for a in prog.args)
-                time = self.value(prog.time, env2, ostate)
-            except _Undefined:
+                args = tuple(self.value(a, env2, state) for a in prog.args)
+                time = self.value(prog.time, env2, state)
+            except Undefined:
                 continue
             act = prog.action
-            ga = GroundAction(act.name, args)
-            pre = {**dict(zip(act.params, args)), act.time: _TimeSym()}
-            poss = self.memo.setdefault(("poss", id(act)), (act, nnf(act.poss)))[1]  # one formula per action: memo keys
-            alternatives = [g for _, g in self.holds(poss, pre, ostate, time)]
-            guard = r_or(alternatives)
+            ga = GroundAction(act, args)
+            pre = {**dict(zip(act.params, args)), act.time: TIME}
+            guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
             if guard == FALSE:
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
@@ -378,33 +297,26 @@ class _Grounder:
             out.append(dst)
         return out
 
-    def matches(self, e: ir.Effect, ga: GroundAction):
-        env: dict = {}
-        for t, v in zip(e.pattern, ga.args):
-            m = self.match(t, v, env, ())
-            if m is None:
-                return
-            env = m
-        yield from self.ground_params(e.fluent, env)
-
-    def ground_params(self, fl: ir.Fluent, env):
-        unbound = [v for v in fl.params if v not in env]
-        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
-            yield {**env, **dict(zip(unbound, vals))}
+    def matches(self, e: ir.Effect, ga: GroundAction, state: GroundState):
+        """The bindings of the fluent's parameters under which the effect applies to the ground action."""
+        m = self.match_row(e.pattern, ga.args, {}, state)
+        if m is not None:
+            yield from self.ground_vars(e.fluent.params, m[0])
 
     def apply_object_effects(self, ga, act, ostate) -> tuple:
         out = []
+        state = GroundState(ostate)
         for (name, table), fl in zip(ostate, self.object_fluents):
             table = dict(table)
             new = {}
             for e in fl.effects:
                 if e.action is not act:
                     continue
-                for env in self.matches(e, ga):
+                for env in self.matches(e, ga, state):
                     if not self.static_true(e.when, env, ostate):
                         continue
                     key = tuple(env[v] for v in fl.params)
-                    val = self.value(e.value, {**env, e.time: _TimeSym()}, ostate)
+                    val = self.value(e.value, {**env, e.time: TIME}, state)
                     if not isinstance(val, ir.Obj):
                         raise CompileError(f"the new value of {fl.name} must be an object known when the action is chosen", e.span)
                     if key in new and new[key] != val:
@@ -416,13 +328,14 @@ class _Grounder:
 
     def instantiate_effects(self, ga, act, ostate) -> Effects:
         eff = Effects([], [], [])
+        state = GroundState(ostate)
         for fl in self.model.fluents.values():
             if fl in self.object_fluents:
                 continue
             for e in fl.effects:
                 if e.action is not act:
                     continue
-                for env in self.matches(e, ga):
+                for env in self.matches(e, ga, state):
                     if not self.static_true(e.when, env, ostate):
                         continue
                     key = tuple(env[v] for v in fl.params)
@@ -431,231 +344,78 @@ class _Grounder:
                     elif e.kind == "false":
                         eff.dels.append((fl.name, key))
                     else:
-                        val = self.value(e.value, {**env, e.time: _TimeSym()}, ostate)
-                        eff.numeric.append((fl.name, key, val))
+                        eff.numeric.append((fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
         return eff
 
-    def static_true(self, f, env, ostate) -> bool:
-        return any(g == TRUE for _, g in self.holds(nnf(f), env, ostate))
+    # ------------------------------------------------------------------ the state (evaluator hooks)
+    def now(self, state: GroundState) -> Lin:
+        return Lin.var(NOW)
 
-    # ------------------------------------------------------------------ terms
-    def value(self, t: ir.Term, env, ostate, time: Lin | None = None):
-        """An object, or a Lin over ("now",), registers, ("time",) and numeric-fluent symbols."""
-        match t:
-            case ir.Const(value=v):
-                return v
-            case ir.Num(value=v):
-                return Lin.num(v)
-            case ir.VarRef(var=v):
-                val = env.get(v, _MISSING)
-                if val is _MISSING:
-                    raise CompileError(f"`{v.name}` is used before anything binds it", t.span)
-                if isinstance(val, _Reg):
-                    return Lin.var(val)
-                if isinstance(val, _TimeSym):
-                    return time if time is not None else Lin.var(("time",))
-                if isinstance(val, Lin):
-                    return val
-                return Lin.num(val) if isinstance(val, (Fraction, int)) else val
-            case ir.Now():
-                return Lin.var(NOW)
-            case ir.Ctor(name=name, args=args):
-                return ir.Obj(name, tuple(self.value(a, env, ostate, time) for a in args))
-            case ir.FunApp(function=f, args=args):
-                key = tuple(self.value(a, env, ostate, time) for a in args)
-                if key not in f.table:
-                    raise _Undefined()
-                v = f.table[key]
-                return v if isinstance(v, ir.Obj) else Lin.num(v)
-            case ir.FluentVal(fluent=f, args=args):
-                key = tuple(self.value(a, env, ostate, time) for a in args)
-                if f.sort == ir.NUMBER:
-                    return Lin.var(("fl", f.name, key))
-                return dict(dict(ostate)[f.name])[key]
-            case ir.Add(left=l, right=r):
-                return self.value(l, env, ostate, time) + self.value(r, env, ostate, time)
-            case ir.Neg(arg=a):
-                return -self.value(a, env, ostate, time)
-            case ir.Mul(left=l, right=r):
-                a, b = self.value(l, env, ostate, time), self.value(r, env, ostate, time)
-                if a.is_const:
-                    return b.scale(a.const)
-                if b.is_const:
-                    return a.scale(b.const)
-                raise CompileError("non-linear product", t.span)
-            case ir.Div(left=l, right=r):
-                a, b = self.value(l, env, ostate, time), self.value(r, env, ostate, time)
-                if not b.is_const or b.const == 0:
-                    raise CompileError("division by zero or by an unknown", t.span)
-                return a.scale(1 / b.const)
-        raise AssertionError(t)  # pragma: no cover
+    def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
+        if fluent.sort == ir.NUMBER:
+            return Lin.var(FluentSymbol(fluent.name, key))
+        return dict(dict(state.ostate)[fluent.name])[key]
 
-    def ground_vars(self, node, env):
-        unbound = [v for v in _free(node) if v not in env and v.sort != ir.NUMBER]
-        unbound = list(dict.fromkeys(unbound))
-        for vals in product(*(self.model.domain(v.sort) for v in unbound)):
-            yield {**env, **dict(zip(unbound, vals))}
-
-    def match(self, t, val, env, ostate):
-        if isinstance(t, ir.VarRef) and t.var not in env:
-            return {**env, t.var: val.const if isinstance(val, Lin) and val.is_const else val}
-        if isinstance(t, ir.Ctor):
-            if not isinstance(val, ir.Obj) or val.name != t.name or len(val.args) != len(t.args):
-                return None
-            for a, v in zip(t.args, val.args):
-                env = self.match(a, v, env, ostate)
-                if env is None:
-                    return None
-            return env
-        mine = self.value(t, env, ostate)
-        if isinstance(mine, ir.Obj) or isinstance(val, ir.Obj):
-            return env if mine == val else None
-        other = val if isinstance(val, Lin) else Lin.num(val)
-        if mine.is_const:
-            return env if mine.const == other.const else None
-        return ("constraint", env, constraint(mine, "=", other))
-
-    # ------------------------------------------------------------------ formulas (partial evaluation)
-    def holds(self, f, env, ostate, time: Lin | None = None):
-        """(bindings, residual) for every way f can hold; the residual is what the MILP must enforce."""
+    def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:
-            yield from self._holds(f, env, ostate, time)
-        except _Undefined:
+            for env2 in self.ground(a, env):
+                key = tuple(self.value(t, env2, state) for t in a.args)
+                yield env2, RLit(a.symbol.name, key, True)
+        except Undefined:
             return
 
-    def _holds(self, f, env, ostate, time):
-        match f:
-            case ir.TrueF():
-                yield env, TRUE
-            case ir.FalseF():
-                return
-            case ir.Atom(symbol=ir.Relation() as rel, args=args):
-                for row in rel.rows:
-                    m = self.match_row(args, row, env, ostate, time)
-                    if m is not None:
-                        yield m
-            case ir.Atom(symbol=ir.Fluent() as fl, args=args):
-                for env2 in self.ground_vars(f, env):
-                    key = tuple(self.value(a, env2, ostate, time) for a in args)
-                    yield env2, RLit(fl.name, key, True)
-            case ir.NotF(arg=ir.Atom(symbol=ir.Fluent() as fl, args=args)):
-                for env2 in self.ground_vars(f, env):
-                    key = tuple(self.value(a, env2, ostate, time) for a in args)
-                    yield env2, RLit(fl.name, key, False)
-            case ir.NotF(arg=ir.Atom(symbol=ir.Relation()) as a):
-                for env2 in self.ground_vars(a, env):
-                    alts = list(self._holds(a, env2, ostate, time))
-                    yield env2, r_and([_negate(g) for _, g in alts])
-            case ir.NotF(arg=ir.Exists() as q):
-                yield from self.none_of(q, env, ostate, time)
-            case ir.Eq(left=l, right=r, negated=neg):
-                lf, rf = not (_free(l) <= env.keys()), not (_free(r) <= env.keys())
-                if not neg and lf != rf:
-                    pattern, other = (l, r) if lf else (r, l)
-                    m = self.match(pattern, self.value(other, env, ostate, time), env, ostate)
-                    if isinstance(m, tuple):
-                        yield m[1], RLin(*m[2])
-                    elif m is not None:
-                        yield m, TRUE
-                    return
-                for env2 in self.ground_vars(f, env):
-                    if (self.value(l, env2, ostate, time) == self.value(r, env2, ostate, time)) != neg:
-                        yield env2, TRUE
-            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
-                for env2 in self.ground_vars(e, env):
-                    try:
-                        same = self.value(l, env2, ostate, time) == self.value(r, env2, ostate, time)
-                    except _Undefined:
-                        yield env2, TRUE  # the atom fails, so its negation holds
-                        continue
-                    if same == neg:
-                        yield env2, TRUE
-            case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
-                yield from self.compare(c, COMPLEMENT[op], l, r, env, ostate, time, undefined=True)
-            case ir.Cmp(op=op, left=l, right=r):
-                yield from self.compare(f, op, l, r, env, ostate, time, undefined=False)
-            case ir.AndF(args=args):
-                yield from self.conj(args, 0, env, ostate, time, [])
-            case ir.OrF(args=args):
-                for a in args:
-                    yield from self._holds(a, env, ostate, time)
-            case ir.Exists(vars=vs, body=b):
-                inner = {k: v for k, v in env.items() if k not in vs}
-                for v in vs:
-                    if v.role == "real":
-                        inner[v] = self.register(v, f)
-                yield from self._holds(b, inner, ostate, time)
-            case _:
-                raise AssertionError(f)  # pragma: no cover
+    def fresh(self, var: ir.Var, site) -> Register:
+        return self.register(var, site)
 
-    def compare(self, node, op, l, r, env, ostate, time, undefined: bool):
-        for env2 in self.ground_vars(node, env):
-            try:
-                c = constraint(self.value(l, env2, ostate, time), op, self.value(r, env2, ostate, time))
-            except _Undefined:
-                if undefined:
-                    yield env2, TRUE
-                continue
-            truth = ground_truth(c)
-            if truth is None:
-                yield env2, RLin(*c)
-            elif truth:
-                yield env2, TRUE
+    def bound_value(self, val, state: GroundState):
+        if isinstance(val, Register):
+            return Lin.var(val)
+        if isinstance(val, TimeSymbol):
+            return state.time if state.time is not None else Lin.var(TIME)
+        if isinstance(val, (Fraction, int)):
+            return self.num(val)
+        return val
 
-    def match_row(self, args, row, env, ostate, time):
-        guards = []
-        for t, v in zip(args, row):
-            m = self.match(t, v, env, ostate)
-            if m is None:
-                return None
-            if isinstance(m, tuple):
-                _, env, c = m
-                guards.append(RLin(*c))
-            else:
-                env = m
-        return env, r_and(guards)
+    def binding(self, val):
+        return val.const if isinstance(val, Lin) and val.is_const else val
 
-    def conj(self, args, i, env, ostate, time, acc):
-        if i == len(args):
-            yield env, r_and(acc)
-            return
-        for env2, g in self._holds(args[i], env, ostate, time):
-            if g != FALSE:
-                yield from self.conj(args, i + 1, env2, ostate, time, acc + [g])
+    def guard_atom(self, atom: ir.Atom) -> bool:
+        return isinstance(atom.symbol, ir.Relation)  # a fluent's true tuples are not known here
 
-    def none_of(self, q: ir.Exists, env, ostate, time):
-        """`not some vs (body)`: one residual per binding of q's free variables (memoised: preconditions such
-        as `not some l, l' (going(l, l'))` are met at every step and have (locations)^2 cases)."""
-        try:
-            free = tuple((id(v), env[v]) for v in _free(q) if v in env)
-            timed = any(isinstance(val, _TimeSym) for _, val in free)
-            key = ("none_of", id(q), free, ostate, time if timed else None)
-            hash(key)
-        except TypeError:
-            yield from self._none_of(q, env, ostate, time)
-            return
-        if key not in self.memo:
-            self.memo[key] = [({k: v for k, v in env0.items() if k not in env or env[k] is not v}, g)
-                              for env0, g in self._none_of(q, env, ostate, time)]
-        for delta, g in self.memo[key]:
+    # ------------------------------------------------------------------ residuals: formulas
+    def constrained(self, c):
+        return RLin(*c)
+
+    def constraints(self, cs: tuple):
+        return r_and([RLin(*c) for c in cs])
+
+    def both(self, a, b):
+        return r_and((a, b))
+
+    def negation(self, alternatives: list, span):
+        r = r_and([r_not(g) for g in alternatives])
+        return None if r == FALSE else r
+
+    def every(self, cases, f, env0, state):
+        r = r_and([r_or([g for _, g in self._holds(f, c, state)]) for c in cases])
+        if r != FALSE:
+            yield env0, r
+
+    def none_of(self, q: ir.Exists, env, state: GroundState):
+        """Memoised per binding of q's free variables (preconditions such as `not some l, l'
+        (going(l, l'))` are met at every step and have (locations)^2 cases)."""
+        free = tuple((v, env[v]) for v in self.free_vars(q) if v in env)
+        timed = any(isinstance(val, TimeSymbol) for _, val in free)
+        cache = self.memo("none_of cache", q, dict)
+        key = (free, state.ostate, state.time if timed else None)
+        if key not in cache:
+            cache[key] = [({k: v for k, v in env0.items() if k not in env or env[k] is not v}, g)
+                          for env0, g in super().none_of(q, env, state)]
+        for delta, g in cache[key]:
             yield {**env, **delta}, g
 
-    def _none_of(self, q: ir.Exists, env, ostate, time):
-        if any(v.role == "real" for v in q.vars):
-            raise CompileError("a universal quantifier (or `not some`) over a real-valued variable is not supported", q.span)
-        parts = list(q.body.args) if isinstance(q.body, ir.AndF) else [q.body]
-        guard = tuple(p for p in parts if isinstance(p, ir.Atom) and isinstance(p.symbol, ir.Relation))
-        rest = ir.AndF(tuple(p for p in parts if p not in guard), q.span)
-        negated = nnf(rest, False)
-        for env0 in self.ground_vars(q, env):
-            inner = {k: v for k, v in env0.items() if k not in q.vars}
-            cases = []
-            for env1, g in self.conj(guard, 0, inner, ostate, time, []):
-                if g != TRUE:
-                    raise CompileError("a universally quantified relation atom over unknown numbers", q.span)
-                for env2 in self.ground_vars(rest, env1):
-                    cases.append(r_or([g2 for _, g2 in self._holds(negated, env2, ostate, time)]))
-            yield env0, r_and(cases)
+    def static_true(self, f, env, ostate) -> bool:
+        return any(g == TRUE for _, g in self.holds(f, env, GroundState(ostate)))
 
     # ------------------------------------------------------------------ checks
     def check_eps_acyclic(self) -> None:
@@ -683,140 +443,6 @@ class _Grounder:
                     stack.append((e.dst, iter(self.nodes[e.dst].eps)))
 
 
-@dataclass(frozen=True)
-class _Reg:
-    var: ir.Var
-    site: int
-    alternate: bool = False
-
-    def __repr__(self) -> str:
-        return f"{self.var.name}#{self.site % 10007}"
-
-
-class _TimeSym:
-    """Stands for an action's own time argument inside its precondition and effects."""
-
-    def __eq__(self, other):
-        return isinstance(other, _TimeSym)
-
-    def __hash__(self):
-        return 17
-
-
-_MISSING = object()
-
-
-def _edge_constants(nodes: list[Node]) -> set:
-    """The sizes of the linear expressions the MILP will see (`a(1 + 1 + ... + 1)` has time 10, though
-    its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
-    covers every time a program can state."""
-    out = set()
-
-    def add(lin: Lin) -> None:
-        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
-
-    def walk(r) -> None:
-        if isinstance(r, RLin):
-            add(r.lin)
-        elif isinstance(r, (RAnd, ROr)):
-            for a in r.args:
-                walk(a)
-
-    for n in nodes:
-        for e in (*n.eps, *n.acts):
-            walk(e.guard)
-            for _, v in e.binds:
-                add(v)
-            if isinstance(e, ActEdge):
-                add(e.time)
-    return out
-
-
-def _simplify_static(nodes: list[Node], effects: dict, model: ir.Model, deadline: Deadline = NO_DEADLINE) -> None:
-    """Decide the literals of fluent instances that no ground action changes (they keep their initial
-    values in every execution: `not some l, l' (going(l, l'))` leaves only the pairs the robot can
-    travel between), and drop the edges whose guard becomes false."""
-    changed = {g for eff in effects.values() for g in (*eff.adds, *eff.dels)}
-    memo: dict[int, tuple] = {}
-
-    def simplify(r):
-        hit = memo.get(id(r))
-        if hit is not None and hit[0] is r:
-            return hit[1]
-        match r:
-            case RLit(fluent=f, key=key, positive=pos) if (f, key) not in changed:
-                fl = model.fluents[f]
-                out = TRUE if bool(fl.initial.get(key, fl.default)) == pos else FALSE
-            case RAnd(args=args):
-                out = r_and([simplify(a) for a in args])
-            case ROr(args=args):
-                out = r_or([simplify(a) for a in args])
-            case _:
-                out = r
-        memo[id(r)] = (r, out)
-        return out
-
-    for n in nodes:
-        deadline.check("grounding")
-        for e in (*n.eps, *n.acts):
-            e.guard = simplify(e.guard)
-        n.eps = [e for e in n.eps if e.guard != FALSE]
-        n.acts = [e for e in n.acts if e.guard != FALSE]
-
-
-def _negate(g):
-    if g == TRUE:
-        return FALSE
-    if isinstance(g, RLit):
-        return RLit(g.fluent, g.key, not g.positive)
-    if isinstance(g, RLin):
-        comp = {"<=": None, "<": None, "=": "!=", "!=": "="}
-        if g.op in ("=", "!="):
-            return RLin(g.lin, comp[g.op])
-        return RLin(-g.lin, "<" if g.op == "<=" else "<=")
-    if isinstance(g, RAnd):
-        return r_or([_negate(a) for a in g.args])
-    return r_and([_negate(a) for a in g.args])
-
-
-def _lin_regs(lin: Lin) -> set:
-    return {s for s in lin.coeffs if isinstance(s, _Reg)}
-
-
-def _reads(r) -> set:
-    if isinstance(r, RLin):
-        return _lin_regs(r.lin)
-    if isinstance(r, (RAnd, ROr)):
-        return set().union(*(_reads(a) for a in r.args)) if r.args else set()
-    return set()
-
-
-def _liveness(nodes: list[Node]) -> None:
-    """Node.registers := the registers live there: read on some way on before anything rebinds them.
-    Only live registers are carried from one step to the next."""
-    uses, defs = {}, {}
-    for n in nodes:
-        for e in n.eps:
-            uses[id(e)] = _reads(e.guard) | set().union(*(_lin_regs(v) for _, v in e.binds)) if e.binds else _reads(e.guard)
-            defs[id(e)] = {r for r, _ in e.binds} | set(e.fresh)
-        for e in n.acts:
-            uses[id(e)] = _reads(e.guard) | _lin_regs(e.time)
-            defs[id(e)] = set()
-    live = {n.index: set() for n in nodes}
-    changed = True
-    while changed:
-        changed = False
-        for n in reversed(nodes):
-            new = set()
-            for e in (*n.eps, *n.acts):
-                new |= uses[id(e)] | (live[e.dst] - defs[id(e)])
-            if new != live[n.index]:
-                live[n.index] = new
-                changed = True
-    for n in nodes:
-        n.registers = frozenset(live[n.index])
-
-
 def _is_tail(rest) -> bool:
     """Nothing of the caller follows the call but a return: the caller's bindings are dead."""
     return rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore")
@@ -829,7 +455,7 @@ def _restore(env, rest):
 
 def recursive_calls(model: ir.Model) -> frozenset[int]:
     """The calls (by id) on a cycle of the call graph: in a procedure that the callee reaches."""
-    calls = {p.name: [x for x in _walk(p.body) if isinstance(x, ir.Call)] for p in model.procs.values()}
+    calls = {p.name: [x for x in walk(p.body) if isinstance(x, ir.Call)] for p in model.procs.values()}
     reach: dict[str, set[str]] = {}
 
     def reached(name: str) -> set[str]:
@@ -924,50 +550,6 @@ def _label(stack) -> str:
     return f"{type(item).__name__.lower()}@{span}" if span else type(item).__name__.lower()
 
 
-def _walk(node):
-    yield node
-    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
-        return
-    if isinstance(node, tuple):
-        for x in node:
-            yield from _walk(x)
-        return
-    if hasattr(node, "__dataclass_fields__"):
-        for name in node.__dataclass_fields__:
-            if name != "span":
-                yield from _walk(getattr(node, name))
-
-
-_FREE: dict = {}
-
-
-def _free(node) -> frozenset:
-    key = id(node)
-    hit = _FREE.get(key)
-    if hit is None or hit[0] is not node:
-        hit = _FREE[key] = (node, frozenset(_free_vars(node)))
-    return hit[1]
-
-
-def _free_vars(node, bound=frozenset()):
-    if isinstance(node, ir.VarRef):
-        if node.var not in bound:
-            yield node.var
-        return
-    if isinstance(node, (ir.Exists, ir.Forall, ir.Pi)):
-        bound = bound | set(node.vars)
-    if isinstance(node, (ir.Relation, ir.Function, ir.Fluent, ir.Action, ir.Proc, ir.Var, ir.Obj)):
-        return
-    if isinstance(node, tuple):
-        for x in node:
-            yield from _free_vars(x, bound)
-        return
-    if hasattr(node, "__dataclass_fields__"):
-        for name in node.__dataclass_fields__:
-            if name != "span":
-                yield from _free_vars(getattr(node, name), bound)
-
-
 def _numbers(model: ir.Model):
     yield model.start
     for r in model.relations.values():
@@ -983,6 +565,6 @@ def _numbers(model: ir.Model):
     stack = [model.main] + [p.body for p in model.procs.values()] + [a.poss for a in model.actions.values()]
     stack += [e.value for f in model.fluents.values() for e in f.effects if e.value is not None]
     for root in stack:
-        for x in _walk(root):
+        for x in walk(root):
             if isinstance(x, ir.Num):
                 yield x.value

@@ -13,7 +13,7 @@ k + (k + 1) L actions, k once-edges and L the longest path of actions between th
 """
 from __future__ import annotations
 
-from tgolc.compiler.passes.ground import Automaton, RAnd, RLit
+from tgolc.compiler.semantics.automaton import Automaton, RAnd, RLit
 
 INF = float("inf")
 
@@ -40,8 +40,8 @@ def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
     L = _longest_without(aut, set().union(*groups) if groups else set(), weight)
     if L is None:
         return shortest, None
-    edges = {id(e): e for n in aut.nodes for e in (*n.eps, *n.acts)}
-    heaviest = sum(max(weight(edges[i]) if i in {id(a) for a in aut.nodes[edges[i].src].acts} else 0
+    edges = {e.eid: e for n in aut.nodes for e in (*n.eps, *n.acts)}
+    heaviest = sum(max(weight(edges[i]) if i in {a.eid for a in aut.nodes[edges[i].src].acts} else 0
                        for i in group) for group in groups)
     return shortest, heaviest + (len(groups) + 1) * L
 
@@ -95,7 +95,7 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
         for e in n.acts:
             for ga in e.actions:
                 for g in aut.effects[ga].adds:
-                    adders.setdefault(g, set()).add(id(e))
+                    adders.setdefault(g, set()).add(e.eid)
     by_instance: dict[tuple, list] = {}
     for e, _ in _edges(aut):
         for g in _required_false(e.guard):
@@ -106,14 +106,14 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
     for g, edges in by_instance.items():
         sources = {e.src for e in edges}
         # after an edge that itself makes g true, or whose every way back makes it true, g stays true
-        if all(id(e) in adders[g] for e in edges) or not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
-            once.update(id(e) for e in edges)
-            groups.append({id(e) for e in edges})
+        if all(e.eid in adders[g] for e in edges) or not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
+            once.update(e.eid for e in edges)
+            groups.append({e.eid for e in edges})
             continue
         for e in edges:  # not as a group: each edge on its own
-            if id(e) not in once and (id(e) in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])):
-                once.add(id(e))
-                groups.append({id(e)})
+            if e.eid not in once and (e.eid in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])):
+                once.add(e.eid)
+                groups.append({e.eid})
     return once, groups
 
 
@@ -129,7 +129,7 @@ def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
                 seen.add(e.dst)
                 stack.append(e.dst)
         for e in node.acts:
-            if id(e) not in blocked and e.dst not in seen:
+            if e.eid not in blocked and e.dst not in seen:
                 seen.add(e.dst)
                 stack.append(e.dst)
     return False
@@ -138,7 +138,7 @@ def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
 def _longest_without(aut: Automaton, once: set[int], weight) -> int | None:
     """The most weight on any path avoiding the once-edges, or None if such a path can cycle."""
     succ = {n.index: [(e.dst, w) for e, w in
-                      [(e, 0) for e in n.eps] + [(e, weight(e)) for e in n.acts] if id(e) not in once]
+                      [(e, 0) for e in n.eps] + [(e, weight(e)) for e in n.acts] if e.eid not in once]
             for n in aut.nodes}
     longest: dict[int, int] = {}
     state: dict[int, int] = {}

@@ -26,24 +26,26 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
-from tgolc.compiler.passes.ground import (
+from tgolc.compiler.semantics.automaton import (
     FALSE,
     NOW,
+    TIME,
     TRUE,
     ActEdge,
     Automaton,
     Eps,
+    FluentSymbol,
     Node,
     RAnd,
     RLin,
-    RLit,
     ROr,
     r_and,
-    r_or,
+    substitute,
+    substitute_residual,
+    substitute_values,
 )
-from tgolc.compiler.semantics.linear import Lin, ground_truth
+from tgolc.compiler.semantics.linear import Lin
 
-TIME = ("time",)
 MAX_TRANSITIONS = 200_000
 
 
@@ -193,27 +195,24 @@ class _Walker:
             return
         self.renamed += 1
         old = Before(self.renamed, r)
+        renamed = {r: Lin.var(old)}
         for k, v in values.items():
-            if r in v.coeffs:
-                values[k] = _rename_lin(v, r, old)
-        pending[:] = [_rename(p, r, old) for p in pending]
+            values[k] = substitute_values(v, renamed)
+        pending[:] = [substitute_residual(p, renamed.get) for p in pending]
         self.names[old] = f"{self.aut.registers.get(r, r)}'{self.renamed}"
 
     # ------------------------------------------------------------------ evaluation
     def lin(self, lin: Lin, s: _State, time: Fraction | None, values: dict) -> Lin:
-        out = Lin.num(lin.const)
-        for sym, c in lin.coeffs.items():
+        def lookup(sym) -> Lin | None:
             if sym == NOW:
-                out = out + Lin.num(s.now * c)
-            elif sym == TIME and time is not None:
-                out = out + Lin.num(time * c)
-            elif isinstance(sym, tuple) and sym and sym[0] == "fl":
-                out = out + Lin.num(self.numeric(s, (sym[1], sym[2])) * c)
-            elif sym in values:
-                out = out + values[sym].scale(c)
-            else:
-                out = out + Lin({sym: c})
-        return out
+                return Lin.num(s.now)
+            if sym == TIME:
+                return None if time is None else Lin.num(time)
+            if isinstance(sym, FluentSymbol):
+                return Lin.num(self.numeric(s, sym.instance))
+            return values.get(sym)
+
+        return substitute(lin, lookup)
 
     def numeric(self, s: _State, g) -> Fraction:
         if g in s.num:
@@ -228,20 +227,8 @@ class _Walker:
         return bool(fl.initial.get(g[1], fl.default))
 
     def residual(self, r, s: _State, time: Fraction | None):
-        match r:
-            case RLit(fluent=f, key=key, positive=pos):
-                return TRUE if self.relational(s, (f, key)) == pos else FALSE
-            case RLin(lin=lin, op=op):
-                new = self.lin(lin, s, time, s.values)
-                truth = ground_truth((new, op))
-                if truth is None:
-                    return RLin(new, op)
-                return TRUE if truth else FALSE
-            case RAnd(args=args):
-                return r_and([self.residual(a, s, time) for a in args])
-            case ROr(args=args):
-                return r_or([self.residual(a, s, time) for a in args])
-        raise AssertionError(r)  # pragma: no cover
+        return substitute_residual(r, lambda sym: self.lin(Lin.var(sym), s, time, s.values),
+                                   lambda f, key: self.relational(s, (f, key)))
 
 
 @dataclass(frozen=True)
@@ -262,21 +249,3 @@ def _mentions(r, sym) -> bool:
         case RAnd(args=args) | ROr(args=args):
             return any(_mentions(a, sym) for a in args)
     return False
-
-
-def _rename_lin(lin: Lin, sym, new) -> Lin:
-    coeffs = dict(lin.coeffs)
-    c = coeffs.pop(sym)
-    coeffs[new] = coeffs.get(new, 0) + c
-    return Lin(coeffs, lin.const)
-
-
-def _rename(r, sym, new):
-    match r:
-        case RLin(lin=lin, op=op) if sym in lin.coeffs:
-            return RLin(_rename_lin(lin, sym, new), op)
-        case RAnd(args=args):
-            return RAnd(tuple(_rename(a, sym, new) for a in args))
-        case ROr(args=args):
-            return ROr(tuple(_rename(a, sym, new) for a in args))
-    return r

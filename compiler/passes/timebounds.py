@@ -31,11 +31,19 @@ import numpy as np
 import scipy.sparse as sp
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
-from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin
 from tgolc.compiler.quiet import quiet_stdout
+from tgolc.compiler.semantics.automaton import (
+    NOW,
+    TIME,
+    ActEdge,
+    Automaton,
+    FluentSymbol,
+    RAnd,
+    RLin,
+    is_register,
+    substitute_values,
+)
 from tgolc.compiler.semantics.linear import Lin
-
-TIME = ("time",)
 
 
 @dataclass(frozen=True)
@@ -67,7 +75,7 @@ def edge_bounds(aut: Automaton, start: float, bound: float, deadline: Deadline =
         return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
 
     found = _per_edge(edges, start, bound, both, deadline)
-    times = {id(edges[i]): found[i][0] if found[i] else None for i in acts}
+    times = {edges[i].eid: found[i][0] if found[i] else None for i in acts}
     hull: dict[object, tuple[float, float]] = {}
     for per_edge in found:
         for r, (lo, hi) in (per_edge[1] if per_edge else {}).items():
@@ -101,7 +109,7 @@ def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE) -> list[dict] | N
     """Each block's registers -> (least, greatest) value, or None if the LP is infeasible."""
     regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
     for (b, s) in blocks.cols:
-        if not isinstance(s, tuple):
+        if is_register(s):
             regs[b].append(s)
     out: list[dict] = [{} for _ in blocks.edges]
     for j in range(max(map(len, regs), default=0)):
@@ -310,7 +318,7 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     found = list(_linear_rows(aut))
     rows = [(lin, op) for lin, op in found if op != "value"]
     values = [lin for lin, op in found if op == "value"]
-    registers = {s for lin, _ in found for s in lin.coeffs if not isinstance(s, tuple)}
+    registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
     fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
     unknowns = (steps + 1) * (1 + len(registers) + len(fluents))
     base = max(Fraction(1), abs(start), scale)
@@ -364,11 +372,11 @@ def _linear_rows(aut: Automaton):
         for e in (*n.eps, *n.acts):
             rows = _edge_rows(aut, e)
             if isinstance(e, ActEdge):
-                found = _eliminated(rows, e, slack[id(e)], values)
+                found = _eliminated(rows, e, slack[e.eid], values)
             else:
                 found = _slack_variants(aut, rows, e, slack, values)
             for lin, op in found:
-                yield (_substitute(lin, start) if n.index in first else lin), op
+                yield (substitute_values(lin, start) if n.index in first else lin), op
     yield from ((v, "value") for v in values)
 
 
@@ -379,14 +387,14 @@ def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list):
     rebound = _rebound_after(aut, e.dst)
     for lin, op in rows:
         mentioned = set(lin.coeffs) - rebound
-        uses = [(a, _slack_values(a, slack[id(a)] & mentioned)) for a in following]
+        uses = [(a, _slack_values(a, slack[a.eid] & mentioned)) for a in following]
         if not any(known for _, known in uses):
             yield lin, op
             continue
         for _, known in uses:
             if known:
                 values.extend(known.values())
-                yield _substitute(lin, known), op
+                yield substitute_values(lin, known), op
         if can_end or any(not known for _, known in uses):
             yield lin, op
 
@@ -411,10 +419,10 @@ def _edge_rows(aut: Automaton, e, outs: bool = True) -> list:
     rows += [(Lin.var(TIME) - e.time, "= 0")]
     rows += [(Lin.var(("fl'", f, k)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
     own = _chain_values(e)
-    rows = [(_substitute(lin, own), op) for lin, op in rows]
+    rows = [(substitute_values(lin, own), op) for lin, op in rows]
     if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)
         fresh = _fresh_outs(e)
-        rows += [(Lin.var(r) - _substitute(v, own), "= 0") for r, v in e.outs if r in later and r not in fresh]
+        rows += [(Lin.var(r) - substitute_values(v, own), "= 0") for r, v in e.outs if r in later and r not in fresh]
     return rows
 
 
@@ -431,7 +439,7 @@ def _chain_values(e) -> dict:
     """A chain's own register copies as the values it binds them to (over the symbols where it starts)."""
     values: dict = {}
     for r, v in e.binds:
-        values[r] = _substitute(v, values)
+        values[r] = substitute_values(v, values)
     return values
 
 
@@ -444,11 +452,11 @@ def _slack_registers(aut: Automaton) -> dict[int, set]:
     out: dict[int, set] = {}
     for n in aut.nodes:
         for e in n.acts:
-            time = _substitute(e.time, _chain_values(e))
+            time = substitute_values(e.time, _chain_values(e))
             kept = set(aut.nodes[e.dst].registers) - _fresh_outs(e)
             own = {r for r in time.coeffs if isinstance(r, Local)}  # a chain's own copy left unbound: a pi inside it
-            out[id(e)] = {r for r, c in time.coeffs.items()
-                          if not isinstance(r, tuple) and abs(c) == 1 and (r in fresh[n.index] or r in own)
+            out[e.eid] = {r for r, c in time.coeffs.items()
+                          if is_register(r) and abs(c) == 1 and (r in fresh[n.index] or r in own)
                           and r not in kept}
     return out
 
@@ -481,7 +489,7 @@ def _fresh_at(aut: Automaton) -> dict[int, set]:
 def _slack_values(e, slack: set) -> dict:
     """slack register -> its value (time - rest) / c on the action edge e (one register: the time's
     other registers stay unknowns)."""
-    time = _substitute(e.time, _chain_values(e))
+    time = substitute_values(e.time, _chain_values(e))
     for r in sorted(slack & {r for r, c in time.coeffs.items() if abs(c) == 1}, key=str):
         c = time.coeffs[r]
         return {r: (Lin.var(TIME) - (time - Lin({r: c}))).scale(1 / c)}
@@ -491,18 +499,11 @@ def _slack_values(e, slack: set) -> dict:
 def _eliminated(rows, e, slack: set, values: list):
     known = _slack_values(e, slack)
     values.extend(known.values())
-    definition = Lin.var(TIME) - _substitute(e.time, _chain_values(e))
+    definition = Lin.var(TIME) - substitute_values(e.time, _chain_values(e))
     for lin, op in rows:
         if known and lin == definition:
             continue  # the definition itself
-        yield _substitute(lin, known), op
-
-
-def _substitute(lin: Lin, values: dict) -> Lin:
-    out = Lin.num(lin.const)
-    for s, c in lin.coeffs.items():
-        out = out + (values[s].scale(c) if s in values else Lin({s: c}))
-    return out
+        yield substitute_values(lin, known), op
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
@@ -588,8 +589,8 @@ def _shown_lin(lin: Lin, aut: Automaton) -> str:
             return "now"
         if s == TIME:
             return "time"
-        if isinstance(s, tuple):
-            return str(s[1]) if len(s) > 1 else str(s)
+        if isinstance(s, FluentSymbol):
+            return s.fluent
         return str(aut.registers.get(getattr(s, "register", s), s))
     terms = [f"{c}*{name(s)}" for s, c in lin.coeffs.items()]
     return " + ".join(terms + ([str(lin.const)] if lin.const else [])) or "0"

@@ -37,22 +37,32 @@ from fractions import Fraction
 import numpy as np
 from tgolc.compiler.backends.milp.encode import (
     EPS,
+    Builder,
     MilpModel,
-    _add,
-    _Builder,
-    _exclusive_groups,
-    _objective_lin,
-    _reachable,
+    add_coeffs,
+    exclusive_groups,
     has_strict,
     model_bound,
+    objective_expression,
+    reachable,
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr
 from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
 from tgolc.compiler.passes.timebounds import edge_bounds, time_bound
+from tgolc.compiler.semantics.automaton import (
+    NOW,
+    TIME,
+    ActEdge,
+    Automaton,
+    FluentSymbol,
+    RAnd,
+    RLin,
+    RLit,
+    ROr,
+    is_register,
+    substitute_values,
+)
 from tgolc.compiler.semantics.linear import Lin
-
-TIME = ("time",)
 
 
 @dataclass
@@ -74,7 +84,7 @@ def supports(aut: Automaton, objective) -> str | None:
 
 
 def _rewards_later_end(aut: Automaton, obj) -> bool:
-    w = float(_objective_lin(aut, obj).coeffs.get(NOW, 0))
+    w = float(objective_expression(aut, obj).coeffs.get(NOW, 0))
     return (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0)
 
 
@@ -97,7 +107,7 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
     group_of = {i: g for g, ids in enumerate(groups) for i in ids}
 
     def key(e) -> object:
-        return ("group", group_of[id(e)]) if id(e) in group_of else ("edge", id(e))
+        return ("group", group_of[e.eid]) if e.eid in group_of else ("edge", e.eid)
 
     sources: dict[int, set] = {n.index: set() for n in nodes}
     sources[aut.root].add("start")
@@ -128,16 +138,16 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
         for e in n.acts:
             eff = e.effects or aut.effects[e.action]
             for g in eff.adds:
-                makers.setdefault(g, set()).add(id(e))
+                makers.setdefault(g, set()).add(e.eid)
             for g in eff.dels:
-                breakers.setdefault(g, set()).add(id(e))
+                breakers.setdefault(g, set()).add(e.eid)
             inc = {}
             for f, k, val in eff.numeric:
-                step = val - Lin.var(("fl", f, k))
+                step = val - Lin.var(FluentSymbol(f, k))
                 if not step.is_const:
                     return f"the numeric fluent {f} changes by more than a constant"
                 inc[(f, k)] = step.const
-            increments[id(e)] = inc
+            increments[e.eid] = inc
     after: dict[int, set[int]] = {}
     for n in nodes:
         for e in (*n.eps, *n.acts):
@@ -151,16 +161,16 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
                         return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
                 if not lit.positive:
-                    if not (id(e) in group_of and made <= set(groups[group_of[id(e)]])):
+                    if not (e.eid in group_of and made <= set(groups[group_of[e.eid]])):
                         return f"the test `not {lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
-                if breakers.get(g) or id(e) in made:
+                if breakers.get(g) or e.eid in made:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
                 reach = after.setdefault(e.dst, _reachable_edges(nodes, e.dst))
                 if made & reach:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
             for c in _linear(e.guard) + ([e.time] if isinstance(e, ActEdge) else []):
-                if any(isinstance(s, tuple) and s and s[0] == "fl" for s in c.coeffs):
+                if any(isinstance(s, FluentSymbol) for s in c.coeffs):
                     return "a test or time reads a numeric fluent"
     return _Analysis(group_of, source, increments, sinks)
 
@@ -196,7 +206,7 @@ def _reachable_edges(nodes, start: int) -> set[int]:
     while stack:
         n = nodes[stack.pop()]
         for e in (*n.eps, *n.acts):
-            edges.add(id(e))
+            edges.add(e.eid)
             if e.dst not in seen:
                 seen.add(e.dst)
                 stack.append(e.dst)
@@ -235,7 +245,7 @@ class ArcEncoder:
         self.aut = aut
         self.objective = objective
         self.max_actions = max_actions
-        self.b = _Builder()
+        self.b = Builder()
         model = aut.model
         self.time_bound = time_bound(aut, action_bounds(aut)[1] or 0)
         self.bound = model_bound(self.time_bound, aut, objective)
@@ -265,26 +275,26 @@ class ArcEncoder:
         was bound to (over the symbols where the chain starts), so they need no columns."""
         if not isinstance(e, ActEdge):
             return {}
-        if id(e) not in self._bound:
+        if e.eid not in self._bound:
             values: dict = {}
             for r, v in e.binds:
-                values[r] = _substitute(v, values)
-            self._bound[id(e)] = values
-        return self._bound[id(e)]
+                values[r] = substitute_values(v, values)
+            self._bound[e.eid] = values
+        return self._bound[e.eid]
 
     def slack(self, e) -> dict:
         """A register of the edge's own (every way into its source gives it a fresh value, no later state
         reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
         `visit(loc, c, now + dist(loc, c) + w)`: solved from `time = e.time` and substituted, so that the
         edge's rows read `time - now - dist >= 0` with the tight big-M of the hand-written model."""
-        if not isinstance(e, ActEdge) or id(e) in self._slack:
-            return self._slack.get(id(e), {})
+        if not isinstance(e, ActEdge) or e.eid in self._slack:
+            return self._slack.get(e.eid, {})
         nodes, found = self.aut.nodes, {}
         ways_in = self.ways_in.get(e.src, [])
-        time = _substitute(e.time, self.bindings(e))
-        later = [_substitute(v, self.bindings(e)) for r, v in e.outs if r in nodes[e.dst].registers]
+        time = substitute_values(e.time, self.bindings(e))
+        later = [substitute_values(v, self.bindings(e)) for r, v in e.outs if r in nodes[e.dst].registers]
         for r, c in time.coeffs.items():
-            if r in (NOW, TIME) or isinstance(r, tuple) or r in nodes[e.dst].registers:
+            if not is_register(r) or r in nodes[e.dst].registers:
                 continue
             if not ways_in or not all(not isinstance(f, ActEdge) and r in f.fresh for f in ways_in):
                 continue
@@ -293,12 +303,12 @@ class ArcEncoder:
             rest = time - Lin({r: c})
             found = {r: (Lin.var(TIME) - rest).scale(1 / Fraction(c))}
             break
-        self._slack[id(e)] = found
+        self._slack[e.eid] = found
         return found
 
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
-        lin = _substitute(_substitute(lin, self.bindings(e)), self.slack(e))
+        lin = substitute_values(substitute_values(lin, self.bindings(e)), self.slack(e))
         coeffs: dict[int, float] = {}
         const = float(lin.const)
         for sym, c in lin.coeffs.items():
@@ -318,11 +328,11 @@ class ArcEncoder:
         return coeffs, const
 
     def key(self, e) -> object:
-        return ("group", self.a.group_of[id(e)]) if id(e) in self.a.group_of else ("edge", id(e))
+        return ("group", self.a.group_of[e.eid]) if e.eid in self.a.group_of else ("edge", e.eid)
 
-    # ----------------------------------------------------------------- rows (big-M from the builder: encode._Builder.implies_le)
+    # ----------------------------------------------------------------- rows (big-M from the builder: encode.Builder.implies_le)
     def equal_if(self, sel: int, left: dict[int, float], coeffs: dict[int, float], const: float) -> None:
-        diff = _add(left, coeffs, -1.0)
+        diff = add_coeffs(left, coeffs, -1.0)
         self.b.implies_le(sel, diff, -const)
         self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const)
 
@@ -370,10 +380,10 @@ class ArcEncoder:
         aut, b, a = self.aut, self.b, self.a
         nodes = aut.nodes
         edges = [e for n in nodes for e in (*n.eps, *n.acts)
-                 if e.src in a.source and (not isinstance(e, ActEdge) or self.times[id(e)] is not None)]
+                 if e.src in a.source and (not isinstance(e, ActEdge) or self.times[e.eid] is not None)]
         for e in edges:  # time columns: one per time source
             if isinstance(e, ActEdge):
-                tb, k = self.times[id(e)], self.key(e)
+                tb, k = self.times[e.eid], self.key(e)
                 lo, hi = (tb.lo, tb.hi) if k not in self.T else (min(b.lower[self.T[k]], tb.lo), max(b.upper[self.T[k]], tb.hi))
                 if k in self.T:
                     b.lower[self.T[k]], b.upper[self.T[k]] = lo, hi
@@ -385,13 +395,13 @@ class ArcEncoder:
         edge_cols: dict[int, list] = {}
         into: dict[int, list] = {}
         for e in edges:
-            X[id(e)] = b.binary(f"X[{_shown(e)}@n{e.src}->n{e.dst}]")
-            edge_cols.setdefault(e.src, []).append((e, X[id(e)]))
-            into.setdefault(e.dst, []).append(X[id(e)])
+            X[e.eid] = b.binary(f"X[{_shown(e)}@n{e.src}->n{e.dst}]")
+            edge_cols.setdefault(e.src, []).append((e, X[e.eid]))
+            into.setdefault(e.dst, []).append(X[e.eid])
         finals = {n.index: b.binary(f"F[n{n.index}]") for n in nodes
                   if n.final and (n.index in a.source or n.index in a.sinks)}
         for n in nodes:  # flow: in = out, the root's in is 1
-            row = {X[id(e)]: 1.0 for e, _ in edge_cols.get(n.index, [])}
+            row = {X[e.eid]: 1.0 for e, _ in edge_cols.get(n.index, [])}
             if n.index in finals:
                 row[finals[n.index]] = 1.0
             for col in into.get(n.index, []):
@@ -407,25 +417,25 @@ class ArcEncoder:
         for e in edges:
             if isinstance(e, ActEdge):
                 for g in (e.effects or aut.effects[e.action]).adds:
-                    makers.setdefault(g, []).append(X[id(e)])
+                    makers.setdefault(g, []).append(X[e.eid])
         needs: dict[tuple, list] = {}
         for e in edges:
             for lit in _literals(e.guard):
                 if _initially(aut, (lit.fluent, lit.key)):  # constant (arc_form): `g` holds, `not g` never does
                     if not lit.positive:
-                        b.le({X[id(e)]: 1.0}, 0.0)
+                        b.le({X[e.eid]: 1.0}, 0.0)
                 elif lit.positive:
-                    needs.setdefault((lit.fluent, lit.key), []).append((e, [X[id(e)]]))
+                    needs.setdefault((lit.fluent, lit.key), []).append((e, [X[e.eid]]))
         after = {}
         for uses in needs.values():
             for e, _ in uses:
-                after.setdefault(e.dst, _reachable(nodes, e.dst))
+                after.setdefault(e.dst, reachable(nodes, e.dst))
         for g, uses in needs.items():  # g holds at such an edge iff one of its makers was taken (all before it),
-            for group in _exclusive_groups(uses, after):  # summed over edges of which no execution takes two
+            for group in exclusive_groups(uses, after):  # summed over edges of which no execution takes two
                 b.le({**{cols[0]: 1.0 for _, cols in group}, **{m: -1.0 for m in makers.get(g, [])}}, 0.0)
         for e in edges:
             self.deadline.check("encoding")
-            x = X[id(e)]
+            x = X[e.eid]
             self.guard(x, e.guard, e)
             if isinstance(e, ActEdge) and not self.slack(e):  # with a slack, time = e.time is what defines it
                 coeffs, const = self.lin(e.time, e)
@@ -444,10 +454,10 @@ class ArcEncoder:
                 self.equal_if(x, {self.reg(e.dst, r): 1.0}, coeffs, const)
         self.order(edges, X)
         if self.max_actions is not None:
-            b.le({X[id(e)]: float(len(e.actions)) for e in edges if isinstance(e, ActEdge)}, float(self.max_actions))
+            b.le({X[e.eid]: float(len(e.actions)) for e in edges if isinstance(e, ActEdge)}, float(self.max_actions))
         c = self.objective_row(edges, X)
         n = len(b.names)
-        A_ub, A_eq = _Builder.matrix(b.ub_rows, n), _Builder.matrix(b.eq_rows, n)
+        A_ub, A_eq = Builder.matrix(b.ub_rows, n), Builder.matrix(b.eq_rows, n)
         integer = np.array(b.integer, dtype=bool)
         stats = {"encoding": "arcs", "variables": n, "binaries": int(integer.sum()),
                  "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz),
@@ -468,11 +478,11 @@ class ArcEncoder:
             low = {k: b.lower[c] for k, c in self.T.items()}
             low["start"] = self.start
             kept = [e for e in edges if not isinstance(e, ActEdge) or
-                    low[self.a.source[e.src]] + self.times[id(e)].wait <= self.times[id(e)].hi + 1e-9]
+                    low[self.a.source[e.src]] + self.times[e.eid].wait <= self.times[e.eid].hi + 1e-9]
             best: dict[object, float] = {}
             for e in kept:
                 if isinstance(e, ActEdge):
-                    k, tb = self.key(e), self.times[id(e)]
+                    k, tb = self.key(e), self.times[e.eid]
                     best[k] = min(best.get(k, float("inf")), max(tb.lo, low[self.a.source[e.src]] + tb.wait))
             raised = False
             for k, c in self.T.items():
@@ -485,7 +495,7 @@ class ArcEncoder:
 
     def order(self, edges: list, X: dict[int, int]) -> None:
         """MTZ rows on the action edges that can take no time: no cycle of them without a positive duration."""
-        still = [e for e in edges if isinstance(e, ActEdge) and self.times[id(e)].wait <= 1e-9
+        still = [e for e in edges if isinstance(e, ActEdge) and self.times[e.eid].wait <= 1e-9
                  and self.a.source.get(e.src) not in (None, "start")]
         if not still:
             return
@@ -494,9 +504,9 @@ class ArcEncoder:
         for e in still:
             src, dst = self.a.source[e.src], self.key(e)
             if src == dst:
-                self.b.le({X[id(e)]: 1.0}, 0.0)
+                self.b.le({X[e.eid]: 1.0}, 0.0)
                 continue
-            self.b.le({u[src]: 1.0, u[dst]: -1.0, X[id(e)]: K + 1.0}, K)
+            self.b.le({u[src]: 1.0, u[dst]: -1.0, X[e.eid]: K + 1.0}, K)
 
     def objective_row(self, edges: list, X: dict[int, int]) -> np.ndarray:
         b = self.b
@@ -513,23 +523,23 @@ class ArcEncoder:
                         continue
                     t = self.T[self.key(e)]
                     M = b.upper[t] - self.start
-                    b.le({t: 1.0, last: -1.0, X[id(e)]: M}, M)
+                    b.le({t: 1.0, last: -1.0, X[e.eid]: M}, M)
                 self.T[("end",)] = last
             if kind == "makespan":
                 terms[last] = 1.0
             else:
                 self.sense = "min" if obj.sense == "minimize" else "max"
-                lin = _objective_lin(self.aut, obj)
+                lin = objective_expression(self.aut, obj)
                 for sym, coef in lin.coeffs.items():
                     if sym == NOW:
                         terms[last] = terms.get(last, 0.0) + float(coef)
                         continue
                     for e in acts:
-                        inc = self.a.increments[id(e)].get((sym[1], sym[2]), 0)
+                        inc = self.a.increments[e.eid].get(sym.instance, 0)
                         if inc:
-                            terms[X[id(e)]] = terms.get(X[id(e)], 0.0) + float(coef) * float(inc)
+                            terms[X[e.eid]] = terms.get(X[e.eid], 0.0) + float(coef) * float(inc)
         elif kind == "actions":
-            terms = {X[id(e)]: float(len(e.actions)) for e in acts}
+            terms = {X[e.eid]: float(len(e.actions)) for e in acts}
         c = np.zeros(len(b.names))
         for col, v in terms.items():
             c[col] += v
@@ -549,14 +559,7 @@ class ArcEncoder:
         return False
 
     def _now_weight(self, obj) -> float:
-        return float(_objective_lin(self.aut, obj).coeffs.get(NOW, 0))
-
-
-def _substitute(lin: Lin, values: dict) -> Lin:
-    out = Lin.num(lin.const)
-    for sym, c in lin.coeffs.items():
-        out = out + (values[sym].scale(c) if sym in values else Lin({sym: c}))
-    return out
+        return float(objective_expression(self.aut, obj).coeffs.get(NOW, 0))
 
 
 def _shown(e) -> str:

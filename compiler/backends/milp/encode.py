@@ -28,8 +28,20 @@ import numpy as np
 import scipy.sparse as sp
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
-from tgolc.compiler.passes.ground import NOW, ActEdge, Automaton, RAnd, RLin, RLit, ROr, r_and, r_or
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.automaton import (
+    NOW,
+    TIME,
+    ActEdge,
+    Automaton,
+    FluentSymbol,
+    RAnd,
+    RLin,
+    RLit,
+    ROr,
+    r_and,
+    r_or,
+)
 from tgolc.compiler.semantics.linear import Lin
 
 EPS = 1e-4  # strict inequalities over reals are encoded with this margin; exact times are recomputed afterwards
@@ -58,9 +70,9 @@ def _integral(lin: Lin, fractional: set, model: ir.Model) -> bool:
     if lin.const.denominator != 1:
         return False
     for sym, c in lin.coeffs.items():
-        if c.denominator != 1 or not (isinstance(sym, tuple) and sym and sym[0] == "fl"):
+        if c.denominator != 1 or not isinstance(sym, FluentSymbol):
             return False
-        if (sym[1], sym[2]) in fractional or not _integer(model, sym[1], sym[2]):
+        if sym.instance in fractional or not _integer(model, sym.fluent, sym.key):
             return False
     return True
 
@@ -116,7 +128,9 @@ class MilpModel:
         return any(abs(values[c]) >= self.bound * (1 - 1e-9) - 1e-6 for c in self.bound_cols)
 
 
-class _Builder:
+class Builder:
+    """Columns and rows of a MILP as it is built (both encodings: this one and arcs.py)."""
+
     def __init__(self):
         self.names: list[str] = []
         self.lower: list[float] = []
@@ -163,7 +177,7 @@ class _Builder:
         _, hi = self.interval(coeffs, const + margin)
         if hi <= 1e-12:
             return
-        self.le(_add(coeffs, {sel: hi}), hi - const - margin)
+        self.le(add_coeffs(coeffs, {sel: hi}), hi - const - margin)
 
     @staticmethod
     def matrix(rows, ncols):
@@ -176,7 +190,8 @@ class _Builder:
         return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
 
 
-def _add(a: dict, b: dict, scale: float = 1.0) -> dict:
+def add_coeffs(a: dict, b: dict, scale: float = 1.0) -> dict:
+    """a + scale * b, coefficient dictionaries (column -> coefficient), as a new dictionary."""
     out = dict(a)
     for k, v in b.items():
         out[k] = out.get(k, 0.0) + scale * v
@@ -203,7 +218,7 @@ class Encoder:
         from tgolc.compiler.passes.horizon import once_groups
         self.once = once_groups(aut)
         self.objective = objective
-        self.b = _Builder()
+        self.b = Builder()
         model = aut.model
         from tgolc.compiler.passes.timebounds import time_bound
         self.time_bound = time_bound(aut, horizon)
@@ -257,7 +272,7 @@ class Encoder:
             step = []
             for n, t in earliest[-1].items():
                 for e in nodes[n].acts:
-                    tb = times[id(e)]
+                    tb = times[e.eid]
                     if tb is None:
                         continue
                     arrive = max(t + tb.wait, tb.lo)
@@ -287,7 +302,7 @@ class Encoder:
         for k in range(self.H - 1, -1, -1):
             backward[k] = back_closure(finals | {e.src for e in allowed[k] if e.dst in backward[k + 1]})
         active = [set(f) & b for f, b in zip(earliest, backward)]
-        self.allowed = [{id(e) for e in step if e.src in active[k] and e.dst in active[k + 1]}
+        self.allowed = [{e.eid for e in step if e.src in active[k] and e.dst in active[k + 1]}
                         for k, step in enumerate(allowed)]
         self.earliest = earliest
         return active
@@ -328,10 +343,10 @@ class Encoder:
             c = float(c)
             if sym == NOW:
                 col = self.tau[k]
-            elif sym == ("time",):
+            elif sym == TIME:
                 col = self.tau[k + 1]
-            elif isinstance(sym, tuple) and sym and sym[0] == "fl":
-                target = self.num(k, (sym[1], sym[2]))
+            elif isinstance(sym, FluentSymbol):
+                target = self.num(k, sym.instance)
                 if isinstance(target, float):
                     const += c * target
                     continue
@@ -413,7 +428,7 @@ class Encoder:
     def equal_if(self, sel: int, left: dict[int, float], lconst: float, lin: Lin, k: int) -> None:
         """sel = 1 -> left + lconst = lin(k)."""
         coeffs, const = self.lin(lin, k)
-        diff = _add(left, coeffs, -1.0)
+        diff = add_coeffs(left, coeffs, -1.0)
         self.b.implies_le(sel, diff, lconst - const)
         self.b.implies_le(sel, {c: -v for c, v in diff.items()}, const - lconst)
 
@@ -463,18 +478,18 @@ class Encoder:
                     self.guard(y, e.guard, k)
                     for reg, val in e.binds:
                         self.equal_if(y, {self.reg(k, reg): 1.0}, 0.0, val, k)
-                    if id(e) in lasting:
-                        ending.setdefault(id(e), (e, []))[1].append(y)
+                    if e.eid in lasting:
+                        ending.setdefault(e.eid, (e, []))[1].append(y)
                 if k == H:
                     continue
                 for e in node.acts:
-                    if id(e) not in self.allowed[k]:
+                    if e.eid not in self.allowed[k]:
                         continue
                     shown = ";".join(map(str, e.actions))
                     x = b.binary(f"x[{k + 1},{shown}@n{n}->n{e.dst}]")
                     x_cols.append((x, k, e))
-                    if id(e) in lasting:
-                        ending.setdefault(id(e), (e, []))[1].append(x)
+                    if e.eid in lasting:
+                        ending.setdefault(e.eid, (e, []))[1].append(x)
                     outflow[n][x] = 1.0
                     inflow.setdefault((k + 1, e.dst), {})[x] = 1.0
                     acts.append((x, e))
@@ -484,7 +499,7 @@ class Encoder:
                         self.equal_if(x, {self.reg(k, reg): 1.0}, 0.0, val, k)
             for n in active[k]:
                 start = 1.0 if (k == 0 and n == aut.root) else 0.0
-                row = _add(_add(outflow[n], into[n], -1.0), inflow.get((k, n), {}), -1.0)
+                row = add_coeffs(add_coeffs(outflow[n], into[n], -1.0), inflow.get((k, n), {}), -1.0)
                 b.eq(row, start)
             acts_at.append(acts)
         b.eq(finals, 1.0)
@@ -492,7 +507,7 @@ class Encoder:
 
         by_edge: dict[int, list[int]] = {}
         for col, _, e in x_cols:
-            by_edge.setdefault(id(e), []).append(col)
+            by_edge.setdefault(e.eid, []).append(col)
         for group in self.once:  # valid inequalities: such an edge is taken at most once in all
             cols = [c for i in group for c in by_edge.get(i, ())]
             if len(cols) > 1:
@@ -520,13 +535,13 @@ class Encoder:
             for col, _, _ in x_cols:
                 c[col] = 1.0
         elif kind == "expr":
-            coeffs, _ = self.lin(_objective_lin(aut, obj), H)
+            coeffs, _ = self.lin(objective_expression(aut, obj), H)
             for col, v in coeffs.items():
                 c[col] += v
             sense = "min" if obj.sense == "minimize" else "max"
         n = len(b.names)
-        A_ub = _Builder.matrix(b.ub_rows, n)
-        A_eq = _Builder.matrix(b.eq_rows, n)
+        A_ub = Builder.matrix(b.ub_rows, n)
+        A_eq = Builder.matrix(b.eq_rows, n)
         integer = np.array(b.integer, dtype=bool)
         stats = {"encoding": "steps", "steps": H, "variables": n, "binaries": int(integer.sum()), "rows": A_ub.shape[0] + A_eq.shape[0],
                  "nonzeros": int(A_ub.nnz + A_eq.nnz), "control_states": len(aut.nodes),
@@ -548,7 +563,7 @@ class Encoder:
                 lits = [x for x in _literals(self.static(e.guard)) if self.constant((x.fluent, x.key)) is None]
                 if not lits:
                     continue
-                after = self._after.setdefault(e.dst, _reachable(nodes, e.dst))
+                after = self._after.setdefault(e.dst, reachable(nodes, e.dst))
                 if n.index in after:
                     continue
                 undo = set()
@@ -558,7 +573,7 @@ class Encoder:
                     undo.update((g, False) for g in eff.adds)
                 lits = [x for x in lits if ((x.fluent, x.key), x.positive) not in undo]
                 if lits:
-                    out[id(e)] = lits
+                    out[e.eid] = lits
         return out
 
     def final_literals(self, lasting: dict, ending: dict) -> None:
@@ -568,13 +583,13 @@ class Encoder:
         served in full, not a fraction of an ending."""
         needs: dict[tuple, list] = {}
         for e, ys in ending.values():
-            for lit in lasting[id(e)]:
+            for lit in lasting[e.eid]:
                 needs.setdefault((lit.fluent, lit.key, lit.positive), []).append((e, ys))
         for (fluent, key, positive), uses in needs.items():
             val = self.rel(self.H, (fluent, key))
             if isinstance(val, bool):
                 continue
-            for group in _exclusive_groups(uses, self._after):
+            for group in exclusive_groups(uses, self._after):
                 ys = [y for _, cols in group for y in cols]
                 if positive:
                     self.b.le({**{y: 1.0 for y in ys}, val: -1.0}, 0.0)
@@ -609,7 +624,7 @@ class Encoder:
         last[self.aut.root].add("start")
         for n in nodes:
             for e in n.acts:
-                last[e.dst].add(group_of.get(id(e), "other"))
+                last[e.dst].add(group_of.get(e.eid, "other"))
         changed = True
         while changed:
             changed = False
@@ -618,11 +633,11 @@ class Encoder:
                     if not last[n.index] <= last[e.dst]:
                         last[e.dst] |= last[n.index]
                         changed = True
-        taken = [e for n in nodes for e in n.acts if by_edge.get(id(e)) and times[id(e)] is not None]
+        taken = [e for n in nodes for e in n.acts if by_edge.get(e.eid) and times[e.eid] is not None]
         span: dict[int, tuple[float, float]] = {}
         for e in taken:
-            if id(e) in group_of:
-                g, tb = group_of[id(e)], times[id(e)]
+            if e.eid in group_of:
+                g, tb = group_of[e.eid], times[e.eid]
                 lo, hi = span.get(g, (tb.lo, tb.hi))
                 span[g] = (min(lo, tb.lo), max(hi, tb.hi))
         T: dict[object, int | float] = {"start": self.start}
@@ -631,7 +646,7 @@ class Encoder:
             T[g] = b.col(f"T[group{g}]", lo, hi)
             bounds[g] = (lo, hi)
             for k in range(H):
-                cols = [c for c, step, e in x_cols if step == k and group_of.get(id(e)) == g]
+                cols = [c for c, step, e in x_cols if step == k and group_of.get(e.eid) == g]
                 if cols:  # T_G = tau[k+1] when the group's edge is step k+1
                     b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1])
                     b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo)
@@ -639,9 +654,9 @@ class Encoder:
             (src,) = last[e.src] if len(last[e.src]) == 1 else (None,)
             if src not in T:
                 continue
-            tb, X = times[id(e)], {c: 1.0 for c in by_edge[id(e)]}
+            tb, X = times[e.eid], {c: 1.0 for c in by_edge[e.eid]}
             hi_src = bounds[src][1]
-            for target, lo_target in ([(T[group_of[id(e)]], bounds[group_of[id(e)]][0])] if id(e) in group_of else []) + [
+            for target, lo_target in ([(T[group_of[e.eid]], bounds[group_of[e.eid]][0])] if e.eid in group_of else []) + [
                     (self.tau[H], low[H])]:
                 M = max(0.0, hi_src + tb.wait - lo_target)
                 row = {target: -1.0, **{c: M for c in X}}
@@ -662,7 +677,7 @@ class Encoder:
         lo1, hi0, hi1 = low[k + 1], high[k], high[k + 1]
         wait, lower, upper, before = {t1: -1.0, t0: 1.0}, {t1: -1.0}, {t1: 1.0}, {t0: 1.0}
         for col, e in acts:
-            tb = self.times[id(e)]
+            tb = self.times[e.eid]
             src_earliest = min(self.earliest[k].get(e.src, self.start), tb.hi)
             if tb.wait > 0:
                 wait[col] = tb.wait
@@ -712,10 +727,10 @@ class Encoder:
         for g in self.rel_inst:
             s0, s1 = self.s[(k, g)], self.s[(k + 1, g)]
             gp, gm = plus.get(g, {}), minus.get(g, {})
-            b.le(_add({s1: -1.0}, gp), 0.0)                     # s1 >= gamma+
-            b.le(_add({s1: -1.0, s0: 1.0}, gm, -1.0), 0.0)       # s1 >= s0 - gamma-
-            b.le(_add({s1: 1.0, s0: -1.0}, gp, -1.0), 0.0)       # s1 <= s0 + gamma+
-            b.le(_add(_add({s1: 1.0}, gp, -1.0), gm), 1.0)       # s1 <= 1 - gamma- + gamma+
+            b.le(add_coeffs({s1: -1.0}, gp), 0.0)                     # s1 >= gamma+
+            b.le(add_coeffs({s1: -1.0, s0: 1.0}, gm, -1.0), 0.0)       # s1 >= s0 - gamma-
+            b.le(add_coeffs({s1: 1.0, s0: -1.0}, gp, -1.0), 0.0)       # s1 <= s0 + gamma+
+            b.le(add_coeffs(add_coeffs({s1: 1.0}, gp, -1.0), gm), 1.0)       # s1 <= 1 - gamma- + gamma+
         for g in self.num_inst:
             v0, v1 = self.v[(k, g)], self.v[(k + 1, g)]
             big = 2 * self.bound
@@ -728,7 +743,8 @@ class Encoder:
                     self.equal_if(c, {v1: 1.0}, 0.0, val, k)
 
 
-def _reachable(nodes, start: int) -> set[int]:
+def reachable(nodes, start: int) -> set[int]:
+    """The states reachable from `start` (itself included)."""
     seen, stack = {start}, [start]
     while stack:
         n = nodes[stack.pop()]
@@ -739,7 +755,7 @@ def _reachable(nodes, start: int) -> set[int]:
     return seen
 
 
-def _exclusive_groups(uses: list, after: dict[int, set[int]]) -> list[list]:
+def exclusive_groups(uses: list, after: dict[int, set[int]]) -> list[list]:
     """Split (edge, columns) pairs greedily into groups of edges none of which reaches another."""
     groups: list[list] = []
     for e, ys in uses:
@@ -771,13 +787,14 @@ def model_bound(bound, aut: Automaton, objective) -> float:
         return bound.reach
     weight = 0.0
     if objective[0] == "expr":
-        lin = _objective_lin(aut, objective[1])
+        lin = objective_expression(aut, objective[1])
         denominator = math.lcm(*[c.denominator for c in lin.coeffs.values()]) if lin.coeffs else 1
         weight = float(sum(abs(c) for c in lin.coeffs.values()) * denominator)
     return bound.box(weight)
 
 
-def _objective_lin(aut: Automaton, obj: ir.Objective) -> Lin:
+def objective_expression(aut: Automaton, obj: ir.Objective) -> Lin:
+    """The objective's expression over `now` and numeric-fluent symbols (refused if it is not a number)."""
     from tgolc.compiler.passes.ground import objective_lin
 
     val = objective_lin(aut.model, obj)

@@ -1,0 +1,50 @@
+"""Decide the literals of fluent instances that no ground action changes.
+
+In: an Automaton (as grounded: compiler/passes/ground.py). Out: an Automaton with the same nodes
+and effects whose guards have every literal of such an instance replaced by its initial value (it
+keeps that value in every execution: `not some l, l' (going(l, l'))` leaves only the pairs the
+robot can travel between), and without the edges whose guard became false. Edges keep their ids.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
+from tgolc.compiler.semantics.automaton import FALSE, TRUE, Automaton, Node, RAnd, RLit, ROr, r_and, r_or
+
+
+def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
+    changed = {g for eff in aut.effects.values() for g in (*eff.adds, *eff.dels)}
+    model = aut.model
+    memo: dict[int, tuple] = {}  # id(residual) -> (residual, simplified): guards are shared between edges
+
+    def simplify(r):
+        hit = memo.get(id(r))
+        if hit is not None and hit[0] is r:
+            return hit[1]
+        match r:
+            case RLit(fluent=f, key=key, positive=pos) if (f, key) not in changed:
+                fl = model.fluents[f]
+                out = TRUE if bool(fl.initial.get(key, fl.default)) == pos else FALSE
+            case RAnd(args=args):
+                out = r_and([simplify(a) for a in args])
+            case ROr(args=args):
+                out = r_or([simplify(a) for a in args])
+            case _:
+                out = r
+        memo[id(r)] = (r, out)
+        return out
+
+    def kept(edges):
+        out = []
+        for e in edges:
+            guard = simplify(e.guard)
+            if guard != FALSE:
+                out.append(e if guard is e.guard else replace(e, guard=guard))
+        return out
+
+    nodes = []
+    for n in aut.nodes:
+        deadline.check("grounding")
+        nodes.append(Node(n.index, n.registers, n.ostate, n.final, kept(n.eps), kept(n.acts), n.label))
+    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
