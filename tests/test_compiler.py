@@ -334,3 +334,24 @@ def test_each_analysis_of_the_automaton_runs_once_per_compile(monkeypatch):
         result = compile_file(program)
         assert result.objective == expected
         assert calls and max(calls.values()) == 1, calls
+
+
+DETERMINISTIC = [ROOT / "examples" / "coffee.gol", ROOT / "tests" / "cases" / "programs" / "tail_numeric_param.gol"]
+
+
+@pytest.mark.parametrize("path", DETERMINISTIC, ids=lambda p: p.name)
+def test_the_emitted_model_is_the_same_in_every_run(path, tmp_path):
+    """Two compiles of one program in fresh processes (different hash seeds) write the identical LP
+    file: register names and the order of columns and rows do not depend on object ids or on set order."""
+    import os
+    import subprocess
+    import sys
+
+    texts = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"m{seed}.lp"
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        subprocess.run([sys.executable, "-m", "tgolc", "compile", str(path), "--emit-model", str(out)],
+                       env=env, capture_output=True, text=True, check=True, cwd=tmp_path)
+        texts.append(out.read_text())
+    assert texts[0] == texts[1]

@@ -109,7 +109,7 @@ class _Grounder(Evaluator):
         self.sites = count()  # program points that introduce registers, numbered as grounding meets them
         self.linear_params = linear_params(model)
         self.recursive_calls = recursive_calls(model)
-        self.unrolled: dict[tuple[int, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
+        self.unrolled: dict[tuple[ir.Call, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
         self.nontail_recursion = False  # a recursive call not in tail position was grounded
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         for f in model.fluents.values():
@@ -214,7 +214,7 @@ class _Grounder(Evaluator):
                     out.append(dst)
             case ir.Call(proc=p, args=args):
                 tail = _is_tail(rest)
-                self.nontail_recursion |= not tail and id(prog) in self.recursive_calls
+                self.nontail_recursion |= not tail and prog in self.recursive_calls
                 for env2 in self.ground(prog, env):
                     try:
                         vals = [self.value(a, env2, GroundState(ostate)) for a in args]
@@ -241,11 +241,11 @@ class _Grounder(Evaluator):
         """Does a constant argument of this tail call become a register? Yes on a recursion, for a
         parameter that only flows into times (a constant decides nothing there) at once, else after
         MAX_UNROLLED_VALUES different constants (a recursion that tests it and does not end)."""
-        if id(call) not in self.recursive_calls:
+        if call not in self.recursive_calls:
             return False
         if (call.proc.name, param) in self.linear_params:
             return True
-        seen = self.unrolled.setdefault((id(call), param), set())
+        seen = self.unrolled.setdefault((call, param), set())
         seen.add(val.const)
         return len(seen) > MAX_UNROLLED_VALUES
 
@@ -453,8 +453,8 @@ def _restore(env, rest):
     return rest if _is_tail(rest) else (("restore", env), rest)
 
 
-def recursive_calls(model: ir.Model) -> frozenset[int]:
-    """The calls (by id) on a cycle of the call graph: in a procedure that the callee reaches."""
+def recursive_calls(model: ir.Model) -> frozenset[ir.Call]:
+    """The calls on a cycle of the call graph: in a procedure that the callee reaches."""
     calls = {p.name: [x for x in walk(p.body) if isinstance(x, ir.Call)] for p in model.procs.values()}
     reach: dict[str, set[str]] = {}
 
@@ -469,7 +469,7 @@ def recursive_calls(model: ir.Model) -> frozenset[int]:
                         stack.append(c.proc.name)
         return reach[name]
 
-    return frozenset(id(c) for caller, cs in calls.items() for c in cs if caller in reached(c.proc.name))
+    return frozenset(c for caller, cs in calls.items() for c in cs if caller in reached(c.proc.name))
 
 
 def linear_params(model: ir.Model) -> frozenset[tuple[str, ir.Var]]:

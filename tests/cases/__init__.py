@@ -540,7 +540,19 @@ SCALED_NOW = Case(
     features=("now", "rigid", "found"),
 )
 
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW]
+UNDEFINED_IN_DISJUNCT_ANSWER = [("lift", ("small",), "1")]
+UNDEFINED_IN_DISJUNCT = Case(
+    "undefined_in_disjunct", FOUND / "undefined_in_disjunct.gol", horizon=1, status="execution",
+    best_makespan=Fraction(1), executions=1, answers=[UNDEFINED_IN_DISJUNCT_ANSWER], valid=[UNDEFINED_IN_DISJUNCT_ANSWER],
+    invalid=[
+        Invalid([("lift", ("large",), "1")], "precondition", 1, "heavy(weight(large)) holds, but lift needs b = small"),
+        Invalid([("lift", ("small",), "2")], "constraint", 1, "lift is at 1"),
+    ],
+    features=("function", "rigid", "found"),
+)
+
+FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW,
+                           UNDEFINED_IN_DISJUNCT]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
