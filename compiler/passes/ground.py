@@ -96,6 +96,7 @@ class _Grounder(Evaluator):
 
     error_class = CompileError
     TRUE = TRUE
+    merge_disjuncts = False  # alternatives become guards of a disjunction (r_or) or edges: a repeat costs nothing
 
     def __init__(self, model: ir.Model, max_nodes: int, deadline: Deadline = NO_DEADLINE):
         super().__init__(model)
@@ -358,6 +359,9 @@ class _Grounder(Evaluator):
 
     def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:
+            if self.free_vars(a) <= env.keys():
+                yield env, RLit(a.symbol.name, tuple(self.value(t, env, state) for t in a.args), True)
+                return
             for env2 in self.ground(a, env):
                 key = tuple(self.value(t, env2, state) for t in a.args)
                 yield env2, RLit(a.symbol.name, key, True)
@@ -390,10 +394,10 @@ class _Grounder(Evaluator):
         return r_and([RLin(*c) for c in cs])
 
     def both(self, a, b):
-        return r_and((a, b))
+        return b if a == TRUE else a if b == TRUE else r_and((a, b))
 
     def negation(self, alternatives: list, span):
-        r = r_and([r_not(g) for g in alternatives])
+        r = r_not(alternatives[0]) if len(alternatives) == 1 else r_and([r_not(g) for g in alternatives])
         return None if r == FALSE else r
 
     def every(self, cases, f, env0, state):

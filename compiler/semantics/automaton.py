@@ -24,8 +24,6 @@ from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.ir import GroundAction
 from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
 
-__all__ = ["GroundAction"]  # the one ground action (defined with the IR: the interpreter uses it too)
-
 
 # ---- the symbols of linear expressions
 @dataclass(frozen=True)
@@ -113,14 +111,29 @@ class RLin:
     op: str  # <= < = !=
 
 
-@dataclass(frozen=True)
-class RAnd:
-    args: tuple
+class _Cached:
+    """A residual's hash, computed once (residuals are shared, deep, and used as dictionary keys)."""
+
+    def __hash__(self) -> int:
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((type(self).__name__, self.args))
+            object.__setattr__(self, "_hash", h)
+        return h
 
 
 @dataclass(frozen=True)
-class ROr:
+class RAnd(_Cached):
     args: tuple
+
+    __hash__ = _Cached.__hash__
+
+
+@dataclass(frozen=True)
+class ROr(_Cached):
+    args: tuple
+
+    __hash__ = _Cached.__hash__
 
 
 Residual = RLit | RLin | RAnd | ROr

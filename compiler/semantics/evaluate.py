@@ -32,6 +32,7 @@ class Evaluator:
     """The rules; the state and the residuals are the subclass's (the methods marked `state` and `residuals`)."""
 
     error_class: type[Exception]  # the error raised for a program the evaluation cannot serve
+    merge_disjuncts = True  # a disjunction yields each (bindings, residual) once
 
     def __init__(self, model: ir.Model):
         self.model = model
@@ -247,6 +248,9 @@ class Evaluator:
                 yield from self.compare(f, op, l, r, env, state, undefined=False)
             case ir.AndF(args=args):
                 yield from self.conj(args, 0, env, state, self.TRUE)
+            case ir.OrF(args=args) if not self.merge_disjuncts:
+                for a in args:
+                    yield from self._holds(a, env, state)
             case ir.OrF(args=args):
                 seen = set()
                 for a in args:
@@ -311,9 +315,10 @@ class Evaluator:
             return
 
     def not_atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
+        free = self.free_vars(a)
         for env2 in self.ground(a, env):
-            numbers = [v for v in self.free_vars(a) if v not in env2]
-            if numbers:
+            if not free <= env2.keys():
+                numbers = [v for v in free if v not in env2]
                 raise self.error(f"`{numbers[0].name}` must be bound before this negated atom", a.span)
             r = self.negation([r for _, r in self.atom(a, env2, state)], a.span)
             if r is not None:
