@@ -8,7 +8,11 @@ whose edges are
   - `ActEdge`: a ground action at a linear time, guarded by the residual of its precondition,
   - final edges (`Node.final`): the program may end here.
 Residual formulas mention only relational-fluent literals and linear constraints over `now`,
-numeric registers (real-valued pi variables and numeric parameters) and numeric fluents.
+numeric registers (real-valued pi variables and numeric parameters) and numeric fluents (the IR
+and its symbols: compiler/semantics/automaton.py). Tests and preconditions are evaluated by the
+evaluator the interpreter uses (compiler/semantics/evaluate.py), over what grounding knows of a
+state (`GroundState`). `ground` then runs the passes simplify.py (static literals decided) and
+liveness.py (the registers live at each state).
 
 Procedure calls in tail position become jumps (so tail recursion is finite); other calls push a
 return frame; a program whose grounding does not stay finite within the node limit is refused.
@@ -122,7 +126,6 @@ class _Grounder(Evaluator):
     def static_formula(self, f) -> bool:
         return not any(isinstance(x, (ir.FluentVal, ir.Now)) or (isinstance(x, ir.Atom) and isinstance(x.symbol, ir.Fluent))
                        for x in walk(f))
-
 
     # ------------------------------------------------------------------ driver
     def run(self) -> Automaton:

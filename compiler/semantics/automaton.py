@@ -254,10 +254,6 @@ class Node:
     acts: list[ActEdge] = field(default_factory=list)
     label: str = ""
 
-    @property
-    def edges(self) -> tuple[Edge, ...]:
-        return (*self.eps, *self.acts)
-
 
 @dataclass
 class Effects:
@@ -289,11 +285,6 @@ class Automaton:
             if e.eid < 0:
                 e.eid = nxt
                 nxt += 1
-
-    def edges(self):
-        for n in self.nodes:
-            yield from n.eps
-            yield from n.acts
 
 
 def edge_constants(nodes: list[Node]) -> set:
