@@ -17,6 +17,7 @@ negation pushed to the atoms, a function outside its table making its atom false
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from itertools import product
 
@@ -28,7 +29,7 @@ from tgolc.compiler.semantics.tables import Undefined
 Env = dict  # ir.Var -> value
 
 
-class Evaluator:
+class Evaluator(ABC):
     """The rules; the state and the residuals are the subclass's (the methods marked `state` and `residuals`)."""
 
     error_class: type[Exception]  # the error raised for a program the evaluation cannot serve
@@ -40,19 +41,21 @@ class Evaluator:
         self._numbers: dict = {}
 
     # ----------------------------------------------------------------- state (subclass)
+    @abstractmethod
     def now(self, state) -> Lin:
-        raise NotImplementedError
+        """The time of the last action in the state."""
 
+    @abstractmethod
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state):
-        raise NotImplementedError
+        """The value of a functional fluent's instance in the state."""
 
+    @abstractmethod
     def fluent_atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
         """A relational-fluent atom: every way it holds in the state."""
-        raise NotImplementedError
 
+    @abstractmethod
     def fresh(self, var: ir.Var, site) -> object:
         """A new unknown for a real-valued variable introduced at `site` (a pi or a quantifier)."""
-        raise NotImplementedError
 
     def bound_value(self, val, state):
         """A variable's binding as a term value."""
@@ -67,29 +70,30 @@ class Evaluator:
         return True
 
     # ----------------------------------------------------------------- residuals (subclass)
-    TRUE: object
+    TRUE: object  # the residual that always holds
 
+    @abstractmethod
     def constrained(self, c) -> object:
         """The residual of one linear constraint (not ground)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def constraints(self, cs: tuple) -> object:
         """The residual of a conjunction of linear constraints (those of a match)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def both(self, a, b) -> object:
-        raise NotImplementedError
+        """The residual of a conjunction of two residuals."""
 
     def is_true(self, r) -> bool:
         return r == self.TRUE
 
+    @abstractmethod
     def negation(self, alternatives: list, span) -> object | None:
         """The residual of `not atom` given the atom's residuals (one per way it holds), None when it is false."""
-        raise NotImplementedError
 
+    @abstractmethod
     def every(self, cases: list[Env], f: ir.Formula, env0: Env, state) -> Iterator[tuple[Env, object]]:
         """f holds in every case (`not some`): the answers, with the bindings env0."""
-        raise NotImplementedError
 
     # ----------------------------------------------------------------- helpers
     def error(self, message: str, span, hint: str | None = None) -> Exception:
