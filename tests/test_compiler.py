@@ -336,6 +336,51 @@ def test_each_analysis_of_the_automaton_runs_once_per_compile(monkeypatch):
         assert calls and max(calls.values()) == 1, calls
 
 
+# an `optimal` where the strict inequalities' margin (encode.EPS = 1e-4) is not proven harmless is confirmed by the
+# model without it (the closure); the corpus' margin_attained and margin_infimum cover its first two outcomes
+NARROW_MAX = """action a(t) poss t < 5 and t >= 0;
+action b(t) poss t <= 4.99995 and t >= 0;
+main { pi t [ a(t) ] | pi t [ b(t) ] }
+maximize now;
+"""
+EMPTY_WINDOW = """action a(t) poss t < 5.00001 and t > 5.00001;
+action b(t) poss t >= 7;
+main { pi t [ a(t) ] | pi t [ b(t) ] }
+"""
+
+
+def test_a_supremum_the_margin_hid_is_not_attained():
+    from fractions import Fraction
+
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    result = compile_model(load_model_text(NARROW_MAX, "narrow_max.gol"), encoding="steps")
+    assert result.status == "feasible" and "the supremum 5 is not attained" in result.message, result.message
+    assert result.objective == Fraction(99999, 20000) and result.check.valid
+
+
+@pytest.mark.parametrize("encoding", ["arcs", "steps"])
+def test_a_closure_answer_that_is_no_execution_is_cut_off(encoding):
+    """Without the margin, a(5.00001) is a solution of the model, not an execution (t < 5.00001 < t): it is cut
+    off, and the closure solved again has b(7), the answer's value, so the answer is the optimum."""
+    from tgolc.compiler.api import compile_model, load_model_text
+
+    result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"), encoding=encoding)
+    assert (result.status, result.objective) == ("optimal", 7) and result.check.valid
+    assert "rejected_answers" not in result.stats  # the closure's answers are not the solver's answers
+
+
+def test_a_closure_that_cannot_be_solved_leaves_the_answer_feasible(monkeypatch):
+    """When the closure gives up (here after its first rejected answer), nothing confirms the answer."""
+    from tgolc.compiler.api import compile_model, load_model_text
+    from tgolc.compiler.backends.milp import backend
+
+    monkeypatch.setattr(backend, "MAX_REJECTED", 0)
+    result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"))
+    assert (result.status, result.objective) == ("feasible", 7) and result.check.valid
+    assert "without that margin the model was not solved to optimality" in result.message, result.message
+
+
 DETERMINISTIC = [ROOT / "examples" / "coffee.gol", ROOT / "tests" / "cases" / "programs" / "tail_numeric_param.gol"]
 
 

@@ -54,6 +54,7 @@ from tgolc.compiler.semantics.automaton import (
     r_and,
     r_not,
     r_or,
+    register_order,
 )
 from tgolc.compiler.semantics.evaluate import Env, Evaluator, walk
 from tgolc.compiler.semantics.linear import Lin
@@ -164,7 +165,7 @@ class _Grounder(Evaluator):
                                hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
-        regs = frozenset(v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, Register))
+        regs = register_order({v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, Register)})
         self.nodes.append(Node(i, regs, ostate, label=_label(stack)))
         self.configs.append(config)
         return i

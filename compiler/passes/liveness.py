@@ -1,12 +1,12 @@
 """The registers live at each control state.
 
 In: an Automaton. Out: the same automaton (nodes, edges and their ids) with `Node.registers` the
-registers live there: read on some way on before anything rebinds them. Only live registers are
+registers live there (in `register_order`): read on some way on before anything rebinds them. Only live registers are
 carried from one step to the next.
 """
 from __future__ import annotations
 
-from tgolc.compiler.semantics.automaton import ActEdge, Automaton, Node, is_register, residual_symbols
+from tgolc.compiler.semantics.automaton import ActEdge, Automaton, Node, is_register, register_order, residual_symbols
 
 
 def live_registers(aut: Automaton) -> Automaton:
@@ -34,5 +34,5 @@ def live_registers(aut: Automaton) -> Automaton:
             if new != live[n.index]:
                 live[n.index] = new
                 changed = True
-    nodes = [Node(n.index, frozenset(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
+    nodes = [Node(n.index, register_order(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)

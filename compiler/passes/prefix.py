@@ -90,7 +90,7 @@ def after_prefix(aut: Automaton, executed: list) -> Automaton | None:
     if any(e.rel != first.rel or e.num != first.num for e in ends):
         return None
     nodes = list(aut.nodes)
-    root = Node(len(nodes), frozenset(), aut.nodes[first.node].ostate, label="after the executed prefix")
+    root = Node(len(nodes), (), aut.nodes[first.node].ostate, label="after the executed prefix")
     for d in ends:
         binds = tuple((r, d.values[r]) for r in sorted(aut.nodes[d.node].registers, key=str) if r in d.values)
         root.eps.append(Eps(root.index, d.node, r_and(list(d.pending)), binds))
@@ -101,7 +101,7 @@ def after_prefix(aut: Automaton, executed: list) -> Automaton | None:
 
 def _empty(aut: Automaton, executed: list) -> Automaton:
     """No way to perform the prefix: an automaton without a final state."""
-    root = Node(len(aut.nodes), frozenset(), (), label="the prefix cannot be performed")
+    root = Node(len(aut.nodes), (), (), label="the prefix cannot be performed")
     return Automaton(replace(aut.model, start=Fraction(executed[-1].time)), list(aut.nodes) + [root], root.index,
                      aut.effects, aut.registers, aut.constants)
 

@@ -417,7 +417,7 @@ def _edge_rows(aut: Automaton, e, outs: bool = True) -> list:
     if not isinstance(e, ActEdge):
         return rows + [(Lin.var(r) - v, "= 0") for r, v in e.binds]
     rows += [(Lin.var(TIME) - e.time, "= 0")]
-    rows += [(Lin.var(("fl'", f, k)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
+    rows += [(Lin.var(FluentSymbol(f, k, after=True)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
     own = _chain_values(e)
     rows = [(substitute_values(lin, own), op) for lin, op in rows]
     if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)

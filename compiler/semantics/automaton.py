@@ -44,13 +44,15 @@ class TimeSymbol:
 
 @dataclass(frozen=True)
 class FluentSymbol:
-    """The value of one instance of a numeric fluent."""
+    """The value of one instance of a numeric fluent (`after`: its value after the edge's action)."""
 
     fluent: str
     key: tuple
+    after: bool = False
 
     def __repr__(self) -> str:
-        return f"{self.fluent}({', '.join(map(str, self.key))})" if self.key else self.fluent
+        shown = f"{self.fluent}({', '.join(map(str, self.key))})" if self.key else self.fluent
+        return shown + ("'" if self.after else "")
 
     @property
     def instance(self) -> tuple[str, tuple]:
@@ -69,6 +71,12 @@ class Register:
 
     def __repr__(self) -> str:
         return f"{self.var.name}#{self.site}{'b' if self.alternate else ''}"
+
+
+def register_order(registers) -> tuple:
+    """Registers in an order that is the same in every run (sets of them are not: their hashes are
+    those of variables and strings)."""
+    return tuple(sorted(registers, key=repr))
 
 
 NOW = NowSymbol()
@@ -247,7 +255,7 @@ Edge = Eps | ActEdge
 @dataclass
 class Node:
     index: int
-    registers: frozenset  # registers in scope (kept across an action into this node)
+    registers: tuple  # registers in scope (kept across an action into this node), in a fixed order (register_order)
     ostate: tuple  # values of the finite-sorted functional fluents
     final: bool = False
     eps: list[Eps] = field(default_factory=list)
