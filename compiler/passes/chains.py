@@ -178,9 +178,9 @@ class _Compressor:
 
     @staticmethod
     def lookup(sym, w: _Walk, time: Lin | None) -> Lin | None:
-        if sym == NOW:
+        if sym is NOW:
             return w.now
-        if sym == TIME:
+        if sym is TIME:
             return time
         if isinstance(sym, FluentSymbol):
             return w.num.get(sym.instance)

@@ -54,7 +54,6 @@ from tgolc.compiler.semantics.automaton import (
     r_and,
     r_not,
     r_or,
-    register_order,
 )
 from tgolc.compiler.semantics.evaluate import Env, Evaluator, walk
 from tgolc.compiler.semantics.linear import Lin
@@ -165,8 +164,7 @@ class _Grounder(Evaluator):
                                hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
-        regs = register_order({v for frame_env in _envs(stack, env) for v in frame_env.values() if isinstance(v, Register)})
-        self.nodes.append(Node(i, regs, ostate, label=_label(stack)))
+        self.nodes.append(Node(i, (), ostate, label=_label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
 
@@ -538,14 +536,6 @@ def _stack_key(stack):
         item, stack = stack
         out.append(("restore", _freeze(item[1])) if isinstance(item, tuple) else id(item))
     return tuple(out)
-
-
-def _envs(stack, env):
-    yield env
-    while stack is not None:
-        item, stack = stack
-        if isinstance(item, tuple):
-            yield item[1]
 
 
 def _label(stack) -> str:

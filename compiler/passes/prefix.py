@@ -204,9 +204,9 @@ class _Walker:
     # ------------------------------------------------------------------ evaluation
     def lin(self, lin: Lin, s: _State, time: Fraction | None, values: dict) -> Lin:
         def lookup(sym) -> Lin | None:
-            if sym == NOW:
+            if sym is NOW:
                 return Lin.num(s.now)
-            if sym == TIME:
+            if sym is TIME:
                 return None if time is None else Lin.num(time)
             if isinstance(sym, FluentSymbol):
                 return Lin.num(self.numeric(s, sym.instance))

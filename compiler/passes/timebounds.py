@@ -585,9 +585,9 @@ def _propagate(aut: Automaton, steps: int, start: float) -> float | None:
 
 def _shown_lin(lin: Lin, aut: Automaton) -> str:
     def name(s) -> str:
-        if s == NOW:
+        if s is NOW:
             return "now"
-        if s == TIME:
+        if s is TIME:
             return "time"
         if isinstance(s, FluentSymbol):
             return s.fluent

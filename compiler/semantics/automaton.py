@@ -26,20 +26,35 @@ from tgolc.compiler.semantics.linear import Lin, combine, ground_truth
 
 
 # ---- the symbols of linear expressions
-@dataclass(frozen=True)
 class NowSymbol:
-    """`now`: the time of the last action (the start time before the first)."""
+    """`now`: the time of the last action (the start time before the first). One object, NOW:
+    compared by identity (the symbol every expression has), with a hash fixed across runs."""
+
+    __slots__ = ()
 
     def __repr__(self) -> str:
         return "now"
 
+    def __hash__(self) -> int:
+        return 1
 
-@dataclass(frozen=True)
+    def __reduce__(self) -> str:
+        return "NOW"
+
+
 class TimeSymbol:
-    """An action's own time, inside its precondition, its effects and its edge."""
+    """An action's own time, inside its precondition, its effects and its edge. One object, TIME."""
+
+    __slots__ = ()
 
     def __repr__(self) -> str:
         return "time"
+
+    def __hash__(self) -> int:
+        return 2
+
+    def __reduce__(self) -> str:
+        return "TIME"
 
 
 @dataclass(frozen=True)

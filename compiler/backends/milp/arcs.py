@@ -313,9 +313,9 @@ class ArcEncoder:
         const = float(lin.const)
         for sym, c in lin.coeffs.items():
             c = float(c)
-            if sym == NOW:
+            if sym is NOW:
                 t = self.time_of(self.a.source[e.src])
-            elif sym == TIME:
+            elif sym is TIME:
                 t = self.T[self.key(e)]
             elif not isinstance(e, ActEdge) and (sym in e.fresh or any(sym == r for r, _ in e.binds)):
                 t = self.reg(e.dst, sym)  # an action-free path reads what it binds as bound (chains.py)
@@ -531,7 +531,7 @@ class ArcEncoder:
                 self.sense = "min" if obj.sense == "minimize" else "max"
                 lin = objective_expression(self.aut, obj)
                 for sym, coef in lin.coeffs.items():
-                    if sym == NOW:
+                    if sym is NOW:
                         terms[last] = terms.get(last, 0.0) + float(coef)
                         continue
                     for e in acts:

@@ -341,9 +341,9 @@ class Encoder:
         const = float(lin.const)
         for sym, c in lin.coeffs.items():
             c = float(c)
-            if sym == NOW:
+            if sym is NOW:
                 col = self.tau[k]
-            elif sym == TIME:
+            elif sym is TIME:
                 col = self.tau[k + 1]
             elif isinstance(sym, FluentSymbol):
                 target = self.num(k, sym.instance)
