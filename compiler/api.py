@@ -57,6 +57,17 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
     return pipeline.compile_resolved(model, goal, options, deadline, str(path or model.path))
 
 
+def explain_model(model: ir.Model, *, horizon: int | None = None, objective=None, solver: str = "HIGHS",
+                  time_limit: float | None = None, path: str | Path | None = None, text: str | None = None,
+                  deadline: Deadline | None = None):
+    """Why the program has no execution: the least relaxation of its tests and preconditions that gives
+    one, and the schedule then (compiler/explain.py: an `Explanation`)."""
+    from tgolc.compiler import explain
+
+    model, goal = pipeline.objective_for(model, objective, path, text)
+    return explain.explain_model(model, goal, horizon, solver, deadline or Deadline.after(time_limit))
+
+
 def continue_model(model: ir.Model, executed: list, objective: tuple | None = None, *,
                    solver: str = "HIGHS", time_limit: float | None = None, horizon: int | None = None,
                    max_actions: int | None = None) -> Continuation:

@@ -276,7 +276,8 @@ class _Run:
         result = CompileResult(solved.status, horizon, self.goal.name, gap=solved.gap, stats=milp.stats,
                                seconds=self.seconds, provably_bounded=bounded)
         _assumed_bound(result, milp)
-        if result.status == Status.INFEASIBLE and not milp.margin_proven and _margin_matters(
+        exact_strict = milp.margin_proven or solved.strict  # no margin, or one that loses nothing
+        if result.status == Status.INFEASIBLE and not exact_strict and _margin_matters(
                 lambda: self.milp(closure())):
             _margin_unproven(result)
         actions = None
@@ -284,7 +285,7 @@ class _Run:
             result.bound_active = milp.bound_active(solved.values)
             actions = milp.decode(solved.values)  # 9: through the encoding's and the chains' back-maps
         result.milp_objective = solved.objective
-        if result.status == Status.OPTIMAL and not milp.margin_proven:
+        if result.status == Status.OPTIMAL and not exact_strict:
             def relaxed(judge):
                 m = closure()
                 return m, self.milp(m, judge=judge)

@@ -55,7 +55,7 @@ from tgolc.compiler.semantics.automaton import (
     r_not,
     r_or,
 )
-from tgolc.compiler.semantics.evaluate import Env, Evaluator, walk
+from tgolc.compiler.semantics.evaluate import Env, Evaluator, free_vars, walk
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.compiler.semantics.tables import Undefined
 
@@ -176,7 +176,8 @@ class _Grounder(Evaluator):
             node.final = True
             return out
         prog, rest = stack
-        add_eps = lambda st, e, guard=TRUE, binds=(), span=None: out.append(self._eps(n, (st, e, ostate), guard, binds, span))
+        add_eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(): out.append(
+            self._eps(n, (st, e, ostate), guard, binds, span, where))
         match prog:
             case ("restore", saved):
                 add_eps(rest, saved)
@@ -192,7 +193,7 @@ class _Grounder(Evaluator):
                     add_eps((item, rest), env)
             case ir.Test(cond=c):
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
-                    add_eps(rest, env2, guard, span=prog.span)
+                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2))
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 add_eps((yes, (t, rest)), env)
@@ -260,10 +261,10 @@ class _Grounder(Evaluator):
                 "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
                 "the program")
 
-    def _eps(self, src, config, guard, binds, span) -> int:
+    def _eps(self, src, config, guard, binds, span, where=()) -> int:
         dst = self.node(config)
         if guard != FALSE:
-            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span))
+            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span, where=where))
         return dst
 
     def tests(self, prog):
@@ -546,6 +547,19 @@ def _label(stack) -> str:
         return "return"
     span = getattr(item, "span", None)
     return f"{type(item).__name__.lower()}@{span}" if span else type(item).__name__.lower()
+
+
+def _bindings(cond, env) -> tuple:
+    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
+    to, by name: which instance of the test an edge is."""
+    out = []
+    for v in dict.fromkeys(free_vars(cond)):  # in the order the test mentions them
+        val = env.get(v) if v.role != "param" else None
+        if isinstance(val, Lin) and not val.coeffs:
+            val = val.const
+        if isinstance(val, (ir.Obj, Fraction)):
+            out.append((v.name, val))
+    return tuple(out)
 
 
 def _numbers(model: ir.Model):

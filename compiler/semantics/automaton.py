@@ -240,6 +240,7 @@ class Eps:
     binds: tuple[tuple[object, Lin], ...]  # register := value, evaluated at the source
     span: object = None
     fresh: tuple = ()  # registers given a new, unconstrained value here (real-valued pi variables)
+    where: tuple = ()  # a test's edge: (variable name, object or number) of its own variables (explanations)
     eid: int = -1  # the edge's id in its automaton (given by Automaton)
 
 
