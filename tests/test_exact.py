@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from tgolc.compiler.api import compile_file, compile_model, load_model_text
 
-from tests.cases import CASES, OPEN_BUGS
+from tests.cases import COMPILED_CASES, OPEN_BUGS
 
 pytest.importorskip("z3")
 
@@ -25,7 +25,7 @@ ROOT_COFFEE = Path(__file__).resolve().parent.parent / "examples" / "coffee.gol"
 
 def _case_params():
     return [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(strict=True, reason=OPEN_BUGS[c.id])]
-                         if c.id in OPEN_BUGS else []) for c in CASES]
+                         if c.id in OPEN_BUGS else []) for c in COMPILED_CASES]
 
 
 @pytest.mark.parametrize("case", _case_params())

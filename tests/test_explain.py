@@ -15,7 +15,7 @@ from tgolc.compiler.backends.milp.encode import has_strict
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.ground import ground
 
-from tests.cases import BY_ID, CASES
+from tests.cases import BY_ID, CASES, COMPILED_CASES
 from tests.generators import examples, fixed
 from tests.generators.programs import cases
 from tests.support import copy_examples, run_cli
@@ -29,8 +29,7 @@ EDITS = {
                         row="wait <= -8", old="wantsCoffee(sue, 0, 8);", new="wantsCoffee(sue, 0, 16);"),
 }
 NO_EXECUTION = [c for c in CASES if c.status == "no-execution"]
-# the compiler refuses concurrent programs (tests/test_concurrency.py) until it encodes them (issue 14)
-WITH_EXECUTION = [c for c in CASES if c.status == "execution" and "concurrency" not in c.features]
+WITH_EXECUTION = [c for c in COMPILED_CASES if c.status == "execution"]
 
 
 def test_every_no_execution_case_has_its_edit():

@@ -668,3 +668,8 @@ CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS]
 CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
+
+# the cases `tgolc compile` compiles: every case but the concurrent ones, which the compiler refuses
+# until it encodes concurrency (issue 14, item 2); the compiler's tests iterate these
+COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features]
+__all__ += ["COMPILED_CASES"]
