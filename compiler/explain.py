@@ -221,11 +221,11 @@ def _what(c) -> str:
 
 def _shown_row(row, milp) -> str:
     """`wait <= -8`: the ground row with its constant on the right."""
-    from tgolc.compiler.passes.ground import NOW
+    from tgolc.compiler.semantics.automaton import NOW, TIME, FluentSymbol
     terms = []
     for sym, c in row.lin.coeffs.items():
-        name = "now" if sym == NOW else "time" if sym == ("time",) else \
-            f"{sym[1]}{_args(sym[2])}" if isinstance(sym, tuple) and sym and sym[0] == "fl" else \
+        name = "now" if sym is NOW else "time" if sym is TIME else \
+            f"{sym.fluent}{_args(sym.key)}" if isinstance(sym, FluentSymbol) else \
             getattr(getattr(sym, "var", None), "name", str(sym))
         sign = "-" if c < 0 else "+"
         size = "" if abs(c) == 1 else f"{abs(c)}*"

@@ -476,9 +476,9 @@ def _end_time_objective(run: _Run) -> tuple[float, float] | None:
         return 1.0, 0.0
     if goal.kind != ObjectiveKind.EXPR:
         return None
-    from tgolc.compiler.backends.milp.encode import _objective_lin
-    from tgolc.compiler.passes.ground import NOW
-    lin = _objective_lin(run.aut, goal.expr)
+    from tgolc.compiler.backends.milp.encode import objective_expression
+    from tgolc.compiler.semantics.automaton import NOW
+    lin = objective_expression(run.aut, goal.expr)
     if set(lin.coeffs) != {NOW} or (lin.coeffs[NOW] > 0) != (goal.expr.sense == "minimize"):
         return None
     return float(lin.coeffs[NOW]), float(lin.const)

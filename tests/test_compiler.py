@@ -176,16 +176,17 @@ def test_the_margin_of_a_strict_row():
     from tgolc.compiler.api import load_model_text
     from tgolc.compiler.backends.milp.encode import EPS, fractional_fluents, strict_margin
     from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.semantics.automaton import NOW, FluentSymbol
     from tgolc.compiler.semantics.linear import Lin
 
     aut = ground(load_model_text(STRICT_COUNT.replace("cost + 3", "cost + 1/2"), "m.gol"))
     fractional = fractional_fluents(aut)
     assert fractional == {("cost", ())}
-    cnt, cost = Lin.var(("fl", "cnt", ())), Lin.var(("fl", "cost", ()))
+    cnt, cost = Lin.var(FluentSymbol("cnt", ())), Lin.var(FluentSymbol("cost", ()))
     assert strict_margin(cnt - Lin.num(3), fractional, aut.model) == 1.0  # cnt < 3: cnt <= 2
     assert strict_margin(cnt.scale(2) - Lin.num(Fraction(5, 2)), fractional, aut.model) == 0.5  # 2 cnt <= 2
     assert strict_margin(cost - Lin.num(3), fractional, aut.model) == EPS
-    assert strict_margin(cnt - Lin.var(("now",)), fractional, aut.model) == EPS
+    assert strict_margin(cnt - Lin.var(NOW), fractional, aut.model) == EPS
 
 
 # ---------------------------------------------------------------------------------------------
@@ -383,3 +384,24 @@ def test_a_closure_that_cannot_be_solved_leaves_the_answer_feasible(monkeypatch)
     result = compile_model(load_model_text(EMPTY_WINDOW, "empty_window.gol"))
     assert (result.status, result.objective) == ("feasible", 7) and result.check.valid
     assert "without that margin the model was not solved to optimality" in result.message, result.message
+
+
+DETERMINISTIC = [ROOT / "examples" / "coffee.gol", ROOT / "tests" / "cases" / "programs" / "tail_numeric_param.gol"]
+
+
+@pytest.mark.parametrize("path", DETERMINISTIC, ids=lambda p: p.name)
+def test_the_emitted_model_is_the_same_in_every_run(path, tmp_path):
+    """Two compiles of one program in fresh processes (different hash seeds) write the identical LP
+    file: register names and the order of columns and rows do not depend on object ids or on set order."""
+    import os
+    import subprocess
+    import sys
+
+    texts = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"m{seed}.lp"
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        subprocess.run([sys.executable, "-m", "tgolc", "compile", str(path), "--emit-model", str(out)],
+                       env=env, capture_output=True, text=True, check=True, cwd=tmp_path)
+        texts.append(out.read_text())
+    assert texts[0] == texts[1]

@@ -587,6 +587,17 @@ SCALED_NOW = Case(
     features=("now", "rigid", "found"),
 )
 
+UNDEFINED_IN_DISJUNCT_ANSWER = [("lift", ("small",), "1")]
+UNDEFINED_IN_DISJUNCT = Case(
+    "undefined_in_disjunct", FOUND / "undefined_in_disjunct.gol", horizon=1, status="execution",
+    best_makespan=Fraction(1), executions=1, answers=[UNDEFINED_IN_DISJUNCT_ANSWER], valid=[UNDEFINED_IN_DISJUNCT_ANSWER],
+    invalid=[
+        Invalid([("lift", ("large",), "1")], "precondition", 1, "heavy(weight(large)) holds, but lift needs b = small"),
+        Invalid([("lift", ("small",), "2")], "constraint", 1, "lift is at 1"),
+    ],
+    features=("function", "rigid", "found"),
+)
+
 MARGIN_ATTAINED = Case(
     "margin_attained", FOUND / "margin_attained.gol", horizon=1, status="execution", best_makespan=Fraction(5),
     executions=2, answers=[[("a", (), "5")], [("b", (), "100001/20000")]],
@@ -622,7 +633,7 @@ MARGIN_TIE = Case(
 )
 
 FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
-                           MARGIN_INFIMUM, MARGIN_TIE]
+                           MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
@@ -701,3 +712,8 @@ CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS]
 CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
+
+# the cases `tgolc compile` compiles: every case but the concurrent ones, which the compiler refuses
+# until it encodes concurrency (issue 14, item 2); the compiler's tests iterate these
+COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features]
+__all__ += ["COMPILED_CASES"]

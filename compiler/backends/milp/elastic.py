@@ -22,9 +22,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
-from tgolc.compiler.backends.milp.encode import Encoder, MilpModel, _add, _Builder
+from tgolc.compiler.backends.milp.encode import Builder, Encoder, MilpModel, add_coeffs
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.passes.ground import TRUE, Automaton, GroundAction, RAnd, RLin
+from tgolc.compiler.semantics.automaton import TRUE, Automaton, GroundAction, RAnd, RLin
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.compiler.source import Span
 
@@ -118,7 +118,7 @@ class ElasticEncoder(Encoder):
         if hi <= 1e-12:
             return
         self.b.upper[s] = max(self.b.upper[s], hi)
-        self.b.le(_add(coeffs, {sel: hi, s: -1.0}), hi - const)
+        self.b.le(add_coeffs(coeffs, {sel: hi, s: -1.0}), hi - const)
 
     def slack_column(self, row: Row) -> int:
         if row not in self.slack:
@@ -144,7 +144,7 @@ def _extended(milp: MilpModel, binaries: int, rows: list[dict[int, float]]) -> M
     """milp with `binaries` more binary columns and the rows `row . x <= 0`."""
     n = milp.lower.size + binaries
     A_ub = sp.vstack([sp.hstack([milp.A_ub, sp.csr_matrix((milp.A_ub.shape[0], binaries))]),
-                      _Builder.matrix(rows, n)]).tocsr()
+                      Builder.matrix(rows, n)]).tocsr()
     A_eq = sp.hstack([milp.A_eq, sp.csr_matrix((milp.A_eq.shape[0], binaries))]).tocsr()
     stats = milp.stats | {"encoding": "elastic steps", "variables": n, "binaries": milp.stats["binaries"] + binaries,
                           "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz)}
