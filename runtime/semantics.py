@@ -197,24 +197,62 @@ class Semantics(Evaluator):
 
 
     # ----------------------------------------------------------------- actions
-    def do_action(self, ga: GroundAction, sit: Situation) -> Situation:
-        """The successor situation under the successor state axioms (effects evaluated in `sit`)."""
+    def do_action(self, ga: GroundAction, sit: Situation, decided: dict | None = None) -> Situation:
+        """The successor situation under the successor state axioms (effects evaluated in `sit`).
+        `decided`: the truth of the effect conditions that depend on unknowns (see `outcomes`)."""
         values = dict(sit.values)
         for fl in self.model.fluents.values():
             effects = [e for e in fl.effects if e.action is ga.action]
             if effects:
-                values[fl.name] = self.apply_effects(fl, effects, ga, sit)
+                values[fl.name] = self.apply_effects(fl, effects, ga, sit, decided or {})
         return Situation(sit, ga, values, sit.length + 1, ga.time)
 
-    def apply_effects(self, fl: ir.Fluent, effects, ga: GroundAction, sit: Situation):
+    def outcomes(self, ga: GroundAction, sit: Situation) -> Iterator[tuple[Situation, tuple]]:
+        """The successor situations and the constraints under which each is the one: an effect
+        condition over unknowns (`when t >= 5`, with t a pi variable) holds on some branches and not
+        on others, so each of its cases is a branch with its constraints, exactly as a test's."""
+        open_conditions = list(self.open_conditions(ga, sit))
+        if not open_conditions:
+            yield self.do_action(ga, sit), ()
+            return
+        for choice in product((True, False), repeat=len(open_conditions)):
+            cases = [(e.when if holds else ir.NotF(e.when, e.span), env) for (e, env), holds in zip(open_conditions, choice)]
+            decided = {(id(e), _freeze_env(env)): holds for (e, env), holds in zip(open_conditions, choice)}
+            for cs in self.all_hold(cases, sit):
+                yield self.do_action(ga, sit, decided), cs
+
+    def open_conditions(self, ga: GroundAction, sit: Situation) -> Iterator[tuple[ir.Effect, Env]]:
+        """The effect instances of this action whose condition depends on unknowns of the store."""
+        for fl in self.model.fluents.values():
+            for e in fl.effects:
+                if e.action is not ga.action or isinstance(e.when, ir.TrueF):
+                    continue
+                for env in self.effect_instances(fl, e, ga, sit):
+                    if any(cs for _, cs in self.holds(e.when, env, sit)):
+                        yield e, env
+
+    def effect_instances(self, fl: ir.Fluent, e: ir.Effect, ga: GroundAction, sit: Situation) -> Iterator[Env]:
+        m = self.match_row(e.pattern, ga.args, {e.time: ga.time}, sit)
+        if m is not None:
+            yield from self.ground_vars(fl.params, m[0])
+
+    def all_hold(self, cases: list, sit: Situation, i: int = 0, acc: tuple = ()) -> Iterator[tuple]:
+        """Every way all the (formula, bindings) cases hold together: their constraints."""
+        if i == len(cases):
+            yield acc
+            return
+        f, env = cases[i]
+        for _, cs in self.holds(f, env, sit):
+            yield from self.all_hold(cases, sit, i + 1, acc + cs)
+
+    def apply_effects(self, fl: ir.Fluent, effects, ga: GroundAction, sit: Situation, decided: dict):
         plus, minus, assigned = set(), set(), {}
         for e in effects:
-            base = {e.time: ga.time}
-            m = self.match_row(e.pattern, ga.args, base, sit)
-            if m is None:
-                continue
-            for env in self.ground_vars(fl.params, m[0]):
-                if not self.deterministic(e.when, env, sit):
+            for env in self.effect_instances(fl, e, ga, sit):
+                applies = decided.get((id(e), _freeze_env(env)))
+                if applies is None:
+                    applies = self.deterministic(e.when, env, sit)
+                if not applies:
                     continue
                 key = tuple(env[v] for v in fl.params)
                 if e.kind == "true":
@@ -235,9 +273,11 @@ class Semantics(Evaluator):
         return new
 
     def deterministic(self, f: ir.Formula, env: Env, sit: Situation) -> bool:
+        """Does a condition that the state decides (no unknowns: `outcomes` splits the others) hold?"""
         for _, cs in self.holds(f, env, sit):
             if cs:
-                raise ExecutionError("an effect condition may not depend on unknown times", getattr(f, "span", None))
+                raise ExecutionError("an effect condition over unknown times is decided only where the action is "
+                                     "performed", getattr(f, "span", None))
             return True
         return False
 
@@ -524,9 +564,9 @@ class Semantics(Evaluator):
         found = False
         for _, pcs in self.holds(ga.action.poss, pre, sit):
             found = True
-            nxt = self.do_action(ga, sit)
             why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else _show(ga)}: the time violates the program's temporal constraints or the precondition", prog.span)
-            yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs, why
+            for nxt, ecs in self.outcomes(ga, sit):
+                yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs + ecs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
 
@@ -619,6 +659,10 @@ def _firing(interrupt: ir.Interrupt) -> ir.Prog:
 class _Condition(ir.Test):
     """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
     conditionals and loops test their condition together with the first step of the branch)."""
+
+
+def _freeze_env(env: Env) -> frozenset:
+    return frozenset((id(k), v) for k, v in env.items() if not isinstance(v, Lin))
 
 
 def _tests(prog: ir.If | ir.While) -> tuple[ir.Test, ir.Test]:

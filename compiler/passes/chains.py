@@ -149,7 +149,7 @@ class _Compressor:
             return False
         if c is None:
             w.guards.append(monotone)
-        eff = self.aut.effects[e.action]
+        eff = e.effects or self.aut.effects[e.action]  # an edge's own: one case of conditional effects
         new_num = {(f, key): self.lin(val, w, time) for f, key, val in eff.numeric}
         for g in eff.dels:
             w.rel[g] = False

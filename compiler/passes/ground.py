@@ -60,6 +60,7 @@ from tgolc.compiler.semantics.linear import Lin
 from tgolc.compiler.semantics.tables import Undefined
 
 MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
+MAX_EFFECT_CASES = 6  # conditional effects of one ground action that read the state: 2^6 edges at most
 MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter before it becomes a register
 
 
@@ -146,15 +147,20 @@ class _Grounder(Evaluator):
         self.unrolled: dict[tuple[ir.Call, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
         self.nontail_recursion = False  # a recursive call not in tail position was grounded
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
-        for f in model.fluents.values():
+        # effects whose condition reads the state or the action's time: each case is an action edge of its own
+        self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
+                            if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
+        for f in self.object_fluents:
             for e in f.effects:
-                if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when):
-                    raise CompileError(f"the compiler does not yet encode effect conditions over fluents or times "
-                                       f"(`when` on an effect of {f.name})", e.span)
+                if id(e) in self.conditional:
+                    raise CompileError(f"the compiler does not yet encode effect conditions over fluents or times on "
+                                       f"an object-valued fluent (`when` on an effect of {f.name}); `tgolc interpret` "
+                                       "runs it", e.span)
 
-    def static_formula(self, f) -> bool:
+    def static_formula(self, f, time: ir.Var | None = None) -> bool:
+        """Decided by the tables and the object state alone (no fluent, no `now`, not the action's time)."""
         return not any(isinstance(x, (ir.FluentVal, ir.Now)) or (isinstance(x, ir.Atom) and isinstance(x.symbol, ir.Fluent))
-                       for x in walk(f))
+                       or (isinstance(x, ir.VarRef) and x.var is time) for x in walk(f))
 
     # ------------------------------------------------------------------ driver
     def run(self) -> Automaton:
@@ -324,11 +330,39 @@ class _Grounder(Evaluator):
             if guard == FALSE:
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
-            self.effects.setdefault(ga, self.instantiate_effects(ga, act, ostate))
+            base, conditional = self.instantiate_effects(ga, act, ostate)
+            self.effects.setdefault(ga, base)
             dst = self.node((rest, env2, new_ostate))
-            self.nodes[n].acts.append(ActEdge(n, dst, ga, time, guard, prog.span))
+            for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
+                edge_guard = r_and([guard, case])
+                if edge_guard != FALSE:
+                    self.nodes[n].acts.append(ActEdge(n, dst, ga, time, edge_guard, prog.span, effects=effects))
             out.append(dst)
         return out
+
+    def effect_cases(self, base: Effects, conditional: list, ostate, time: Lin, span):
+        """(guard, effects) per case of the conditions that read the state or the time: the edge of a
+        case holds its guard and makes exactly the effects whose conditions hold (None: no condition,
+        the action's effects as they are). The cases exclude one another and cover every state."""
+        if not conditional:
+            yield TRUE, None
+            return
+        if len(conditional) > MAX_EFFECT_CASES:
+            raise CompileError(f"an action with more than {MAX_EFFECT_CASES} conditional effects that read the state "
+                               f"(2^{len(conditional)} cases)", span, hint="`tgolc interpret` runs the program")
+        state = GroundState(ostate, time)
+        sides = []
+        for e, env, effect in conditional:
+            env = {**env, e.time: TIME}
+            yes = r_or([g for _, g in self.holds(e.when, env, state)])
+            no = r_or([g for _, g in self.holds(ir.NotF(e.when, e.span), env, state)])
+            sides.append(((yes, effect), (no, None)))
+        for choice in product(*sides):
+            chosen = [eff for _, eff in choice if eff is not None]
+            effects = Effects([*base.adds, *(g for kind, g in chosen if kind == "true")],
+                              [*base.dels, *(g for kind, g in chosen if kind == "false")],
+                              [*base.numeric, *(g for kind, g in chosen if kind == "value")])
+            yield r_and([case for case, _ in choice]), effects
 
     def matches(self, e: ir.Effect, ga: GroundAction, state: GroundState):
         """The bindings of the fluent's parameters under which the effect applies to the ground action."""
@@ -359,8 +393,11 @@ class _Grounder(Evaluator):
             out.append((name, tuple(sorted(table.items(), key=str))))
         return tuple(out)
 
-    def instantiate_effects(self, ga, act, ostate) -> Effects:
+    def instantiate_effects(self, ga, act, ostate) -> tuple[Effects, list]:
+        """The effects that always apply, and the instances of conditional ones (effect, bindings,
+        (kind, what it makes)) whose conditions read the state or the time (`effect_cases`)."""
         eff = Effects([], [], [])
+        conditional = []
         state = GroundState(ostate)
         for fl in self.model.fluents.values():
             if fl in self.object_fluents:
@@ -369,16 +406,22 @@ class _Grounder(Evaluator):
                 if e.action is not act:
                     continue
                 for env in self.matches(e, ga, state):
-                    if not self.static_true(e.when, env, ostate):
+                    if id(e) not in self.conditional and not self.static_true(e.when, env, ostate):
                         continue
                     key = tuple(env[v] for v in fl.params)
-                    if e.kind == "true":
-                        eff.adds.append((fl.name, key))
-                    elif e.kind == "false":
-                        eff.dels.append((fl.name, key))
+                    if e.kind == "value":
+                        made = ("value", (fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
                     else:
-                        eff.numeric.append((fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
-        return eff
+                        made = (e.kind, (fl.name, key))
+                    if id(e) in self.conditional:
+                        conditional.append((e, env, made))
+                    elif e.kind == "true":
+                        eff.adds.append(made[1])
+                    elif e.kind == "false":
+                        eff.dels.append(made[1])
+                    else:
+                        eff.numeric.append(made[1])
+        return eff, conditional
 
     # ------------------------------------------------------------------ the state (evaluator hooks)
     def now(self, state: GroundState) -> Lin:

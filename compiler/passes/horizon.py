@@ -89,7 +89,7 @@ def _required_false(guard) -> list:
 def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
     """The once-edges, and how many of them an execution can take at most: the once-edges that
     require the same instance g false, none reaching another without making g true, count once."""
-    deleted = {g for eff in aut.effects.values() for g in eff.dels}
+    deleted = {g for eff in aut.all_effects() for g in eff.dels}  # the conditional ones too
     adders: dict[tuple, set] = {}  # instance -> ids of the action edges (chains) with an action making it true
     for n in aut.nodes:
         for e in n.acts:

@@ -175,7 +175,7 @@ class _Walker:
             pass  # equal: on time; different: a deviation, accepted as the timeline does
         else:
             pending.append(RLin(time - Lin.num(observed), "="))
-        eff = self.aut.effects[e.action]
+        eff = e.effects or self.aut.effects[e.action]  # an edge's own: one case of conditional effects
         rel = dict(s.rel)
         for g in eff.dels:
             rel[g] = False

@@ -14,7 +14,7 @@ from tgolc.compiler.semantics.automaton import FALSE, TRUE, Automaton, Node, RAn
 
 
 def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
-    changed = {g for eff in aut.effects.values() for g in (*eff.adds, *eff.dels)}
+    changed = {g for eff in aut.all_effects() for g in (*eff.adds, *eff.dels)}
     model = aut.model
     memo: dict[int, tuple] = {}  # id(residual) -> (residual, simplified): guards are shared between edges
 

@@ -249,7 +249,9 @@ class ActEdge:
     guard: Residual
     span: object = None
     chain: tuple = ()  # all actions, in order (compressed edges)
-    effects: Effects | None = None  # net effects of the chain (compressed edges)
+    # the edge's own effects: a chain's net effects (compressed edges), or one case of an action's conditional
+    # effects (the guard holds that case's conditions); None: the action's, Automaton.effects
+    effects: Effects | None = None
     binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
     outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
     eid: int = -1  # the edge's id in its automaton (given by Automaton)
@@ -303,6 +305,11 @@ class Automaton:
             if e.eid < 0:
                 e.eid = nxt
                 nxt += 1
+
+    def all_effects(self) -> list[Effects]:
+        """Every ground action's effects and every edge's own (a chain's net effects, or one case of
+        conditional effects): what some execution may make."""
+        return [*self.effects.values(), *(e.effects for n in self.nodes for e in n.acts if e.effects is not None)]
 
 
 def edge_constants(nodes: list[Node]) -> set:

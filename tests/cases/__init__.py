@@ -444,6 +444,19 @@ SMALL = [
              Invalid([("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "7")], "constraint", 3, "u >= now + 1 = 8"),
          ],
          features=("poss", "real-pi", "test")),
+    # conditional effects over a fluent and over the action's time (issue 14): a case split in the interpreter,
+    # one action edge per case in the compiler
+    Case("conditional_effects", _p("conditional_effects.gol"), horizon=3, status="execution", best_makespan=Fraction(5),
+         executions=1, answers=[[("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")]],
+         valid=[[("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")],
+                [("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "7")]],
+         invalid=[
+             Invalid([("drop", ("box",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")], "precondition", 2,
+                     "the box is not fragile: dropping it breaks nothing"),
+             Invalid([("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "4")], "test", None,
+                     "a tick before 5 does not make late true"),
+         ],
+         features=("conditional-effect", "pi-sort", "real-pi", "test")),
     # an exogenous action (issue 14): never performed offline; in a schedule (what happened) the world's
     # action, which the program reacts to (tests/test_checker.py and tests/test_monitor.py check such histories)
     Case("exogenous_alarm", _p("exogenous_alarm.gol"), horizon=2, status="execution", best_makespan=Fraction(5),

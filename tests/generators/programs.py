@@ -269,10 +269,18 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     kind = pick(draw, ["true", "false"])
     when = None
     rels = [r for r, s in dom.relations.items() if s == sort]
-    if sort and rels and draw(st.integers(0, 3)) == 0:  # static conditions only (the compiler's limit)
+    others = [f for f, s in sorted(dom.flags.items()) if s is None or s == sort]
+    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag"])  # one draw: every case as likely as before
+    if cond == "relation" and sort and rels:  # a static condition
         when = app(pick(draw, rels), name("o"))
-    elif sort and dom.cost == sort and draw(st.integers(0, 4)) == 0:
+    elif cond == "cost" and sort and dom.cost == sort:
         when = compare(pick(draw, [">=", "<"]), app("cost", name("o")), num(draw(st.integers(0, 3))))
+    elif cond == "time":  # over the action's time or the state (issue 14): a case split in both
+        when = compare(pick(draw, [">=", "<", "<="]), name("t"), num(draw(st.integers(0, 5))))
+    elif cond == "flag" and others:
+        other = pick(draw, others)
+        atom = app(other, name("o")) if dom.flags[other] else name(other)
+        when = ast.Not(SPAN, atom) if draw(st.booleans()) else atom
     return ast.Effect(SPAN, kind, None, call(action, *args, name("t")), when)
 
 
