@@ -145,12 +145,15 @@ def automaton(model: ir.Model, deadline: Deadline, prefix=None):
     """The program's automaton with its chains compressed; with `prefix` (executed actions), the automaton
     of its continuations (None when the prefix walk does not model the program's state)."""
     from tgolc.compiler.passes.chains import compress
-    from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.passes.ground import ground, world_actions
 
-    aut = ground(model, deadline=deadline)
+    world = world_actions(model, prefix or [])  # the exogenous actions that happened
+    if world is None:
+        return None
+    aut = ground(model, deadline=deadline, world=world)
     if prefix is not None:
         from tgolc.compiler.passes.prefix import after_prefix
-        aut = after_prefix(aut, prefix)
+        aut = after_prefix(aut, prefix, world)
         if aut is None:
             return None
     return compress(aut, deadline=deadline)

@@ -493,3 +493,15 @@ def test_an_exogenous_action_going_back_in_time_is_rejected(alarm_model):
     update = mon.observe("alarm", (), F(1))
     assert update.status == "rejected" and "time goes backwards" in update.message
     assert mon.rest == [TimedAction("work", (), F(5))]
+
+
+def test_the_milp_with_an_exogenous_action_in_the_prefix(alarm_model):
+    """The prefix walk applies the world's action where it happened (its effects count as changes, so the
+    program's test `alarmRaised` is not decided by the initial value): the MILP's continuation evacuates."""
+    after_alarm = continue_model(alarm_model, [TimedAction("work", (), F(2)), TimedAction("alarm", (), F(3))])
+    assert after_alarm.status == "optimal" and after_alarm.steps == [("work", ()), ("alarm", ()), ("evacuate", ())]
+    too_early = continue_model(alarm_model, [TimedAction("alarm", (), F(1))])
+    assert too_early.status == "infeasible" and too_early.provably_bounded
+    at_the_end = continue_model(alarm_model, [TimedAction("work", (), F(2)), TimedAction("work", (), F(5)),
+                                              TimedAction("alarm", (), F(6))])
+    assert at_the_end.status == "optimal" and at_the_end.steps[-1] == ("alarm", ())

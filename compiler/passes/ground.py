@@ -64,11 +64,15 @@ MAX_EFFECT_CASES = 6  # conditional effects of one ground action that read the s
 MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter before it becomes a register
 
 
-def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
+def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE,
+           world: dict | None = None) -> Automaton:
     """The automaton, its static literals decided (passes/simplify.py) and its live registers
-    computed (passes/liveness.py)."""
+    computed (passes/liveness.py). `world`: the exogenous actions that happened (`world_actions`),
+    whose effects count among what may change a fluent."""
     refuse_concurrency(model)
     aut = _Grounder(model, max_nodes, deadline).run()
+    for ga, (_, effects) in (world or {}).items():
+        aut.effects.setdefault(ga, effects)
     aut = live_registers(static_literals(aut, deadline))
     constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
@@ -109,6 +113,34 @@ def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
         return _Grounder(model, max_nodes=0).value(obj.expr, {}, GroundState((), None))
     except (Undefined, KeyError):
         raise CompileError("an objective may use numbers, numeric fluents and `now` only", obj.span) from None
+
+
+def world_actions(model: ir.Model, steps) -> dict | None:
+    """The exogenous actions among `steps` (objects with .name and .args as text) as the world performed
+    them: GroundAction -> (the residual of its precondition over the pre-state and TIME, its Effects);
+    None when one reads or sets an object-valued fluent or has a condition over the state (the prefix
+    walk then gives way to the interpreter's search)."""
+    g = _Grounder(model, max_nodes=0)
+    objects = {str(o): o for o in model.objects}
+    start = GroundState(g.initial_ostate())
+    out = {}
+    for step in steps:
+        act = model.actions.get(step.name)
+        if act is None or not act.exogenous:
+            continue
+        if _reads_object_fluent(act.poss, g):
+            return None
+        ga = GroundAction(act, tuple(objects[a] for a in step.args))
+        base, conditional = g.instantiate_effects(ga, act, start.ostate)
+        if conditional or any(e.action is act for f in g.object_fluents for e in f.effects):
+            return None
+        pre = {**dict(zip(act.params, ga.args)), act.time: TIME}
+        out[ga] = (r_or([r for _, r in g.holds(act.poss, pre, start)]), base)
+    return out
+
+
+def _reads_object_fluent(f: ir.Formula, g: _Grounder) -> bool:
+    return any(isinstance(x, ir.FluentVal) and x.fluent in g.object_fluents for x in walk(f))
 
 
 @dataclass(frozen=True)
@@ -163,10 +195,12 @@ class _Grounder(Evaluator):
                        or (isinstance(x, ir.VarRef) and x.var is time) for x in walk(f))
 
     # ------------------------------------------------------------------ driver
-    def run(self) -> Automaton:
-        ostate = tuple((f.name, tuple(sorted(((k, f.initial.get(k, f.default)) for k in product(
+    def initial_ostate(self) -> tuple:
+        return tuple((f.name, tuple(sorted(((k, f.initial.get(k, f.default)) for k in product(
             *(self.model.domain(v.sort) for v in f.params))), key=str))) for f in self.object_fluents)
-        root = self.node(((self.model.main, None), {}, ostate))
+
+    def run(self) -> Automaton:
+        root = self.node(((self.model.main, None), {}, self.initial_ostate()))
         work = [root]
         done = set()
         while work:

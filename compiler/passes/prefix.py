@@ -75,11 +75,13 @@ class Before:
         return f"{self.register!r}'{self.n}"
 
 
-def after_prefix(aut: Automaton, executed: list) -> Automaton | None:
-    """The automaton of the continuations of `executed` (objects with .name, .args (str), .time)."""
+def after_prefix(aut: Automaton, executed: list, world: dict | None = None) -> Automaton | None:
+    """The automaton of the continuations of `executed` (objects with .name, .args (str), .time).
+    `world`: its exogenous actions (compiler.passes.ground.world_actions): the world performed them,
+    where they are, before the program's next step, as the reference semantics has it."""
     if not executed:
         return aut
-    walker = _Walker(aut, executed)
+    walker = _Walker(aut, executed, world or {})
     try:
         ends = walker.run()
     except _GiveUp:
@@ -116,9 +118,10 @@ def _model_after(aut: Automaton, executed: list, done: Done):
 
 
 class _Walker:
-    def __init__(self, aut: Automaton, executed: list):
+    def __init__(self, aut: Automaton, executed: list, world: dict):
         self.aut = aut
         self.executed = executed
+        self.world = {(ga.name, tuple(map(str, ga.args))): (ga, guard) for ga, (guard, _) in world.items()}
         self.transitions = 0
         self.renamed = 0
         self.names: dict = {}  # readable names of the renamed unknowns
@@ -137,6 +140,12 @@ class _Walker:
                 continue
             node = self.aut.nodes[s.node]
             want = self.executed[s.i]
+            exogenous = self.world.get((want.name, tuple(want.args)))
+            if exogenous is not None:  # the world acted here: the program stays where it is
+                nxt = self.world_acts(s, *exogenous, Fraction(want.time))
+                if nxt is not None:
+                    stack.append(nxt)
+                continue
             for e in reversed(node.acts):
                 if e.action.name == want.name and tuple(map(str, e.action.args)) == tuple(want.args):
                     nxt = self.act(s, e, Fraction(want.time))
@@ -188,6 +197,13 @@ class _Walker:
                 raise _GiveUp
             num[(f, key)] = v.const
         return _State(e.dst, s.i + 1, s.values, tuple(pending), rel, num, observed)
+
+    def world_acts(self, s: _State, ga, guard, observed: Fraction) -> _State | None:
+        """An exogenous action at its observed time: its precondition and the time order must hold
+        (residuals over the unknowns are kept), its effects apply; the control state is unchanged."""
+        edge = ActEdge(s.node, s.node, ga, Lin.num(observed), guard)
+        done = self.act(s, edge, observed)
+        return None if done is None else replace(done, node=s.node)
 
     def rename(self, r, values: dict, pending: list) -> None:
         """r gets a new value: the old unknown r, where constraints or values still use it, becomes a copy."""
