@@ -104,7 +104,7 @@ def _interpret(args) -> int:
                 print(f"execution {i}:")
             print(ex.schedule.table())
             if show_objective and goal.valued:
-                print(_objective_line(ex))
+                print(_objective_line(ex, goal.sense))
             for n in ex.notes:
                 print(f"note: {n}")
     if docs:
@@ -134,28 +134,29 @@ def _interpret(args) -> int:
         complete = result.exhausted and not result.cut
         if best is not None:
             i, opt = best
-            print(f"best{'' if complete else ' of these'}: {goal.name} = {_optimum_text(opt)} (execution {i})",
+            print(f"best{'' if complete else ' of these'}: {goal.name} = {_optimum_text(opt, goal.sense)} (execution {i})",
                   file=out if complete else status_out)
         if complete:
             print(f"{len(docs)} execution(s)", file=out)
     return 0
 
 
-def _objective_line(ex) -> str:
+def _objective_line(ex, sense: str) -> str:
     """`makespan = 165`, and what the action sequence allows at best when chooseTimes' times do not reach it."""
     from tgolc.runtime.trace import fmt_time
     name, value = ex.schedule.objective
     text = f"{name} = {fmt_time(value) if value is not None else 'not fixed by these times'}"
     if ex.best is not None and not (ex.best.attained and ex.best.bound == value):
-        text += f" at these times; at best {_optimum_text(ex.best)} for these actions"
+        text += f" at these times; at best {_optimum_text(ex.best, sense)} for these actions"
     return text
 
 
-def _optimum_text(opt) -> str:
+def _optimum_text(opt, sense: str) -> str:
     from tgolc.runtime.trace import fmt_time
     if opt.bound is None:
         return "unbounded" if not opt.attained else "none"
-    return fmt_time(opt.bound) if opt.attained else f"{fmt_time(opt.bound)}, an infimum or supremum not attained"
+    bound = "infimum" if sense == "min" else "supremum"
+    return fmt_time(opt.bound) if opt.attained else f"{fmt_time(opt.bound)} (a {bound}, not attained)"
 
 
 def _interpreted_json(ex) -> dict:
