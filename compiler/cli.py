@@ -155,8 +155,8 @@ def _optimum_text(opt, sense: str) -> str:
     from tgolc.runtime.trace import fmt_time
     if opt.bound is None:
         return "unbounded" if not opt.attained else "none"
-    bound = "infimum" if sense == "min" else "supremum"
-    return fmt_time(opt.bound) if opt.attained else f"{fmt_time(opt.bound)} (a {bound}, not attained)"
+    bound = "an infimum" if sense == "min" else "a supremum"
+    return fmt_time(opt.bound) if opt.attained else f"{fmt_time(opt.bound)} ({bound}, not attained)"
 
 
 def _interpreted_json(ex) -> dict:
