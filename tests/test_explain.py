@@ -147,7 +147,7 @@ def test_interpret_names_the_failed_test_with_its_place():
     assert "coffee_robot.gol:55:9: the deepest point reached" in run.out and "violate this test" in run.out
 
 
-N_GENERATED = 80
+N_GENERATED = 120
 
 
 def test_on_generated_programs_an_explanation_relaxes_something_iff_the_compile_finds_no_execution():
