@@ -101,8 +101,10 @@ def explain_model(model: ir.Model, objective: tuple, horizon: int | None = None,
     """The explanation of a program with no execution of at most `horizon` actions (None: as many as
     its executions can have, when that is bounded)."""
     from tgolc.compiler.backends.milp.elastic import encode_elastic
+    from tgolc.compiler.backends.milp.encode import EPS, has_strict
     from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.passes.horizon import action_bounds
+    from tgolc.compiler.passes.timebounds import time_bound
 
     aut = ground(model, deadline=deadline)
     shortest, longest = action_bounds(aut, "actions")
@@ -116,6 +118,8 @@ def explain_model(model: ir.Model, objective: tuple, horizon: int | None = None,
         return Explanation("unknown", 0, message="no explanation: the program's executions are not provably "
                            "bounded (give --horizon to explain it within that many actions)")
     em = encode_elastic(aut, max(horizon, 1), objective, deadline)
+    # the margin as the step encoding would judge it, read off the automaton before its guards are wrapped
+    em.milp.margin_proven = not has_strict(aut) or EPS <= time_bound(aut, max(horizon, 1)).margin
     return _Phases(em, solver, deadline, _grid(aut)).run(horizon, objective)
 
 
@@ -153,8 +157,16 @@ class _Phases:
         total = float(amounts @ best.values)
         third = self.solve(_with_row(fixed, amounts, total + TOLERANCE * (1 + total)))
         final = third if third.values is not None else best
-        proven = first.status == "optimal" and second.status == "optimal" and milp.bound_proven
-        note = "" if milp.bound_proven else f"times within the model's bound {milp.bound:g}, which is assumed"
+        from tgolc.compiler.backends.milp.encode import EPS
+
+        # the least only when both solves are optimal, the time bound is proven, and the strict inequalities'
+        # margin (encode.EPS) loses no execution: else a window narrower than the margin looks violated
+        proven = (first.status == "optimal" and second.status == "optimal" and milp.bound_proven
+                  and milp.margin_proven)
+        notes = ([] if milp.bound_proven else [f"times within the model's bound {milp.bound:g}, which is assumed"]) + \
+            ([] if milp.margin_proven else [f"strict inequalities kept {EPS:g} apart, so a narrower window may "
+                                            "need less or no relaxation"])
+        note = "; ".join(notes)
         out = Explanation("least" if proven else "relaxation", horizon, self.relaxations(final.values),
                           self.schedule(final.values), _objective_name(objective), message=note,
                           time_bound=milp.bound)

@@ -277,18 +277,18 @@ class _Run:
                                seconds=self.seconds, provably_bounded=bounded)
         _assumed_bound(result, milp)
         exact_strict = milp.margin_proven or solved.strict  # no margin, or one that loses nothing
-        if result.status == Status.INFEASIBLE and not exact_strict and _margin_matters(
-                lambda: self.milp(closure())):
-            _margin_unproven(result)
         actions = None
         if solved.values is not None:
             result.bound_active = milp.bound_active(solved.values)
             actions = milp.decode(solved.values)  # 9: through the encoding's and the chains' back-maps
         result.milp_objective = solved.objective
-        if result.status == Status.OPTIMAL and not exact_strict:
-            def relaxed(judge):
-                m = closure()
-                return m, self.milp(m, judge=judge)
+
+        def relaxed(judge):
+            m = closure()
+            return m, self.milp(m, judge=judge)
+        if result.status == Status.INFEASIBLE and not exact_strict:
+            actions = _behind_margin(result, relaxed, self.executable, self.goal)
+        elif result.status == Status.OPTIMAL and not exact_strict:
             actions = _confirm_optimal(result, actions, relaxed, self.executable, self.goal)
         return result, actions
 
@@ -306,19 +306,64 @@ def _assumed_bound(result: CompileResult, milp) -> None:
         result.unproven_infeasible = True
 
 
-def _margin_matters(relaxed) -> bool:
-    """Strict inequalities are encoded with a margin (encode.EPS): where it is not proven to lose nothing
-    (TimeBound.margin), an infeasible model proves nothing unless the relaxation without it (`relaxed()`,
-    solved) is infeasible too."""
-    return relaxed().status != Status.INFEASIBLE
-
-
 def _margin_unproven(result: CompileResult) -> None:
     from tgolc.compiler.backends.milp.encode import EPS
     result.status = Status.UNKNOWN
     result.unproven_infeasible = True
     result.bound_note = (f"no execution keeps its strict inequalities {EPS:g} apart, but without that margin the "
                          "model has one: strict inequalities closer than that may allow an execution")
+
+
+def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
+    """An `infeasible` model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
+    (TimeBound.margin) proves nothing alone: the closure (margin 0) holds every execution. Its answers are
+    judged exactly as in `_confirm_optimal` (one that is no execution is cut off, one whose optimum is open
+    kept aside with its bound). The closure then infeasible with nothing kept aside: `infeasible` stands.
+    Its optimum attained by an execution: that is the optimum the margin hid (`optimal`). An open bound
+    better than the rest: the infimum (supremum) no execution attains (left `optimal` for `_exact_status`,
+    which says so once the schedule is timed). Any other execution found: `feasible`. Else `unknown`.
+    Returns the action sequence to report, or None."""
+    from tgolc.runtime.search import TimeUp
+
+    opened: list[tuple] = []  # (Retimed, actions) of closure answers whose optimum is open
+
+    def attained(found) -> bool:
+        retimed = exact.retime(found)
+        if retimed is not None and not retimed.attained and retimed.bound is not None:
+            opened.append((retimed, found))
+        return retimed is not None and retimed.attained
+
+    try:
+        milp, solved = closure(attained if exact is not None else None)
+        best_open = None
+        for retimed, found in opened:
+            if best_open is None or _better(float(retimed.bound), float(best_open[0].bound), goal):
+                best_open = (retimed, found)
+        value = solved.objective if solved.status == Status.OPTIMAL and solved.values is not None else None
+        if value is None and best_open is None:
+            if solved.status == Status.INFEASIBLE:
+                return None  # no execution even without the margin
+        elif value is not None and (best_open is None or not _better(float(best_open[0].bound), value, goal)):
+            found = milp.decode(solved.values)
+            retimed = exact.retime(found) if exact is not None else None
+            if retimed is not None:
+                result.bound_active = milp.bound_active(solved.values)
+                result.milp_objective = value
+                if retimed.attained and _close(retimed.objective, value):
+                    result.status = Status.OPTIMAL  # the closure's optimum, and an execution's
+                else:
+                    result.status = Status.FEASIBLE
+                    result.margin_note = _margin_bound_note(goal, value)
+                return found
+        else:  # an open bound is the best: optimal if the closure was solved to the end, else only feasible
+            retimed, found = best_open
+            result.milp_objective = float(retimed.bound)
+            result.status = Status.OPTIMAL if solved.status in (Status.OPTIMAL, Status.INFEASIBLE) else Status.FEASIBLE
+            return found
+    except TimeUp:  # no time left to judge the closure's answers
+        pass
+    _margin_unproven(result)
+    return None
 
 
 def _confirm_optimal(result: CompileResult, actions, closure, exact, goal: Objective):

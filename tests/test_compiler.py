@@ -305,13 +305,16 @@ def test_an_unbounded_path_is_found_when_a_bounded_one_has_a_large_value():
 
 def test_a_strict_gap_below_the_margin_is_not_a_proof_of_no_execution():
     """Strict inequalities get a margin of 1e-4 in the MILP; an execution with x in (0, 1/100000) exists
-    (the interpreter runs it), so the margin's infeasible model must not say 'no execution'."""
+    (the interpreter runs it), so the margin's infeasible model must not say 'no execution': the closure
+    (margin 0), its answer re-timed exactly, finds it, with the infimum 0 that no schedule attains."""
     from tgolc.runtime.interpreter import interpret
     narrow = "action a(t);\nmain { pi x [ ?(x > 0 and x < 1/100000); a(x) ] }\n"
     assert interpret(_text(narrow)).executions
     for encoding in ("arcs", "steps"):
         result = _compile_text(narrow, encoding=encoding)
-        assert result.status == "unknown" and "margin" in result.message, result.message
+        assert result.status == "feasible" and not result.attained, result.message
+        assert "the infimum 0 is not attained" in result.message
+        assert 0 < result.objective < 0.00001
     empty = _compile_text("action a(t);\nmain { pi x [ ?(x > 0 and x < 0); a(x) ] }\n")
     assert empty.status == "infeasible", empty.message  # whole numbers: the margin is proven to lose nothing
 

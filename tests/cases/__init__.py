@@ -588,8 +588,29 @@ MARGIN_TIE = Case(
     features=("choice", "strict", "real-pi", "found"),
 )
 
+MARGIN_HIDDEN = Case(
+    "margin_hidden", FOUND / "margin_hidden.gol", horizon=1, status="execution", best_makespan=Fraction(0),
+    executions=1, answers=[[("act0", (), "0")]],
+    valid=[[("act0", (), "0")]],
+    invalid=[
+        Invalid([("act0", (), "1")], "constraint", 1, "act0's time is now (0), the test's window is about x0, not it"),
+    ],
+    features=("strict", "real-pi", "found"),
+)
+MARGIN_HIDDEN_OPEN = Case(
+    "margin_hidden_open", FOUND / "margin_hidden_open.gol", horizon=2, status="execution", best_makespan=Fraction(7),
+    executions=1, answers=[[("act0", (), "98305/32768"), ("act1", (), "917505/131072")]], attained=False,
+    valid=[[("act0", (), "98305/32768"), ("act1", (), "917505/131072")], [("act0", (), "300001/100000"), ("act1", (), "7000001/1000000")]],
+    invalid=[
+        Invalid([("act0", (), "3"), ("act1", (), "917505/131072")], "constraint", 1, "act0 is after now + 3 (strict)"),
+        Invalid([("act0", (), "98305/32768"), ("act1", (), "7")], "constraint", 2, "act1 is after 7 (strict)"),
+        Invalid([("act0", (), "98305/32768"), ("act1", (), "71/10")], "constraint", 2, "act1 is before 7.00001"),
+    ],
+    features=("strict", "real-pi", "found"),
+)
 FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
-                           MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT]
+                           MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT, MARGIN_HIDDEN,
+                           MARGIN_HIDDEN_OPEN]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
