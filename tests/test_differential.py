@@ -136,9 +136,6 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
             assert result.status == "unbounded", result.message
             tally["unbounded"] += 1
             return
-        if result.status == "unknown" and "apart" in result.message:  # HiGHS's strict margin hid every execution
-            tally["margin: unknown"] += 1  # (a window narrower than the margin): honest, not optimal
-            return
         assert result.status == "optimal" or (result.status == "feasible" and not best.attained), result.message
         _assert_checked(model, result, case.horizon)
         note(f"best over {truth.executions} executions: {best}; compiled: {result.objective}")
@@ -238,12 +235,6 @@ def test_highs_and_z3_agree_on_status_and_exact_optimal_value():
         if highs is None:
             return
         exact = _compile(model, case, tally, solver="Z3")
-        if highs.status == "unknown" and exact.status in ("optimal", "feasible") and "apart" in highs.message:
-            # HiGHS's margin for strict inequalities hid the only executions (a window narrower than it): it
-            # says unknown, which is honest; Z3 keeps strict rows strict and answers
-            tally["margin: HiGHS unknown"] += 1
-            _assert_checked(model, exact, case.horizon)
-            return
         assert exact.status == highs.status, (exact.message, highs.message)
         assert exact.objective == highs.objective
         tally[highs.status] += 1
