@@ -11,7 +11,7 @@ from tgolc.compiler.semantics import ir
 from tgolc.runtime.search import explore
 from tgolc.runtime.semantics import Limits, Semantics, Why
 from tgolc.runtime.store import Store
-from tgolc.runtime.trace import Schedule, TimedAction
+from tgolc.runtime.trace import Schedule, TimedAction, parse_number
 
 # at the same depth, the more specific explanation wins
 _PRIORITY = ["time", "precondition", "constraint", "finished-early", "unfinished", "mismatch", "test", "limit"]
@@ -71,6 +71,10 @@ def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:
             return CheckResult(False, f"`{a.name}` takes {len(act.params)} arguments besides the time, given {len(a.args)}",
                                "mismatch", i, a)
         for x, p in zip(a.args, act.params):
+            if p.sort == ir.NUMBER:
+                if parse_number(x) is None:
+                    return CheckResult(False, f"`{x}` is not a number (the argument `{p.name}` of {a.name})", "mismatch", i, a)
+                continue
             if p.sort not in names:
                 names[p.sort] = {str(o) for o in model.domain(p.sort)}
             if x not in names[p.sort]:

@@ -25,7 +25,7 @@ from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.runtime.semantics import GroundAction, Limits, Semantics, initial_situation
 from tgolc.runtime.store import Store
-from tgolc.runtime.trace import Schedule, fmt_time
+from tgolc.runtime.trace import Schedule, fmt_time, parse_number
 
 
 @dataclass
@@ -120,12 +120,18 @@ def _action(model: ir.Model, name: str, i: int) -> ir.Action:
     return model.actions[name]
 
 
-def _objects(model: ir.Model, a, i: int) -> tuple[ir.Obj, ...]:
+def _objects(model: ir.Model, a, i: int) -> tuple[ir.Obj | Lin, ...]:
     act = model.actions[a.name]
     if len(a.args) != len(act.params):
         raise ScheduleFormatError(f"action {i}: `{a.name}` takes {len(act.params)} arguments besides the time")
-    out = []
+    out: list[ir.Obj | Lin] = []
     for text, p in zip(a.args, act.params):
+        if p.sort == ir.NUMBER:
+            value = parse_number(text)
+            if value is None:
+                raise ScheduleFormatError(f"action {i}: `{text}` is not a number (the argument `{p.name}`)")
+            out.append(Lin.num(value))
+            continue
         found = {str(o): o for o in model.domain(p.sort)}.get(text)
         if found is None:
             raise ScheduleFormatError(f"action {i}: `{text}` is not an object of sort {p.sort}")

@@ -12,7 +12,7 @@ from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.runtime.retime import Optimum, better, optimum, value_at
 from tgolc.runtime.search import TimeUp, explore
-from tgolc.runtime.semantics import Failure, GroundAction, Limits, Semantics
+from tgolc.runtime.semantics import Failure, GroundAction, Limits, Semantics, numeric_args, schedule_args, show_action
 from tgolc.runtime.store import Store
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time
 
@@ -74,7 +74,7 @@ class InterpretResult:
 
 
 def _ground(a: GroundAction) -> str:
-    return f"{a.name}({', '.join(map(str, a.args))})" if a.args else a.name
+    return show_action(a)
 
 
 def _after(actions: list[GroundAction]) -> str:
@@ -98,19 +98,24 @@ def executions(model: ir.Model, limits: Limits | None = None, deadline: float | 
         sem_out.append(sem)
     for sit in explore(sem, deadline):
         actions = sit.actions()
-        chosen = store.choose_times([a.time for a in actions])
+        # chooseTimes, then the numeric arguments by the same rule (each least, first action first)
+        numbers = [x for a in actions for x in numeric_args(a)]
+        chosen_all = store.choose_times([a.time for a in actions] + numbers)
+        chosen, numbers = chosen_all[:len(actions)], [c.value for c in chosen_all[len(actions):]]
+        values = iter(numbers)
         notes = [f"action {i} ({a.name}): the infimum {fmt_time(c.infimum)} of its time is not attained "
                  f"(a strict inequality); chose {fmt_time(c.value)}"
                  for i, (a, c) in enumerate(zip(actions, chosen), 1) if not c.attained and c.infimum is not None]
-        timed = [TimedAction(a.name, tuple(str(x) for x in a.args), c.value) for a, c in zip(actions, chosen)]
-        value = _objective_value(model, store, sem, sit, goal, chosen)
+        timed = [TimedAction(a.name, schedule_args(a, values), c.value) for a, c in zip(actions, chosen)]
+        value = _objective_value(model, store, sem, sit, goal, chosen, numbers)
         sched = Schedule(timed, model.path, "execution", (goal.name, value))
         best = optimum(store, sem, sit, goal) if optima and goal.valued else None
         yield Execution(actions, sched, notes, best)
 
 
-def _objective_value(model: ir.Model, store: Store, sem: Semantics, sit, goal: Objective, chosen) -> Fraction | None:
-    """The objective's value when the actions take the chosen times (none: no value)."""
+def _objective_value(model: ir.Model, store: Store, sem: Semantics, sit, goal: Objective, chosen,
+                     numbers=()) -> Fraction | None:
+    """The objective's value when the actions take the chosen times and numeric arguments (none: no value)."""
     if goal.kind is ObjectiveKind.MAKESPAN:
         return chosen[-1].value if chosen else model.start
     if goal.kind is ObjectiveKind.ACTIONS:
@@ -118,7 +123,7 @@ def _objective_value(model: ir.Model, store: Store, sem: Semantics, sit, goal: O
     if goal.kind is ObjectiveKind.NONE:
         return None
     lin: Lin = sem.value(goal.expr.expr, {}, sit)
-    return value_at(store, lin, sit, chosen)
+    return value_at(store, lin, sit, chosen, numbers)
 
 
 def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = None,

@@ -9,7 +9,7 @@ from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Constraint, Lin, constraint
 from tgolc.runtime.lp import certified_minimum
 from tgolc.runtime.search import explore
-from tgolc.runtime.semantics import Limits, Semantics, Situation
+from tgolc.runtime.semantics import Limits, Semantics, Situation, numeric_args, schedule_args
 from tgolc.runtime.store import Bound, Store, _epsilons, _fraction
 from tgolc.runtime.trace import Schedule, TimedAction
 
@@ -47,12 +47,15 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     for sit in explore(sem, deadline):
         opt = optimum(store, sem, sit, objective)
         if best is None or better(opt, best[0], objective):
-            times = store.choose_times_with([a.time for a in sit.actions()], opt.fixed)
-            best = (opt, times, sit)
+            actions = sit.actions()
+            numbers = [x for a in actions for x in numeric_args(a)]
+            chosen = store.choose_times_with([a.time for a in actions] + numbers, opt.fixed)
+            best = (opt, chosen[:len(actions)], sit, [c.value for c in chosen[len(actions):]])
     if best is None:
         return None
-    opt, times, sit = best
-    timed = [TimedAction(a.name, tuple(map(str, a.args)), t.value) for a, t in zip(sit.actions(), times)]
+    opt, times, sit, numbers = best
+    values = iter(numbers)
+    timed = [TimedAction(a.name, schedule_args(a, values), t.value) for a, t in zip(sit.actions(), times)]
     name = objective[0] if objective[0] != "expr" else objective[1].sense
     value = opt.value
     if objective[0] == "makespan":
@@ -60,7 +63,7 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     if objective[0] == "actions":
         value = Fraction(len(timed))
     if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
-        value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times)
+        value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times, numbers)
     return Retimed(Schedule(timed, program, "", (name, value)), value, opt.attained, opt.bound)
 
 
@@ -151,14 +154,16 @@ def _near(store: Store, lin: Lin, bound: Fraction, direction: int) -> Fraction |
     return None
 
 
-def value_at(store: Store, lin: Lin, sit: Situation, times) -> Fraction | None:
-    """The objective's value when the actions take these times (None if they do not fix it)."""
+def value_at(store: Store, lin: Lin, sit: Situation, times, numbers=()) -> Fraction | None:
+    """The objective's value when the actions take these times and their numeric arguments these
+    values (in order; None if they do not fix it)."""
     if lin.is_const:
         return lin.const
     import z3
     solver = z3.Solver()
     solver.add(*store.solver.assertions())
     solver.add(*[store.z3(a.time) == _real(t.value) for a, t in zip(sit.actions(), times)])
+    solver.add(*[store.z3(x) == _real(v) for x, v in zip([x for a in sit.actions() for x in numeric_args(a)], numbers)])
     if solver.check() != z3.sat:
         return None
     return _fraction(solver.model().eval(store.z3(lin), model_completion=True))

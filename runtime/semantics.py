@@ -25,6 +25,7 @@ from tgolc.compiler.semantics.ir import GroundAction
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
 from tgolc.compiler.semantics.tables import Undefined  # a function outside its table: the atom is false
 from tgolc.runtime.store import Store
+from tgolc.runtime.trace import parse_number
 
 Value = ir.Obj | Lin
 
@@ -232,7 +233,7 @@ class Semantics(Evaluator):
                         yield e, env
 
     def effect_instances(self, fl: ir.Fluent, e: ir.Effect, ga: GroundAction, sit: Situation) -> Iterator[Env]:
-        m = self.match_row(e.pattern, ga.args, {e.time: ga.time}, sit)
+        m = self.match_row(e.pattern, ga.args, {e.time: ga.time}, sit)  # a numeric argument binds its fresh variable
         if m is not None:
             yield from self.ground_vars(fl.params, m[0])
 
@@ -542,10 +543,16 @@ class Semantics(Evaluator):
             self.fail(sit, Why("unfinished", f"the schedule ends but the program has not finished: it can continue with {_show(ga)}", prog.span))
             return None
         name, args, time = self.trace[k]
-        if name != ga.name or args != tuple(map(str, ga.args)):
+        given = _given_args(ga.action, args) if name == ga.name else None
+        if given is None or any(isinstance(g, ir.Obj) and g != a for g, a in zip(given, ga.args)):
             self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
             return None
-        return (constraint(ga.time, "=", Lin.num(time)),) if time is not None else ()
+        # a numeric argument is the schedule's number exactly, as the time is
+        cs = tuple(constraint(a, "=", g) for g, a in zip(given, ga.args) if isinstance(g, Lin))
+        if any(ground_truth(c) is False for c in cs):
+            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
+            return None
+        return cs + ((constraint(ga.time, "=", Lin.num(time)),) if time is not None else ())
 
     def perform(self, ga: GroundAction, sit: Situation, rest, env: Env, cs: tuple, prog: ir.Act):
         ga, cs = self.name_time(ga, cs)
@@ -554,21 +561,29 @@ class Semantics(Evaluator):
         temporal = constraint(sit.start, "<=", ga.time)
         if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
             if self.trace is not None and self.store.feasible_with(cs):
-                self.fail(sit, Why("time", f"time goes backwards: {_show(ga, self.trace[sit.length][2])} starts before now = {self.show_now(sit)}", prog.span))
+                self.fail(sit, Why("time", f"time goes backwards: {self.given(ga, sit)} starts before now = {self.show_now(sit)}", prog.span))
                 return
             if self.trace is not None:
-                self.fail(sit, Why("constraint", f"{_show(ga, self.trace[sit.length][2])}: the given time violates the program's temporal constraints", prog.span))
+                given = "time or arguments violate" if numeric_args(ga) else "time violates"
+                self.fail(sit, Why("constraint", f"{self.given(ga, sit)}: the given {given} the program's temporal constraints", prog.span))
                 return
             self.fail(sit, Why("time", f"time goes backwards: {_show(ga)} starts before now = {self.show_now(sit)}", prog.span))
             return
         found = False
         for _, pcs in self.holds(ga.action.poss, pre, sit):
             found = True
-            why = Why("constraint", f"{_show(ga, self.trace[sit.length][2]) if self.trace else _show(ga)}: the time violates the program's temporal constraints or the precondition", prog.span)
+            what = "time or arguments violate" if numeric_args(ga) else "time violates"
+            why = Why("constraint", f"{self.given(ga, sit) if self.trace else _show(ga)}: the {what} the program's temporal constraints or the precondition", prog.span)
             for nxt, ecs in self.outcomes(ga, sit):
                 yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs + ecs, why
         if not found:
-            self.fail(sit, Why("precondition", f"the precondition of {_show(ga, self.trace[sit.length][2] if self.trace else None)} is false", ga.action.poss.span or ga.action.span))
+            self.fail(sit, Why("precondition", f"the precondition of {self.given(ga, sit) if self.trace else _show(ga)} is false", ga.action.poss.span or ga.action.span))
+
+    def given(self, ga: GroundAction, sit: Situation) -> str:
+        """The action as the trace gives it at this point (its arguments and its time, if given)."""
+        name, args, time = self.trace[sit.length]
+        parts = [*args, *([str(time)] if time is not None else [])]
+        return f"{name}({', '.join(parts)})" if parts else name
 
     # ----------------------------------------------------------------- exogenous actions
     def exogenous_next(self, sit: Situation) -> ir.Action | None:
@@ -586,14 +601,16 @@ class Semantics(Evaluator):
         the program's continuation and bindings are unchanged."""
         name, args, time = self.trace[cfg.sit.length]
         objects = self.memo("objects", self.model, lambda: {str(o): o for o in self.model.objects})
-        values = tuple(objects.get(text) for text in args)
-        if len(values) != len(act.params) or any(v is None or self.model.objects[v] != p.sort
-                                                  for v, p in zip(values, act.params)):
+        given = _given_args(act, args)
+        values = None if given is None else tuple(objects.get(g) if isinstance(g, str) else g for g in given)
+        if values is None or any(v is None or (isinstance(v, ir.Obj) and self.model.objects[v] != p.sort)
+                                 for v, p in zip(values, act.params)):
             self.fail(cfg.sit, Why("mismatch", f"{name}({', '.join(args)}) is no instance of the exogenous action {name}", act.span))
             return
         ga = GroundAction(act, values, Lin.num(time) if time is not None else self.store.new_var(f"time({name})"))
         # the action as a statement, for the places and labels `perform` reports (it does not evaluate it)
-        prog = ir.Act(act, tuple(ir.Const(v, act.span) for v in values),
+        prog = ir.Act(act, tuple(ir.Const(v, act.span) if isinstance(v, ir.Obj) else ir.Num(v.const, act.span)
+                                 for v in values),
                       ir.Num(time, act.span) if time is not None else ir.Now(act.span), act.span)
         yield from self.perform(ga, cfg.sit, cfg.stack, cfg.env, (), prog)
 
@@ -680,8 +697,54 @@ def _args(key) -> str:
 
 def _show(ga: GroundAction, time=None) -> str:
     t = time if time is not None else (ga.time.const if ga.time.is_const else None)
-    parts = [str(a) for a in ga.args] + ([str(t)] if t is not None else [])
+    parts = [show_arg(a) for a in ga.args] + ([str(t)] if t is not None else [])
     return f"{ga.name}({', '.join(parts)})" if parts else ga.name
+
+
+def show_arg(a: Value) -> str:
+    """An action argument for a message: an object, a known number, or `_` for a number the
+    constraints have not fixed yet (chooseTimes fixes it with the times)."""
+    if isinstance(a, Lin):
+        return _fmt(a.const) if a.is_const else "_"
+    return str(a)
+
+
+def show_action(ga: GroundAction) -> str:
+    """The action without its time, as a schedule names it: `move(5/2)`, `goto(cm)`."""
+    return f"{ga.name}({', '.join(map(show_arg, ga.args))})" if ga.args else ga.name
+
+
+def numeric_args(ga: GroundAction) -> list[Lin]:
+    """The action's numeric arguments (its `d: number` parameters), in order."""
+    return [a for a in ga.args if isinstance(a, Lin)]
+
+
+def schedule_args(ga: GroundAction, values) -> tuple[str, ...]:
+    """The arguments as a schedule writes them, the numeric ones taken in order from `values`
+    (their chosen values: exact rationals)."""
+    it = iter(values)
+    return tuple(_fmt(next(it)) if isinstance(a, Lin) else str(a) for a in ga.args)
+
+
+def _fmt(v) -> str:
+    return str(v.numerator) if v.denominator == 1 else f"{v.numerator}/{v.denominator}"
+
+
+def _given_args(act: ir.Action, args: tuple[str, ...]) -> tuple | None:
+    """A schedule's argument texts for `act`: objects stay text, numbers become constants (None:
+    the wrong number of arguments, or a numeric argument that is no rational number)."""
+    if len(args) != len(act.params):
+        return None
+    out: list = []
+    for text, p in zip(args, act.params):
+        if p.sort != ir.NUMBER:
+            out.append(text)
+            continue
+        value = parse_number(text)
+        if value is None:
+            return None
+        out.append(Lin.num(value))
+    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------

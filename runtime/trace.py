@@ -103,6 +103,18 @@ def parse_time(text, where: str) -> Fraction:
     return value
 
 
+def parse_number(text: str) -> Fraction | None:
+    """A numeric action argument as a schedule writes it ("5/2", "-1.5", "3"); None if it is not one."""
+    text = text.strip()
+    if len(text) > 200 or not _RATIONAL.match(text):
+        return None
+    try:
+        value = Fraction(text)
+    except (ValueError, ZeroDivisionError):
+        return None
+    return value if abs(value.numerator) <= 10**60 and value.denominator <= 10**60 else None
+
+
 _RATIONAL = re.compile(r"^[+-]?\d+(\.\d+)?([eE][+-]?\d{1,3})?(/\d+)?$")
 
 

@@ -32,6 +32,7 @@ from itertools import count, product
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.liveness import live_registers
+from tgolc.compiler.passes.numargs import refuse_numeric_arguments
 from tgolc.compiler.passes.simplify import static_literals
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
@@ -70,6 +71,7 @@ def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DE
     computed (passes/liveness.py). `world`: the exogenous actions that happened (`world_actions`),
     whose effects count among what may change a fluent."""
     refuse_concurrency(model)
+    refuse_numeric_arguments(model)
     aut = _Grounder(model, max_nodes, deadline).run()
     for ga, (_, effects) in (world or {}).items():
         aut.effects.setdefault(ga, effects)

@@ -202,7 +202,8 @@ class _Resolver:
             if p.sort is None:
                 raise ResolveError(f"action parameter `{p.name}` needs a sort", p.span,
                                    hint=f"only the last parameter (the time) is untyped; write `{p.name}: SortName`")
-            params.append(ir.Var(p.name, self.sort_ref(p.sort, p.span, numeric=False), "param", p.span))
+            sort = NUMBER if p.sort in _NUMERIC_SORTS else self.sort_ref(p.sort, p.span, numeric=False)
+            params.append(ir.Var(p.name, sort, "param", p.span))
         last = d.params[-1]
         time = ir.Var(last.name, NUMBER, "param", last.span)
         self.check_distinct(d.params)
@@ -365,6 +366,11 @@ class _Resolver:
         self.check_arity(act.name, tuple(v.sort for v in act.params) + (NUMBER,), e.action.args, e.action.span)
         auto: dict[str, ir.Var] = {}
         scope = _AutoScope(auto, _Scope({v.name: v for v in fl.params}))
+        for a, v in zip(e.action.args, act.params):
+            if v.sort == NUMBER and not (isinstance(a, ast.App) and a.args is None and scope.lookup(a.name) is None
+                                         and a.name not in self.constants):
+                raise ResolveError(f"the numeric argument `{v.name}` of an effect's action is a new variable", a.span,
+                                   hint=f"write a fresh name there, as for the time; restrict it in `when` (`when {v.name} >= 2`)")
         pattern = tuple(self.typed_term(a, v.sort, scope) for a, v in zip(e.action.args, act.params))
         if e.when is None:
             self.check_misspelt(auto, "to mean every {sort}, name the pattern variable unlike the objects, "
