@@ -12,12 +12,12 @@ from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.retime import retime
 from tgolc.runtime.semantics import Limits
 
-from tests.cases import CONCURRENT_CASES
+from tests.cases import CONCURRENT_CASES, NUMERIC_ARGS
 
 ROOT = Path(__file__).resolve().parent.parent
-# the corpus's concurrent programs (ConGolog): the compiler refuses them (tests/test_concurrency.py) until
-# it encodes concurrency (issue 14, item 2)
-CONCURRENT = {c.program for c in CONCURRENT_CASES}
+# the corpus's concurrent programs (ConGolog) and its numeric action arguments: the compiler refuses
+# them (tests/test_concurrency.py, tests/test_numargs.py) until it encodes them (issue 14)
+CONCURRENT = {c.program for c in CONCURRENT_CASES} | {NUMERIC_ARGS.program}
 PROGRAMS = sorted([ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",
                    *(p for p in (ROOT / "tests" / "cases" / "programs").glob("*.gol") if p not in CONCURRENT)])
 

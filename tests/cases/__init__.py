@@ -747,7 +747,37 @@ CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
 
-# the cases `tgolc compile` compiles: every case but the concurrent ones, which the compiler refuses
-# until it encodes concurrency (issue 14, item 2); the compiler's tests iterate these
-COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features]
+# Numeric action arguments besides the time (issue 14, item 1): the interpreter and the checker
+# (`tgolc compile` refuses them until the encoders carry their columns; tests/test_compiler.py)
+NUMARGS_ANSWER = [("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4"), ("drive", ("depot", "4"), "5")]
+NUMERIC_ARGS = Case(
+    "numeric_args", _p("numeric_args.gol"), horizon=3, status="execution", best_makespan=Fraction(5),
+    executions=1, answers=[NUMARGS_ANSWER],
+    valid=[NUMARGS_ANSWER,
+           [("drive", ("mine", "4"), "1"), ("refuel", ("7/2",), "9/2"), ("drive", ("depot", "4"), "11/2")],
+           [("drive", ("mine", "4"), "1"), ("refuel", ("9",), "10"), ("drive", ("depot", "4"), "11")]],
+    invalid=[
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("2",), "3"), ("drive", ("depot", "4"), "4")],
+                "constraint", 3, "fuel 1 + 2 = 3 is below the distance 4: drive's precondition d <= fuel"),
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("3",), "5"), ("drive", ("depot", "4"), "6")],
+                "constraint", 2, "refuel(q) happens at now + q = 4"),
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("10",), "11"), ("drive", ("depot", "4"), "12")],
+                "constraint", 2, "refuel's precondition fuel + q <= 10: 1 + 10 > 10"),
+        Invalid([("drive", ("mine", "3"), "1"), ("refuel", ("3",), "4"), ("drive", ("depot", "4"), "5")],
+                "mismatch", 1, "the argument is computed: dist(depot, mine) = 4, not 3"),
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("three",), "4"), ("drive", ("depot", "4"), "5")],
+                "mismatch", 2, "the numeric argument is no number"),
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4"), ("drive", ("depot", "5"), "5")],
+                "mismatch", 3, "dist(mine, depot) = 4, not 5"),
+        Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4")], "unfinished", None, "the drive back is missing"),
+    ],
+    features=("numeric-args", "real-pi", "linear"),
+)
+CASES.append(NUMERIC_ARGS)
+BY_ID[NUMERIC_ARGS.id] = NUMERIC_ARGS
+__all__ += ["NUMERIC_ARGS"]
+
+# the cases `tgolc compile` compiles: every case but the concurrent ones and those with numeric
+# action arguments, which the compiler refuses until it encodes them (issue 14); the compiler's tests iterate these
+COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features and "numeric-args" not in c.features]
 __all__ += ["COMPILED_CASES"]

@@ -1,0 +1,117 @@
+"""Numeric action arguments besides the time (`action move(d: number, t)`, issue 14 item 1): the
+resolver, the interpreter (exact: an argument is a linear term over the store's unknowns, chosen
+after the times), the checker (a schedule's argument is matched exactly) and the compiler's
+refusal. The corpus case `numeric_args` (tests/cases) runs through every layer's tests as well."""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import pytest
+from tgolc.compiler.api import load_model_text
+from tgolc.compiler.errors import CompileError, ResolveError
+from tgolc.compiler.passes.ground import ground
+from tgolc.compiler.semantics import ir
+from tgolc.runtime.checker import check_schedule
+from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.trace import Schedule, TimedAction
+
+from tests.support import run_cli
+
+TANK = """
+fluent fuel: number { initially 10; = fuel - d after burn(d, t); }
+action burn(d: number, t) poss d >= 1 and d <= fuel;
+"""
+
+
+def _first(text: str):
+    result = interpret(load_model_text(text))
+    assert result.executions, result.explanation()
+    return result.executions[0]
+
+
+@pytest.mark.parametrize("sort", ["number", "real", "time"])
+def test_a_numeric_parameter_is_resolved_with_the_numeric_sort(sort):
+    model = load_model_text(f"action burn(d: {sort}, t);\nmain {{ burn(1, 0) }}\n")
+    (d,) = model.actions["burn"].params
+    assert d.sort == ir.NUMBER and d.role == "param"
+
+
+def test_a_numeric_argument_of_an_effect_pattern_must_be_a_fresh_variable():
+    text = "fluent fuel: number { initially 10; = fuel - 2 after burn(2, t); }\naction burn(d: number, t);\nmain { burn(2, 0) }\n"
+    with pytest.raises(ResolveError) as e:
+        load_model_text(text)
+    assert "the numeric argument `d` of an effect's action is a new variable" in e.value.message
+    assert (e.value.span.line, e.value.span.column) == (1, 59)
+
+
+def test_pi_over_reals_binds_an_argument_exactly_and_least_after_the_times():
+    ex = _first(TANK + "main { pi d [ ?(3 * d >= 7); burn(d, 2) ]; ?(fuel <= 8) }\n")
+    assert ex.schedule.actions == [TimedAction("burn", ("7/3",), Fraction(2))]
+    assert ex.schedule.to_json()["actions"] == [{"name": "burn", "args": ["7/3"], "time": "2"}]
+
+
+def test_an_argument_constrained_later_by_a_precondition_is_chosen_with_the_later_constraint():
+    # the first burn leaves fuel 10 - d; the second needs 6 of it: d <= 4, and d >= 4 from the test
+    ex = _first(TANK + "main { pi d [ ?(d >= 4 - now); burn(d, now) ]; burn(6, now + 1) }\n")
+    assert [(a.args, a.time) for a in ex.schedule.actions] == [(("4",), 0), (("6",), 1)]
+
+
+def test_an_argument_that_fixes_a_time_and_a_time_that_fixes_an_argument():
+    ex = _first(TANK + "main { pi d [ ?(d >= 2); burn(d, now + d) ]; pi t [ ?(t >= 5); burn(t - 3, t) ] }\n")
+    assert [(a.args, a.time) for a in ex.schedule.actions] == [(("2",), 2), (("2",), 5)]
+
+
+def test_the_objective_over_an_argument_is_optimised_by_interpret_all():
+    result = interpret(load_model_text(TANK + "minimize fuel;\nmain { pi d [ ?(d <= 4); burn(d, 1) ] }\n"), all=True)
+    (ex,) = result.executions
+    assert ex.schedule.actions[0].args == ("1",) and ex.schedule.objective == ("minimize", Fraction(9))
+    assert result.best()[1].bound == 6  # the best burn is d = 4
+
+
+def _check(text: str, steps):
+    model = load_model_text(text)
+    return check_schedule(model, Schedule([TimedAction(n, a, Fraction(t)) for n, a, t in steps]))
+
+
+def test_the_checker_matches_a_numeric_argument_exactly():
+    text = TANK + "main { pi d [ ?(d >= 2 and d <= 3); burn(d, now) ] }\n"
+    assert _check(text, [("burn", ("5/2",), "0")]).valid
+    assert _check(text, [("burn", ("2.5",), "0")]).valid
+    wrong = _check(text, [("burn", ("7/2",), "0")])
+    assert not wrong.valid and wrong.kind == "constraint" and wrong.index == 1
+    assert "the given time or arguments violate" in wrong.reason
+    bad = _check(text, [("burn", ("lots",), "0")])
+    assert not bad.valid and bad.kind == "mismatch" and "`lots` is not a number" in bad.reason
+
+
+def test_an_observed_exogenous_action_with_a_numeric_argument():
+    text = TANK + "exogenous action leak(q: number, t) poss q <= fuel;\n" \
+                  "fluent lost: number { initially 0; = lost + q after leak(q, t); }\n" \
+                  "main { burn(1, 0); burn(1, now + 1); ?(lost <= 4) }\n"
+    ok = _check(text, [("burn", ("1",), "0"), ("leak", ("4",), "1"), ("burn", ("1",), "2")])
+    assert ok.valid, ok.reason
+    drained = _check(text, [("burn", ("1",), "0"), ("leak", ("5",), "1"), ("burn", ("1",), "2")])
+    assert not drained.valid  # 5 lost: the test fails
+    flood = _check(text, [("burn", ("1",), "0"), ("leak", ("20",), "1"), ("burn", ("1",), "2")])
+    assert not flood.valid and flood.kind == "precondition" and flood.index == 2  # q <= fuel = 9
+    bad = _check(text, [("burn", ("1",), "0"), ("leak", ("x",), "1"), ("burn", ("1",), "2")])
+    assert not bad.valid and bad.kind == "mismatch"
+
+
+def test_the_compiler_refuses_numeric_arguments_at_the_first_action_that_has_them(tmp_path):
+    text = TANK + "action wait(t);\nmain { wait(0);\n  burn(2, 1) }\n"
+    with pytest.raises(CompileError) as e:
+        ground(load_model_text(text))
+    assert "the compiler does not yet encode numeric action arguments (`d` of `burn`)" in e.value.message
+    assert (e.value.span.line, e.value.span.column) == (6, 3)
+    path = tmp_path / "tank.gol"
+    path.write_text(text)
+    run = run_cli("compile", path)
+    assert run.status == 2 and "Traceback" not in run.err
+    assert "tank.gol:6:3: unsupported: the compiler does not yet encode numeric action arguments" in run.err
+    assert run_cli("interpret", path).status == 0
+
+
+def test_a_declared_but_unused_numeric_action_does_not_stop_the_compiler():
+    aut = ground(load_model_text(TANK + "action wait(t);\nmain { wait(0) }\n"))
+    assert aut.nodes
