@@ -4,10 +4,11 @@ after the times), the checker (a schedule's argument is matched exactly) and the
 refusal. The corpus case `numeric_args` (tests/cases) runs through every layer's tests as well."""
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 
 import pytest
-from tgolc.compiler.api import load_model_text
+from tgolc.compiler.api import load_model_text, load_program
 from tgolc.compiler.errors import CompileError, ResolveError
 from tgolc.compiler.passes.ground import ground
 from tgolc.compiler.semantics import ir
@@ -98,20 +99,39 @@ def test_an_observed_exogenous_action_with_a_numeric_argument():
     assert not bad.valid and bad.kind == "mismatch"
 
 
-def test_the_compiler_refuses_numeric_arguments_at_the_first_action_that_has_them(tmp_path):
-    text = TANK + "action wait(t);\nmain { wait(0);\n  burn(2, 1) }\n"
+def test_the_compiler_refuses_an_argument_over_unknowns_at_its_action(tmp_path):
+    text = TANK + "action wait(t);\nmain { wait(0);\n  pi d [ ?(d >= 2); burn(d, 1) ] }\n"
     with pytest.raises(CompileError) as e:
         ground(load_model_text(text))
-    assert "the compiler does not yet encode numeric action arguments (`d` of `burn`)" in e.value.message
-    assert (e.value.span.line, e.value.span.column) == (6, 3)
+    assert "the compiler does not yet encode numeric action arguments that depend on unknowns (`d` of `burn`" in e.value.message
+    assert (e.value.span.line, e.value.span.column) == (6, 21)
     path = tmp_path / "tank.gol"
     path.write_text(text)
     run = run_cli("compile", path)
     assert run.status == 2 and "Traceback" not in run.err
-    assert "tank.gol:6:3: unsupported: the compiler does not yet encode numeric action arguments" in run.err
+    assert "tank.gol:6:21: unsupported: the compiler does not yet encode numeric action arguments" in run.err
     assert run_cli("interpret", path).status == 0
 
 
-def test_a_declared_but_unused_numeric_action_does_not_stop_the_compiler():
-    aut = ground(load_model_text(TANK + "action wait(t);\nmain { wait(0) }\n"))
-    assert aut.nodes
+def test_the_compiler_refuses_an_exogenous_action_with_a_numeric_argument():
+    text = TANK + "exogenous action leak(q: number, t);\naction wait(t);\nmain { wait(0) }\n"
+    with pytest.raises(CompileError) as e:
+        ground(load_model_text(text))
+    assert "numeric arguments of exogenous actions (`q` of `leak`)" in e.value.message
+
+
+@pytest.mark.parametrize("objective, value, args", [("minimize fuel", 6, ["1", "2"]), ("maximize fuel", 7, ["3"])])
+def test_computed_arguments_compile_to_the_interpreters_best(objective, value, args, tmp_path):
+    # burn(3) (fuel 7), or burn(1), burn(1), burn(2 * 1) (fuel 6): the arguments are numbers when grounded
+    text = TANK + "proc twice(x) burn(x, now); burn(2 * x, now + 1) endproc\n" \
+                  "main { burn(3, 1) | { burn(1, 0); ?(fuel = 9); twice(1) } }\n"
+    path = tmp_path / "burns.gol"
+    path.write_text(text)
+    run = run_cli("compile", path, "--objective", objective, "--json")
+    assert run.status == 0, run.err
+    doc = json.loads(run.out)
+    assert doc["status"] == "optimal" and doc["objective"]["value"] == str(value)
+    assert [a for x in doc["actions"] for a in x["args"]][-len(args):] == args
+    model, goal = load_program(path, objective)
+    best = interpret(model, all=True, objective=goal).best()
+    assert best is not None and best[1].bound == value

@@ -32,7 +32,7 @@ from itertools import count, product
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.liveness import live_registers
-from tgolc.compiler.passes.numargs import refuse_numeric_arguments
+from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeric_arguments
 from tgolc.compiler.passes.simplify import static_literals
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
@@ -360,6 +360,7 @@ class _Grounder(Evaluator):
             except Undefined:
                 continue
             act = prog.action
+            args = known_numeric_arguments(act, args, prog.span)
             ga = GroundAction(act, args)
             pre = {**dict(zip(act.params, args)), act.time: TIME}
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])

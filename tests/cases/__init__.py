@@ -747,8 +747,9 @@ CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
 
-# Numeric action arguments besides the time (issue 14, item 1): the interpreter and the checker
-# (`tgolc compile` refuses them until the encoders carry their columns; tests/test_compiler.py)
+# Numeric action arguments besides the time (issue 14, item 1). Those grounding computes the compiler
+# substitutes (numeric_args_computed); one bound by a pi over reals it refuses until the encoders carry
+# a column for it (numeric_args: the interpreter and the checker only; tests/test_numargs.py)
 NUMARGS_ANSWER = [("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4"), ("drive", ("depot", "4"), "5")]
 NUMERIC_ARGS = Case(
     "numeric_args", _p("numeric_args.gol"), horizon=3, status="execution", best_makespan=Fraction(5),
@@ -771,13 +772,30 @@ NUMERIC_ARGS = Case(
                 "mismatch", 3, "dist(mine, depot) = 4, not 5"),
         Invalid([("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4")], "unfinished", None, "the drive back is missing"),
     ],
-    features=("numeric-args", "real-pi", "linear"),
+    features=("numeric-args", "numeric-args-unknown", "real-pi", "linear"),
 )
-CASES.append(NUMERIC_ARGS)
-BY_ID[NUMERIC_ARGS.id] = NUMERIC_ARGS
-__all__ += ["NUMERIC_ARGS"]
+COMPUTED_DIRECT = [("drive", ("mine", "5"), "5")]
+COMPUTED_PORT = [("drive", ("port", "3"), "3"), ("refuel", ("4",), "4"), ("drive", ("mine", "2"), "6")]
+NUMERIC_ARGS_COMPUTED = Case(
+    "numeric_args_computed", _p("numeric_args_computed.gol"), horizon=3, status="execution",
+    best_makespan=Fraction(5), executions=2, answers=[COMPUTED_DIRECT, COMPUTED_PORT],
+    valid=[COMPUTED_DIRECT, COMPUTED_PORT],
+    invalid=[
+        Invalid([("drive", ("mine", "4"), "5")], "mismatch", 1, "the distance is dist(depot, mine) = 5"),
+        Invalid([("drive", ("port", "3"), "3"), ("refuel", ("2",), "4"), ("drive", ("mine", "2"), "6")],
+                "mismatch", 2, "fill(2) refuels 2 * 2 = 4"),
+        Invalid([("drive", ("port", "3"), "4"), ("refuel", ("4",), "5"), ("drive", ("mine", "2"), "7")],
+                "constraint", 1, "go(port) drives at now + dist(depot, port) = 3"),
+        Invalid([("drive", ("port", "3"), "3"), ("refuel", ("4",), "4")], "unfinished", None, "the drive to the mine is missing"),
+        Invalid([*COMPUTED_DIRECT, ("refuel", ("4",), "6")], "finished-early", 2, "the direct way does not refuel"),
+    ],
+    features=("numeric-args", "function", "functional-fluent", "rigid"),
+)
+CASES += [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED]
+BY_ID.update({c.id: c for c in (NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED)})
+__all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED"]
 
-# the cases `tgolc compile` compiles: every case but the concurrent ones and those with numeric
-# action arguments, which the compiler refuses until it encodes them (issue 14); the compiler's tests iterate these
-COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features and "numeric-args" not in c.features]
+# the cases `tgolc compile` compiles: every case but the concurrent ones and those with numeric action
+# arguments over unknowns, which the compiler refuses until it encodes them (issue 14); the compiler's tests iterate these
+COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features and "numeric-args-unknown" not in c.features]
 __all__ += ["COMPILED_CASES"]
