@@ -36,7 +36,7 @@ from tgolc.runtime.checker import CheckResult, check_schedule
 from tgolc.runtime.continuations import NoContinuation, Search, best_continuation, can_do, check_given_prefix
 from tgolc.runtime.timeline import Deviation, Step, build_timeline, sense
 from tgolc.runtime.timing import BranchTimes, Chosen, Facts
-from tgolc.runtime.trace import Schedule, TimedAction, fmt_time, parse_time
+from tgolc.runtime.trace import Schedule, TimedAction, fmt_time, parse_number, parse_time
 
 POLICIES = ("earliest", "latest", "robust")
 
@@ -202,6 +202,10 @@ class Monitor:
         if len(obs.args) != len(act.params):
             return f"`{obs.name}` takes {len(act.params)} argument(s) besides the time, given {len(obs.args)}"
         for x, p in zip(obs.args, act.params):
+            if p.sort == ir.NUMBER:
+                if parse_number(x) is None:
+                    return f"`{x}` is not a number (the argument `{p.name}` of {act.name})"
+                continue
             if x not in {str(o) for o in self.model.domain(p.sort)}:
                 return f"`{x}` is not an object of sort {p.sort}"
         if self.executed and obs.time < self.executed[-1].time:

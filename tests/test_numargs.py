@@ -14,6 +14,7 @@ from tgolc.compiler.passes.ground import ground
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
+from tgolc.runtime.monitor import Monitor
 from tgolc.runtime.trace import Schedule, TimedAction
 
 from tests.support import run_cli
@@ -135,3 +136,17 @@ def test_computed_arguments_compile_to_the_interpreters_best(objective, value, a
     model, goal = load_program(path, objective)
     best = interpret(model, all=True, objective=goal).best()
     assert best is not None and best[1].bound == value
+
+
+def test_the_monitor_takes_numeric_arguments_of_observed_actions():
+    from tests.cases import NUMERIC_ARGS_COMPUTED
+
+    model = load_program(NUMERIC_ARGS_COMPUTED.program, "maximize fuel")[0]
+    plan = interpret(model, all=True).executions[1].schedule  # by the port: drive(port, 3), refuel(4), drive(mine, 2)
+    mon = Monitor(model, plan)
+    late = mon.observe("drive", ("port", "3"), Fraction(4))
+    assert late.status != "rejected" and [(a.args, a.time) for a in mon.rest] == [(("4",), 5), (("mine", "2"), 7)]
+    bad = mon.observe("refuel", ("x",), Fraction(5))
+    assert bad.status == "rejected" and "`x` is not a number" in bad.message
+    wrong = mon.observe("refuel", ("3",), Fraction(5))
+    assert wrong.status == "rejected" and "cannot perform refuel(3) here" in wrong.message

@@ -108,6 +108,7 @@ class Domain:
     actions: dict[str, str | None]  # action -> its object parameter's sort (None: only the time)
     decls: list = field(default_factory=list)
     exogenous: frozenset[str] = frozenset()  # actions the world performs: never in a program (never offline)
+    spend: bool = False  # `pay(d: number, t)`, a numeric argument besides the time, and `spent: number` (issue 14)
 
     def performed(self) -> list[str]:
         """The actions a program may call, sorted."""
@@ -186,6 +187,9 @@ def domains(draw) -> Domain:
         dom.actions["mark"] = None
     if dom.place:
         dom.actions["move"] = dom.place
+    if draw(st.integers(0, 3)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
+        dom.spend = True
+        dom.actions["pay"] = None
     if len(dom.actions) > 1 and draw(st.integers(0, 3)) == 0:  # one of them the world's: its effects never happen offline
         dom.exogenous = frozenset({pick(draw, sorted(a for a in dom.actions if a.startswith("act")))})
     _fluents(draw, dom)
@@ -237,7 +241,7 @@ def _fluents(draw, dom: Domain) -> None:
         extra = []
         if draw(st.integers(0, 2)) == 0:
             action = pick(draw, sorted(a for a in dom.actions if a != "tick"))
-            args = [name("z")] if dom.actions[action] else []
+            args = ([name("z")] if dom.actions[action] else []) + ([name("d")] if action == "pay" else [])
             value = plus(name("count"), pick(draw, [-1, 2, Fraction(1, 2)]))
             if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
@@ -246,6 +250,9 @@ def _fluents(draw, dom: Domain) -> None:
         dom.decls.append(replace(decl, effects=decl.effects + tuple(extra)))
     if dom.clock:
         dom.decls.append(_numeric_fluent("last", name("t"), "mark"))
+    if dom.spend:
+        effect = ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("spent"), name("d")), call("pay", name("d"), name("t")), None)
+        dom.decls.append(ast.FluentDecl(SPAN, "spent", (), "number", num(0), (effect,)))
     if dom.place:
         first = dom.sorts[dom.place][0]
         effect = ast.Effect(SPAN, "value", name("o"), call("move", name("o"), name("t")), None)
@@ -266,6 +273,8 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     if asort is not None:
         choices = [name("z")] + dom.sorts[asort] + ([name("o")] if asort == sort else [])
         args.append(pick(draw, choices))
+    if action == "pay":
+        args.append(name("d"))  # a fresh variable, as the time
     kind = pick(draw, ["true", "false"])
     when = None
     rels = [r for r, s in dom.relations.items() if s == sort]
@@ -292,6 +301,10 @@ def _actions(draw, dom: Domain) -> None:
             bound = compare("<", name("count"), num(draw(st.integers(1, 3))))  # strict, after ticks count up
             poss = bound if poss is None else conj(bound, poss)
         params = ((param("o", sort),) if sort else ()) + (param("t"),)
+        if action == "pay":  # spends at most a budget: `poss spent + d <= K`
+            budget = compare("<=", ast.Arith(SPAN, "+", name("spent"), name("d")), num(draw(st.integers(1, 4))))
+            poss = budget if poss is None else conj(budget, poss)
+            params = (param("d", "number"), param("t"))
         dom.decls.append(ast.ActionDecl(SPAN, action, params, poss, exogenous=action in dom.exogenous))
 
 
@@ -307,6 +320,7 @@ def numbers(dom: Domain, scope: Scope) -> list[ast.Expr]:
     out = ([name("now")] if scope.now else []) + [name(x) for x in scope.numbers]
     out += [name(scope.time)] if scope.time else []
     out += ([name("count")] if dom.counter else []) + ([name("last")] if dom.clock else [])
+    out += [name("spent")] if dom.spend else []
     if dom.cost:
         out += [app("cost", o) for o in objects_of(dom, scope, dom.cost)]
     return out
@@ -334,6 +348,7 @@ def atoms(draw, dom: Domain, scope: Scope) -> ast.Expr:
         action = pick(draw, sorted(dom.actions))
         sort = dom.actions[action]
         args = [pick(draw, objects_of(dom, scope, sort))] if sort else []
+        args += [draw(amounts(dom, scope))] if action == "pay" else []
         return ast.Poss(SPAN, call(action, *args, plus(name("now"), draw(st.integers(0, 3)))))
     if kind == "flag":
         flag = pick(draw, sorted(dom.flags))
@@ -439,7 +454,19 @@ def actions(draw, dom: Domain, scope: Scope) -> ast.Prog:
     action = pick(draw, dom.performed())
     sort = dom.actions[action]
     args = [pick(draw, objects_of(dom, scope, sort))] if sort else []
+    args += [draw(amounts(dom, scope))] if action == "pay" else []
     return timed(call(action, *args, draw(times(dom, scope))))
+
+
+@st.composite
+def amounts(draw, dom: Domain, scope: Scope) -> ast.Expr:
+    """pay's amount: a number grounding computes (a constant, a cost, twice a cost), which the compiler
+    substitutes; one over unknowns (a pi variable, a fluent) it refuses (tests/test_numargs.py)."""
+    choices: list[ast.Expr] = [num(1), num(2), num(Fraction(1, 2))]
+    if dom.cost:
+        costs = [app("cost", o) for o in objects_of(dom, scope, dom.cost)]
+        choices += costs + [ast.Arith(SPAN, "*", num(2), c) for c in costs]
+    return pick(draw, choices)
 
 
 @st.composite
