@@ -328,11 +328,12 @@ def test_the_generator_draws_the_shapes_of_issue_10():
 
         tally["poss"] += "Poss" in case.features  # issue 14: poss(a(...)) in tests, exogenous actions declared
         tally["exogenous"] += "exogenous" in case.features
+        tally["numeric-args"] += bool(re.search(r"\bpay\(\S", case.text.split("action pay")[-1]))  # a call or poss of pay(d, t)
 
     draw()
     assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
     assert tally["poss"] >= 0.05 * N_SHAPES and tally["exogenous"] >= 0.05 * N_SHAPES, tally
-    assert tally["close"] >= 0.02 * N_SHAPES, tally
+    assert tally["close"] >= 0.02 * N_SHAPES and tally["numeric-args"] >= 0.05 * N_SHAPES, tally
 
 
 # ---------------------------------------------------------------------------------------------

@@ -187,7 +187,7 @@ def domains(draw) -> Domain:
         dom.actions["mark"] = None
     if dom.place:
         dom.actions["move"] = dom.place
-    if draw(st.integers(0, 3)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
+    if draw(st.integers(0, 4)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
         dom.spend = True
         dom.actions["pay"] = None
     if len(dom.actions) > 1 and draw(st.integers(0, 3)) == 0:  # one of them the world's: its effects never happen offline
@@ -586,7 +586,8 @@ def _pi_window(draw, dom, procs, scope, depth, acting):
     window = ast.Compare(SPAN, ("<=", "<="), (name(lo), name(x), name(hi)))
     acts = [a for a in dom.performed() if dom.actions[a] in (None, dom.window)]
     act = pick(draw, acts)
-    step = timed(call(act, *([name(o)] if dom.actions[act] else []), name(x)))
+    amount = [draw(amounts(dom, inner))] if act == "pay" else []
+    step = timed(call(act, *([name(o)] if dom.actions[act] else []), *amount, name(x)))
     in_window = ast.Pi(SPAN, (param(x),), seq(test(window), step))
     rest = draw(programs(dom, procs, inner, depth, False)) if draw(st.booleans()) else None
     body = seq(test(app("win", name(o), name(lo), name(hi))), in_window, *([rest] if rest else []))
