@@ -362,7 +362,7 @@ def mutants(draw, model, steps: list[Step]) -> tuple[str, list[Step]]:
         steps.insert(i, steps[i])
     elif kind == "argument":
         name, args, t = steps[i]
-        others = [str(o) for o in model.domain(model.actions[name].params[0].sort) if str(o) != args[0]]
+        others = [v for v in _values(model, model.actions[name].params[0]) if v != args[0]]
         steps[i] = (name, (draw(st.sampled_from(others)),) + args[1:], t)
     else:
         steps.insert(draw(st.integers(0, len(steps))), draw(_some_step(model, steps)))
@@ -379,14 +379,21 @@ def _applicable(kind: str, model, steps: list[Step]) -> bool:
         return any(s != steps[0] for s in steps)
     if kind == "argument":
         name, args, _ = steps[0]
-        return bool(args) and len(model.domain(model.actions[name].params[0].sort)) > 1
+        return bool(args) and len(_values(model, model.actions[name].params[0])) > 1
     return True
+
+
+def _values(model, param) -> list[str]:
+    """What a schedule may give the parameter: its sort's objects, or some numbers for `d: number`."""
+    if param.sort == "number":
+        return ["0", "1", "1/2", "2", "3"]
+    return [str(o) for o in model.domain(param.sort)]
 
 
 @st.composite
 def _some_step(draw, model, steps) -> Step:
     name = draw(st.sampled_from(sorted(model.actions)))
-    args = tuple(draw(st.sampled_from([str(o) for o in model.domain(p.sort)])) for p in model.actions[name].params)
+    args = tuple(draw(st.sampled_from(_values(model, p))) for p in model.actions[name].params)
     last = steps[-1][2] if steps else model.start
     return name, args, last + draw(st.sampled_from([0, 1, 2, Fraction(1, 2)]))
 
