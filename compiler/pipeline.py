@@ -352,8 +352,8 @@ def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
             if retimed is not None:
                 result.bound_active = milp.bound_active(solved.values)
                 result.milp_objective = value
-                if retimed.attained and _close(retimed.objective, value):
-                    result.status = Status.OPTIMAL  # the closure's optimum, and an execution's
+                if retimed.attained and (goal.kind == ObjectiveKind.NONE or _close(retimed.objective, value)):
+                    result.status = Status.OPTIMAL  # the closure's optimum, and an execution's (any, with no objective)
                 else:
                     result.status = Status.FEASIBLE
                     result.margin_note = _margin_bound_note(goal, value)

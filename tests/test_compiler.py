@@ -408,3 +408,13 @@ def test_the_emitted_model_is_the_same_in_every_run(path, tmp_path):
                        env=env, capture_output=True, text=True, check=True, cwd=tmp_path)
         texts.append(out.read_text())
     assert texts[0] == texts[1]
+
+
+def test_an_execution_behind_the_margin_with_no_objective_is_optimal():
+    """With `--objective none` any execution is optimal: the one the closure finds behind the strict
+    margin too (found by the long differential run: it read 'feasible, a smaller none may exist')."""
+    for encoding in ("arcs", "steps"):
+        result = compile_file(ROOT / "tests" / "cases" / "found" / "margin_hidden.gol", objective="none",
+                              encoding=encoding)
+        assert result.status == "optimal", result.message
+        assert result.check.valid
