@@ -544,7 +544,7 @@ class Semantics(Evaluator):
             return None
         name, args, time = self.trace[k]
         given = _given_args(ga.action, args) if name == ga.name else None
-        if given is None or any(isinstance(g, ir.Obj) and g != a for g, a in zip(given, ga.args)):
+        if given is None or any(isinstance(g, str) and g != str(a) for g, a in zip(given, ga.args)):
             self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
             return None
         # a numeric argument is the schedule's number exactly, as the time is
