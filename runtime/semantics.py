@@ -582,6 +582,8 @@ class Semantics(Evaluator):
     def given(self, ga: GroundAction, sit: Situation) -> str:
         """The action as the trace gives it at this point (its arguments and its time, if given)."""
         name, args, time = self.trace[sit.length]
+        if not name:  # a free action beyond an open trace's end (runtime/timeline.py): the program's own
+            return _show(ga)
         parts = [*args, *([str(time)] if time is not None else [])]
         return f"{name}({', '.join(parts)})" if parts else name
 
