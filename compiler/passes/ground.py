@@ -25,8 +25,9 @@ one that does not stays finite.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
+from functools import partial
 from itertools import count, product
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
@@ -46,14 +47,19 @@ from tgolc.compiler.semantics.automaton import (
     FluentSymbol,
     GroundAction,
     Node,
+    RAnd,
     Register,
     RLin,
     RLit,
+    ROr,
     TimeSymbol,
     edge_constants,
     r_and,
+    r_constraint,
     r_not,
     r_or,
+    residual_symbols,
+    substitute_residual,
 )
 from tgolc.compiler.semantics.evaluate import Env, Evaluator, free_vars, walk
 from tgolc.compiler.semantics.linear import Lin
@@ -66,39 +72,10 @@ MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE) -> Automaton:
     """The automaton, its static literals decided (passes/simplify.py) and its live registers
     computed (passes/liveness.py)."""
-    refuse_concurrency(model)
     aut = _Grounder(model, max_nodes, deadline).run()
     aut = live_registers(static_literals(aut, deadline))
     constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
-
-
-_CONCURRENT_NAMES = {ir.Conc: "||", ir.PConc: ">>", ir.ConcStar: "||*", ir.Interrupts: "prioritized_interrupts"}
-
-
-def refuse_concurrency(model: ir.Model) -> None:
-    """Refuse, at the first one the main program reaches (through its procedures), a construct of
-    ConGolog's concurrency: the automaton has one control position, not one per branch."""
-    stack: list = [model.main]
-    seen: set[int] = set()
-    while stack:
-        prog = stack.pop()
-        if id(prog) in seen:
-            continue
-        seen.add(id(prog))
-        if isinstance(prog, ir.CONCURRENT):
-            name = _CONCURRENT_NAMES[type(prog)]
-            raise CompileError(f"the compiler does not yet encode concurrency (`{name}`); `tgolc interpret` runs it",
-                               prog.span, hint="interpret the program, or check a schedule of it with `tgolc check`")
-        if isinstance(prog, ir.Call) and prog.proc.body is not None:
-            stack.append(prog.proc.body)
-        for name in prog.__dataclass_fields__:
-            child = getattr(prog, name)
-            children = child if isinstance(child, tuple) else (child,)
-            stack.extend(c for c in reversed(children) if isinstance(c, _PROGRAMS))
-
-
-_PROGRAMS = (ir.Test, ir.Act, ir.Call, ir.Pi, ir.Seq, ir.Choice, ir.If, ir.While, ir.Star, ir.Nil, ir.Interrupt, *ir.CONCURRENT)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
@@ -145,6 +122,8 @@ class _Grounder(Evaluator):
         self.recursive_calls = recursive_calls(model)
         self.unrolled: dict[tuple[ir.Call, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
         self.nontail_recursion = False  # a recursive call not in tail position was grounded
+        self.atomic: set[int] = set()  # ids of the edges without action that are a step (concurrency)
+        self.deferred: dict[int, tuple] = {}  # id(edge) -> (edge, configs of the higher branches' locks)
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         for f in model.fluents.values():
             for e in f.effects:
@@ -173,19 +152,19 @@ class _Grounder(Evaluator):
                 if succ not in done:
                     work.append(succ)
         self.check_eps_acyclic()
+        self.resolve_priorities()
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, [])
 
     def node(self, config) -> int:
         stack, env, ostate = config
-        skey = _stack_key(stack)
-        depth = sum(1 for item in skey if isinstance(item, tuple))
+        key = _config_key(config)
+        depth = sum(1 for item in key[0] if item[0] == "restore")
         if depth > MAX_RETURN_FRAMES:
             raise CompileError(f"a procedure call that is not in tail position recurses more than {MAX_RETURN_FRAMES} "
                                "levels deep: the compiler cannot unroll a growing return stack",
                                getattr(stack[0], "span", None) if stack else None,
                                hint=f"at {_label(stack)}; make the recursive call the last statement of its procedure "
                                     "(tail recursion), or use the interpreter")
-        key = (skey, _freeze(env), ostate)
         if key in self.index:
             return self.index[key]
         if len(self.nodes) >= self.max_nodes:
@@ -199,41 +178,65 @@ class _Grounder(Evaluator):
 
     def expand(self, n: int) -> list[int]:
         stack, env, ostate = self.configs[n]
-        node = self.nodes[n]
-        out = []
         if stack is None:
-            node.final = True
-            return out
+            self.nodes[n].final = True
+            return []
+        return [self.emit(n, m) for m in self.moves(self.configs[n])]
+
+    def emit(self, src: int, m: _Move) -> int:
+        """The edge of a move, from node src; the index of its destination."""
+        dst = self.node(m.config)
+        if m.act is not None:
+            ga, time = m.act
+            edge = ActEdge(src, dst, ga, time, m.guard, m.span)
+            self.nodes[src].acts.append(edge)
+        elif m.guard != FALSE:
+            edge = Eps(src, dst, m.guard, m.binds, m.span, m.fresh, m.where)
+            self.nodes[src].eps.append(edge)
+            if m.atomic:
+                self.atomic.add(id(edge))
+            if m.unless:
+                self.deferred[id(edge)] = (edge, m.unless)
+        return dst
+
+    def moves(self, config, finals: bool = False) -> list[_Move]:
+        """The moves from a configuration (not final): each an edge of the automaton. With `finals`,
+        only the moves that are no step (ConGolog's Final: no action, no test that reads the state)."""
+        stack, env, ostate = config
         prog, rest = stack
-        add_eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(): out.append(
-            self._eps(n, (st, e, ostate), guard, binds, span, where))
+        out: list[_Move] = []
+        eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(), atomic=False: out.append(
+            _Move((st, e, ostate), guard, binds, span, where, atomic=atomic))
         match prog:
             case ("restore", saved):
-                add_eps(rest, saved)
+                eps(rest, saved)
             case ir.Nil():
-                add_eps(rest, env)
+                eps(rest, env)
             case ir.Seq(items=items):
                 st = rest
                 for item in reversed(items):
                     st = (item, st)
-                add_eps(st, env)
+                eps(st, env)
             case ir.Choice(items=items):
                 for item in items:
-                    add_eps((item, rest), env)
+                    eps((item, rest), env)
             case ir.Test(cond=c):
+                atomic = isinstance(prog, _Firing) or (not isinstance(prog, _Condition) and self.reads_state(c))
+                if finals and atomic:
+                    return out
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
-                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2))
+                    eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2), atomic=atomic)
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
-                add_eps((yes, (t, rest)), env)
-                add_eps((no, (e, rest)), env)
+                eps((yes, (t, rest)), env)
+                eps((no, (e, rest)), env)
             case ir.While(body=b):
                 yes, no = self.tests(prog)
-                add_eps((no, rest), env)
-                add_eps((yes, (b, (prog, rest))), env)
+                eps((no, rest), env)
+                eps((yes, (b, (prog, rest))), env)
             case ir.Star(body=b):
-                add_eps(rest, env)
-                add_eps((b, (prog, rest)), env)
+                eps(rest, env)
+                eps((b, (prog, rest)), env)
             case ir.Pi(vars=vs):
                 inner = {k: v for k, v in env.items() if k not in vs}
                 for v in vs:
@@ -242,9 +245,8 @@ class _Grounder(Evaluator):
                 enum = [v for v in vs if v.role == "enum"]
                 fresh = tuple(inner[v] for v in vs if v.role == "real")
                 for vals in product(*(self.model.domain(v.sort) for v in enum)):
-                    dst = self.node(((prog.body, rest), {**inner, **dict(zip(enum, vals))}, ostate))
-                    self.nodes[n].eps.append(Eps(n, dst, TRUE, (), prog.span, fresh))
-                    out.append(dst)
+                    out.append(_Move(((prog.body, rest), {**inner, **dict(zip(enum, vals))}, ostate),
+                                     span=prog.span, fresh=fresh))
             case ir.Call(proc=p, args=args):
                 tail = _is_tail(rest)
                 self.nontail_recursion |= not tail and prog in self.recursive_calls
@@ -263,12 +265,185 @@ class _Grounder(Evaluator):
                             binds.append((reg, val))
                         else:
                             callee[param] = val.const if isinstance(val, Lin) else val
-                    add_eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
+                    eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
             case ir.Act():
-                out.extend(self.act(n, prog, rest, env, ostate))
+                if not finals:
+                    out.extend(self.act(prog, rest, env, ostate))
+            case ir.Conc(items=items) | ir.PConc(items=items):
+                kind = ">>" if isinstance(prog, ir.PConc) else "||"
+                eps((_Frame(kind, prog, tuple(((i, None), env) for i in items), env), rest), env)
+            case ir.Interrupts(items=items):
+                if not finals:  # while they run, the interrupts never end without a step (`stop` is one)
+                    eps((_Frame("interrupts", prog, (None,) * len(items), env), rest), env)
+            case ir.ConcStar(body=b):
+                eps(rest, env)
+                if not finals:  # p takes a step, then runs concurrently with a new `p ||*`
+                    eps((_Frame("||", prog, (((b, None), env), ((prog, None), env)), env, lock=0), rest), env)
+            case _End(stack=inner, env=inner_env):
+                for m in self.moves((inner, inner_env, ostate), finals=True):
+                    st, e2, _ = m.config
+                    out.append(m.moved((rest, env, ostate) if st is None else ((_End(st, e2), rest), env, ostate)))
+            case _Frame():
+                out.extend(self.frame_moves(prog, rest, ostate, finals))
             case _:
                 raise AssertionError(prog)  # pragma: no cover
         return out
+
+    # ------------------------------------------------------------------ concurrency (ConGolog)
+    # A running `||`, `>>`, `||*` or `prioritized_interrupts` is a _Frame on the stack, one thread
+    # (continuation, bindings) per branch: the control state is the tuple of the branches' positions,
+    # explored only where reachable (the product of their automata). A branch's *step* is one atomic
+    # sequence of moves: the frame is *locked* on the branch (an edge without action), the branch
+    # moves without a step, then takes its step (an action, a test that reads the state, an
+    # interrupt's firing or `stop`), all in one situation, as the interpreter's closure does
+    # (runtime/semantics.py). `>>` and the interrupts' priorities are guards on the edges that lock
+    # a lower branch: that no higher branch can step there (`can_step`), computed once grounding
+    # is done.
+    def frame_moves(self, frame: _Frame, rest, ostate, finals: bool) -> list[_Move]:
+        env = frame.env
+        out: list[_Move] = []
+        if frame.lock is not None:
+            if finals:
+                return out
+            i = frame.lock
+            stack, tenv = frame.threads[i]
+            for m in self.moves((stack, tenv, ostate)):
+                st, e2, o2 = m.config
+                self.check_registers(frame, i, m)
+                wrap = lambda c: ((frame.replace(i, (c[0], c[1]), lock=i), rest), env, c[2])
+                if m.atomic:
+                    after = frame.replace(i, None if st is None else (st, e2), lock=None)
+                    out.append(m.moved(self.settle(after, rest, o2), wrap))
+                elif st is not None:  # a branch that ends without a step has not stepped
+                    out.append(m.moved(wrap(m.config), wrap))
+            return out
+        if frame.kind in ("||", ">>"):
+            ending = rest if rest is None else (("restore", env), rest)
+            for t in reversed(frame.threads):
+                if t is not None:
+                    ending = (_End(*t), ending)
+            out.append(_Move((ending, env, ostate), span=frame.span))  # Final: every branch ends
+            if finals:
+                return out
+            higher: list[tuple] = []
+            for i, t in enumerate(frame.threads):
+                if t is None:
+                    continue
+                locked = ((frame.replace(i, t, lock=i), rest), env, ostate)
+                out.append(_Move(locked, span=frame.span, unless=tuple(higher) if frame.kind == ">>" else ()))
+                higher.append(locked)
+            return out
+        if finals:
+            return out
+        higher = []
+        for i, (interrupt, t) in enumerate(zip(frame.node.items, frame.threads)):
+            fire = self.memo("fire", interrupt, partial(_firing, interrupt))
+            entries = [] if t is None else [frame.replace(i, t, lock=i)]  # its body's step, or it ends and fires again
+            entries.append(frame.replace(i, ((fire, None), env) if t is None else ((_End(*t), (fire, None)), env), lock=i))
+            mine = []
+            for f in entries:
+                locked = ((f, rest), env, ostate)
+                out.append(_Move(locked, span=interrupt.span, unless=tuple(higher)))
+                mine.append(locked)
+            higher.extend(mine)
+        running = tuple(t for t in frame.threads if t is not None)
+        after = self.settle(_Frame(">>", frame.node, running, env), rest, ostate)
+        out.append(_Move(after, span=frame.span, atomic=True, unless=tuple(higher)))  # `stop`
+        return out
+
+    def settle(self, frame: _Frame, rest, ostate):
+        """The configuration of an unlocked frame after a step: branches that have ended dropped,
+        nested `||` frames of `||` flattened, a frame of one branch replaced by that branch (its
+        continuation, then the frame's bindings back). Interrupts keep one place per interrupt."""
+        env = frame.env
+        if frame.kind == "interrupts":
+            return ((frame, rest), env, ostate)
+        threads: list = []
+        for t in frame.threads:
+            if t is None:
+                continue
+            top = t[0][0]
+            if frame.kind == "||" and t[0][1] is None and isinstance(top, _Frame) and top.kind == "||" and top.lock is None:
+                threads.extend(x for x in top.threads if x is not None)
+            else:
+                threads.append(t)
+        if len(threads) > MAX_THREADS:
+            raise CompileError(f"a concurrent program runs more than {MAX_THREADS} branches at once: the compiler "
+                               "needs a bound on the branches of `||*`", frame.span,
+                               hint="the interpreter can run it; for the compiler, let each copy of the body end")
+        if not threads:
+            return (rest, env, ostate)
+        if len(threads) == 1:
+            (stack, tenv), = threads
+            tail = rest if rest is None else (("restore", env), rest)
+            items = []
+            while stack is not None:
+                items.append(stack[0])
+                stack = stack[1]
+            for item in reversed(items):
+                tail = (item, tail)
+            return (tail, tenv, ostate)
+        return ((_Frame(frame.kind, frame.node, tuple(threads), env), rest), env, ostate)
+
+    def check_registers(self, frame: _Frame, i: int, m: _Move) -> None:
+        """A branch may not rebind a register another branch (or what follows the frame) still reads:
+        the automaton has one value per register (two copies of one procedure running at once)."""
+        defined = {r for r, _ in m.binds} | set(m.fresh)
+        if not defined:
+            return
+        others = _registers_in(frame.env)
+        for j, t in enumerate(frame.threads):
+            if j != i and t is not None:
+                others |= _registers_in(t[1]) | _stack_registers(t[0])
+        clash = defined & others
+        if clash:
+            name = self.registers.get(next(iter(clash)), "?")
+            raise CompileError(f"two branches of a concurrent program use one numeric variable at once ({name}): "
+                               "the compiler does not yet encode two copies of a procedure or loop with numeric "
+                               "variables running concurrently", m.span or frame.span,
+                               hint="the interpreter can run it")
+
+    def resolve_priorities(self) -> None:
+        """The guards of the edges that lock a lower-priority branch: no higher branch can step."""
+        memo: dict[int, object] = {}
+        for edge, _ in list(self.deferred.values()):
+            self.guard_now(edge, memo)
+        for node in self.nodes:
+            node.eps = [e for e in node.eps if e.guard != FALSE]
+
+    def guard_now(self, e, memo: dict):
+        """An edge's guard with its priority condition, computed on first use (a nested `>>`)."""
+        pending = self.deferred.pop(id(e), None)
+        if pending is not None:
+            blocked = [self.can_step(self.index[_config_key(c)], memo) for c in pending[1]]
+            e.guard = r_and([e.guard, *(r_not(b) for b in blocked)])
+        return e.guard
+
+    def can_step(self, n: int, memo: dict):
+        """The residual (over node n's state) under which the branch locked at n has a step: some
+        way through its moves without a step to one (an action also needs its time >= now)."""
+        if n in memo:
+            return memo[n]
+        node = self.nodes[n]
+        parts = [r_and([self.guard_now(e, memo), r_constraint(Lin.var(NOW) - e.time, "<=")]) for e in node.acts]
+        for e in node.eps:
+            guard = self.guard_now(e, memo)
+            if id(e) in self.atomic or guard == FALSE:
+                parts.append(guard)
+                continue
+            inner = self.can_step(e.dst, memo)
+            if e.binds:
+                inner = substitute_residual(inner, dict(e.binds).get)
+            for reg in e.fresh:
+                inner = _eliminate(inner, reg, e.span)
+            parts.append(r_and([guard, inner]))
+        memo[n] = r_or(parts)
+        return memo[n]
+
+    def reads_state(self, f) -> bool:
+        """Does the formula read a fluent or `now`? Only such a test is a step of its own under
+        concurrency (the interpreter's rule: runtime/semantics.py `reads_situation`)."""
+        return self.memo("reads", f, lambda: not self.static_formula(f))
 
     def widen(self, call: ir.Call, param: ir.Var, val: Lin) -> bool:
         """Does a constant argument of this tail call become a register? Yes on a recursion, for a
@@ -290,15 +465,9 @@ class _Grounder(Evaluator):
                 "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
                 "the program")
 
-    def _eps(self, src, config, guard, binds, span, where=()) -> int:
-        dst = self.node(config)
-        if guard != FALSE:
-            self.nodes[src].eps.append(Eps(src, dst, guard, binds, span, where=where))
-        return dst
-
     def tests(self, prog):
-        return self.memo("tests", prog, lambda: (ir.Test(prog.cond, prog.span),
-                                                 ir.Test(ir.NotF(prog.cond, prog.span), prog.span)))
+        return self.memo("tests", prog, lambda: (_Condition(prog.cond, prog.span),
+                                                 _Condition(ir.NotF(prog.cond, prog.span), prog.span)))
 
     def register(self, var: ir.Var, site, alternate: bool = False) -> Register:
         """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
@@ -308,7 +477,7 @@ class _Grounder(Evaluator):
         return reg
 
     # ------------------------------------------------------------------ actions
-    def act(self, n, prog: ir.Act, rest, env, ostate) -> list[int]:
+    def act(self, prog: ir.Act, rest, env, ostate) -> list[_Move]:
         out = []
         state = GroundState(ostate)
         for env2 in self.ground(prog, env):
@@ -325,9 +494,7 @@ class _Grounder(Evaluator):
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
             self.effects.setdefault(ga, self.instantiate_effects(ga, act, ostate))
-            dst = self.node((rest, env2, new_ostate))
-            self.nodes[n].acts.append(ActEdge(n, dst, ga, time, guard, prog.span))
-            out.append(dst)
+            out.append(_Move((rest, env2, new_ostate), guard, span=prog.span, atomic=True, act=(ga, time)))
         return out
 
     def matches(self, e: ir.Effect, ga: GroundAction, state: GroundState):
@@ -479,6 +646,144 @@ class _Grounder(Evaluator):
                     stack.append((e.dst, iter(self.nodes[e.dst].eps)))
 
 
+MAX_THREADS = 64  # branches of one concurrent program running at once (`||*` starts one per step)
+
+
+@dataclass(frozen=True)
+class _Move:
+    """A move of grounding: an edge (an action when `act` is (action, time)) to `config`. `atomic`:
+    it completes a step of a concurrent branch; `unless`: the configurations of the higher-priority
+    branches' locks, none of which may have a step for this edge to be taken."""
+
+    config: tuple
+    guard: object = TRUE
+    binds: tuple = ()
+    span: object = None
+    where: tuple = ()
+    fresh: tuple = ()
+    atomic: bool = False
+    act: tuple | None = None
+    unless: tuple = ()
+
+    def moved(self, config, wrap=None) -> _Move:
+        """This move with another destination, the priority configurations wrapped alike."""
+        unless = tuple(wrap(c) for c in self.unless) if wrap is not None else self.unless
+        return replace(self, config=config, unless=unless)
+
+
+@dataclass(frozen=True, eq=False)
+class _Frame:
+    """A running `||`, `>>` (also the bodies left when interrupts stop), `||*` (as `||`) or
+    `prioritized_interrupts` (`node`): per branch (per interrupt: None while its body does not run) a
+    thread (continuation, bindings); `lock`: the branch taking a step, None between steps."""
+
+    kind: str  # "||" | ">>" | "interrupts"
+    node: object
+    threads: tuple
+    env: dict
+    lock: int | None = None
+
+    @property
+    def span(self):
+        return self.node.span
+
+    def replace(self, i: int, thread, lock: int | None) -> _Frame:
+        return _Frame(self.kind, self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.env, lock)
+
+
+@dataclass(frozen=True, eq=False)
+class _End:
+    """Run a thread to its end without a step (ConGolog's Final), then go on."""
+
+    stack: tuple | None
+    env: dict
+
+    @property
+    def span(self):
+        return getattr(self.stack[0], "span", None) if self.stack else None
+
+
+@dataclass(frozen=True)
+class _Condition(ir.Test):
+    """The test of an `if` or `while` condition: under concurrency not a step of its own, taken
+    with the branch's next step (as the interpreter's ConGolog conditionals)."""
+
+
+@dataclass(frozen=True)
+class _Firing(ir.Test):
+    """The test that fires an interrupt: always a step of its own, as in ConGolog."""
+
+
+def _firing(interrupt: ir.Interrupt) -> ir.Prog:
+    """`pi vars [?(cond); body]`: one firing of an interrupt."""
+    guarded = ir.Seq((_Firing(interrupt.cond, interrupt.span), interrupt.body), interrupt.span)
+    return ir.Pi(interrupt.vars, guarded, interrupt.span) if interrupt.vars else guarded
+
+
+def _registers_in(env: dict) -> set:
+    out = set()
+    for v in env.values():
+        if isinstance(v, Register):
+            out.add(v)
+        elif isinstance(v, Lin):
+            out.update(k for k in v.coeffs if isinstance(k, Register))
+    return out
+
+
+def _stack_registers(stack) -> set:
+    out: set = set()
+    while stack is not None:
+        item, stack = stack
+        if isinstance(item, tuple):
+            out |= _registers_in(item[1])
+        elif isinstance(item, _End):
+            out |= _registers_in(item.env) | _stack_registers(item.stack)
+        elif isinstance(item, _Frame):
+            out |= _registers_in(item.env)
+            for t in item.threads:
+                if t is not None:
+                    out |= _registers_in(t[1]) | _stack_registers(t[0])
+    return out
+
+
+def _eliminate(r, reg, span):
+    """A residual equivalent to `some reg (r)` over the reals (r's constraints on reg: equalities and
+    inequalities in conjunctions, eliminated by substitution or Fourier-Motzkin); refused otherwise."""
+    if reg not in residual_symbols(r):
+        return r
+    if isinstance(r, ROr):
+        return r_or([_eliminate(a, reg, span) for a in r.args])
+    parts = list(r.args) if isinstance(r, RAnd) else [r]
+    keep, mine = [], []
+    for p in parts:
+        if reg not in residual_symbols(p):
+            keep.append(p)
+        elif isinstance(p, RLin) and p.op in ("<=", "<", "="):
+            mine.append(p)
+        else:
+            raise CompileError("a branch of higher priority steps under a condition on a real-valued variable "
+                               "that the compiler cannot decide in advance (a disjunction or `!=` over it): "
+                               "the lower branch's turn could not be encoded exactly", span,
+                               hint="give the variable's value by an equation, or use the interpreter")
+    eq = next((p for p in mine if p.op == "="), None)
+    if eq is not None:
+        a = eq.lin.coeffs[reg]
+        value = (eq.lin - Lin.var(reg).scale(a)).scale(Fraction(-1) / a)
+        return r_and(keep + [substitute_residual(p, {reg: value}.get) for p in mine])
+    lows, highs = [], []  # reg >= / > bound; reg <= / < bound
+    for p in mine:
+        a = p.lin.coeffs[reg]
+        bound = (p.lin - Lin.var(reg).scale(a)).scale(Fraction(-1) / a)
+        (highs if a > 0 else lows).append((bound, p.op == "<"))
+    pairs = [r_constraint(lo - hi, "<" if s1 or s2 else "<=") for lo, s1 in lows for hi, s2 in highs]
+    return r_and(keep + pairs)
+
+
+def _config_key(config) -> tuple:
+    stack, env, ostate = config
+    return (_stack_key(stack), _freeze(env), ostate)
+
+
 def _is_tail(rest) -> bool:
     """Nothing of the caller follows the call but a return: the caller's bindings are dead."""
     return rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore")
@@ -564,7 +869,15 @@ def _stack_key(stack):
     out = []
     while stack is not None:
         item, stack = stack
-        out.append(("restore", _freeze(item[1])) if isinstance(item, tuple) else id(item))
+        if isinstance(item, tuple):
+            out.append(("restore", _freeze(item[1])))
+        elif isinstance(item, _Frame):
+            out.append(("frame", item.kind, id(item.node), item.lock, _freeze(item.env),
+                        tuple(None if t is None else (_stack_key(t[0]), _freeze(t[1])) for t in item.threads)))
+        elif isinstance(item, _End):
+            out.append(("end", _stack_key(item.stack), _freeze(item.env)))
+        else:
+            out.append(("at", id(item)))
     return tuple(out)
 
 
