@@ -73,7 +73,7 @@ def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DE
     """The automaton, its static literals decided (passes/simplify.py) and its live registers
     computed (passes/liveness.py)."""
     aut = _Grounder(model, max_nodes, deadline).run()
-    aut = live_registers(static_literals(aut, deadline))
+    aut = live_registers(_without_dead_ends(static_literals(aut, deadline)))
     constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
 
@@ -782,6 +782,26 @@ def _eliminate(r, reg, span):
 def _config_key(config) -> tuple:
     stack, env, ostate = config
     return (_stack_key(stack), _freeze(env), ostate)
+
+
+def _without_dead_ends(aut: Automaton) -> Automaton:
+    """The automaton without the edges into states from which no final state is reachable (ways
+    that cannot end: in a product of concurrent branches, the many places where a branch locked
+    for a step or ending without one is stuck). Node indices and edge ids are kept."""
+    into: dict[int, list[int]] = {}
+    for n in aut.nodes:
+        for e in (*n.eps, *n.acts):
+            into.setdefault(e.dst, []).append(n.index)
+    live = {n.index for n in aut.nodes if n.final}
+    stack = list(live)
+    while stack:
+        for m in into.get(stack.pop(), ()):
+            if m not in live:
+                live.add(m)
+                stack.append(m)
+    nodes = [Node(n.index, n.registers, n.ostate, n.final, [e for e in n.eps if e.dst in live],
+                  [e for e in n.acts if e.dst in live], n.label) for n in aut.nodes]
+    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
 
 
 def _is_tail(rest) -> bool:

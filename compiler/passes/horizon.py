@@ -41,9 +41,34 @@ def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
     if L is None:
         return shortest, None
     edges = {e.eid: e for n in aut.nodes for e in (*n.eps, *n.acts)}
-    heaviest = sum(max(weight(edges[i]) if i in {a.eid for a in aut.nodes[edges[i].src].acts} else 0
-                       for i in group) for group in groups)
-    return shortest, heaviest + (len(groups) + 1) * L
+    acts = {e.eid for n in aut.nodes for e in n.acts}
+    w = lambda i: weight(edges[i]) if i in acts else 0
+    taken, heaviest = 0, 0  # the most once-edges an execution takes, and the most weight they have
+    for ids, after in analysis(aut, "once_edges", lambda: _once_edges(aut))[2]:
+        if after is None:  # a group: one of its edges, once
+            taken += 1
+            heaviest += max(w(i) for i in ids)
+        else:
+            taken += _longest_chain(ids, after, lambda i: 1)
+            heaviest += _longest_chain(ids, after, w)
+    return shortest, heaviest + (taken + 1) * L
+
+
+def _longest_chain(ids, after: dict, w) -> int:
+    """The most weight on a sequence of the edges `ids` where each one's successor is in `after` of it
+    (acyclic: an edge after itself would not be a once-edge)."""
+    best: dict[int, int] = {}
+    for start in ids:
+        stack = [start]
+        while stack:
+            i = stack[-1]
+            todo = [j for j in after[i] if j not in best]
+            if todo:
+                stack.extend(todo)
+                continue
+            stack.pop()
+            best[i] = w(i) + max((best[j] for j in after[i]), default=0)
+    return max(best.values(), default=0)
 
 
 def once_groups(aut: Automaton) -> list[set[int]]:
@@ -86,9 +111,14 @@ def _required_false(guard) -> list:
     return []
 
 
-def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
-    """The once-edges, and how many of them an execution can take at most: the once-edges that
-    require the same instance g false, none reaching another without making g true, count once."""
+def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
+    """The once-edges; the groups of which an execution takes at most one edge, once: the once-edges
+    that require the same instance g false, none reaching another without making g true; and per
+    instance g, how an execution can take its once-edges: (ids, None) for a group, else (ids, after)
+    with after[e] the ones it can take after e (e does not make g true, and their source is
+    reachable from e's destination without making g true: g stays false until then). An execution
+    takes g's once-edges in a sequence along `after` (each edge once), so the longest such sequence
+    bounds how many it takes: in a product of concurrent branches, one per place of the branches."""
     deleted = {g for eff in aut.effects.values() for g in eff.dels}
     adders: dict[tuple, set] = {}  # instance -> ids of the action edges (chains) with an action making it true
     for n in aut.nodes:
@@ -103,18 +133,44 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]]]:
                 by_instance.setdefault(g, []).append(e)
     once: set[int] = set()
     groups: list[set[int]] = []
+    shapes: list[tuple] = []
     for g, edges in by_instance.items():
         sources = {e.src for e in edges}
-        # after an edge that itself makes g true, or whose every way back makes it true, g stays true
-        if all(e.eid in adders[g] for e in edges) or not _reaches(aut, {e.dst for e in edges}, sources, adders[g]):
+        # after an edge that itself makes g true, or whose every way back makes it true, g stays true (so
+        # only the ways on from the edges that do not make it true need looking at)
+        if not _reaches(aut, {e.dst for e in edges if e.eid not in adders[g]}, sources, adders[g]):
             once.update(e.eid for e in edges)
             groups.append({e.eid for e in edges})
+            shapes.append(({e.eid for e in edges}, None))
             continue
-        for e in edges:  # not as a group: each edge on its own
-            if e.eid not in once and (e.eid in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])):
+        # not as a group: each edge on its own; then those as a group (a product of concurrent branches
+        # has one copy of such an edge per position of the other branches)
+        alone = [e for e in edges if e.eid in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])]
+        if not alone:
+            continue
+        by_src: dict[int, list[int]] = {}
+        for e in alone:
+            by_src.setdefault(e.src, []).append(e.eid)
+        after = {e.eid: ([] if e.eid in adders[g] else
+                         [j for n in _reached(aut, {e.dst}, adders[g]) for j in by_src.get(n, ())]) for e in alone}
+        shapes.append(({e.eid for e in alone}, after))
+        for e in alone:
+            if e.eid not in once:
                 once.add(e.eid)
                 groups.append({e.eid})
-    return once, groups
+    return once, groups, shapes
+
+
+def _reached(aut: Automaton, starts: set, blocked: set) -> set:
+    """The nodes reachable from `starts` (themselves included) without the edges `blocked`."""
+    seen, stack = set(starts), list(starts)
+    while stack:
+        node = aut.nodes[stack.pop()]
+        for e in (*node.eps, *node.acts):
+            if e.eid not in blocked and e.dst not in seen:
+                seen.add(e.dst)
+                stack.append(e.dst)
+    return seen
 
 
 def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
