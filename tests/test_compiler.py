@@ -12,14 +12,9 @@ from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.retime import retime
 from tgolc.runtime.semantics import Limits
 
-from tests.cases import CONCURRENT_CASES
-
 ROOT = Path(__file__).resolve().parent.parent
-# the corpus's concurrent programs (ConGolog): the compiler refuses them (tests/test_concurrency.py) until
-# it encodes concurrency (issue 14, item 2)
-CONCURRENT = {c.program for c in CONCURRENT_CASES}
 PROGRAMS = sorted([ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",
-                   *(p for p in (ROOT / "tests" / "cases" / "programs").glob("*.gol") if p not in CONCURRENT)])
+                   *(ROOT / "tests" / "cases" / "programs").glob("*.gol")])  # the concurrent ones too
 
 
 BOUND = 12  # executions are compared up to this many actions (some programs have infinitely many)

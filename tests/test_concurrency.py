@@ -208,22 +208,54 @@ def test_interpret_all_lists_exactly_the_interleavings():
                    [("c", "2"), ("a", "2"), ("b", "3")]]
 
 
-@pytest.mark.parametrize("body, construct", [
-    ("a(1) || b(2)", "||"), ("a(1) >> b(2)", ">>"), ("a(1) ||*", "||*"),
-    ("prioritized_interrupts { <true -> a(1)> }", "prioritized_interrupts"),
+# the compiler against the interpreter on hand-worked programs of each construct: (body, horizon, the
+# least makespan over every execution the interpreter finds within the horizon, None: no execution)
+COMPILED = [
+    ("a(1) || b(2)", 2, 2),
+    ("{ a(3); b(4) } || pi t { ?(t >= 1); c(t) }", 3, 4),
+    ("{ a(1); b(2) } >> c(0)", 3, None),  # c only once a; b is done: at 2, too late for c(0)
+    ("{ a(1); b(2) } >> pi t { c(t) }", 3, 2),
+    ("pi t { ?(t >= 2); a(t) } >> b(1)", 2, None),  # a can always step (some t >= 2): b comes after a, too late
+    ("pi t { ?(t >= 2); a(t) } >> pi t { b(t) }", 2, 2),
+    ("{ a(1) ||* }; b(1)", 3, 1),
+    ("prioritized_interrupts { <now < 2 -> a(now + 1)>; <true -> b(5)> }", 3, None),  # b forever
+    ("prioritized_interrupts { <now < 2 -> a(now + 1)> }; c(now)", 3, 2),
+]
+
+
+@pytest.mark.parametrize("body, horizon, best", COMPILED)
+def test_compile_concurrency_as_the_interpreter_runs_it(body, horizon, best):
+    from tgolc.compiler.api import compile_model
+
+    from tests.generators.oracle import best_value
+
+    model = load_model_text(ACTIONS + "proc p\n    " + body + "\nendproc\nmain { p }\n")
+    truth = best_value(model, ("makespan", None), horizon)
+    assert truth.complete
+    assert (truth.value.value if truth.value else None) == best
+    result = compile_model(model, horizon=horizon)
+    if best is None:
+        assert result.status == "infeasible", result.message
+        return
+    assert result.status == "optimal", result.message
+    assert result.objective == best
+    assert result.check is not None and result.check.valid
+
+
+@pytest.mark.parametrize("body, message", [
+    ("pi t { ?(t != 3); a(t) } >> b(1)", "a disjunction or `!=` over it"),
+    ("r || r", "two branches of a concurrent program use one numeric variable at once"),
+    ("{ a(1); b(1) } ||*", "runs more than 64 branches at once"),
 ])
-def test_compile_refuses_concurrency_up_front(body, construct, tmp_path):
-    text = ACTIONS + "proc p\n    " + body + "\nendproc\nmain { d(0); p }\n"
+def test_compile_refuses_what_it_cannot_encode_exactly(body, message, tmp_path):
+    text = ACTIONS + "proc q(T) a(T); b(T) endproc\nproc r q(now + 1) endproc\nproc p\n    " + body + "\nendproc\nmain { p }\n"
     with pytest.raises(CompileError) as e:
         ground(load_model_text(text))
-    assert f"the compiler does not yet encode concurrency (`{construct}`)" in e.value.message
-    assert e.value.span.line == 6
+    assert message in e.value.message
     path = tmp_path / "conc.gol"
     path.write_text(text)
-    run = run_cli("compile", path)
-    assert run.status == 2 and "Traceback" not in run.err
-    assert f"conc.gol:6:5: unsupported: the compiler does not yet encode concurrency (`{construct}`); " \
-           "`tgolc interpret` runs it" in run.err
+    run = run_cli("compile", path, "--horizon", "3")
+    assert run.status == 2 and "Traceback" not in run.err and "conc.gol:" in run.err
 
 
 COFFEE_CONCURRENT = [  # the first answer: alice's call between two trips, bob's after the last delivery

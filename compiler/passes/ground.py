@@ -354,7 +354,7 @@ class _Grounder(Evaluator):
     def settle(self, frame: _Frame, rest, ostate):
         """The configuration of an unlocked frame after a step: branches that have ended dropped,
         nested `||` frames of `||` flattened, a frame of one branch replaced by that branch (its
-        continuation, then the frame's bindings back). Interrupts keep one place per interrupt."""
+        continuation, then the frame's bindings). Interrupts keep one place per interrupt."""
         env = frame.env
         if frame.kind == "interrupts":
             return ((frame, rest), env, ostate)
@@ -375,7 +375,10 @@ class _Grounder(Evaluator):
             return (rest, env, ostate)
         if len(threads) == 1:
             (stack, tenv), = threads
-            tail = rest if rest is None else (("restore", env), rest)
+            # the frame's bindings back after the branch, unless the branch's extend them (as after a
+            # `pi`: the program's variables are distinct, so the extra ones are harmless)
+            extends = all(k in tenv and tenv[k] == v for k, v in env.items())
+            tail = rest if rest is None or extends else (("restore", env), rest)
             items = []
             while stack is not None:
                 items.append(stack[0])

@@ -619,7 +619,7 @@ __all__ += ["FOUND_CASES", "OPEN_BUGS"]
 
 # ---------------------------------------------------------------------------------------------
 # ConGolog's concurrency (De Giacomo, Lesperance and Levesque, AIJ 2000), worked out from its Trans
-# and Final: the interpreter only (`tgolc compile` refuses these programs; tests/test_concurrency.py)
+# and Final: the interpreter runs them, and the compiler compiles them (tests/test_concurrency.py)
 CONC_ANSWERS = [
     [("a", (), "1"), ("b", (), "3"), ("c", (), "3")],
     [("a", (), "1"), ("c", (), "2"), ("b", (), "3")],
@@ -669,7 +669,7 @@ CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
 
-# the cases `tgolc compile` compiles: every case but the concurrent ones, which the compiler refuses
-# until it encodes concurrency (issue 14, item 2); the compiler's tests iterate these
-COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features]
+# the cases `tgolc compile` compiles: every case (the concurrent ones too, issue 14 item 2); the
+# compiler's tests iterate these
+COMPILED_CASES: list[Case] = list(CASES)
 __all__ += ["COMPILED_CASES"]

@@ -773,3 +773,38 @@ def _walk(node):
         for f in node.__dataclass_fields__:
             if f != "span":
                 yield from _walk(getattr(node, f))
+
+
+# ---------------------------------------------------------------------------------------------
+CONCURRENCY = ["||", ">>", "interrupts", "||*"]
+
+
+@st.composite
+def concurrent_cases(draw, max_horizon: int = 4, depth: int = 2) -> Case:
+    """Programs with ConGolog's concurrency (issue 14): `main` runs two or three small programs
+    under `||` or `>>`, a `prioritized_interrupts` of one or two interrupts (a condition, then a
+    body that acts), or `p ||*` (p acting), before or after other statements."""
+    dom = draw(domains())
+    procs = draw(procedures(dom))
+    kind = pick(draw, CONCURRENCY)
+    if kind in ("||", ">>"):
+        items = tuple(draw(programs(dom, procs, Scope(), draw(st.integers(0, depth)), False))
+                      for _ in range(draw(st.integers(2, 3))))
+        conc = (ast.Conc if kind == "||" else ast.PConc)(SPAN, items)
+    elif kind == "interrupts":
+        conc = ast.Interrupts(SPAN, tuple(
+            ast.Interrupt(SPAN, (), draw(formulas(dom, Scope(), 1)), draw(programs(dom, procs, Scope(), 1, True)))
+            for _ in range(draw(st.integers(1, 2)))))
+    else:
+        conc = ast.ConcStar(SPAN, draw(programs(dom, procs, Scope(), 1, True)))
+    parts = [conc]
+    if draw(st.booleans()):
+        parts.insert(draw(st.integers(0, 1)), draw(programs(dom, procs, Scope(), 1, False)))
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
+    objective = pick(draw, [o for o in OBJECTIVES if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    return Case(decls, program_text(decls), draw(st.integers(1, max_horizon)), objective, features(decls))
