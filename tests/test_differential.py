@@ -32,7 +32,7 @@ from tgolc.runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
-from tests.generators.programs import cases, deepening_cases
+from tests.generators.programs import cases, concurrent_cases, deepening_cases
 
 INTERPRET_SECONDS = 20
 REFUSALS_ALLOWED = 0.05  # of the examples
@@ -482,3 +482,43 @@ def test_a_time_going_backwards_names_the_time_it_goes_back_from():
     assert verdict.reason == "time goes backwards: b(2) starts before now = 3", verdict.reason
     late = check_schedule(model, Schedule([TimedAction("a", (), Fraction(7, 2)), TimedAction("b", (), Fraction(2))]))
     assert late.reason.endswith("now = 7/2"), late.reason
+
+
+N_CONCURRENT = 160
+
+
+def test_concurrent_programs_compile_to_the_interpreters_best():
+    """ConGolog's `||`, `>>`, `||*` and interrupts (tests/generators/programs.py `concurrent_cases`): the
+    statuses agree with the interpreter's, and the compiled optimum is its best over every execution."""
+    tally: Counter = Counter()
+
+    @fixed(N_CONCURRENT)
+    @given(concurrent_cases())
+    def concurrent(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        assume(truth.complete)
+        result = _compile(model, case, tally)
+        if result is None:
+            return
+        tally[result.status] += 1
+        if not result.bound_proven:
+            assert result.status in ("feasible", "unknown", "unbounded"), result.message
+            return
+        if truth.value is None:
+            assert result.status == "infeasible", result.message
+            return
+        if truth.value.value is None:
+            assert result.status == "unbounded", result.message
+            return
+        assert result.status == "optimal" or (result.status == "feasible" and not truth.value.attained), result.message
+        _assert_checked(model, result, case.horizon)
+        if objective[0] != "none" and truth.value.attained:
+            assert result.objective == truth.value.value
+            tally["attained"] += 1
+
+    concurrent()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_CONCURRENT)
+    assert tally["attained"] >= 0.2 * examples(N_CONCURRENT), tally
