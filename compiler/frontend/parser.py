@@ -32,8 +32,8 @@ _READABLE = {
 
 # words the grammar itself uses: never a name (number, real, time, now, true, false are names it gives meaning)
 GRAMMAR_KEYWORDS = frozenset(
-    "include sort relation function fluent action proc endproc main initially minimize maximize poss after when "
-    "if then else endif while do endwhile pi nil prioritized_interrupts some all not and or implies iff".split())
+    "include sort relation function fluent action exogenous proc endproc main initially minimize maximize poss after "
+    "when if then else endif while do endwhile pi nil prioritized_interrupts some all not and or implies iff".split())
 
 
 _ROW_PIECE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?")  # the names and numbers of a FACT_ROW
@@ -235,6 +235,9 @@ class _ToAst(Transformer):
     def action_decl(self, meta, name, params, poss=None):
         return ast.ActionDecl(self._s(meta), self._declared(name), params, poss)
 
+    def exogenous_action_decl(self, meta, name, params, poss=None):
+        return ast.ActionDecl(self._s(meta), self._declared(name), params, poss, exogenous=True)
+
     def proc_decl(self, meta, name, *rest):
         params, body = (rest[0], rest[1]) if len(rest) == 2 else ((), rest[0])
         return ast.ProcDecl(self._s(meta), self._declared(name), params, body)
@@ -315,6 +318,9 @@ class _ToAst(Transformer):
         if len(tok) > 400:
             raise ParseError(f"a number of {len(tok)} digits is too long", self._s(meta), hint="at most 400 digits")
         return ast.Num(self._s(meta), _number(str(tok)))
+
+    def poss(self, meta, call):
+        return ast.Poss(self._s(meta), call)
 
     def app(self, meta, name, args=None):
         return ast.App(self._s(meta), str(name), args)
@@ -398,6 +404,8 @@ def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
         if tok.type == "$END":
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
+        if str(tok) in _CONNECTIVES and _in_top_level_initially(e):
+            raise _initially_connective(tok, span) from None
         if str(tok) == "<" and "QMARK" in e.expected:  # where a statement may start
             raise ParseError("an interrupt `<cond -> body>` stands only inside `prioritized_interrupts { ... }`", span,
                              hint="write `prioritized_interrupts { <cond -> body>; ... }`") from None
@@ -407,6 +415,33 @@ def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
         return _ToAst(file).transform(tree)
     except lark.exceptions.VisitError as e:
         raise e.orig_exc from None
+
+
+# the connectives that may follow the fact of a top-level `initially` by mistake (as the user wrote them)
+_CONNECTIVES = frozenset({"or", "∨", "and", "∧", "implies", "⊃", "=>", "iff", "≡", "<=>"})
+
+
+def _in_top_level_initially(e: lark.exceptions.UnexpectedToken) -> bool:
+    """Whether the parser stopped inside a top-level `initially F(args)` declaration (the values it
+    has shifted are the items so far, then `initially`, the name, perhaps the arguments)."""
+    parser = getattr(e, "interactive_parser", None)
+    if parser is None:
+        return False
+    stack = [v for v in parser.parser_state.value_stack
+             if not (isinstance(v, lark.Tree) and v.data.startswith("__start"))]
+    return bool(stack) and isinstance(stack[0], lark.Token) and stack[0].type == "INITIALLY"
+
+
+def _initially_connective(tok: lark.Token, span: Span) -> ParseError:
+    """The error for `initially a or b;` (and `and`, `implies`, `iff`): the initial situation is a
+    closed world, as in the paper, so it is a set of facts and a disjunction of them has no place."""
+    if str(tok) in ("and", "∧"):
+        return ParseError("`initially` gives one fact; a conjunction is several facts", span,
+                          hint="write one `initially` declaration for each fact")
+    return ParseError(f"`initially` gives facts, not `{tok}` of facts: the initial situation is a closed "
+                      "world, as in Reiter's GOLOG (exactly the facts given hold, every other instance is "
+                      "false), so it cannot leave open which one holds", span,
+                      hint="state the facts that hold, or let the program choose, e.g. `main { (setA(0) | setB(0)); ... }`")
 
 
 def _first_name(tok: lark.Token) -> lark.Token:

@@ -119,7 +119,7 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
     reachable from e's destination without making g true: g stays false until then). An execution
     takes g's once-edges in a sequence along `after` (each edge once), so the longest such sequence
     bounds how many it takes: in a product of concurrent branches, one per place of the branches."""
-    deleted = {g for eff in aut.effects.values() for g in eff.dels}
+    deleted = {g for eff in aut.all_effects() for g in eff.dels}  # the conditional ones too
     adders: dict[tuple, set] = {}  # instance -> ids of the action edges (chains) with an action making it true
     for n in aut.nodes:
         for e in n.acts:
