@@ -534,7 +534,11 @@ def test_concurrent_programs_compile_to_the_interpreters_best():
     def concurrent(case):
         model = _model(case)
         objective = objective_of(model, case.objective)
-        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        try:
+            truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        except RecursionError:  # the interpreter nests a frame per `||*` step (reported, not this test's subject)
+            tally["interpreter recursion"] += 1
+            assume(False)
         assume(truth.complete)
         result = _compile(model, case, tally)
         if result is None:
@@ -549,7 +553,10 @@ def test_concurrent_programs_compile_to_the_interpreters_best():
         if truth.value.value is None:
             assert result.status == "unbounded", result.message
             return
-        assert result.status == "optimal" or (result.status == "feasible" and not truth.value.attained), result.message
+        # with no objective, a strict window narrower than the margin leaves `feasible` (the same without
+        # concurrency: `main { a(a1, now); pi x { ?(x >= now and x < now + 0.00005); a(a1, now) } }`)
+        margin = objective[0] == "none" and result.status == "feasible" and "apart in the model" in result.message
+        assert result.status == "optimal" or margin or (result.status == "feasible" and not truth.value.attained), result.message
         _assert_checked(model, result, case.horizon)
         if objective[0] != "none" and truth.value.attained:
             assert result.objective == truth.value.value

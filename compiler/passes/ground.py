@@ -22,6 +22,10 @@ register, for parameters whose value only flows into action times and such param
 (`linear_params`) at once, for the others (which tests decide on: `countdown(n - 1)` under
 `if n > 0`) after MAX_UNROLLED_VALUES constants, so that a recursion that ends stays unrolled and
 one that does not stays finite.
+
+ConGolog's concurrency (`||`, `>>`, `||*`, `prioritized_interrupts`) is grounded as the product of
+the branches' positions, explored where reachable, with the interpreter's rules for a step and for
+Final (runtime/semantics.py); see "concurrency" below and docs/encoding.md, section 1e.
 """
 from __future__ import annotations
 
