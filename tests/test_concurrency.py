@@ -220,7 +220,10 @@ COMPILED = [
     ("{ a(1) ||* }; b(1)", 3, 1),
     ("prioritized_interrupts { <now < 2 -> a(now + 1)>; <true -> b(5)> }", 3, None),  # b forever
     ("prioritized_interrupts { <now < 2 -> a(now + 1)> }; c(now)", 3, 2),
+    ("r || r", 4, 2),  # one call site twice at once: each copy has its own register for q's T
+    ("{ pi x { ?(x >= 1); a(x) } } ||*; b(now + 1)", 3, 1),
 ]
+PROCS = "proc q(T) a(T); b(T) endproc\nproc r q(now + 1) endproc\n"
 
 
 @pytest.mark.parametrize("body, horizon, best", COMPILED)
@@ -229,7 +232,7 @@ def test_compile_concurrency_as_the_interpreter_runs_it(body, horizon, best):
 
     from tests.generators.oracle import best_value
 
-    model = load_model_text(ACTIONS + "proc p\n    " + body + "\nendproc\nmain { p }\n")
+    model = load_model_text(ACTIONS + PROCS + "proc p\n    " + body + "\nendproc\nmain { p }\n")
     truth = best_value(model, ("makespan", None), horizon)
     assert truth.complete
     assert (truth.value.value if truth.value else None) == best
@@ -244,7 +247,6 @@ def test_compile_concurrency_as_the_interpreter_runs_it(body, horizon, best):
 
 @pytest.mark.parametrize("body, message", [
     ("pi t { ?(t != 3); a(t) } >> b(1)", "a disjunction or `!=` over it"),
-    ("r || r", "two branches of a concurrent program use one numeric variable at once"),
     ("{ a(1); b(1) } ||*", "runs more than 64 branches at once"),
 ])
 def test_compile_refuses_what_it_cannot_encode_exactly(body, message, tmp_path):

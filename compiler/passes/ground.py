@@ -63,6 +63,7 @@ from tgolc.compiler.semantics.automaton import (
     r_not,
     r_or,
     residual_symbols,
+    substitute,
     substitute_residual,
 )
 from tgolc.compiler.semantics.evaluate import Env, Evaluator, free_vars, walk
@@ -161,6 +162,7 @@ class _Grounder(Evaluator):
         self.nontail_recursion = False  # a recursive call not in tail position was grounded
         self.atomic: set[int] = set()  # ids of the edges without action that are a step (concurrency)
         self.deferred: dict[int, tuple] = {}  # id(edge) -> (edge, configs of the higher branches' locks)
+        self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
@@ -352,8 +354,8 @@ class _Grounder(Evaluator):
             i = frame.lock
             stack, tenv = frame.threads[i]
             for m in self.moves((stack, tenv, ostate)):
+                m = self.own_registers(frame, i, m)
                 st, e2, o2 = m.config
-                self.check_registers(frame, i, m)
                 wrap = lambda c: ((frame.replace(i, (c[0], c[1]), lock=i), rest), env, c[2])
                 if m.atomic:
                     after = frame.replace(i, None if st is None else (st, e2), lock=None)
@@ -432,23 +434,36 @@ class _Grounder(Evaluator):
             return (tail, tenv, ostate)
         return ((_Frame(frame.kind, frame.node, tuple(threads), env), rest), env, ostate)
 
-    def check_registers(self, frame: _Frame, i: int, m: _Move) -> None:
-        """A branch may not rebind a register another branch (or what follows the frame) still reads:
-        the automaton has one value per register (two copies of one procedure running at once)."""
+    def own_registers(self, frame: _Frame, i: int, m: _Move) -> _Move:
+        """The move of branch i with the registers it (re)binds renamed where another branch, or what
+        follows the frame, still holds them: two copies of one procedure or loop running at once
+        (`pi x [...] ||*`) each get their own copy of its registers (`x#3`, `x#7`, ...)."""
         defined = {r for r, _ in m.binds} | set(m.fresh)
         if not defined:
-            return
+            return m
         others = _registers_in(frame.env)
         for j, t in enumerate(frame.threads):
             if j != i and t is not None:
                 others |= _registers_in(t[1]) | _stack_registers(t[0])
         clash = defined & others
-        if clash:
-            name = self.registers.get(next(iter(clash)), "?")
-            raise CompileError(f"two branches of a concurrent program use one numeric variable at once ({name}): "
-                               "the compiler does not yet encode two copies of a procedure or loop with numeric "
-                               "variables running concurrently", m.span or frame.span,
-                               hint="the interpreter can run it")
+        if not clash:
+            return m
+        mapping = {}
+        for r in sorted(clash, key=repr):
+            k = 0
+            while True:
+                k += 1
+                copy = self.copies.get((r, k))
+                if copy is None:
+                    copy = self.copies[(r, k)] = Register(r.var, next(self.sites), r.alternate)
+                    self.registers[copy] = f"{self.registers.get(r, r.var.name)}/{k}"
+                if copy not in others and copy not in defined:
+                    break
+            mapping[r] = copy
+        st, e2, o2 = m.config
+        return replace(m, config=(_renamed_stack(st, mapping), _renamed(e2, mapping), o2),
+                       binds=tuple((mapping.get(r, r), v) for r, v in m.binds),
+                       fresh=tuple(mapping.get(r, r) for r in m.fresh))
 
     def resolve_priorities(self) -> None:
         """The guards of the edges that lock a lower-priority branch: no higher branch can step."""
@@ -829,6 +844,36 @@ def _stack_registers(stack) -> set:
             for t in item.threads:
                 if t is not None:
                     out |= _registers_in(t[1]) | _stack_registers(t[0])
+    return out
+
+
+def _renamed(env: dict, mapping: dict) -> dict:
+    out = {}
+    for k, v in env.items():
+        if isinstance(v, Register):
+            v = mapping.get(v, v)
+        elif isinstance(v, Lin) and any(r in mapping for r in v.coeffs):
+            v = substitute(v, lambda r: Lin.var(mapping[r]) if r in mapping else None)
+        out[k] = v
+    return out
+
+
+def _renamed_stack(stack, mapping: dict):
+    items = []
+    while stack is not None:
+        item, stack = stack
+        if isinstance(item, tuple):
+            item = ("restore", _renamed(item[1], mapping))
+        elif isinstance(item, _End):
+            item = _End(_renamed_stack(item.stack, mapping), _renamed(item.env, mapping))
+        elif isinstance(item, _Frame):
+            threads = tuple(None if t is None else (_renamed_stack(t[0], mapping), _renamed(t[1], mapping))
+                            for t in item.threads)
+            item = _Frame(item.kind, item.node, threads, _renamed(item.env, mapping), item.lock)
+        items.append(item)
+    out = None
+    for item in reversed(items):
+        out = (item, out)
     return out
 
 
