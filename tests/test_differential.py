@@ -553,10 +553,7 @@ def test_concurrent_programs_compile_to_the_interpreters_best():
         if truth.value.value is None:
             assert result.status == "unbounded", result.message
             return
-        # with no objective, a strict window narrower than the margin leaves `feasible` (the same without
-        # concurrency: `main { a(a1, now); pi x { ?(x >= now and x < now + 0.00005); a(a1, now) } }`)
-        margin = objective[0] == "none" and result.status == "feasible" and "apart in the model" in result.message
-        assert result.status == "optimal" or margin or (result.status == "feasible" and not truth.value.attained), result.message
+        assert result.status == "optimal" or (result.status == "feasible" and not truth.value.attained), result.message
         _assert_checked(model, result, case.horizon)
         if objective[0] != "none" and truth.value.attained:
             assert result.objective == truth.value.value
