@@ -281,3 +281,18 @@ def test_the_concurrent_coffee_example():
     assert check_schedule(model, to_schedule(COFFEE_CONCURRENT)).valid
     late = check_schedule(model, to_schedule([*COFFEE_CONCURRENT[:4], ("answer", ("alice",), "96"), *COFFEE_CONCURRENT[5:]]))
     assert not late.valid and late.index == 5  # alice's call rings in [85, 95]
+
+
+def test_the_concurrent_coffee_product_is_provably_bounded():
+    # the once-edges of a product have one copy per place of the other branch (giveCoffee's test, the
+    # calls' tests and answers): counted as the longest sequence an execution can take of them, the
+    # bound is 56 steps; counted one per copy, it was 2758
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import action_bounds
+
+    from tests.cases import EXAMPLES
+
+    aut = compress(ground(load_model(EXAMPLES / "coffee_concurrent.gol")))
+    shortest, longest = action_bounds(aut)
+    assert longest is not None and 12 <= longest <= 56
