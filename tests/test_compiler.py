@@ -405,3 +405,38 @@ def test_the_emitted_model_is_the_same_in_every_run(path, tmp_path):
                        env=env, capture_output=True, text=True, check=True, cwd=tmp_path)
         texts.append(out.read_text())
     assert texts[0] == texts[1]
+
+
+def test_a_quantifier_that_reads_no_object_fluent_is_evaluated_once_for_every_object_state(monkeypatch):
+    """startGo's `not some l, l' (going(l, l'))` has (locations)^2 cases and does not depend on where
+    the robot is: grounding evaluated it again for every value of robotLocation (44% of a 32-person
+    coffee compile); it is now evaluated once. A quantifier that reads an object fluent still is
+    evaluated per object state (its answers differ)."""
+    from collections import Counter
+
+    from tgolc.compiler.passes.ground import ground
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.semantics.evaluate import Evaluator
+
+    calls: Counter = Counter()
+    real = Evaluator.none_of
+
+    def counted(self, q, env, state):
+        calls[q.span.line if q.span else None] += 1
+        return real(self, q, env, state)
+    monkeypatch.setattr(Evaluator, "none_of", counted)
+    ground(load_model(ROOT / "examples" / "coffee.gol"))
+    assert calls and max(calls.values()) == 1, calls
+
+    text = """sort L = {a, b};
+fluent at: L { initially a; = l after go(l, t); }
+fluent seen(l: L) { true after look(l, t); }
+action go(l: L, t) poss at != l;
+action look(l: L, t) poss not (some m (seen(m) and m = at));
+main { look(a, 1); go(b, 2); look(b, 3) }
+"""
+    calls.clear()
+    aut = ground(load_model_text(text, "m.gol"))
+    assert sum(calls.values()) == 2, calls  # at = a and at = b: different answers
+    guards = {str(e.guard) for n in aut.nodes for e in n.acts if e.action.action.name == "look"}
+    assert len(guards) == 2, guards

@@ -438,12 +438,15 @@ class _Grounder(Evaluator):
             yield env0, r
 
     def none_of(self, q: ir.Exists, env, state: GroundState):
-        """Memoised per binding of q's free variables (preconditions such as `not some l, l'
-        (going(l, l'))` are met at every step and have (locations)^2 cases)."""
+        """Memoised per binding of q's free variables, and per object state only when q reads an
+        object-valued fluent (preconditions such as `not some l, l' (going(l, l'))` are met at every
+        step and have (locations)^2 cases)."""
         free = tuple((v, env[v]) for v in self.free_vars(q) if v in env)
         timed = any(isinstance(val, TimeSymbol) for _, val in free)
         cache = self.memo("none_of cache", q, dict)
-        key = (free, state.ostate, state.time if timed else None)
+        reads_objects = self.memo("reads object fluents", q, lambda: any(
+            isinstance(x, ir.FluentVal) and x.fluent in self.object_fluents for x in walk(q)))
+        key = (free, state.ostate if reads_objects else None, state.time if timed else None)
         if key not in cache:
             cache[key] = [({k: v for k, v in env0.items() if k not in env or env[k] is not v}, g)
                           for env0, g in super().none_of(q, env, state)]
