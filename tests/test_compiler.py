@@ -414,8 +414,8 @@ def test_a_quantifier_that_reads_no_object_fluent_is_evaluated_once_for_every_ob
     evaluated per object state (its answers differ)."""
     from collections import Counter
 
-    from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.semantics.evaluate import Evaluator
 
     calls: Counter = Counter()
