@@ -771,11 +771,15 @@ class Encoder:
                 span[g] = (min(lo, tb.lo), max(hi, tb.hi))
         T: dict[object, int | float] = {"start": self.start}
         bounds: dict[object, tuple[float, float]] = {"start": (self.start, self.start)}
+        cols_of: dict[tuple[int, int], list] = {}  # (step, group) -> its selectors, in x_cols's order
+        for c, step, e in x_cols:
+            if e.eid in group_of:
+                cols_of.setdefault((step, group_of[e.eid]), []).append(c)
         for g, (lo, hi) in sorted(span.items()):
             T[g] = b.col(f"T[group{g}]", lo, hi)
             bounds[g] = (lo, hi)
             for k in range(H):
-                cols = [c for c, step, e in x_cols if step == k and group_of.get(e.eid) == g]
+                cols = cols_of.get((k, g))
                 if cols:  # T_G = tau[k+1] when the group's edge is step k+1
                     b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1], True)
                     b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo, True)
