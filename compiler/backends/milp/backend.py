@@ -119,14 +119,12 @@ def write_model(m, path: str) -> None:
     from tgolc.compiler.output import atomic_path
 
     lp = _highs_lp(m)
+    lp.col_names_ = [_lp_name(name, i) for i, name in enumerate(m.names)]  # in the model: one call, not one per name
+    lp.row_names_ = [f"r{i}" for i in range(lp.num_row_)]
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     with quiet_stdout():
         h.passModel(lp)
-        for i, name in enumerate(m.names):
-            h.passColName(i, _lp_name(name, i))
-        for i in range(lp.num_row_):
-            h.passRowName(i, f"r{i}")
         with atomic_path(path, force=True) as tmp:
             if h.writeModel(str(tmp)) != highspy.HighsStatus.kOk:
                 raise OutputError(f"cannot write the model to {path}: HiGHS could not write it")
