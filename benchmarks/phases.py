@@ -10,7 +10,8 @@ from benchmarks/generators/coffee.py (variant `feasible`, the generator's random
 `interpret`, the median wall time to the first execution; for `against-highs`, the whole
 `tgolc compile --emit-model FILE.mps` as a process against HiGHS alone on that file (a process that
 imports highspy, reads the file and solves it; also the seconds of its `run()` alone), run one after
-the other, and their ratio. The machine's load (`os.getloadavg`) is
+the other, and their ratio. Processes run with Python's bytecode caches allowed, as on a user's
+machine (peers/common.py, user_env). The machine's load (`os.getloadavg`) is
 printed with the figures: on a shared machine read shares and ratios, not absolute seconds.
 """
 from __future__ import annotations
@@ -26,6 +27,7 @@ import time
 from pathlib import Path
 
 from tgolc.benchmarks.generators.coffee import write
+from tgolc.benchmarks.peers.common import user_env, warm_bytecode
 
 PHASES = ("ground", "encode", "solve", "retime", "check", "total")
 
@@ -51,7 +53,7 @@ def _work_interpret(path: str) -> dict:
 def _run(kind: str, path: Path, timeout: float) -> dict:
     cmd = [sys.executable, "-m", "tgolc.benchmarks.phases", "--worker", kind, str(path)]
     try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=user_env())
     except subprocess.TimeoutExpired:
         return {"status": "timeout"}
     if p.returncode != 0 or not p.stdout.strip():
@@ -117,7 +119,7 @@ def _process(argv: list[str], timeout: float) -> tuple[float, float, str] | None
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     try:
-        p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+        p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=user_env())
     except subprocess.TimeoutExpired:
         return None
     wall = time.perf_counter() - t
@@ -178,6 +180,7 @@ def main(argv: list[str] | None = None) -> None:
         kind, path = args.worker
         print(json.dumps(_work_compile(path) if kind == "compile" else _work_interpret(path)))
         return
+    warm_bytecode()
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"{os.cpu_count()} cores, load average {load} at the start; seed {args.seed}, medians of {args.repeat}\n")
     with tempfile.TemporaryDirectory() as d:

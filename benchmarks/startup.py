@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from tgolc.benchmarks.peers.common import user_env
+
 ROOT = Path(__file__).resolve().parent.parent
 COFFEE = ROOT / "examples" / "coffee.gol"
 
@@ -34,17 +36,11 @@ def _load() -> str:
     return "/".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def _env() -> dict:
-    env = dict(os.environ)
-    env.pop("PYTHONDONTWRITEBYTECODE", None)
-    return env
-
-
 def _run(argv: list[str]) -> tuple[float, float]:
     """Wall and CPU seconds of one child process."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    subprocess.run(argv, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    subprocess.run(argv, env=user_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -53,7 +49,7 @@ def _run(argv: list[str]) -> tuple[float, float]:
 def commands(repeat: int, workdir: Path) -> list[tuple[str, float, float]]:
     tgolc = [sys.executable, "-m", "tgolc"]
     schedule = workdir / "coffee.json"
-    subprocess.run([*tgolc, "compile", str(COFFEE), "-o", str(schedule)], env=_env(), check=True,
+    subprocess.run([*tgolc, "compile", str(COFFEE), "-o", str(schedule)], env=user_env(), check=True,
                    stdout=subprocess.DEVNULL)
     rows = []
     for label, argv in (("tgolc --help", [*tgolc, "--help"]),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import platform
+import resource
 import signal
 import statistics
 import subprocess
@@ -25,6 +26,7 @@ class Timed:
     returncode: int | None  # None: killed at the timeout
     stdout: str
     stderr: str
+    cpu: float | None = None  # user + system seconds of the process and its waited-for children
 
     @property
     def timed_out(self) -> bool:
@@ -32,18 +34,32 @@ class Timed:
 
 
 def run_timed(cmd: Sequence[str], timeout: float, cwd: str | Path | None = None) -> Timed:
-    """Run cmd in its own process group; kill the whole group at the timeout (swipl and Python
-    children included) so that nothing keeps running into the next measurement."""
+    """Run cmd in its own process group, with bytecode caches allowed (user_env); kill the whole group
+    at the timeout (swipl and Python children included) so that nothing keeps running into the next
+    measurement. CPU seconds are measured for processes that end (call it from one thread at a time)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.monotonic()
     proc = subprocess.Popen(list(cmd), cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, env=user_env())
     try:
         out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         out, err = proc.communicate()
         return Timed(time.monotonic() - start, None, out, err)
-    return Timed(time.monotonic() - start, proc.returncode, out, err)
+    wall = time.monotonic() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return Timed(wall, proc.returncode, out, err, cpu)
+
+
+def user_env() -> dict:
+    """This process's environment with Python's bytecode caches allowed (PYTHONDONTWRITEBYTECODE
+    unset), as on a user's machine: otherwise every process of a tool run from source compiles its
+    modules again (about 0.5 s for tgolc), which a peer installed by pip does not."""
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
 
 
 def machine_line() -> str:
@@ -89,3 +105,14 @@ def write_output(text: str, out: str | None, force: bool) -> None:
     with os.fdopen(fd, "w") as fh:
         fh.write(text + "\n")
     os.replace(tmp, target)
+
+
+def warm_bytecode() -> None:
+    """Write the bytecode caches of tgolc's modules once, untimed (what pip does at install time), so
+    that the first measured process does not compile them."""
+    import compileall
+    import importlib
+
+    for name in ("tgolc.compiler", "tgolc.runtime", "tgolc.benchmarks"):
+        for folder in importlib.import_module(name).__path__:
+            compileall.compile_dir(folder, quiet=1)

@@ -32,7 +32,7 @@ from decimal import Decimal
 from fractions import Fraction
 from pathlib import Path
 
-from tgolc.benchmarks.peers.common import machine_line, run_timed, seconds, table, write_output
+from tgolc.benchmarks.peers.common import machine_line, run_timed, seconds, table, warm_bytecode, write_output
 from tgolc.benchmarks.report import verdict
 from tgolc.benchmarks.suites import best_known
 from tgolc.benchmarks.tsptw.convert import parse
@@ -200,6 +200,7 @@ def run(opts) -> int:
         return 0
     data = data_dir(opts.data)
     known = best_known(data)
+    warm_bytecode()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tgolc-peers-") as tmp:
         for file in select(data, opts.instances):
