@@ -150,7 +150,9 @@ def _highs_lp(m, cuts: list | None = None):
     lp.row_upper_ = np.concatenate([b_ub, m.b_eq])
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-    lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous for i in m.integer]
+    integer, continuous = highspy.HighsVarType.kInteger, highspy.HighsVarType.kContinuous
+    flags = m.integer.tolist() if isinstance(m.integer, np.ndarray) else m.integer  # Python bools: fast to test
+    lp.integrality_ = [integer if i else continuous for i in flags]
     return lp
 
 

@@ -24,6 +24,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
+from itertools import chain
 
 import numpy as np
 import scipy.sparse as sp
@@ -286,13 +287,18 @@ class Builder:
 
     @staticmethod
     def matrix(rows, ncols):
-        data, ri, ci = [], [], []
-        for i, r in enumerate(rows):
-            for c, v in r.items():
-                ri.append(i)
-                ci.append(c)
-                data.append(v)
-        return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+        """The rows (column -> coefficient dictionaries) as a CSR matrix, built from its arrays (no
+        triplets): the same matrix, with sorted indices, as from (data, (row, col))."""
+        lengths = [len(r) for r in rows]
+        nnz = sum(lengths)
+        index = np.int32 if max(nnz, ncols) < 2 ** 31 else np.int64
+        indptr = np.zeros(len(rows) + 1, dtype=index)
+        np.cumsum(lengths, out=indptr[1:])
+        indices = np.fromiter(chain.from_iterable(rows), dtype=index, count=nnz)
+        data = np.fromiter(chain.from_iterable(r.values() for r in rows), dtype=float, count=nnz)
+        m = sp.csr_matrix((data, indices, indptr), shape=(len(rows), ncols))
+        m.sort_indices()
+        return m
 
 
 def _value(v, exact: bool):
