@@ -259,10 +259,15 @@ class Builder:
         if self.exact:
             self.record(coeffs, "<" if strict else "<=", -const, on=(sel,))
             coeffs, const = _floats(coeffs), float(const)
-        _, hi = self.interval(coeffs, const + margin)
+        lower, upper, hi = self.lower, self.upper, const + margin  # the upper end of interval(), in its order
+        for col, c in coeffs.items():
+            a, b = lower[col] * c, upper[col] * c
+            hi += b if b > a else a
         if hi <= 1e-12:
             return
-        self.le(add_coeffs(coeffs, {sel: hi}), hi - const - margin, implied=True)
+        row = dict(coeffs)
+        row[sel] = row.get(sel, 0) + hi
+        self.le(row, hi - const - margin, implied=True)
 
     def unless_le(self, off: list[int], coeffs: dict[int, float], rhs: float, big: float) -> None:
         """Every column of `off` = 0  ->  coeffs.x <= rhs: the big-M row coeffs.x - big sum(off) <= rhs
@@ -363,6 +368,7 @@ class Encoder:
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
         self._static: dict[int, tuple] = {}
+        self._floats: dict[int, tuple] = {}  # id(Lin) -> (the Lin, its constant and coefficients as floats)
 
     def ends(self, node) -> bool:
         """Can the modelled run stop in this state? (Any state, for prefixes.)"""
@@ -463,9 +469,14 @@ class Encoder:
         exact mode, else floats)."""
         exact = self.b.exact
         coeffs: dict[int, float] = {}
-        const = lin.const if exact else float(lin.const)
-        for sym, c in lin.coeffs.items():
-            c = c if exact else float(c)
+        if exact:
+            const, terms = lin.const, lin.coeffs.items()
+        else:  # the same Lin recurs at every step: its floats are computed once
+            hit = self._floats.get(id(lin))
+            if hit is None or hit[0] is not lin:
+                hit = self._floats[id(lin)] = (lin, float(lin.const), [(sym, float(c)) for sym, c in lin.coeffs.items()])
+            const, terms = hit[1], hit[2]
+        for sym, c in terms:
             if sym is NOW:
                 col = self.tau[k]
             elif sym is TIME:
