@@ -222,7 +222,7 @@ class _Grounder(Evaluator):
                     add_eps((item, rest), env)
             case ir.Test(cond=c):
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
-                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2))
+                    add_eps(rest, env2, guard, span=prog.span, where=_bindings(self.test_vars(c), env2))
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 add_eps((yes, (t, rest)), env)
@@ -295,6 +295,10 @@ class _Grounder(Evaluator):
         if guard != FALSE:
             self.nodes[src].eps.append(Eps(src, dst, guard, binds, span, where=where))
         return dst
+
+    def test_vars(self, cond) -> tuple:
+        """The variables a test mentions, in the order it mentions them (once per test, not per edge)."""
+        return self.memo("test vars", cond, lambda: tuple(dict.fromkeys(free_vars(cond))))
 
     def tests(self, prog):
         return self.memo("tests", prog, lambda: (ir.Test(prog.cond, prog.span),
@@ -581,11 +585,11 @@ def _label(stack) -> str:
     return f"{type(item).__name__.lower()}@{span}" if span else type(item).__name__.lower()
 
 
-def _bindings(cond, env) -> tuple:
-    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
-    to, by name: which instance of the test an edge is."""
+def _bindings(variables, env) -> tuple:
+    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters; `variables`
+    in the order the test mentions them) are bound to, by name: which instance of the test an edge is."""
     out = []
-    for v in dict.fromkeys(free_vars(cond)):  # in the order the test mentions them
+    for v in variables:
         val = env.get(v) if v.role != "param" else None
         if isinstance(val, Lin) and not val.coeffs:
             val = val.const
