@@ -111,14 +111,15 @@ class SolveResult:
     strict: bool = False  # strict inequalities were solved as strict (no margin): the exact backend
 
 
-def write_model(m, path: str) -> None:
+def write_model(m, path: str, lp=None):
     """Write the MILP as an LP or MPS file (by the file's ending) with the encoder's names: which
     step, control state, edge and action every column stands for. Written atomically
-    (compiler/output.py); the caller has refused an existing file without --force."""
+    (compiler/output.py); the caller has refused an existing file without --force. `lp`: m as
+    _highs_lp built it, if the caller has it; returned without names, for the solve."""
     import highspy
     from tgolc.compiler.output import atomic_path
 
-    lp = _highs_lp(m)
+    lp = _highs_lp(m) if lp is None else lp
     lp.col_names_ = [_lp_name(name, i) for i, name in enumerate(m.names)]  # in the model: one call, not one per name
     lp.row_names_ = [f"r{i}" for i in range(lp.num_row_)]
     h = highspy.Highs()
@@ -128,6 +129,8 @@ def write_model(m, path: str) -> None:
         with atomic_path(path, force=True) as tmp:
             if h.writeModel(str(tmp)) != highspy.HighsStatus.kOk:
                 raise OutputError(f"cannot write the model to {path}: HiGHS could not write it")
+    lp.col_names_, lp.row_names_ = [], []  # Highs copied the model: the solve gets it as _highs_lp built it
+    return lp
 
 
 def _highs_lp(m, cuts: list | None = None):
@@ -177,8 +180,9 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         raise UsageError(f"a relative gap of {gap}: it must be a finite number from 0 up to, not including, 1")
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise UsageError(f"a time limit of {time_limit} s: it must be a finite number of seconds above 0")
+    built = None  # the HighsLp of m without cuts, built once for the file and the first solve
     if emit:
-        write_model(m, emit)
+        built = write_model(m, emit, _highs_lp(m) if solver.upper() == "HIGHS" else None)
     solver = solver.upper()
     if solver not in SOLVERS:
         raise SolverError(f"unknown solver {solver}; choose one of {', '.join(SOLVERS)}")
@@ -194,7 +198,7 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
         if left is not None and left <= 0:
             return SolveResult("unknown", None, None, None, None, spent, solver, len(cuts))
         if solver == "HIGHS":
-            result = _solve_highs(m, left, gap, threads, tolerances, cuts)
+            result = _solve_highs(m, left, gap, threads, tolerances, cuts, None if cuts else built)
         elif solver == "Z3":  # exact: no tolerances (compiler/backends/z3)
             from tgolc.compiler.backends.z3.optimize import solve_exact
             result = solve_exact(m, left, cuts)
@@ -252,12 +256,13 @@ def highs_options(gap: float, time_limit: float | None, threads: int | None,
     return opts
 
 
-def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANCES, cuts=()) -> SolveResult:
+def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANCES, cuts=(), lp=None) -> SolveResult:
+    """`lp`: m without cuts as _highs_lp builds it, when the caller has it already."""
     import highspy
     import numpy as np
 
     called = time.monotonic()
-    lp = _highs_lp(m, list(cuts))
+    lp = _highs_lp(m, list(cuts)) if lp is None else lp
     if time_limit is not None:  # building the model is on the command's clock, not the solver's
         time_limit -= time.monotonic() - called
         if time_limit <= 0:
