@@ -193,9 +193,15 @@ class _Grounder(Evaluator):
                                hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
-        self.nodes.append(Node(i, (), ostate, label=_label(stack)))  # its registers: passes/liveness.py
+        self.nodes.append(Node(i, (), ostate, label=self.label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
+
+    def label(self, stack) -> str:
+        """_label, once per program position (formatting a span builds a Path)."""
+        if stack is None or isinstance(stack[0], tuple):
+            return _label(stack)
+        return self.memo("label", stack[0], lambda: _label(stack))
 
     def expand(self, n: int) -> list[int]:
         stack, env, ostate = self.configs[n]
@@ -308,7 +314,8 @@ class _Grounder(Evaluator):
         """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
         in the order grounding first meets them, so names and their order are the same in every run."""
         reg = Register(var, self.memo("site", site, lambda: next(self.sites)), alternate)
-        self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
+        if reg not in self.registers:
+            self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
         return reg
 
     # ------------------------------------------------------------------ actions

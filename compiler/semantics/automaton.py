@@ -310,14 +310,23 @@ def edge_constants(nodes: list[Node]) -> set:
     its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
     covers every time a program can state."""
     out = set()
+    seen: set[int] = set()  # ids of the Lins and residuals done (edges share them; the nodes keep them alive)
 
     def add(lin: Lin) -> None:
-        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
+        if id(lin) in seen:
+            return
+        seen.add(id(lin))
+        const, coeffs = lin.const, lin.coeffs.values()
+        if const.denominator == 1 and all(c.denominator == 1 for c in coeffs):  # whole numbers: no Fraction arithmetic
+            out.add(Fraction(abs(const.numerator) + sum(abs(c.numerator) for c in coeffs)))
+        else:
+            out.add(abs(const) + sum(abs(c) for c in coeffs))
 
     def walk(r) -> None:
         if isinstance(r, RLin):
             add(r.lin)
-        elif isinstance(r, (RAnd, ROr)):
+        elif isinstance(r, (RAnd, ROr)) and id(r) not in seen:
+            seen.add(id(r))
             for a in r.args:
                 walk(a)
 
