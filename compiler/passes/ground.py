@@ -146,6 +146,7 @@ class _Grounder(Evaluator):
         self.unrolled: dict[tuple[ir.Call, ir.Var], set] = {}  # (tail-recursive call, parameter) -> constants given
         self.nontail_recursion = False  # a recursive call not in tail position was grounded
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
+        self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
         for f in model.fluents.values():
             for e in f.effects:
                 if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when):
@@ -398,7 +399,10 @@ class _Grounder(Evaluator):
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
         if fluent.sort == ir.NUMBER:
             return Lin.var(FluentSymbol(fluent.name, key))
-        return dict(dict(state.ostate)[fluent.name])[key]
+        tables = self.object_tables.get(state.ostate)
+        if tables is None:  # the object state as dictionaries, once per object state
+            tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
+        return tables[fluent.name][key]
 
     def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:

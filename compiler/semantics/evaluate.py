@@ -145,6 +145,26 @@ class Evaluator(ABC):
 
     # ----------------------------------------------------------------- terms
     def value(self, t: ir.Term, env: Env, state):
+        kind = type(t)  # the common terms first, by their class (no pattern matching); the rules as below
+        if kind is ir.VarRef:
+            v = t.var
+            if v in env:
+                return self.bound_value(env[v], state)
+        elif kind is ir.Num:
+            return self.num(t.value)
+        elif kind is ir.Add:
+            return self.value(t.left, env, state) + self.value(t.right, env, state)
+        elif kind is ir.FunApp:
+            f = t.function
+            key = tuple([self.value(a, env, state) for a in t.args])
+            if key not in f.table:
+                raise Undefined()
+            return self.as_value(f.table[key])
+        elif kind is ir.Now:
+            return self.now(state)
+        return self._value(t, env, state)
+
+    def _value(self, t: ir.Term, env: Env, state):
         match t:
             case ir.Const(value=v):
                 return v
