@@ -368,6 +368,7 @@ class Encoder:
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
         self._static: dict[int, tuple] = {}
+        self._lits: dict[int, tuple] = {}  # id(RLit) -> (the RLit, its constant value or None, its columns by boundary)
         self._floats: dict[int, tuple] = {}  # id(Lin) -> (the Lin, its constant and coefficients as floats)
 
     def ends(self, node) -> bool:
@@ -516,6 +517,21 @@ class Encoder:
         self._guard(sel, self.static(r), k)
 
     def _guard(self, sel: int, r, k: int) -> None:
+        if type(r) is RLit:  # per literal once: its value if no step changes it, else its column at every boundary
+            hit = self._lits.get(id(r))
+            if hit is None or hit[0] is not r:
+                g = (r.fluent, r.key)
+                val = self.rel(0, g) if g not in self._rel_set else None
+                hit = self._lits[id(r)] = (r, val, None if val is not None else [self.s[(j, g)] for j in range(self.H + 1)])
+            _, val, cols = hit
+            if val is not None:
+                if val != r.positive:
+                    self.b.le({sel: 1.0}, 0.0)
+            elif r.positive:
+                self.b.le({sel: 1.0, cols[k]: -1.0}, 0.0)
+            else:
+                self.b.le({sel: 1.0, cols[k]: 1.0}, 1.0)
+            return
         match r:
             case RLit(fluent=f, key=key, positive=pos):
                 val = self.rel(k, (f, key))
@@ -658,13 +674,16 @@ class Encoder:
         if self.prefix_of is not None:
             b.le({col: -float(len(e.actions)) for col, _, e in x_cols}, -float(self.prefix_of))
         self.visit_times(by_edge, x_cols, low, high)
+        x_at: list[list] = [[] for _ in range(H + 1)]  # each step's selectors, in x_cols's order
+        for item in x_cols:
+            x_at[item[1]].append(item)
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
             b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
             span = high[k + 1] - low[k]  # no action at step k+1: tau[k+1] = tau[k]
             b.unless_le(step, {self.tau[k + 1]: 1.0, self.tau[k]: -1.0}, 0.0, span)
             self.step_times(k, acts_at[k], low, high)
-            self.persist_registers(k, active, x_cols)
+            self.persist_registers(k, active, x_at[k])
             self.successor_state(k, acts_at[k])
 
         terms: dict[int, float] = {}
@@ -838,14 +857,13 @@ class Encoder:
             b.le(row, rhs, implied=True)
 
     def persist_registers(self, k: int, active, x_cols) -> None:
+        """x_cols: the selectors of step k."""
         carried: dict[object, list[int]] = {}
-        for col, step, e in x_cols:
-            if step != k:
-                continue
-            defined = {r for r, _ in e.outs}
+        for col, _, e in x_cols:
+            defined = dict(e.outs)
             for r in self.aut.nodes[e.dst].registers:
                 if r in defined:  # the chain gave r a new value: its end value, not the old one, goes on
-                    self.equal_if(col, {self.reg(k + 1, r): 1.0}, 0.0, dict(e.outs)[r], k)
+                    self.equal_if(col, {self.reg(k + 1, r): 1.0}, 0.0, defined[r], k)
                 else:
                     carried.setdefault(r, []).append(col)
         for r, cols in carried.items():
