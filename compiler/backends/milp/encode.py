@@ -228,7 +228,10 @@ class Builder:
             if not implied:
                 self.record(coeffs, "<=", rhs)
             coeffs, rhs = _floats(coeffs), float(rhs)
-        coeffs = {k: v for k, v in coeffs.items() if v != 0}
+        if 0 in coeffs.values():  # (a copy either way: callers may reuse theirs)
+            coeffs = {k: v for k, v in coeffs.items() if v != 0}
+        else:
+            coeffs = dict(coeffs)
         if coeffs:
             self.ub_rows.append(coeffs)
             self.ub_rhs.append(rhs)
@@ -438,11 +441,11 @@ class Encoder:
     # ----------------------------------------------------------------- symbols to columns
     def reg(self, k: int, r) -> int:
         key = (k, r)
-        if key not in self.R:
+        col = self.R.get(key)
+        if col is None:
             lo, hi = self.ranges.get(r, (-self.bound, self.bound))
-            self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", lo, hi)
-
-        return self.R[key]
+            col = self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", lo, hi)
+        return col
 
     def constant(self, g) -> bool | None:
         """The value of a relational-fluent instance that no step changes; None for the others."""
