@@ -364,30 +364,31 @@ def _linear_rows(aut: Automaton):
     slack registers substituted by their values (exact: each is a function of the others), `now` replaced
     by the start where no action can have happened yet. Also the substituted values (their sizes widen
     the bound)."""
-    slack = _slack_registers(aut)
+    facts = _EdgeFacts()
+    slack = _slack_registers(aut, facts)
     first = _before_any_action(aut)
     start = {NOW: Lin.num(aut.model.start)}
     values: list[Lin] = []
     for n in aut.nodes:
         for e in (*n.eps, *n.acts):
-            rows = _edge_rows(aut, e)
+            rows = _edge_rows(aut, e, facts=facts)
             if isinstance(e, ActEdge):
-                found = _eliminated(rows, e, slack[e.eid], values)
+                found = _eliminated(rows, e, slack[e.eid], values, facts)
             else:
-                found = _slack_variants(aut, rows, e, slack, values)
+                found = _slack_variants(aut, rows, e, slack, values, facts)
             for lin, op in found:
                 yield (substitute_values(lin, start) if n.index in first else lin), op
     yield from ((v, "value") for v in values)
 
 
-def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list):
+def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list, facts: _EdgeFacts):
     """An action-free edge's rows; one that reads a slack register once for every action that can end the
     step with it as its slack, with its value there (and as it is, if some way on does not define it)."""
     following, can_end = _next_actions(aut, e.dst)
     rebound = _rebound_after(aut, e.dst)
     for lin, op in rows:
         mentioned = set(lin.coeffs) - rebound
-        uses = [(a, _slack_values(a, slack[a.eid] & mentioned)) for a in following]
+        uses = [(a, _slack_values(a, slack[a.eid] & mentioned, facts)) for a in following]
         if not any(known for _, known in uses):
             yield lin, op
             continue
@@ -411,17 +412,18 @@ def _rebound_after(aut: Automaton, node: int) -> set:
     return out
 
 
-def _edge_rows(aut: Automaton, e, outs: bool = True) -> list:
+def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None) -> list:
     later = aut.nodes[e.dst].registers
     rows = [(c.lin, f"{c.op} 0") for c in _guard_lins(e.guard)]
     if not isinstance(e, ActEdge):
         return rows + [(Lin.var(r) - v, "= 0") for r, v in e.binds]
     rows += [(Lin.var(TIME) - e.time, "= 0")]
     rows += [(Lin.var(FluentSymbol(f, k, after=True)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
-    own = _chain_values(e)
+    facts = facts or _EdgeFacts()
+    own = facts.chain_values(e)
     rows = [(substitute_values(lin, own), op) for lin, op in rows]
     if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)
-        fresh = _fresh_outs(e)
+        fresh = facts.fresh_outs(e)
         rows += [(Lin.var(r) - substitute_values(v, own), "= 0") for r, v in e.outs if r in later and r not in fresh]
     return rows
 
@@ -435,6 +437,29 @@ def _fresh_outs(e) -> set:
     return {r for r, v in e.outs if len(v.coeffs) == 1 and (sym := next(iter(v.coeffs))) not in bound and sym not in used}
 
 
+class _EdgeFacts:
+    """_chain_values, _fresh_outs and the time over the chain's start of each edge, computed once per edge
+    (the time bound asks for them several times per edge; the fixed point of _fresh_at once per round)."""
+
+    def __init__(self):
+        self._found: dict[tuple[str, int], tuple] = {}  # (what, id(edge)) -> (the edge, its value)
+
+    def _get(self, what: str, e, compute):
+        hit = self._found.get((what, id(e)))
+        if hit is None or hit[0] is not e:
+            hit = self._found[(what, id(e))] = (e, compute(e))
+        return hit[1]
+
+    def chain_values(self, e) -> dict:
+        return self._get("chain", e, _chain_values)
+
+    def fresh_outs(self, e) -> set:
+        return self._get("fresh", e, _fresh_outs)
+
+    def time(self, e) -> Lin:
+        return self._get("time", e, lambda e: substitute_values(e.time, self.chain_values(e)))
+
+
 def _chain_values(e) -> dict:
     """A chain's own register copies as the values it binds them to (over the symbols where it starts)."""
     values: dict = {}
@@ -443,17 +468,17 @@ def _chain_values(e) -> dict:
     return values
 
 
-def _slack_registers(aut: Automaton) -> dict[int, set]:
+def _slack_registers(aut: Automaton, facts: _EdgeFacts) -> dict[int, set]:
     """Per action edge, its slack registers: in its time with coefficient +-1, given a fresh value on every
     way into its source since the last action (`_fresh_at`), and not carried on by it (out of scope after
     it, or given a fresh value by it). Within its step such a register is `time` minus the rest of the
     time (TSPTW's waiting time w in `visit(..., now + dist + w)`, coffee's `wait`)."""
-    fresh = _fresh_at(aut)
+    fresh = _fresh_at(aut, facts)
     out: dict[int, set] = {}
     for n in aut.nodes:
         for e in n.acts:
-            time = substitute_values(e.time, _chain_values(e))
-            kept = set(aut.nodes[e.dst].registers) - _fresh_outs(e)
+            time = facts.time(e)
+            kept = set(aut.nodes[e.dst].registers) - facts.fresh_outs(e)
             own = {r for r in time.coeffs if isinstance(r, Local)}  # a chain's own copy left unbound: a pi inside it
             out[e.eid] = {r for r, c in time.coeffs.items()
                           if is_register(r) and abs(c) == 1 and (r in fresh[n.index] or r in own)
@@ -461,7 +486,7 @@ def _slack_registers(aut: Automaton) -> dict[int, set]:
     return out
 
 
-def _fresh_at(aut: Automaton) -> dict[int, set]:
+def _fresh_at(aut: Automaton, facts: _EdgeFacts) -> dict[int, set]:
     """State -> the registers that got a fresh (unconstrained) value on every way into it since the last
     action; none at the root. A greatest fixed point: start from every register, intersect over the ways in."""
     everything = set(aut.registers) | {r for n in aut.nodes for r in n.registers}
@@ -477,7 +502,7 @@ def _fresh_at(aut: Automaton) -> dict[int, set]:
         for n in aut.nodes:
             if n.index == aut.root:
                 continue
-            ways = [(_fresh_outs(e) if isinstance(e, ActEdge) else
+            ways = [(facts.fresh_outs(e) if isinstance(e, ActEdge) else
                      (fresh[e.src] | set(e.fresh)) - {r for r, _ in e.binds}) for e in into.get(n.index, [])]
             new = set.intersection(*ways) if ways else set()
             if new != fresh[n.index]:
@@ -486,20 +511,20 @@ def _fresh_at(aut: Automaton) -> dict[int, set]:
     return fresh
 
 
-def _slack_values(e, slack: set) -> dict:
+def _slack_values(e, slack: set, facts: _EdgeFacts) -> dict:
     """slack register -> its value (time - rest) / c on the action edge e (one register: the time's
     other registers stay unknowns)."""
-    time = substitute_values(e.time, _chain_values(e))
+    time = facts.time(e)
     for r in sorted(slack & {r for r, c in time.coeffs.items() if abs(c) == 1}, key=str):
         c = time.coeffs[r]
         return {r: (Lin.var(TIME) - (time - Lin({r: c}))).scale(1 / c)}
     return {}
 
 
-def _eliminated(rows, e, slack: set, values: list):
-    known = _slack_values(e, slack)
+def _eliminated(rows, e, slack: set, values: list, facts: _EdgeFacts):
+    known = _slack_values(e, slack, facts)
     values.extend(known.values())
-    definition = Lin.var(TIME) - substitute_values(e.time, _chain_values(e))
+    definition = Lin.var(TIME) - facts.time(e)
     for lin, op in rows:
         if known and lin == definition:
             continue  # the definition itself
