@@ -174,11 +174,12 @@ class _Blocks:
 
     def col(self, i: int, sym) -> int:
         key = (i, sym)
-        if key not in self.cols:
-            self.cols[key] = len(self.lower)
+        c = self.cols.get(key)
+        if c is None:
+            c = self.cols[key] = len(self.lower)
             self.lower.append(self.start if sym in (NOW, TIME) else -self.bound)
             self.upper.append(self.bound)
-        return self.cols[key]
+        return c
 
     def infeasible(self) -> set[int]:
         """The blocks whose constraints cannot hold: one LP with an elastic slack per block."""
@@ -576,21 +577,35 @@ def _reduced(lin: Lin, fixed: dict) -> tuple[dict, Fraction]:
 
 def _first_non_difference(rows, fixed: dict) -> tuple | None:
     for lin, where in rows:
-        coeffs, _ = _reduced(lin, fixed)
+        coeffs = lin.coeffs if not fixed else _reduced(lin, fixed)[0]
+        if len(coeffs) < 2:
+            continue
         values = list(coeffs.values())
-        if len(values) > 2 or (len(values) == 2 and values[0] != -values[1]):
+        if len(values) > 2 or (values[0].numerator != -values[1].numerator or values[0].denominator != values[1].denominator):
             return lin, where
     return None
 
 
 def _largest(rows, fixed: dict, base: Fraction) -> Fraction:
-    """C: the largest constant of a row in difference form (divided by its coefficient), EPS included."""
+    """C: the largest constant of a row in difference form (divided by its coefficient), EPS included.
+    Compared in integers: rest / a > best exactly when rest.n a.d best.d > best.n rest.d a.n."""
     best = base - _EPS
+    bn, bd = best.numerator, best.denominator
     for lin, _ in rows:
-        coeffs, rest = _reduced(lin, fixed)
-        a = min((abs(c) for c in coeffs.values()), default=1)
-        if rest > best * a:  # rest / a > best, without dividing for every row
-            best = rest / a
+        if fixed:
+            coeffs, rest = _reduced(lin, fixed)
+            rn, rd = rest.numerator, rest.denominator
+        else:
+            coeffs = lin.coeffs
+            rn, rd = abs(lin.const.numerator), lin.const.denominator
+        if coeffs:
+            a = min(abs(c) for c in coeffs.values())
+            an, ad = a.numerator, a.denominator
+        else:
+            an, ad = 1, 1
+        if rn * ad * bd > bn * rd * an:  # rest / a > best, without a Fraction for every row
+            best = Fraction(rn * ad, rd * an)
+            bn, bd = best.numerator, best.denominator
     return best + _EPS
 
 
