@@ -415,6 +415,63 @@ SMALL = [
              Invalid([("arm", (), "1"), ("fire", (), "2"), ("fire", (), "3")], "finished-early", 3, "fires twice"),
          ],
          features=("choice", "test", "rigid")),
+    # poss(a(...)) as a formula (issue 14): the precondition of a in the situation the test is in
+    Case("poss_test", _p("poss_test.gol"), horizon=2, status="execution", best_makespan=Fraction(5), executions=1,
+         answers=[[("enter", ("r2",), "4"), ("enter", ("r1",), "5")]],
+         valid=[[("enter", ("r2",), "4"), ("enter", ("r1",), "5")]],
+         invalid=[
+             Invalid([("enter", ("r1",), "4"), ("enter", ("r1",), "5")], "mismatch", 1,
+                     "r1's door is closed at 4, so poss(enter(r1, 4)) is false and the pi takes r2"),
+             Invalid([("enter", ("r2",), "4"), ("wait", (), "5")], "mismatch", 2,
+                     "poss(enter(r1, 5)) holds, so the if enters r1 and does not wait"),
+             Invalid([("enter", ("r2",), "4"), ("enter", ("r1",), "6")], "constraint", 2, "the program says now + 1 = 5"),
+             Invalid([("enter", ("r2",), "4")], "unfinished", None, "the if has not run"),
+         ],
+         features=("poss", "pi-sort", "if-else", "start", "rigid")),
+    Case("poss_window", _p("poss_window.gol"), horizon=3, status="execution", best_makespan=Fraction(6), executions=2,
+         # wait's precondition `not poss(enter(r1, t))` is `inside(r1)` or the time outside the window (t > 8 here):
+         # one derivation each
+         answers=[[("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "6")],
+                  [("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "9")]],
+         valid=[[("wait", (), "1"), ("enter", ("r1",), "5"), ("wait", (), "6")],
+                [("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "9")],
+                [("wait", (), "1"), ("enter", ("r1",), "8"), ("wait", (), "9")]],
+         invalid=[
+             Invalid([("wait", (), "1"), ("enter", ("r1",), "4"), ("wait", (), "9")], "constraint", 2,
+                     "poss(enter(r1, t)) is r1's window 5 <= t <= 8"),
+             Invalid([("wait", (), "6"), ("enter", ("r1",), "7"), ("wait", (), "9")], "constraint", 1,
+                     "the program says now + 1 = 1 (and 6 is inside the window, where wait is impossible)"),
+             Invalid([("wait", (), "1"), ("enter", ("r1",), "7"), ("wait", (), "7")], "constraint", 3, "u >= now + 1 = 8"),
+         ],
+         features=("poss", "real-pi", "test")),
+    # conditional effects over a fluent and over the action's time (issue 14): a case split in the interpreter,
+    # one action edge per case in the compiler
+    Case("conditional_effects", _p("conditional_effects.gol"), horizon=3, status="execution", best_makespan=Fraction(5),
+         executions=1, answers=[[("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")]],
+         valid=[[("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")],
+                [("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "7")]],
+         invalid=[
+             Invalid([("drop", ("box",), "1"), ("fix", ("vase",), "2"), ("tick", (), "5")], "precondition", 2,
+                     "the box is not fragile: dropping it breaks nothing"),
+             Invalid([("drop", ("vase",), "1"), ("fix", ("vase",), "2"), ("tick", (), "4")], "test", None,
+                     "a tick before 5 does not make late true"),
+         ],
+         features=("conditional-effect", "pi-sort", "real-pi", "test")),
+    # an exogenous action (issue 14): never performed offline; in a schedule (what happened) the world's
+    # action, which the program reacts to (tests/test_checker.py and tests/test_monitor.py check such histories)
+    Case("exogenous_alarm", _p("exogenous_alarm.gol"), horizon=2, status="execution", best_makespan=Fraction(5),
+         executions=1, answers=[[("work", (), "2"), ("work", (), "5")]],
+         valid=[[("work", (), "2"), ("work", (), "5")], [("work", (), "3"), ("work", (), "7")]],
+         invalid=[
+             Invalid([("alarm", (), "1"), ("work", (), "4")], "precondition", 2, "after the alarm work is impossible"),
+             Invalid([("work", (), "2"), ("alarm", (), "3"), ("work", (), "6")], "mismatch", 3,
+                     "after the alarm the if evacuates"),
+             Invalid([("work", (), "2"), ("work", (), "5"), ("alarm", (), "4")], "time", 3,
+                     "the world's action too is no earlier than now"),
+             Invalid([("work", (), "2"), ("evacuate", (), "3")], "mismatch", 2, "no alarm: the if works"),
+             Invalid([("work", (), "2"), ("alarm", (), "3")], "unfinished", None, "the program has still to evacuate"),
+         ],
+         features=("exogenous", "real-pi", "if-else", "test")),
 ]
 
 CASES: list[Case] = [COFFEE, SINGING, *SMALL]
@@ -588,8 +645,29 @@ MARGIN_TIE = Case(
     features=("choice", "strict", "real-pi", "found"),
 )
 
+MARGIN_HIDDEN = Case(
+    "margin_hidden", FOUND / "margin_hidden.gol", horizon=1, status="execution", best_makespan=Fraction(0),
+    executions=1, answers=[[("act0", (), "0")]],
+    valid=[[("act0", (), "0")]],
+    invalid=[
+        Invalid([("act0", (), "1")], "constraint", 1, "act0's time is now (0), the test's window is about x0, not it"),
+    ],
+    features=("strict", "real-pi", "found"),
+)
+MARGIN_HIDDEN_OPEN = Case(
+    "margin_hidden_open", FOUND / "margin_hidden_open.gol", horizon=2, status="execution", best_makespan=Fraction(7),
+    executions=1, answers=[[("act0", (), "98305/32768"), ("act1", (), "917505/131072")]], attained=False,
+    valid=[[("act0", (), "98305/32768"), ("act1", (), "917505/131072")], [("act0", (), "300001/100000"), ("act1", (), "7000001/1000000")]],
+    invalid=[
+        Invalid([("act0", (), "3"), ("act1", (), "917505/131072")], "constraint", 1, "act0 is after now + 3 (strict)"),
+        Invalid([("act0", (), "98305/32768"), ("act1", (), "7")], "constraint", 2, "act1 is after 7 (strict)"),
+        Invalid([("act0", (), "98305/32768"), ("act1", (), "71/10")], "constraint", 2, "act1 is before 7.00001"),
+    ],
+    features=("strict", "real-pi", "found"),
+)
 FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
-                           MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT]
+                           MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT, MARGIN_HIDDEN,
+                           MARGIN_HIDDEN_OPEN]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "
               "them) to be no earlier than now, not the first: {}, and the exact re-timing cannot execute that "
               "sequence (internal error: the MILP chose an action sequence that the reference semantics cannot "
