@@ -380,7 +380,7 @@ class _Grounder(Evaluator):
             self.effects.setdefault(ga, base)
             dst = self.node((rest, env2, new_ostate))
             for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
-                edge_guard = r_and([guard, case])
+                edge_guard = guard if case == TRUE else r_and([guard, case])  # (r_and would copy a large guard)
                 if edge_guard != FALSE:
                     self.nodes[n].acts.append(ActEdge(n, dst, ga, time, edge_guard, prog.span, effects=effects))
             out.append(dst)
