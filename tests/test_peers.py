@@ -215,3 +215,24 @@ def test_tsptw_ratios_compare_proven_optima_only():
     assert tsptw.Row("dumas", "n40w60.001.txt", 40, "535", True, unk, cp).ratio is None
     assert tsptw._value(tsptw.Outcome("optimal", "1178479/10000", 1.0)) == "117.8479"
     assert tsptw._value(tsptw.Outcome("optimal", "1/3", 1.0)) == "1/3"
+
+
+def test_tsptw_rows_give_the_ratio_of_cpu_seconds_too():
+    """CP-SAT's workers use both cores: the report gives the ratio of CPU seconds next to the wall ratio."""
+    tg = tsptw.Outcome("optimal", "523", 6.0, 0.3, cpu=5.0)
+    cp = tsptw.Outcome("optimal", "523", 1.5, cpu=2.5)
+    row = tsptw.Row("dumas", "n40w20.001.txt", 40, "523", True, tg, cp)
+    assert row.ratio == 4.0 and row.cpu_ratio == 2.0
+    text = tsptw.report([row], 60.0, "### t")
+    assert "ratio in CPU s" in text and "| 4.0x | 2.0x |" in text
+    assert tsptw.Row("dumas", "n40w20.001.txt", 40, "523", True, tsptw.Outcome("optimal", "523", 6.0), cp).cpu_ratio is None
+
+
+def test_run_timed_measures_cpu_seconds_with_bytecode_caches_allowed(monkeypatch):
+    import sys
+
+    from tgolc.benchmarks.peers.common import run_timed
+    monkeypatch.setenv("PYTHONDONTWRITEBYTECODE", "1")
+    t = run_timed([sys.executable, "-c", "import os, sys; sum(range(10**6)); print(os.environ.get('PYTHONDONTWRITEBYTECODE'))"], 60)
+    assert t.returncode == 0 and t.stdout.strip() == "None"
+    assert t.cpu is not None and 0 < t.cpu

@@ -78,6 +78,7 @@ class Outcome:
     objective: str | None
     seconds: float  # math.inf: killed
     convert: float | None = None  # tgolc: the converter's share of seconds
+    cpu: float | None = None  # user + system seconds of the processes (CP-SAT runs on several cores)
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,13 @@ class Row:
         if self.tgolc.status != "optimal" or self.cpsat.status != "optimal":
             return None
         return self.tgolc.seconds / self.cpsat.seconds
+
+    @property
+    def cpu_ratio(self) -> float | None:
+        """The same in CPU seconds (CP-SAT's workers share the cores, tgolc's solve mostly uses one)."""
+        if self.ratio is None or not self.tgolc.cpu or not self.cpsat.cpu:
+            return None
+        return self.tgolc.cpu / self.cpsat.cpu
 
 
 def _killed() -> Outcome:
@@ -120,7 +128,8 @@ def run_tgolc(file: Path, customers: int, limit: float, workdir: Path) -> Outcom
     except json.JSONDecodeError:
         return Outcome(f"error: compile exited {comp.returncode}: {comp.stderr.strip()[-200:]}", None, total)
     value = (doc.get("objective") or {}).get("value")
-    return Outcome(doc.get("status", "unknown"), value, total, conv.seconds)
+    cpu = None if conv.cpu is None or comp.cpu is None else conv.cpu + comp.cpu
+    return Outcome(doc.get("status", "unknown"), value, total, conv.seconds, cpu)
 
 
 def _median_run(runs: list[Outcome]) -> Outcome:
@@ -138,7 +147,7 @@ def run_cpsat(python: str, file: Path, limit: float, workers: int | None) -> Out
     if run.returncode != 0:
         return Outcome(f"error: exited {run.returncode}: {run.stderr.strip()[-200:]}", None, run.seconds)
     doc = json.loads(run.stdout)
-    return Outcome(doc["status"], doc["objective"], run.seconds)
+    return Outcome(doc["status"], doc["objective"], run.seconds, cpu=run.cpu)
 
 
 def _value(o: Outcome) -> str:
@@ -152,6 +161,10 @@ def _value(o: Outcome) -> str:
     return str(Decimal(f.numerator * 10 ** places // f.denominator).scaleb(-places))
 
 
+def _cpu(o: Outcome) -> str:
+    return "" if o.cpu is None or math.isinf(o.seconds) else f"{o.cpu:.2f}"
+
+
 def report(rows: list[Row], limit: float, header: str) -> str:
     lines = [header, "", f"Time limit {limit:g} s per tool (killed at {limit + GRACE:g} s); seconds are whole "
              "runs (processes, start-up included); makespan objective; verdicts against best_known.csv.", ""]
@@ -160,11 +173,12 @@ def report(rows: list[Row], limit: float, header: str) -> str:
         vt = verdict(r.tgolc.status, r.tgolc.objective, r.known, r.proven)
         vc = verdict(r.cpsat.status, r.cpsat.objective, r.known, r.proven)
         body.append([f"{r.set}/{r.instance}", r.customers, r.known or "", r.tgolc.status, _value(r.tgolc),
-                     seconds(r.tgolc.seconds, limit + GRACE), seconds(r.tgolc.convert), vt, r.cpsat.status, _value(r.cpsat),
-                     seconds(r.cpsat.seconds, limit + GRACE), vc, "" if r.ratio is None else f"{r.ratio:.1f}x"])
+                     seconds(r.tgolc.seconds, limit + GRACE), seconds(r.tgolc.convert), _cpu(r.tgolc), vt, r.cpsat.status,
+                     _value(r.cpsat), seconds(r.cpsat.seconds, limit + GRACE), _cpu(r.cpsat), vc,
+                     "" if r.ratio is None else f"{r.ratio:.1f}x", "" if r.cpu_ratio is None else f"{r.cpu_ratio:.1f}x"])
     lines += table(["instance", "customers", "best known", "tgolc status", "tgolc value", "tgolc s", "of it convert s",
-                    "tgolc verdict",
-                    "CP-SAT status", "CP-SAT value", "CP-SAT s", "CP-SAT verdict", "ratio tgolc / CP-SAT"], body)
+                    "tgolc CPU s", "tgolc verdict", "CP-SAT status", "CP-SAT value", "CP-SAT s", "CP-SAT CPU s",
+                    "CP-SAT verdict", "ratio tgolc / CP-SAT", "ratio in CPU s"], body)
     ratios = [r.ratio for r in rows if r.ratio is not None]
     proved = {who: sum(getattr(r, who).status == "optimal" for r in rows) for who in ("tgolc", "cpsat")}
     lines += ["", f"Proven optimal: tgolc {proved['tgolc']}/{len(rows)}, CP-SAT {proved['cpsat']}/{len(rows)}. "
