@@ -443,3 +443,13 @@ main { look(a, 1); go(b, 2); look(b, 3) }
     assert sum(calls.values()) == 2, calls  # at = a and at = b: different answers
     guards = {str(e.guard) for n in aut.nodes for e in n.acts if e.action.action.name == "look"}
     assert len(guards) == 2, guards
+
+
+def test_an_execution_behind_the_margin_with_no_objective_is_optimal():
+    """With `--objective none` any execution is optimal: the one the closure finds behind the strict
+    margin too (found by the long differential run: it read 'feasible, a smaller none may exist')."""
+    for encoding in ("arcs", "steps"):
+        result = compile_file(ROOT / "tests" / "cases" / "found" / "margin_hidden.gol", objective="none",
+                              encoding=encoding)
+        assert result.status == "optimal", result.message
+        assert result.check.valid
