@@ -164,6 +164,7 @@ class _Grounder(Evaluator):
         self.deferred: dict[int, tuple] = {}  # id(edge) -> (edge, configs of the higher branches' locks)
         self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
+        self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
                             if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
@@ -218,9 +219,15 @@ class _Grounder(Evaluator):
                                hint=self.size_hint())
         i = len(self.nodes)
         self.index[key] = i
-        self.nodes.append(Node(i, (), ostate, label=_label(stack)))  # its registers: passes/liveness.py
+        self.nodes.append(Node(i, (), ostate, label=self.label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
+
+    def label(self, stack) -> str:
+        """_label, once per program position (formatting a span builds a Path)."""
+        if stack is None or isinstance(stack[0], tuple):
+            return _label(stack)
+        return self.memo("label", stack[0], lambda: _label(stack))
 
     def expand(self, n: int) -> list[int]:
         stack, env, ostate = self.configs[n]
@@ -271,7 +278,7 @@ class _Grounder(Evaluator):
                 if finals and atomic:
                     return out
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
-                    eps(rest, env2, guard, span=prog.span, where=_bindings(c, env2), atomic=atomic)
+                    eps(rest, env2, guard, span=prog.span, where=_bindings(self.test_vars(c), env2), atomic=atomic)
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 eps((yes, (t, rest)), env)
@@ -527,6 +534,10 @@ class _Grounder(Evaluator):
                 "functional fluents, so many objects or fluent values multiply them; the interpreter can run "
                 "the program")
 
+    def test_vars(self, cond) -> tuple:
+        """The variables a test mentions, in the order it mentions them (once per test, not per edge)."""
+        return self.memo("test vars", cond, lambda: tuple(dict.fromkeys(free_vars(cond))))
+
     def tests(self, prog):
         return self.memo("tests", prog, lambda: (_Condition(prog.cond, prog.span),
                                                  _Condition(ir.NotF(prog.cond, prog.span), prog.span)))
@@ -535,7 +546,8 @@ class _Grounder(Evaluator):
         """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
         in the order grounding first meets them, so names and their order are the same in every run."""
         reg = Register(var, self.memo("site", site, lambda: next(self.sites)), alternate)
-        self.registers.setdefault(reg, f"{var.name}@{getattr(site, 'span', None)}")
+        if reg not in self.registers:
+            self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
         return reg
 
     # ------------------------------------------------------------------ actions
@@ -558,7 +570,7 @@ class _Grounder(Evaluator):
             base, conditional = self.instantiate_effects(ga, act, ostate)
             self.effects.setdefault(ga, base)
             for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
-                edge_guard = r_and([guard, case])
+                edge_guard = guard if case == TRUE else r_and([guard, case])  # (r_and would copy a large guard)
                 if edge_guard != FALSE:
                     out.append(_Move((rest, env2, new_ostate), edge_guard, span=prog.span, atomic=True,
                                      act=(ga, time), effects=effects))
@@ -654,7 +666,10 @@ class _Grounder(Evaluator):
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
         if fluent.sort == ir.NUMBER:
             return Lin.var(FluentSymbol(fluent.name, key))
-        return dict(dict(state.ostate)[fluent.name])[key]
+        tables = self.object_tables.get(state.ostate)
+        if tables is None:  # the object state as dictionaries, once per object state
+            tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
+        return tables[fluent.name][key]
 
     def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:
@@ -705,12 +720,15 @@ class _Grounder(Evaluator):
             yield env0, r
 
     def none_of(self, q: ir.Exists, env, state: GroundState):
-        """Memoised per binding of q's free variables (preconditions such as `not some l, l'
-        (going(l, l'))` are met at every step and have (locations)^2 cases)."""
+        """Memoised per binding of q's free variables, and per object state only when q reads an
+        object-valued fluent (preconditions such as `not some l, l' (going(l, l'))` are met at every
+        step and have (locations)^2 cases)."""
         free = tuple((v, env[v]) for v in self.free_vars(q) if v in env)
         timed = any(isinstance(val, TimeSymbol) for _, val in free)
         cache = self.memo("none_of cache", q, dict)
-        key = (free, state.ostate, state.time if timed else None)
+        reads_objects = self.memo("reads object fluents", q, lambda: any(
+            isinstance(x, ir.FluentVal) and x.fluent in self.object_fluents for x in walk(q)))
+        key = (free, state.ostate if reads_objects else None, state.time if timed else None)
         if key not in cache:
             cache[key] = [({k: v for k, v in env0.items() if k not in env or env[k] is not v}, g)
                           for env0, g in super().none_of(q, env, state)]
@@ -1042,11 +1060,11 @@ def _label(stack) -> str:
     return f"{type(item).__name__.lower()}@{span}" if span else type(item).__name__.lower()
 
 
-def _bindings(cond, env) -> tuple:
-    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters) are bound
-    to, by name: which instance of the test an edge is."""
+def _bindings(variables, env) -> tuple:
+    """The objects and numbers the test's own variables (bound by it or by a pi, not parameters; `variables`
+    in the order the test mentions them) are bound to, by name: which instance of the test an edge is."""
     out = []
-    for v in dict.fromkeys(free_vars(cond)):  # in the order the test mentions them
+    for v in variables:
         val = env.get(v) if v.role != "param" else None
         if isinstance(val, Lin) and not val.coeffs:
             val = val.const
