@@ -208,22 +208,56 @@ def test_interpret_all_lists_exactly_the_interleavings():
                    [("c", "2"), ("a", "2"), ("b", "3")]]
 
 
-@pytest.mark.parametrize("body, construct", [
-    ("a(1) || b(2)", "||"), ("a(1) >> b(2)", ">>"), ("a(1) ||*", "||*"),
-    ("prioritized_interrupts { <true -> a(1)> }", "prioritized_interrupts"),
+# the compiler against the interpreter on hand-worked programs of each construct: (body, horizon, the
+# least makespan over every execution the interpreter finds within the horizon, None: no execution)
+COMPILED = [
+    ("a(1) || b(2)", 2, 2),
+    ("{ a(3); b(4) } || pi t { ?(t >= 1); c(t) }", 3, 4),
+    ("{ a(1); b(2) } >> c(0)", 3, None),  # c only once a; b is done: at 2, too late for c(0)
+    ("{ a(1); b(2) } >> pi t { c(t) }", 3, 2),
+    ("pi t { ?(t >= 2); a(t) } >> b(1)", 2, None),  # a can always step (some t >= 2): b comes after a, too late
+    ("pi t { ?(t >= 2); a(t) } >> pi t { b(t) }", 2, 2),
+    ("{ a(1) ||* }; b(1)", 3, 1),
+    ("prioritized_interrupts { <now < 2 -> a(now + 1)>; <true -> b(5)> }", 3, None),  # b forever
+    ("prioritized_interrupts { <now < 2 -> a(now + 1)> }; c(now)", 3, 2),
+    ("r || r", 4, 2),  # one call site twice at once: each copy has its own register for q's T
+    ("{ pi x { ?(x >= 1); a(x) } } ||*; b(now + 1)", 3, 1),
+]
+PROCS = "proc q(T) a(T); b(T) endproc\nproc r q(now + 1) endproc\n"
+
+
+@pytest.mark.parametrize("body, horizon, best", COMPILED)
+def test_compile_concurrency_as_the_interpreter_runs_it(body, horizon, best):
+    from tgolc.compiler.api import compile_model
+
+    from tests.generators.oracle import best_value
+
+    model = load_model_text(ACTIONS + PROCS + "proc p\n    " + body + "\nendproc\nmain { p }\n")
+    truth = best_value(model, ("makespan", None), horizon)
+    assert truth.complete
+    assert (truth.value.value if truth.value else None) == best
+    result = compile_model(model, horizon=horizon)
+    if best is None:
+        assert result.status == "infeasible", result.message
+        return
+    assert result.status == "optimal", result.message
+    assert result.objective == best
+    assert result.check is not None and result.check.valid
+
+
+@pytest.mark.parametrize("body, message", [
+    ("pi t { ?(t != 3); a(t) } >> b(1)", "a disjunction or `!=` over it"),
+    ("{ a(1); b(1) } ||*", "runs more than 64 branches at once"),
 ])
-def test_compile_refuses_concurrency_up_front(body, construct, tmp_path):
-    text = ACTIONS + "proc p\n    " + body + "\nendproc\nmain { d(0); p }\n"
+def test_compile_refuses_what_it_cannot_encode_exactly(body, message, tmp_path):
+    text = ACTIONS + "proc q(T) a(T); b(T) endproc\nproc r q(now + 1) endproc\nproc p\n    " + body + "\nendproc\nmain { p }\n"
     with pytest.raises(CompileError) as e:
         ground(load_model_text(text))
-    assert f"the compiler does not yet encode concurrency (`{construct}`)" in e.value.message
-    assert e.value.span.line == 6
+    assert message in e.value.message
     path = tmp_path / "conc.gol"
     path.write_text(text)
-    run = run_cli("compile", path)
-    assert run.status == 2 and "Traceback" not in run.err
-    assert f"conc.gol:6:5: unsupported: the compiler does not yet encode concurrency (`{construct}`); " \
-           "`tgolc interpret` runs it" in run.err
+    run = run_cli("compile", path, "--horizon", "3")
+    assert run.status == 2 and "Traceback" not in run.err and "conc.gol:" in run.err
 
 
 COFFEE_CONCURRENT = [  # the first answer: alice's call between two trips, bob's after the last delivery
@@ -247,3 +281,18 @@ def test_the_concurrent_coffee_example():
     assert check_schedule(model, to_schedule(COFFEE_CONCURRENT)).valid
     late = check_schedule(model, to_schedule([*COFFEE_CONCURRENT[:4], ("answer", ("alice",), "96"), *COFFEE_CONCURRENT[5:]]))
     assert not late.valid and late.index == 5  # alice's call rings in [85, 95]
+
+
+def test_the_concurrent_coffee_product_is_provably_bounded():
+    # the once-edges of a product have one copy per place of the other branch (giveCoffee's test, the
+    # calls' tests and answers): counted as the longest sequence an execution can take of them, the
+    # bound is 56 steps; counted one per copy, it was 2758
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import action_bounds
+
+    from tests.cases import EXAMPLES
+
+    aut = compress(ground(load_model(EXAMPLES / "coffee_concurrent.gol")))
+    shortest, longest = action_bounds(aut)
+    assert longest is not None and 12 <= longest <= 56

@@ -697,7 +697,7 @@ __all__ += ["FOUND_CASES", "OPEN_BUGS"]
 
 # ---------------------------------------------------------------------------------------------
 # ConGolog's concurrency (De Giacomo, Lesperance and Levesque, AIJ 2000), worked out from its Trans
-# and Final: the interpreter only (`tgolc compile` refuses these programs; tests/test_concurrency.py)
+# and Final: the interpreter runs them, and the compiler compiles them (tests/test_concurrency.py)
 CONC_ANSWERS = [
     [("a", (), "1"), ("b", (), "3"), ("c", (), "3")],
     [("a", (), "1"), ("c", (), "2"), ("b", (), "3")],
@@ -795,7 +795,8 @@ CASES += [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED]
 BY_ID.update({c.id: c for c in (NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED)})
 __all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED"]
 
-# the cases `tgolc compile` compiles: every case but the concurrent ones and those with numeric action
-# arguments over unknowns, which the compiler refuses until it encodes them (issue 14); the compiler's tests iterate these
-COMPILED_CASES: list[Case] = [c for c in CASES if "concurrency" not in c.features and "numeric-args-unknown" not in c.features]
+# the cases `tgolc compile` compiles: every case (the concurrent ones too, issue 14 item 2) but those
+# with numeric action arguments over unknowns, which the compiler refuses until it encodes them; the
+# compiler's tests iterate these
+COMPILED_CASES: list[Case] = [c for c in CASES if "numeric-args-unknown" not in c.features]
 __all__ += ["COMPILED_CASES"]

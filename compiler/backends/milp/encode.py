@@ -24,6 +24,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
+from itertools import chain
 
 import numpy as np
 import scipy.sparse as sp
@@ -227,7 +228,10 @@ class Builder:
             if not implied:
                 self.record(coeffs, "<=", rhs)
             coeffs, rhs = _floats(coeffs), float(rhs)
-        coeffs = {k: v for k, v in coeffs.items() if v != 0}
+        if 0 in coeffs.values():  # (a copy either way: callers may reuse theirs)
+            coeffs = {k: v for k, v in coeffs.items() if v != 0}
+        else:
+            coeffs = dict(coeffs)
         if coeffs:
             self.ub_rows.append(coeffs)
             self.ub_rhs.append(rhs)
@@ -258,10 +262,15 @@ class Builder:
         if self.exact:
             self.record(coeffs, "<" if strict else "<=", -const, on=(sel,))
             coeffs, const = _floats(coeffs), float(const)
-        _, hi = self.interval(coeffs, const + margin)
+        lower, upper, hi = self.lower, self.upper, const + margin  # the upper end of interval(), in its order
+        for col, c in coeffs.items():
+            a, b = lower[col] * c, upper[col] * c
+            hi += b if b > a else a
         if hi <= 1e-12:
             return
-        self.le(add_coeffs(coeffs, {sel: hi}), hi - const - margin, implied=True)
+        row = dict(coeffs)
+        row[sel] = row.get(sel, 0) + hi
+        self.le(row, hi - const - margin, implied=True)
 
     def unless_le(self, off: list[int], coeffs: dict[int, float], rhs: float, big: float) -> None:
         """Every column of `off` = 0  ->  coeffs.x <= rhs: the big-M row coeffs.x - big sum(off) <= rhs
@@ -286,13 +295,18 @@ class Builder:
 
     @staticmethod
     def matrix(rows, ncols):
-        data, ri, ci = [], [], []
-        for i, r in enumerate(rows):
-            for c, v in r.items():
-                ri.append(i)
-                ci.append(c)
-                data.append(v)
-        return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+        """The rows (column -> coefficient dictionaries) as a CSR matrix, built from its arrays (no
+        triplets): the same matrix, with sorted indices, as from (data, (row, col))."""
+        lengths = [len(r) for r in rows]
+        nnz = sum(lengths)
+        index = np.int32 if max(nnz, ncols) < 2 ** 31 else np.int64
+        indptr = np.zeros(len(rows) + 1, dtype=index)
+        np.cumsum(lengths, out=indptr[1:])
+        indices = np.fromiter(chain.from_iterable(rows), dtype=index, count=nnz)
+        data = np.fromiter(chain.from_iterable(r.values() for r in rows), dtype=float, count=nnz)
+        m = sp.csr_matrix((data, indices, indptr), shape=(len(rows), ncols))
+        m.sort_indices()
+        return m
 
 
 def _value(v, exact: bool):
@@ -357,6 +371,8 @@ class Encoder:
         self.tau: list[int] = []
         self.bound_cols: list[int] = []
         self._static: dict[int, tuple] = {}
+        self._lits: dict[int, tuple] = {}  # id(RLit) -> (the RLit, its constant value or None, its columns by boundary)
+        self._floats: dict[int, tuple] = {}  # id(Lin) -> (the Lin, its constant and coefficients as floats)
 
     def ends(self, node) -> bool:
         """Can the modelled run stop in this state? (Any state, for prefixes.)"""
@@ -425,11 +441,11 @@ class Encoder:
     # ----------------------------------------------------------------- symbols to columns
     def reg(self, k: int, r) -> int:
         key = (k, r)
-        if key not in self.R:
+        col = self.R.get(key)
+        if col is None:
             lo, hi = self.ranges.get(r, (-self.bound, self.bound))
-            self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", lo, hi)
-
-        return self.R[key]
+            col = self.R[key] = self.b.col(f"R[{k},{self.aut.registers.get(r, r)}]", lo, hi)
+        return col
 
     def constant(self, g) -> bool | None:
         """The value of a relational-fluent instance that no step changes; None for the others."""
@@ -457,9 +473,14 @@ class Encoder:
         exact mode, else floats)."""
         exact = self.b.exact
         coeffs: dict[int, float] = {}
-        const = lin.const if exact else float(lin.const)
-        for sym, c in lin.coeffs.items():
-            c = c if exact else float(c)
+        if exact:
+            const, terms = lin.const, lin.coeffs.items()
+        else:  # the same Lin recurs at every step: its floats are computed once
+            hit = self._floats.get(id(lin))
+            if hit is None or hit[0] is not lin:
+                hit = self._floats[id(lin)] = (lin, float(lin.const), [(sym, float(c)) for sym, c in lin.coeffs.items()])
+            const, terms = hit[1], hit[2]
+        for sym, c in terms:
             if sym is NOW:
                 col = self.tau[k]
             elif sym is TIME:
@@ -499,6 +520,21 @@ class Encoder:
         self._guard(sel, self.static(r), k)
 
     def _guard(self, sel: int, r, k: int) -> None:
+        if type(r) is RLit:  # per literal once: its value if no step changes it, else its column at every boundary
+            hit = self._lits.get(id(r))
+            if hit is None or hit[0] is not r:
+                g = (r.fluent, r.key)
+                val = self.rel(0, g) if g not in self._rel_set else None
+                hit = self._lits[id(r)] = (r, val, None if val is not None else [self.s[(j, g)] for j in range(self.H + 1)])
+            _, val, cols = hit
+            if val is not None:
+                if val != r.positive:
+                    self.b.le({sel: 1.0}, 0.0)
+            elif r.positive:
+                self.b.le({sel: 1.0, cols[k]: -1.0}, 0.0)
+            else:
+                self.b.le({sel: 1.0, cols[k]: 1.0}, 1.0)
+            return
         match r:
             case RLit(fluent=f, key=key, positive=pos):
                 val = self.rel(k, (f, key))
@@ -641,13 +677,16 @@ class Encoder:
         if self.prefix_of is not None:
             b.le({col: -float(len(e.actions)) for col, _, e in x_cols}, -float(self.prefix_of))
         self.visit_times(by_edge, x_cols, low, high)
+        x_at: list[list] = [[] for _ in range(H + 1)]  # each step's selectors, in x_cols's order
+        for item in x_cols:
+            x_at[item[1]].append(item)
         for k in range(H):
             step = [c for c, _ in acts_at[k]]
             b.le({self.tau[k]: 1.0, self.tau[k + 1]: -1.0}, 0.0)
             span = high[k + 1] - low[k]  # no action at step k+1: tau[k+1] = tau[k]
             b.unless_le(step, {self.tau[k + 1]: 1.0, self.tau[k]: -1.0}, 0.0, span)
             self.step_times(k, acts_at[k], low, high)
-            self.persist_registers(k, active, x_cols)
+            self.persist_registers(k, active, x_at[k])
             self.successor_state(k, acts_at[k])
 
         terms: dict[int, float] = {}
@@ -771,11 +810,15 @@ class Encoder:
                 span[g] = (min(lo, tb.lo), max(hi, tb.hi))
         T: dict[object, int | float] = {"start": self.start}
         bounds: dict[object, tuple[float, float]] = {"start": (self.start, self.start)}
+        cols_of: dict[tuple[int, int], list] = {}  # (step, group) -> its selectors, in x_cols's order
+        for c, step, e in x_cols:
+            if e.eid in group_of:
+                cols_of.setdefault((step, group_of[e.eid]), []).append(c)
         for g, (lo, hi) in sorted(span.items()):
             T[g] = b.col(f"T[group{g}]", lo, hi)
             bounds[g] = (lo, hi)
             for k in range(H):
-                cols = [c for c, step, e in x_cols if step == k and group_of.get(e.eid) == g]
+                cols = cols_of.get((k, g))
                 if cols:  # T_G = tau[k+1] when the group's edge is step k+1
                     b.le({T[g]: 1.0, self.tau[k + 1]: -1.0, **{c: hi - low[k + 1] for c in cols}}, hi - low[k + 1], True)
                     b.le({T[g]: -1.0, self.tau[k + 1]: 1.0, **{c: high[k + 1] - lo for c in cols}}, high[k + 1] - lo, True)
@@ -817,14 +860,13 @@ class Encoder:
             b.le(row, rhs, implied=True)
 
     def persist_registers(self, k: int, active, x_cols) -> None:
+        """x_cols: the selectors of step k."""
         carried: dict[object, list[int]] = {}
-        for col, step, e in x_cols:
-            if step != k:
-                continue
-            defined = {r for r, _ in e.outs}
+        for col, _, e in x_cols:
+            defined = dict(e.outs)
             for r in self.aut.nodes[e.dst].registers:
                 if r in defined:  # the chain gave r a new value: its end value, not the old one, goes on
-                    self.equal_if(col, {self.reg(k + 1, r): 1.0}, 0.0, dict(e.outs)[r], k)
+                    self.equal_if(col, {self.reg(k + 1, r): 1.0}, 0.0, defined[r], k)
                 else:
                     carried.setdefault(r, []).append(col)
         for r, cols in carried.items():
