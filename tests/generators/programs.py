@@ -158,7 +158,9 @@ CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
 
 
 @st.composite
-def domains(draw) -> Domain:
+def domains(draw, spend: bool = True) -> Domain:
+    """`spend`: sometimes declare pay(d: number, t) (off for the concurrent programs, whose draws it
+    would shift: their derandomized examples keep to issue 14's concurrency)."""
     sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
     decls: list = [_sort_decl("A", sorts["A"])]
     if draw(st.booleans()):
@@ -187,7 +189,7 @@ def domains(draw) -> Domain:
         dom.actions["mark"] = None
     if dom.place:
         dom.actions["move"] = dom.place
-    if draw(st.integers(0, 4)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
+    if spend and draw(st.integers(0, 4)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
         dom.spend = True
         dom.actions["pay"] = None
     if len(dom.actions) > 1 and draw(st.integers(0, 3)) == 0:  # one of them the world's: its effects never happen offline
@@ -838,7 +840,7 @@ def concurrent_cases(draw, max_horizon: int = 4, depth: int = 2) -> Case:
     """Programs with ConGolog's concurrency (issue 14): `main` runs two or three small programs
     under `||` or `>>`, a `prioritized_interrupts` of one or two interrupts (a condition, then a
     body that acts), or `p ||*` (p acting), before or after other statements."""
-    dom = draw(domains())
+    dom = draw(domains(spend=False))
     procs = draw(procedures(dom))
     kind = pick(draw, CONCURRENCY)
     if kind in ("||", ">>"):
