@@ -317,17 +317,11 @@ def _margin_unproven(result: CompileResult) -> None:
                          "model has one: strict inequalities closer than that may allow an execution")
 
 
-def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
-    """An `infeasible` model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
-    (TimeBound.margin) proves nothing alone: the closure (margin 0) holds every execution. Its answers are
-    judged exactly as in `_confirm_optimal` (one that is no execution is cut off, one whose optimum is open
-    kept aside with its bound). The closure then infeasible with nothing kept aside: `infeasible` stands.
-    Its optimum attained by an execution: that is the optimum the margin hid (`optimal`). An open bound
-    better than the rest: the infimum (supremum) no execution attains (left `optimal` for `_exact_status`,
-    which says so once the schedule is timed). Any other execution found: `feasible`. Else `unknown`.
-    Returns the action sequence to report, or None."""
-    from tgolc.runtime.search import TimeUp
-
+def _judged_closure(closure, exact, goal: Objective):
+    """Solve the closure (the model with margin 0), `closure(judge)`, its answers judged exactly: an answer
+    whose action sequence, re-timed, attains its optimum is accepted; one that is no execution is cut off, and
+    one whose optimum is open is cut off too but kept aside with its infimum (supremum). (milp, solved, the
+    kept (Retimed, actions) with the best open bound or None, the closure's optimum or None)."""
     opened: list[tuple] = []  # (Retimed, actions) of closure answers whose optimum is open
 
     def attained(found) -> bool:
@@ -336,13 +330,28 @@ def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
             opened.append((retimed, found))
         return retimed is not None and retimed.attained
 
+    milp, solved = closure(attained if exact is not None else None)
+    best_open = None
+    for retimed, found in opened:
+        if best_open is None or (retimed.bound > best_open[0].bound if goal.maximize else retimed.bound < best_open[0].bound):
+            best_open = (retimed, found)
+    value = solved.objective if solved.status == Status.OPTIMAL and solved.values is not None else None
+    return milp, solved, best_open, value
+
+
+def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
+    """An `infeasible` model whose strict inequalities' margin (encode.EPS) is not proven to lose nothing
+    (TimeBound.margin) proves nothing alone: the closure (margin 0) holds every execution. Its answers are
+    judged exactly (`_judged_closure`: one that is no execution is cut off, one whose optimum is open
+    kept aside with its bound). The closure then infeasible with nothing kept aside: `infeasible` stands.
+    Its optimum attained by an execution: that is the optimum the margin hid (`optimal`). An open bound
+    better than the rest: the infimum (supremum) no execution attains (left `optimal` for `_exact_status`,
+    which says so once the schedule is timed). Any other execution found: `feasible`. Else `unknown`.
+    Returns the action sequence to report, or None."""
+    from tgolc.runtime.search import TimeUp
+
     try:
-        milp, solved = closure(attained if exact is not None else None)
-        best_open = None
-        for retimed, found in opened:
-            if best_open is None or _better(float(retimed.bound), float(best_open[0].bound), goal):
-                best_open = (retimed, found)
-        value = solved.objective if solved.status == Status.OPTIMAL and solved.values is not None else None
+        milp, solved, best_open, value = _judged_closure(closure, exact, goal)
         if value is None and best_open is None:
             if solved.status == Status.INFEASIBLE:
                 return None  # no execution even without the margin
@@ -381,21 +390,8 @@ def _confirm_optimal(result: CompileResult, actions, closure, exact, goal: Objec
     the closure proves. Returns the action sequence to report."""
     from tgolc.runtime.search import TimeUp
 
-    opened: list[tuple] = []  # (Retimed, actions) of closure answers whose optimum is open
-
-    def attained(found) -> bool:
-        retimed = exact.retime(found)
-        if retimed is not None and not retimed.attained and retimed.bound is not None:
-            opened.append((retimed, found))
-        return retimed is not None and retimed.attained
-
     try:
-        milp, solved = closure(attained if exact is not None else None)
-        best_open = None
-        for retimed, found in opened:
-            if best_open is None or (retimed.bound > best_open[0].bound if goal.maximize else retimed.bound < best_open[0].bound):
-                best_open = (retimed, found)
-        value = solved.objective if solved.status == Status.OPTIMAL and solved.values is not None else None
+        milp, solved, best_open, value = _judged_closure(closure, exact, goal)
         if value is not None and (best_open is None or not _better(float(best_open[0].bound), value, goal)):
             if not _better(value, result.milp_objective, goal):
                 return actions  # no execution is better than the answer: it is the optimum
