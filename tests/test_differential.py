@@ -195,27 +195,33 @@ def test_interpret_all_best_is_the_best_value_over_every_execution_and_time():
 N_SOLVERS = 100
 
 
-def test_highs_and_scip_agree_on_status_and_optimal_value():
-    pytest.importorskip("pyscipopt")
+def _agrees_with_highs(solver: str, n: int) -> None:
+    """On n generated programs the other solver's status and optimum (exact, re-timed by the reference
+    semantics) are HiGHS's, and its schedules are checked."""
     tally: Counter = Counter()
 
-    @fixed(N_SOLVERS)
+    @fixed(n)
     @given(cases())
     def agree(case):
         model = _model(case)
         highs = _compile(model, case, tally)
         if highs is None:
             return
-        scip = _compile(model, case, tally, solver="SCIP")
-        assert scip.status == highs.status
-        assert scip.objective == highs.objective
+        other = _compile(model, case, tally, solver=solver)
+        assert other.status == highs.status, (other.message, highs.message)
+        assert other.objective == highs.objective
         tally[highs.status] += 1
-        if scip.schedule is not None:
-            _assert_checked(model, scip, case.horizon)
+        if other.schedule is not None:
+            _assert_checked(model, other, case.horizon)
 
     agree()
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
-    _assert_refusals_rare(tally, N_SOLVERS)
+    _assert_refusals_rare(tally, n)
+
+
+def test_highs_and_scip_agree_on_status_and_optimal_value():
+    pytest.importorskip("pyscipopt")
+    _agrees_with_highs("SCIP", N_SOLVERS)
 
 
 N_EXACT = 40  # the exact backend is slower: fewer examples (10 in the default run)
@@ -225,25 +231,7 @@ def test_highs_and_z3_agree_on_status_and_exact_optimal_value():
     """Z3 solves the same model with rational numbers and strict rows kept strict (compiler/backends/z3): the
     statuses agree, and the exact optima (Fractions, re-timed by the reference semantics) are equal."""
     pytest.importorskip("z3")
-    tally: Counter = Counter()
-
-    @fixed(N_EXACT)
-    @given(cases())
-    def agree(case):
-        model = _model(case)
-        highs = _compile(model, case, tally)
-        if highs is None:
-            return
-        exact = _compile(model, case, tally, solver="Z3")
-        assert exact.status == highs.status, (exact.message, highs.message)
-        assert exact.objective == highs.objective
-        tally[highs.status] += 1
-        if exact.schedule is not None:
-            _assert_checked(model, exact, case.horizon)
-
-    agree()
-    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
-    _assert_refusals_rare(tally, N_EXACT)
+    _agrees_with_highs("Z3", N_EXACT)
 
 
 N_DEEPENING = 60
