@@ -11,8 +11,8 @@ Residual formulas mention only relational-fluent literals and linear constraints
 numeric registers (real-valued pi variables and numeric parameters) and numeric fluents (the IR
 and its symbols: compiler/semantics/automaton.py). Tests and preconditions are evaluated by the
 evaluator the interpreter uses (compiler/semantics/evaluate.py), over what grounding knows of a
-state (`GroundState`). `ground` then runs the passes simplify.py (static literals decided) and
-liveness.py (the registers live at each state).
+state (`GroundState`). `ground` then runs the passes simplify.py (static literals decided),
+dead_ends.py (the ways that cannot end dropped) and liveness.py (the registers live at each state).
 
 Procedure calls in tail position become jumps (so tail recursion is finite); other calls push a
 return frame; a program whose grounding does not stay finite within the node limit is refused.
@@ -36,6 +36,7 @@ from itertools import count, product
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
+from tgolc.compiler.passes.dead_ends import without_dead_ends
 from tgolc.compiler.passes.liveness import live_registers
 from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeric_arguments
 from tgolc.compiler.passes.simplify import static_literals
@@ -78,14 +79,14 @@ MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter 
 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE,
            world: dict | None = None) -> Automaton:
-    """The automaton, its static literals decided (passes/simplify.py) and its live registers
-    computed (passes/liveness.py). `world`: the exogenous actions that happened (`world_actions`),
+    """The automaton, its static literals decided (passes/simplify.py), its dead ends dropped
+    (passes/dead_ends.py) and its live registers computed (passes/liveness.py). `world`: the exogenous actions that happened (`world_actions`),
     whose effects count among what may change a fluent."""
     refuse_numeric_arguments(model)
     aut = _Grounder(model, max_nodes, deadline).run()
     for ga, (_, effects) in (world or {}).items():
         aut.effects.setdefault(ga, effects)
-    aut = live_registers(_without_dead_ends(static_literals(aut, deadline)))
+    aut = live_registers(without_dead_ends(static_literals(aut, deadline)))
     constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
 
@@ -934,26 +935,6 @@ def _eliminate(r, reg, span):
 def _config_key(config) -> tuple:
     stack, env, ostate = config
     return (_stack_key(stack), _freeze(env), ostate)
-
-
-def _without_dead_ends(aut: Automaton) -> Automaton:
-    """The automaton without the edges into states from which no final state is reachable (ways
-    that cannot end: in a product of concurrent branches, the many places where a branch locked
-    for a step or ending without one is stuck). Node indices and edge ids are kept."""
-    into: dict[int, list[int]] = {}
-    for n in aut.nodes:
-        for e in (*n.eps, *n.acts):
-            into.setdefault(e.dst, []).append(n.index)
-    live = {n.index for n in aut.nodes if n.final}
-    stack = list(live)
-    while stack:
-        for m in into.get(stack.pop(), ()):
-            if m not in live:
-                live.add(m)
-                stack.append(m)
-    nodes = [Node(n.index, n.registers, n.ostate, n.final, [e for e in n.eps if e.dst in live],
-                  [e for e in n.acts if e.dst in live], n.label) for n in aut.nodes]
-    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
 
 
 def _is_tail(rest) -> bool:
