@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 from fractions import Fraction
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -119,3 +120,59 @@ def test_the_encoding_option_of_tgolc_compile(tmp_path):
         assert run.status == 0 and f"model: {shape}" in run.out and "optimal: makespan = 9 " in run.out, run
     run = run_cli("compile", str(ROOT / "examples" / "coffee.gol"), "--encoding", "arcs")
     assert run.status == 2 and "the arc encoding does not apply" in run.err, run
+
+
+def _start_of(inst: Instance, program: str = "standard"):
+    """The arc model of the instance (makespan) and the tour of its MIP start (compiler/backends/milp/start.py)."""
+    from tgolc.compiler.backends.milp.arcs import encode_arcs
+    from tgolc.compiler.pipeline import Objective
+
+    model = _model(inst, program)
+    m = encode_arcs(compress(ground(model)), Objective.word("makespan"))
+    if m.start is None:
+        return m, None
+    values = np.zeros(len(m.names))
+    values[list(m.start)] = list(m.start.values())
+    return m, [str(a.args[1]) for a in m.decode(values) if a.name in ("travel", "visit")]
+
+
+def _start_is_feasible(m) -> bool:
+    """HiGHS's LP with the start's selectors fixed: the continuous columns can complete it."""
+    import highspy
+    from tgolc.compiler.backends.milp.backend import _highs_lp
+
+    lp = _highs_lp(m)
+    for col, v in m.start.items():
+        lp.col_lower_[col] = lp.col_upper_[col] = v
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.passModel(lp)
+    h.run()
+    return h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+
+
+def test_the_mip_start_is_the_as_soon_as_possible_tour_and_completes_to_a_solution():
+    """c2 is reachable first (at 3), but from there c1 (window closing at 4) is not, and after c3 (at 7)
+    no edge that makes visited(c1) can still be taken: that path is cut, and the first path found
+    serves c1 at 4, c2 at 6, c3 at 10."""
+    d = (("0", "4", "3", "9"), ("4", "0", "2", "5"), ("3", "2", "0", "4"), ("9", "5", "4", "0"))
+    inst = Instance("starts", d, (("0", "100"), ("0", "4"), ("0", "30"), ("0", "30")))
+    m, tour = _start_of(inst)
+    assert tour == ["c1", "c2", "c3", "depot"]
+    assert _start_is_feasible(m)
+
+
+@fixed(20)
+@given(instances(), st.sampled_from(["compact", "standard"]))
+def test_every_mip_start_is_a_tour_the_program_allows(inst, program):
+    m, tour = _start_of(inst, program)
+    if tour is None:
+        return
+    assert sorted(tour) == sorted(["depot"] + [f"c{i}" for i in range(1, inst.nodes)])
+    assert _start_is_feasible(m)
+    t, here = inst.window(0)[0], 0
+    for name in tour:  # the tour keeps every window (waiting allowed) and is back by the due time
+        j = 0 if name == "depot" else int(name[1:])
+        t = max(t + inst.d(here, j), inst.window(j)[0] if j else t)
+        assert t <= inst.window(j)[1]
+        here = j

@@ -214,7 +214,10 @@ def _reachable_edges(nodes, start: int) -> set[int]:
 
 
 class ArcModel(MilpModel):
-    """A MilpModel decoded by following the selected edges from the root."""
+    """A MilpModel decoded by following the selected edges from the root; `start`: a MIP start for the
+    solver (column -> value, the others left to it), or None."""
+
+    start: dict[int, float] | None = None
 
     def selectors(self) -> list[int]:
         return [col for cols in self.edge_cols.values() for _, col in cols]
@@ -471,11 +474,29 @@ class ArcEncoder:
                          A_eq, np.array(b.eq_rhs), c, self.sense, [], list(self.T.values()), list(self.T.values()), stats,
                          self.time_bound.proven, self.time_bound.why, self.eps <= self.time_bound.margin or not has_strict(aut))
         model.edge_cols, model.root = edge_cols, aut.root
+        if not b.exact:
+            model.start = self.start_values(edges, X, finals)
         if b.exact:
             model.exact = b.exact_model(self.terms, self.sense)
         args = self.args
         model.rebuild_exact = lambda: ArcEncoder(*args, exact=True).build()
         return model
+
+    def start_values(self, edges: list, X: dict[int, int], finals: dict[int, int]) -> dict[int, float] | None:
+        """A MIP start: the selectors of the first as-soon-as-possible path (start.py) at 1, every other
+        selector and final at 0 (the solver completes the continuous columns); None when none is found."""
+        from tgolc.compiler.backends.milp.start import first_path
+
+        found = first_path(self, edges, self.aut.root, self.start, self.max_actions)
+        if found is None:
+            return None
+        path, end = found
+        if end not in finals:
+            return None
+        values = dict.fromkeys(X.values(), 0.0) | dict.fromkeys(finals.values(), 0.0)
+        values.update({X[e.eid]: 1.0 for e in path})
+        values[finals[end]] = 1.0
+        return values
 
     def prune(self, edges: list) -> list:
         """Drop the action edges that start too late for their own window: the earliest time of their

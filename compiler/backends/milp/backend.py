@@ -275,6 +275,10 @@ def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANC
     start = time.monotonic()
     with quiet_stdout():
         h.passModel(lp)
+        hint = getattr(m, "start", None)  # a MIP start (arcs.py, start.py): HiGHS checks it against the rows
+        if hint:
+            h.setSolution(len(hint), np.fromiter(hint.keys(), dtype=np.int32, count=len(hint)),
+                          np.fromiter(hint.values(), dtype=np.float64, count=len(hint)))
         h.run()
     seconds = time.monotonic() - start
     info = h.getInfo()

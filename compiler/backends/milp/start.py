@@ -1,0 +1,341 @@
+"""A starting schedule for the arc model (arcs.py): a depth-first search over the automaton that takes
+each action edge as early as its own constraints allow.
+
+In: an ArcEncoder that has built its rows (its edges, once-groups, time bounds and substitutions). Out:
+the edges of one path from the root to a final state whose rows, read with the values the search
+chose, hold: a hint for the solver (backend.py passes it to HiGHS as a MIP start), never an answer.
+HiGHS checks the start against the model's rows itself and drops it if a row fails; whatever the
+solver then reports is re-timed exactly and checked as every answer is (pipeline.py). So the search
+may be incomplete and approximate (floating point, a bounded number of steps): it can only make a
+solve faster or leave it as it was.
+
+The search, for programs in arc form (every state visited at most once): at a state, every action
+edge reachable through action-free edges is a move; its time is the least the edge's linear rows
+allow once `now` and the registers known so far are put in (the edge's slack register, as the waiting
+time `w` of the TSPTW program, is solved from the time: ArcEncoder.slack); moves are tried earliest
+first, so the first path found is the as-soon-as-possible schedule of the nearest-in-time choices.
+A path is cut as soon as a fluent that every way on from its state tests as true (the `visited(c)` of
+the TSPTW program's final test: `required`) can no longer be made: every edge that makes it is in a
+once-group already taken, or has a latest time (timebounds.edge_bounds) before `now`, and times never
+decrease along an execution.
+
+Programs whose guards need choices of their own (a disjunction, `!=`), or whose registers the rows
+leave undetermined, get no start (None).
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+
+from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr, substitute_values
+from tgolc.compiler.semantics.linear import Lin
+
+_TOL = 1e-9
+_STEPS = 100_000  # edges evaluated before the search gives up
+_SECONDS = 2.0  # wall-clock seconds before the search gives up
+
+
+class _Unsupported(Exception):
+    """The program's guards are outside what the search evaluates: no start."""
+
+
+@dataclass(frozen=True)
+class _Row:
+    """const + sum(coef * symbol) op 0, with op one of <=, <, =."""
+
+    const: float
+    terms: tuple[tuple[object, float], ...]
+    op: str
+
+
+def _row(lin: Lin, op: str) -> _Row:
+    return _Row(float(lin.const), tuple((s, float(c)) for s, c in lin.coeffs.items()), op)
+
+
+def _conjuncts(guard) -> list[tuple[Lin, str]]:
+    match guard:
+        case RLin(lin=lin, op=op):
+            if op not in ("<=", "<", "="):
+                raise _Unsupported
+            return [(lin, op)]
+        case RAnd(args=args):
+            return [c for a in args for c in _conjuncts(a)]
+        case ROr():
+            raise _Unsupported
+        case RLit():
+            return []
+    return []
+
+
+def _literals(guard) -> list[RLit]:
+    match guard:
+        case RLit():
+            return [guard]
+        case RAnd(args=args):
+            return [x for a in args for x in _literals(a)]
+    return []
+
+
+@dataclass
+class _Compiled:
+    rows: list[_Row]  # the guard's (and, without a slack, the time equation's) rows
+    writes: list[tuple[object, object]]  # (register of the destination, _Row of its value or None: fresh)
+    reads_dst: frozenset  # eps: symbols of the rows that are the destination's (bound or fresh here)
+    positive: list[tuple]  # fluent literals the guard tests true
+    negative: list[tuple]  # ... and false
+    adds: tuple  # what taking it makes true
+
+
+class StartSearch:
+    def __init__(self, enc, edges: list):
+        self.enc, self.aut = enc, enc.aut
+        self.nodes = enc.aut.nodes
+        self.out: dict[int, list] = {}
+        for e in edges:
+            self.out.setdefault(e.src, []).append(e)
+        self.compiled = {e.eid: self._compile(e) for e in edges}
+        self.required = self._required()
+        self.makers: dict[tuple, list[tuple[object, float]]] = {}
+        for e in edges:
+            if isinstance(e, ActEdge):
+                for g in self.compiled[e.eid].adds:
+                    self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
+        self.steps = 0
+        self.stop_at = 0.0
+
+    def _compile(self, e) -> _Compiled:
+        enc, nodes = self.enc, self.nodes
+
+        def sub(lin: Lin) -> Lin:
+            return substitute_values(substitute_values(lin, enc.bindings(e)), enc.slack(e))
+
+        rows = [_row(sub(lin), op) for lin, op in _conjuncts(e.guard)]
+        writes: list = []
+        if isinstance(e, ActEdge):
+            if not enc.slack(e):
+                rows.append(_row(Lin.var(TIME) - sub(e.time), "="))
+            defined = dict(e.outs)
+            for r in nodes[e.dst].registers:
+                writes.append((r, _row(sub(defined.get(r, Lin.var(r))), "=")))
+            reads_dst: frozenset = frozenset()
+            eff = e.effects or self.aut.effects[e.action]
+            adds = tuple(eff.adds)
+        else:
+            bound = dict(e.binds)
+            reads_dst = frozenset(e.fresh) | frozenset(bound)
+            for r in nodes[e.dst].registers:
+                if r in e.fresh and r not in bound:
+                    writes.append((r, None))
+                else:
+                    writes.append((r, _row(bound.get(r, Lin.var(r)), "=")))
+            adds = ()
+        lits = _literals(e.guard)
+        from tgolc.compiler.backends.milp.arcs import _initially
+        positive, negative = [], []
+        for lit in lits:
+            g = (lit.fluent, lit.key)
+            if _initially(self.aut, g):  # constant (arc_form): `g` holds, `not g` never does
+                if not lit.positive:
+                    negative.append(None)
+                continue
+            (positive if lit.positive else negative).append(g)
+        return _Compiled(rows, writes, reads_dst, positive, negative, adds)
+
+    def _required(self) -> dict[int, frozenset | None]:
+        """For every state, the fluents that every way from it to a final state tests as true (the
+        greatest solution of req(s) = {} at a final state, else the intersection over its edges e of
+        e's positive literals and req(e.dst)); None: no way on reaches a final state."""
+        req: dict[int, frozenset | None] = {n.index: (frozenset() if n.final else None) for n in self.nodes}
+        changed = True
+        while changed:
+            changed = False
+            for n in self.nodes:
+                if n.final:
+                    continue
+                acc: frozenset | None = None
+                for e in self.out.get(n.index, []):
+                    below = req[e.dst]
+                    if below is None:
+                        continue
+                    mine = below | frozenset(g for g in self.compiled[e.eid].positive)
+                    acc = mine if acc is None else acc & mine
+                if acc != req[n.index]:
+                    req[n.index] = acc
+                    changed = True
+        return req
+
+    # ------------------------------------------------------------------ evaluation
+    def _solve(self, rows: list[_Row], value) -> dict | None:
+        """Values for the unknown symbols of rows (value(sym) is a float or None: unknown) that satisfy
+        them, each unknown as small as the rows allow (TIME first); None if none is found."""
+        known: dict = {}
+        pending = []
+        for r in rows:
+            const, unknown = r.const, []
+            for s, c in r.terms:
+                v = value(s)
+                if v is None:
+                    unknown.append((s, c))
+                else:
+                    const += c * v
+            pending.append((const, unknown, r.op))
+        while True:
+            progress, left = False, []
+            lo: dict = {}
+            hi: dict = {}
+            for const, unknown, op in pending:
+                if unknown:
+                    rest = [(s, c) for s, c in unknown if s not in known]
+                    const += sum(c * known[s] for s, c in unknown if s in known)
+                    unknown = rest
+                if not unknown:
+                    margin = self.enc.eps if op == "<" else 0.0
+                    if (op == "=" and abs(const) > 1e-7) or (op != "=" and const + margin > 1e-7):
+                        return None
+                    continue
+                if len(unknown) == 1:
+                    s, c = unknown[0]
+                    if op == "=":
+                        known[s] = -const / c
+                        progress = True
+                        continue
+                    bound = -(const + (self.enc.eps if op == "<" else 0.0)) / c
+                    if c > 0:
+                        hi[s] = min(hi.get(s, float("inf")), bound)
+                    else:
+                        lo[s] = max(lo.get(s, -float("inf")), bound)
+                left.append((const, unknown, op))
+            if progress:
+                pending = left
+                continue
+            if not left:
+                return known
+            single = {u[0][0] for _, u, _ in left if len(u) == 1}  # an unknown the rows bound on its own
+            if not single:
+                return None
+            pick = TIME if TIME in single else min(single, key=str)  # TIME first, the rest in a fixed order
+            a, b = lo.get(pick, -float("inf")), hi.get(pick, float("inf"))
+            if a > b + 1e-7:
+                return None
+            known[pick] = a if a > -float("inf") else (b if b < float("inf") else 0.0)
+            pending = left
+
+    def _moves(self, state: int, env: dict, now: float, made: frozenset, taken: frozenset, seen: frozenset):
+        """(time, eps edges then the action edge, the destination's registers, the destination) for every
+        action edge reachable from `state` through action-free edges, and (now, eps edges, None, the
+        state) for every final state so reached; earliest first, a final state before an action at
+        the same time."""
+        found, stack = [], [(state, env, (), seen)]
+        while stack:
+            s, regs, path, visited = stack.pop()
+            if self.nodes[s].final and self.required[s] is not None:
+                found.append((now, path, None, s))
+            for e in self.out.get(s, []):
+                self.steps += 1
+                if e.dst in visited or e.dst == state:
+                    continue
+                c = self.compiled[e.eid]
+                if any(g is None or g in made for g in c.negative) or any(g not in made for g in c.positive):
+                    continue
+                if e.eid in self.enc.a.group_of and self.enc.a.group_of[e.eid] in taken:
+                    continue
+                if self.required.get(e.dst) is None:
+                    continue
+                if isinstance(e, ActEdge):
+                    move = self._act(e, c, regs, now)
+                    if move is not None:
+                        found.append((move[0], (*path, e), move[1], e.dst))
+                else:
+                    after = self._eps(c, regs, now)
+                    if after is not None:
+                        stack.append((e.dst, after, (*path, e), visited | {e.dst}))
+        found.sort(key=lambda m: (m[0], m[2] is not None))
+        return found
+
+    def _act(self, e, c: _Compiled, regs: dict, now: float) -> tuple[float, dict] | None:
+        """An action edge taken as early as its rows allow: (its time, the destination's registers)."""
+        def before(sym):
+            return now if sym is NOW else None if sym is TIME else regs.get(sym)
+        solved = self._solve(c.rows, before)
+        t = None if solved is None else solved.get(TIME)
+        if t is None or t < now - _TOL:
+            return None
+
+        def value(sym):
+            return now if sym is NOW else t if sym is TIME else solved.get(sym, regs.get(sym))
+        return t, self._writes(c, value)
+
+    def _eps(self, c: _Compiled, regs: dict, now: float) -> dict | None:
+        """An action-free edge's destination registers, if its rows over known values hold (rows over what
+        it binds or makes fresh are left to the solver)."""
+        def value(sym):
+            return now if sym is NOW else None if sym in c.reads_dst else regs.get(sym)
+        if self._solve([r for r in c.rows if not any(s in c.reads_dst for s, _ in r.terms)], value) is None:
+            return None
+        return self._writes(c, value)
+
+    @staticmethod
+    def _writes(c: _Compiled, value) -> dict | None:
+        after = {}
+        for r, row in c.writes:
+            if row is None:
+                continue
+            v = row.const
+            for s, k in row.terms:
+                x = value(s)
+                if x is None:
+                    v = None
+                    break
+                v += k * x
+            if v is not None:
+                after[r] = v
+        return after
+
+    def _dead(self, state: int, now: float, made: frozenset, taken: frozenset) -> bool:
+        need = self.required[state]
+        if need is None:
+            return True
+        for g in need:
+            if g in made:
+                continue
+            if not any(hi >= now - _TOL and (grp is None or grp not in taken) for grp, hi in self.makers.get(g, ())):
+                return True
+        return False
+
+    def search(self, root: int, start: float, max_actions: int | None, seconds: float = _SECONDS) -> list | None:
+        self.steps, self.stop_at = 0, _time.monotonic() + seconds
+        group_of = self.enc.a.group_of
+
+        def dfs(state, env, now, made, taken, seen, count):
+            if self.steps > _STEPS or _time.monotonic() > self.stop_at:
+                raise TimeoutError
+            for t, path, after, dst in self._moves(state, env, now, made, taken, seen):
+                if after is None:
+                    return list(path), dst
+                e = path[-1]
+                n_count = count + len(e.actions)
+                if max_actions is not None and n_count > max_actions:
+                    continue
+                n_made = made | frozenset(self.compiled[e.eid].adds)
+                n_taken = taken | {group_of[x.eid] for x in path if x.eid in group_of}
+                if self._dead(dst, t, n_made, n_taken):
+                    continue
+                found = dfs(dst, after, t, n_made, n_taken, seen | {x.dst for x in path}, n_count)
+                if found is not None:
+                    return list(path) + found[0], found[1]
+            return None
+
+        try:
+            found = dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0)
+        except (TimeoutError, RecursionError):
+            return None
+        return found
+
+
+def first_path(enc, edges: list, root: int, start: float, max_actions: int | None):
+    """(edges of the path, its final state) of the first as-soon-as-possible path found, or None."""
+    try:
+        search = StartSearch(enc, edges)
+    except _Unsupported:
+        return None
+    return search.search(root, start, max_actions)
