@@ -73,3 +73,42 @@ def test_register_ranges_are_the_hull_of_each_edge_alone(path):
     for reg, (lo, hi) in hull.items():
         assert together[reg] == pytest.approx((lo, hi), abs=1e-6)
 
+
+
+
+def _tsptw_automaton():
+    from tgolc.benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS
+    from tgolc.benchmarks.tsptw.convert import Instance, to_gol
+    from tgolc.compiler.api import load_model_text
+
+    d = (("0", "4", "3", "9"), ("4", "0", "2", "5"), ("3", "2", "0", "4"), ("9", "5", "4", "0"))
+    inst = Instance("tied", d, (("0", "100"), ("1", "40"), ("5", "30"), ("0", "60")))
+    return compress(ground(load_model_text(to_gol(inst, TSPTW_PROGRAMS["standard"]), "tied.gol")))
+
+
+@pytest.mark.parametrize("bound", BOUNDS)
+@pytest.mark.parametrize("which", ["tsptw", *PROGRAMS], ids=lambda p: getattr(p, "name", p))
+def test_ranges_read_off_the_time_equal_the_optimised_ones(which, bound):
+    """A register the equations tie to its action's time (timebounds._tied_to_time: TSPTW's t' and t) gets
+    the range of that time's image, not two LPs: the same numbers as optimising it."""
+    aut = _tsptw_automaton() if which == "tsptw" else _automaton(which)
+    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    acts = [i for i, e in enumerate(edges) if isinstance(e, timebounds.ActEdge)]
+    blocks = timebounds._Blocks(edges, 0.0, bound)
+    times = timebounds._times(blocks, acts)
+    if times is None:  # some block infeasible: compare over the others
+        bad = blocks.infeasible()
+        blocks.drop(bad)
+        times = {i: t for i, t in timebounds._times(blocks, acts).items() if i not in bad}
+    else:
+        bad = set()
+    read = timebounds._ranges(blocks, times=times)
+    optimised = timebounds._ranges(blocks)
+    tied = sum(len(blocks.affine[i]) for i in acts if i not in bad)
+    assert tied > 0 or which != "tsptw"
+    for i in range(len(edges)):
+        if i in bad:
+            continue
+        assert read[i].keys() == optimised[i].keys()
+        for r, (lo, hi) in optimised[i].items():
+            assert read[i][r] == pytest.approx((lo, hi), abs=1e-6), (i, r)

@@ -71,7 +71,7 @@ def edge_bounds(aut: Automaton, start: float, bound: float, deadline: Deadline =
 
     def both(blocks: _Blocks) -> list | None:
         times = _times(blocks, acts)
-        ranges = _ranges(blocks, deadline) if times is not None else None
+        ranges = _ranges(blocks, deadline, times) if times is not None else None
         return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
 
     found = _per_edge(edges, start, bound, both, deadline)
@@ -105,13 +105,22 @@ def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
     return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
 
 
-def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE) -> list[dict] | None:
-    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible."""
+def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE, times: dict | None = None) -> list[dict] | None:
+    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible. A register
+    that the block's equations make an affine function a time + c of its action's time (the chain's
+    copy t' of `serve(c, t)` and the register t it leaves: `time = t'`, `t = t'`) ranges over the image
+    of [lo, hi] of that time: read off `times`, not optimised (two LPs fewer per such register)."""
     regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+    out: list[dict] = [{} for _ in blocks.edges]
     for (b, s) in blocks.cols:
         if is_register(s):
-            regs[b].append(s)
-    out: list[dict] = [{} for _ in blocks.edges]
+            tied = blocks.affine[b].get(s) if times is not None and b in times else None
+            if tied is None:
+                regs[b].append(s)
+            else:
+                a, c = tied
+                ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
+                out[b][s] = (min(ends), max(ends))
     for j in range(max(map(len, regs), default=0)):
         deadline.check("bounding times")
         cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
@@ -168,6 +177,7 @@ class _Blocks:
                 eq_rows.append(row)
                 eq_rhs.append(float(value.const))
                 self.eq_block.append(i)
+        self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
         self.A_eq, self.b_eq = (_matrix(eq_rows, n), np.array(eq_rhs)) if eq_rows else (None, None)
@@ -217,6 +227,35 @@ class _Blocks:
         else:
             self._solver[1].changeColsCost(len(c), np.arange(len(c), dtype=np.int32), c)
         return _run(self._solver[1])
+
+
+def _tied_to_time(e) -> dict:
+    """The symbols that the edge's equations of two unknowns make affine functions of its time:
+    symbol -> (a, c) with symbol = a time + c in every solution of the block (exact numbers)."""
+    if not isinstance(e, ActEdge):
+        return {}
+    pairs = []  # equations p x + q y = r of the block (the LP's rows): as _Blocks writes them
+    for target, value in ((TIME, e.time), *e.outs, *e.binds):
+        if len(value.coeffs) == 1:
+            (y, q), = value.coeffs.items()
+            if y != target:
+                pairs.append((target, Fraction(1), y, -q, value.const))
+    for c in conjuncts(e.guard):
+        if c.op == "=" and len(c.lin.coeffs) == 2:
+            (x, p), (y, q) = c.lin.coeffs.items()
+            pairs.append((x, p, y, q, -c.lin.const))
+    tied: dict = {TIME: (Fraction(1), Fraction(0))}
+    changed = True
+    while changed:
+        changed = False
+        for x, p, y, q, r in pairs:
+            for (u, pu), (v, pv) in (((x, p), (y, q)), ((y, q), (x, p))):
+                if u in tied and v not in tied:  # pu u + pv v = r, u = a time + c
+                    a, c = tied[u]
+                    tied[v] = (-pu * a / pv, (r - pu * c) / pv)
+                    changed = True
+    del tied[TIME]
+    return tied
 
 
 def _matrix(rows, ncols):
