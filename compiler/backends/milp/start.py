@@ -27,7 +27,7 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass
 
-from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr, substitute_values
+from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
 from tgolc.compiler.semantics.linear import Lin
 
 _TOL = 1e-9
@@ -50,6 +50,25 @@ class _Row:
 
 def _row(lin: Lin, op: str) -> _Row:
     return _Row(float(lin.const), tuple((s, float(c)) for s, c in lin.coeffs.items()), op)
+
+
+def _floats(values: dict) -> dict:
+    """symbol -> Lin as symbol -> (constant, {symbol: coefficient}) in floats."""
+    return {s: (float(v.const), {x: float(c) for x, c in v.coeffs.items()}) for s, v in values.items()}
+
+
+def _expanded(const: float, terms: dict, values: dict) -> tuple[float, dict]:
+    """const + terms with the symbols of `values` replaced by their values."""
+    out: dict = {}
+    for s, c in terms.items():
+        v = values.get(s)
+        if v is None:
+            out[s] = out.get(s, 0.0) + c
+            continue
+        const += c * v[0]
+        for x, k in v[1].items():
+            out[x] = out.get(x, 0.0) + c * k
+    return const, {s: c for s, c in out.items() if c != 0.0}
 
 
 def _conjuncts(guard) -> list[tuple[Lin, str]]:
@@ -93,30 +112,58 @@ class StartSearch:
         self.out: dict[int, list] = {}
         for e in edges:
             self.out.setdefault(e.src, []).append(e)
-        self.compiled = {e.eid: self._compile(e) for e in edges}
+        for e in edges:
+            _conjuncts(e.guard)  # raises _Unsupported before any search
+        self.compiled: dict[int, _Compiled] = {}  # by edge id, as the search reaches the edges
+        self.positive = {e.eid: self._literals(e)[0] for e in edges}
         self.required = self._required()
         self.makers: dict[tuple, list[tuple[object, float]]] = {}
         for e in edges:
             if isinstance(e, ActEdge):
-                for g in self.compiled[e.eid].adds:
+                for g in (e.effects or self.aut.effects[e.action]).adds:
                     self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
+
+    def _get(self, e) -> _Compiled:
+        c = self.compiled.get(e.eid)
+        if c is None:
+            c = self.compiled[e.eid] = self._compile(e)
+        return c
+
+    def _literals(self, e) -> tuple[list, list]:
+        """The fluents the guard tests true and those it tests false (None: a test that never holds)."""
+        from tgolc.compiler.backends.milp.arcs import _initially
+        positive, negative = [], []
+        for lit in _literals(e.guard):
+            g = (lit.fluent, lit.key)
+            if _initially(self.aut, g):  # constant (arc_form): `g` holds, `not g` never does
+                if not lit.positive:
+                    negative.append(None)
+                continue
+            (positive if lit.positive else negative).append(g)
+        return positive, negative
         self.steps = 0
         self.stop_at = 0.0
 
     def _compile(self, e) -> _Compiled:
         enc, nodes = self.enc, self.nodes
 
-        def sub(lin: Lin) -> Lin:
-            return substitute_values(substitute_values(lin, enc.bindings(e)), enc.slack(e))
+        steps = [_floats(enc.bindings(e)), _floats(enc.slack(e))]  # ArcEncoder.lin's substitutions, in floats
 
-        rows = [_row(sub(lin), op) for lin, op in _conjuncts(e.guard)]
+        def sub(lin: Lin, op: str) -> _Row:
+            const, terms = float(lin.const), {s: float(c) for s, c in lin.coeffs.items()}
+            for values in steps:
+                if values and any(x in values for x in terms):
+                    const, terms = _expanded(const, terms, values)
+            return _Row(const, tuple(terms.items()), op)
+
+        rows = [sub(lin, op) for lin, op in _conjuncts(e.guard)]
         writes: list = []
         if isinstance(e, ActEdge):
             if not enc.slack(e):
-                rows.append(_row(Lin.var(TIME) - sub(e.time), "="))
+                rows.append(sub(Lin.var(TIME) - e.time, "="))
             defined = dict(e.outs)
             for r in nodes[e.dst].registers:
-                writes.append((r, _row(sub(defined.get(r, Lin.var(r))), "=")))
+                writes.append((r, sub(defined.get(r, Lin.var(r)), "=")))
             reads_dst: frozenset = frozenset()
             eff = e.effects or self.aut.effects[e.action]
             adds = tuple(eff.adds)
@@ -129,16 +176,7 @@ class StartSearch:
                 else:
                     writes.append((r, _row(bound.get(r, Lin.var(r)), "=")))
             adds = ()
-        lits = _literals(e.guard)
-        from tgolc.compiler.backends.milp.arcs import _initially
-        positive, negative = [], []
-        for lit in lits:
-            g = (lit.fluent, lit.key)
-            if _initially(self.aut, g):  # constant (arc_form): `g` holds, `not g` never does
-                if not lit.positive:
-                    negative.append(None)
-                continue
-            (positive if lit.positive else negative).append(g)
+        positive, negative = self._literals(e)
         return _Compiled(rows, writes, reads_dst, positive, negative, adds)
 
     def _required(self) -> dict[int, frozenset | None]:
@@ -157,7 +195,7 @@ class StartSearch:
                     below = req[e.dst]
                     if below is None:
                         continue
-                    mine = below | frozenset(g for g in self.compiled[e.eid].positive)
+                    mine = below | frozenset(self.positive[e.eid])
                     acc = mine if acc is None else acc & mine
                 if acc != req[n.index]:
                     req[n.index] = acc
@@ -234,7 +272,7 @@ class StartSearch:
                 self.steps += 1
                 if e.dst in visited or e.dst == state:
                     continue
-                c = self.compiled[e.eid]
+                c = self._get(e)
                 if any(g is None or g in made for g in c.negative) or any(g not in made for g in c.positive):
                     continue
                 if e.eid in self.enc.a.group_of and self.enc.a.group_of[e.eid] in taken:
@@ -316,7 +354,7 @@ class StartSearch:
                 n_count = count + len(e.actions)
                 if max_actions is not None and n_count > max_actions:
                     continue
-                n_made = made | frozenset(self.compiled[e.eid].adds)
+                n_made = made | frozenset(self._get(e).adds)
                 n_taken = taken | {group_of[x.eid] for x in path if x.eid in group_of}
                 if self._dead(dst, t, n_made, n_taken):
                     continue
