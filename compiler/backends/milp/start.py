@@ -106,6 +106,8 @@ class _Compiled:
 
 
 class StartSearch:
+    """The search over one ArcEncoder's edges (module docstring)."""
+
     def __init__(self, enc, edges: list):
         self.enc, self.aut = enc, enc.aut
         self.nodes = enc.aut.nodes
@@ -122,6 +124,8 @@ class StartSearch:
             if isinstance(e, ActEdge):
                 for g in (e.effects or self.aut.effects[e.action]).adds:
                     self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
+        self.steps = 0  # edges evaluated (search)
+        self.stop_at = 0.0  # time.monotonic() at which the search gives up
 
     def _get(self, e) -> _Compiled:
         c = self.compiled.get(e.eid)
@@ -141,8 +145,6 @@ class StartSearch:
                 continue
             (positive if lit.positive else negative).append(g)
         return positive, negative
-        self.steps = 0
-        self.stop_at = 0.0
 
     def _compile(self, e) -> _Compiled:
         enc, nodes = self.enc, self.nodes
@@ -370,10 +372,14 @@ class StartSearch:
         return found
 
 
-def first_path(enc, edges: list, root: int, start: float, max_actions: int | None):
-    """(edges of the path, its final state) of the first as-soon-as-possible path found, or None."""
+def first_path(enc, edges: list, root: int, start: float, max_actions: int | None, seconds: float | None = None):
+    """(edges of the path, its final state) of the first as-soon-as-possible path found, or None;
+    `seconds`: at most this long (and at most _SECONDS)."""
+    seconds = _SECONDS if seconds is None else min(_SECONDS, seconds)
+    if seconds <= 0:
+        return None
     try:
         search = StartSearch(enc, edges)
     except _Unsupported:
         return None
-    return search.search(root, start, max_actions)
+    return search.search(root, start, max_actions, seconds)
