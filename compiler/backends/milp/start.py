@@ -32,7 +32,7 @@ from tgolc.compiler.semantics.linear import Lin
 
 _TOL = 1e-9
 _STEPS = 100_000  # edges evaluated before the search gives up
-_SECONDS = 2.0  # wall-clock seconds before the search gives up
+_SECONDS = 2.0  # CPU seconds before the search gives up (CPU, not wall: on a loaded machine it still gets them)
 
 
 class _Unsupported(Exception):
@@ -125,7 +125,7 @@ class StartSearch:
                 for g in (e.effects or self.aut.effects[e.action]).adds:
                     self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
         self.steps = 0  # edges evaluated (search)
-        self.stop_at = 0.0  # time.monotonic() at which the search gives up
+        self.stop_at = (0.0, 0.0)  # time.process_time() and time.monotonic() at which the search gives up
 
     def _get(self, e) -> _Compiled:
         c = self.compiled.get(e.eid)
@@ -342,12 +342,15 @@ class StartSearch:
                 return True
         return False
 
-    def search(self, root: int, start: float, max_actions: int | None, seconds: float = _SECONDS) -> list | None:
-        self.steps, self.stop_at = 0, _time.monotonic() + seconds
+    def search(self, root: int, start: float, max_actions: int | None, cpu: float = _SECONDS,
+               wall: float | None = None) -> list | None:
+        """`cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the command's time limit)."""
+        self.steps = 0
+        self.stop_at = (_time.process_time() + cpu, _time.monotonic() + (wall if wall is not None else float("inf")))
         group_of = self.enc.a.group_of
 
         def dfs(state, env, now, made, taken, seen, count):
-            if self.steps > _STEPS or _time.monotonic() > self.stop_at:
+            if self.steps > _STEPS or _time.process_time() > self.stop_at[0] or _time.monotonic() > self.stop_at[1]:
                 raise TimeoutError
             for t, path, after, dst in self._moves(state, env, now, made, taken, seen):
                 if after is None:
@@ -374,12 +377,11 @@ class StartSearch:
 
 def first_path(enc, edges: list, root: int, start: float, max_actions: int | None, seconds: float | None = None):
     """(edges of the path, its final state) of the first as-soon-as-possible path found, or None;
-    `seconds`: at most this long (and at most _SECONDS)."""
-    seconds = _SECONDS if seconds is None else min(_SECONDS, seconds)
-    if seconds <= 0:
+    `seconds`: wall-clock seconds at most (and _SECONDS of CPU)."""
+    if seconds is not None and seconds <= 0:
         return None
     try:
         search = StartSearch(enc, edges)
     except _Unsupported:
         return None
-    return search.search(root, start, max_actions, seconds)
+    return search.search(root, start, max_actions, _SECONDS, seconds)
