@@ -487,8 +487,8 @@ class ArcEncoder:
         selector and final at 0 (the solver completes the continuous columns); None when none is found."""
         from tgolc.compiler.backends.milp.start import first_path
 
-        left = self.deadline.left()  # a tenth of what is left of the command's time limit, at most
-        found = first_path(self, edges, self.aut.root, self.start, self.max_actions, None if left is None else left / 10)
+        left = self.deadline.left()  # a quarter of what is left of the command's time limit, at most
+        found = first_path(self, edges, self.aut.root, self.start, self.max_actions, None if left is None else left / 4)
         if found is None:
             return None
         path, end = found

@@ -31,8 +31,8 @@ from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, R
 from tgolc.compiler.semantics.linear import Lin
 
 _TOL = 1e-9
-_STEPS = 100_000  # edges evaluated before the search gives up
-_SECONDS = 2.0  # CPU seconds before the search gives up (CPU, not wall: on a loaded machine it still gets them)
+_STEPS = 2_000_000  # edges evaluated before the search gives up
+_SECONDS = 10.0  # CPU seconds before the search gives up (CPU, not wall: on a loaded machine it still gets them)
 
 
 class _Unsupported(Exception):
@@ -124,6 +124,8 @@ class StartSearch:
             if isinstance(e, ActEdge):
                 for g in (e.effects or self.aut.effects[e.action]).adds:
                     self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
+        for found in self.makers.values():
+            found.sort(key=lambda m: -m[1])
         self.steps = 0  # edges evaluated (search)
         self.stop_at = (0.0, 0.0)  # time.process_time() and time.monotonic() at which the search gives up
 
@@ -335,10 +337,13 @@ class StartSearch:
         need = self.required[state]
         if need is None:
             return True
-        for g in need:
-            if g in made:
-                continue
-            if not any(hi >= now - _TOL and (grp is None or grp not in taken) for grp, hi in self.makers.get(g, ())):
+        for g in need - made:
+            for grp, hi in self.makers.get(g, ()):  # latest first
+                if hi < now - _TOL:
+                    return True
+                if grp is None or grp not in taken:
+                    break
+            else:
                 return True
         return False
 
