@@ -570,9 +570,12 @@ class Executable:
         self.seconds = 0.0
 
     def retime(self, actions):
+        from tgolc.compiler.passes.numargs import is_unknown_argument
         from tgolc.runtime.retime import retime
 
-        seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+        # a numeric argument over unknowns (a `pi` over reals, `now`, a fluent) is free: the re-timing solves
+        # it exactly with the times, as the MILP did with its columns; a computed one is its number
+        seq = [(a.name, tuple(None if is_unknown_argument(x) else str(x) for x in a.args)) for a in actions]
         if self.last is None or self.last[0] != seq:
             t = _time.monotonic()
             at = self.deadline.at if self.deadline is not None else None

@@ -545,12 +545,12 @@ class Semantics(Evaluator):
         name, args, time = self.trace[k]
         given = _given_args(ga.action, args) if name == ga.name else None
         if given is None or any(isinstance(g, str) and g != str(a) for g, a in zip(given, ga.args)):
-            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
+            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({_args_text(args)}) here; it can do {_show(ga)}", prog.span))
             return None
         # a numeric argument is the schedule's number exactly, as the time is
         cs = tuple(constraint(a, "=", g) for g, a in zip(given, ga.args) if isinstance(g, Lin))
         if any(ground_truth(c) is False for c in cs):
-            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({', '.join(args)}) here; it can do {_show(ga)}", prog.span))
+            self.fail(sit, Why("mismatch", f"the program cannot perform {name}({_args_text(args)}) here; it can do {_show(ga)}", prog.span))
             return None
         return cs + ((constraint(ga.time, "=", Lin.num(time)),) if time is not None else ())
 
@@ -584,7 +584,7 @@ class Semantics(Evaluator):
         name, args, time = self.trace[sit.length]
         if not name:  # a free action beyond an open trace's end (runtime/timeline.py): the program's own
             return _show(ga)
-        parts = [*args, *([str(time)] if time is not None else [])]
+        parts = [*("_" if a is None else a for a in args), *([str(time)] if time is not None else [])]
         return f"{name}({', '.join(parts)})" if parts else name
 
     # ----------------------------------------------------------------- exogenous actions
@@ -732,6 +732,11 @@ def _fmt(v) -> str:
     return str(v.numerator) if v.denominator == 1 else f"{v.numerator}/{v.denominator}"
 
 
+def _args_text(args) -> str:
+    """A trace's argument texts, a free numeric one (None: the re-timing's) as `_`."""
+    return ", ".join("_" if a is None else a for a in args)
+
+
 def _given_args(act: ir.Action, args: tuple[str, ...]) -> tuple | None:
     """A schedule's argument texts for `act`: objects stay text, numbers become constants (None:
     the wrong number of arguments, or a numeric argument that is no rational number)."""
@@ -741,6 +746,9 @@ def _given_args(act: ir.Action, args: tuple[str, ...]) -> tuple | None:
     for text, p in zip(args, act.params):
         if p.sort != ir.NUMBER:
             out.append(text)
+            continue
+        if text is None:  # free: the re-timing of a compiler's answer solves the argument with the times
+            out.append(None)
             continue
         value = parse_number(text)
         if value is None:

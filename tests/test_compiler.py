@@ -253,17 +253,32 @@ def test_times_that_scale_now_are_bounded_by_propagation(encoding, horizon):
 
 
 def test_a_time_bound_that_is_not_proven_proves_nothing():
-    """3 * now + 1 through registers: neither argument of compiler/passes/timebounds.py holds, the rule of
-    thumb's box is too small for the seventh action (at 1093), and 'no execution' would be false."""
+    """3 * now + 1 through registers: no argument of compiler/passes/timebounds.py holds for twelve steps
+    (the subdeterminant bound passes what the solvers can represent), the rule of thumb's box is too
+    small for the twelfth action (at 265720), and 'no execution' would be false."""
     from tgolc.runtime.interpreter import interpret
     step = "pi y [ ?(y >= 3 * now + 1); a(y) ]"
-    program = "action a(t);\nmain { " + "; ".join([step] * 7) + " }\n"
+    program = "action a(t);\nmain { " + "; ".join([step] * 12) + " }\n"
     assert interpret(_text(program)).executions  # an execution exists
     result = _compile_text(program)
     assert result.status == "unknown" and not result.bound_proven, result.message
     assert "assumed, not proven" in result.message and "no execution" not in result.message.split(":")[0]
-    small = _compile_text("action a(t);\nmain { " + "; ".join([step] * 2) + " }\n")
-    assert small.status == "feasible" and small.objective == 4 and "assumed" in small.message, small.message
+
+
+@pytest.mark.parametrize("steps, makespan", [(2, 4), (7, 1093)])
+def test_rows_over_three_unknowns_are_bounded_by_their_subdeterminants(steps, makespan):
+    """`y >= 3 * now + 1` is no difference row; the subdeterminant argument (Hadamard's inequality over
+    the integer rows) proves a box for a few steps, so the optimum (3^k - 1) / 2 is proven."""
+    from tgolc.compiler.passes.timebounds import time_bound
+    step = "pi y [ ?(y >= 3 * now + 1); a(y) ]"
+    text = "action a(t);\nmain { " + "; ".join([step] * steps) + " }\n"
+    result = _compile_text(text)
+    assert result.status == "optimal" and result.objective == makespan and result.bound_proven, result.message
+    assert result.check.valid
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+    bound = time_bound(compress(ground(_text(text))), 1)
+    assert bound.proven and bound.ray > 1 and bound.margin == 0.0
 
 
 def test_the_time_bound_of_the_examples_is_proven():

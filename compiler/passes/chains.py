@@ -150,6 +150,8 @@ class _Compressor:
         if c is None:
             w.guards.append(monotone)
         eff = e.effects or self.aut.effects[e.action]  # an edge's own: one case of conditional effects
+        for _, _, val in eff.numeric:  # an effect reads registers too (`fuel - d`, d a numeric argument)
+            self.note_lin(val, w)
         new_num = {(f, key): self.lin(val, w, time) for f, key, val in eff.numeric}
         for g in eff.dels:
             w.rel[g] = False

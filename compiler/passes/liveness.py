@@ -2,11 +2,15 @@
 
 In: an Automaton. Out: the same automaton (nodes, edges and their ids) with `Node.registers` the
 registers live there (in `register_order`): read on some way on before anything rebinds them. Only live registers are
-carried from one step to the next.
+carried from one step to the next. An action edge reads the registers of its guard, its time, its
+numeric arguments (`burn(d, now)` with `d` a real-valued `pi`) and its numeric effects (`fuel - d`):
+a register that only an effect reads must be carried to the step that has it, or the MILP would
+leave it free there.
 """
 from __future__ import annotations
 
 from tgolc.compiler.semantics.automaton import ActEdge, Automaton, Node, is_register, register_order, residual_symbols
+from tgolc.compiler.semantics.linear import Lin
 
 
 def live_registers(aut: Automaton) -> Automaton:
@@ -16,7 +20,7 @@ def live_registers(aut: Automaton) -> Automaton:
         for e in (*n.eps, *n.acts):
             read = residual_symbols(e.guard)
             if isinstance(e, ActEdge):
-                read |= set(e.time.coeffs)
+                read |= set(e.time.coeffs) | _action_reads(aut, e)
                 defs[e.eid] = set()
             else:
                 for _, v in e.binds:
@@ -36,3 +40,10 @@ def live_registers(aut: Automaton) -> Automaton:
                 changed = True
     nodes = [Node(n.index, register_order(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+
+
+def _action_reads(aut: Automaton, e: ActEdge) -> set:
+    """The symbols an action edge's numeric arguments and numeric effects mention."""
+    out = {s for a in e.actions for x in a.args if isinstance(x, Lin) for s in x.coeffs}
+    effects = e.effects or aut.effects[e.action]
+    return out | {s for _, _, value in effects.numeric for s in value.coeffs}

@@ -1,14 +1,20 @@
 """Numeric action arguments (`action move(d: number, t)`) in the compiler.
 
 The interpreter and the checker run them exactly (runtime/semantics.py: an argument is a linear
-term over the store's unknowns, as a time is). The compiler encodes the arguments that grounding
-knows, by substitution: an argument computed from the tables and the constants the grounding has
-bound (`move(travel(l, l') * 2, now)`, `move(3, t)`, a numeric procedure parameter given a constant)
-is a number, kept on the ground action like an object argument, so the precondition and the effects
-are instantiated with it and the encoders see nothing new. An argument that depends on an unknown
-(a `pi` over reals, `now`, a numeric fluent, a register) would need a column per step; until the
-encoders carry one, grounding refuses it at the action, with the place and a caret. Exogenous
-actions with numeric arguments are refused up front (the world may perform them with any value).
+term over the store's unknowns, as a time is). The compiler does the same with its own symbols:
+grounding evaluates an argument to a number when it knows it (`move(travel(l, l') * 2, now)`,
+`move(3, t)`, a numeric procedure parameter given a constant) or else to a linear term over the
+symbols of the automaton's edges (a real-valued `pi` register, `now`, a numeric fluent's value:
+`pi d [?(d >= 2 and d <= fuel); move(d, now)]`). The ground action keeps it like an object argument,
+so the precondition and the effects are instantiated with it: `d <= fuel` and `fuel - d` become
+rows over the register's column, as the action's time does. Liveness (passes/liveness.py) counts
+the registers an argument or an effect reads, chains (passes/chains.py) note them, and the re-timing
+of an answer (runtime/retime.py) leaves such an argument free, so the exact re-time solves it with
+the times (`unknown_arguments`), and the schedule carries the values it chose.
+
+Still refused: exogenous actions with numeric arguments (the world may perform them with any
+value), here up front; and the MILP continuations of `tgolc monitor` (compiler/passes/prefix.py
+gives up, the monitor uses the interpreter's search).
 """
 from __future__ import annotations
 
@@ -34,8 +40,9 @@ def refuse_numeric_arguments(model: ir.Model) -> None:
 
 
 def known_numeric_arguments(act: ir.Action, args: tuple, span) -> tuple:
-    """The action's arguments with each numeric one as its number (a Fraction); an argument that
-    is not a number when the action is grounded is refused."""
+    """The action's arguments with each numeric one as its number (a Fraction) when grounding knows
+    it, else as its linear term over the edge's symbols (a Lin); an argument that is neither (an
+    object where a number is wanted) is refused."""
     if not any(p.sort == ir.NUMBER for p in act.params):
         return args
     out = []
@@ -46,9 +53,18 @@ def known_numeric_arguments(act: ir.Action, args: tuple, span) -> tuple:
             out.append(a.const)
         elif isinstance(a, (Fraction, int)):
             out.append(Fraction(a))
+        elif isinstance(a, Lin):
+            out.append(a)
         else:
-            raise CompileError(f"the compiler does not yet encode numeric action arguments that depend on unknowns "
-                               f"(`{p.name}` of `{act.name}` depends on a real-valued pi variable, `now` or a "
-                               "numeric fluent here); `tgolc interpret` runs it", span,
-                               hint="the compiler takes a numeric argument computed from tables and constants")
+            raise CompileError(f"the numeric argument `{p.name}` of `{act.name}` is not a number here", span)
     return tuple(out)
+
+
+def is_unknown_argument(arg) -> bool:
+    """A numeric argument that is a term over unknowns (not a number known when grounding)."""
+    return isinstance(arg, Lin) and not arg.is_const
+
+
+def unknown_arguments(aut) -> bool:
+    """Does some action edge of the automaton have a numeric argument over unknowns?"""
+    return any(is_unknown_argument(x) for n in aut.nodes for e in n.acts for a in e.actions for x in a.args)

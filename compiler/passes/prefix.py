@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
+from tgolc.compiler.passes.numargs import unknown_arguments
 from tgolc.compiler.semantics.automaton import (
     FALSE,
     NOW,
@@ -78,7 +79,12 @@ class Before:
 def after_prefix(aut: Automaton, executed: list, world: dict | None = None) -> Automaton | None:
     """The automaton of the continuations of `executed` (objects with .name, .args (str), .time).
     `world`: its exogenous actions (compiler.passes.ground.world_actions): the world performed them,
-    where they are, before the program's next step, as the reference semantics has it."""
+    where they are, before the program's next step, as the reference semantics has it.
+    None also for a program with numeric action arguments over unknowns (compiler/passes/numargs.py):
+    a continuation's steps must name their arguments' values, which the re-timing of a compile solves
+    but the monitor's timeline does not; the monitor then uses the interpreter's search."""
+    if unknown_arguments(aut):
+        return None
     if not executed:
         return aut
     walker = _Walker(aut, executed, world or {})

@@ -32,6 +32,7 @@ import scipy.sparse as sp
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.quiet import quiet_stdout
+from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
     NOW,
     TIME,
@@ -288,6 +289,17 @@ def _run(h) -> np.ndarray | None:
 #   [start, hi] over the steps (2 * now + 1 doubles per step: 1, 3, 7, ..., 127); with `now` and
 #   `time` inside that interval, the other constraints must be in difference form, as above.
 #
+# * Subdeterminants. Otherwise (rows over three unknowns: `fuel' = fuel - d` with d a numeric
+#   argument bound by a pi, `time = now + q`), scale every row to integers. A nonempty polyhedron
+#   {x : A x <= b} has a point in each minimal face (so in the optimal face, when the objective is
+#   bounded) whose coordinates are ratios det(A'_i) / det(A') of square submatrices of [A b] with
+#   at most N rows, det(A') a nonzero integer; by Hadamard's inequality |det(A'_i)| <= R^N, R the
+#   largest Euclidean norm of a row of [A b] (the start and the initial values included, each
+#   `x = c` scaled). So reach = R^N, proven while it stays below MAX_PROVEN_BOUND. The recession
+#   cone's extreme rays have integer components of size at most R^N as well (`TimeBound.ray`): an
+#   unbounded objective needs a box that many times wider (`box`). No margin is proven for strict
+#   rows (the closure model decides, as for any margin not proven).
+#
 # Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
 # then never calls an answer optimal or infeasible (compiler/api.py).
 MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
@@ -302,13 +314,14 @@ class TimeBound:
     # difference form with constants of common denominator D, a strict system is feasible iff every
     # cycle through a strict row has weight >= 1/D, so a margin of 1/(D (N + 1)) keeps it feasible
     margin: float = 0.0
+    ray: float = 1.0  # the largest component of an extreme ray of a path's recession cone, its others integers
 
     def box(self, objective_weight: float = 0.0) -> float:
         """T for an objective with sum |c| * denominator `objective_weight` (0: one bounded below by
         the start, like the makespan): large enough that, if the objective is unbounded, the MILP's
         optimum lies on an unbounded path (its value beats reach |c| + |c0|, which no bounded path
-        exceeds, by at least the ray's gain 1/D for each unit beyond reach)."""
-        return self.reach * (2.0 + 2.0 * objective_weight)
+        exceeds, by at least the ray's gain 1/D for each step of at most `ray` along every axis)."""
+        return self.reach * (2.0 + 2.0 * objective_weight * self.ray)
 
 
 def time_bound(aut: Automaton, steps: int) -> TimeBound:
@@ -342,9 +355,32 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
             whole = start.denominator == 1 and all(x.denominator == 1 for n in aut.nodes for e in n.acts
                                                    for x in (e.time.const, *e.time.coeffs.values()))
             return TimeBound(found.reach, found.proven, found.why, _margin(rows, start, unknowns) if whole else 0.0)
+    general = _subdeterminant_bound(rows, aut, unknowns, spread, offset)
+    if general is not None:
+        return general
     lin, where = bad
     return TimeBound(rule_of_thumb, False, f"the constraint `{_shown_lin(lin, aut)} {where}` relates its unknowns "
                                            "with coefficients other than +-1 (the model's time bound is then assumed)")
+
+
+def _subdeterminant_bound(rows, aut: Automaton, unknowns: int, spread, offset) -> TimeBound | None:
+    """The bound of the subdeterminant argument (see above), or None when it passes MAX_PROVEN_BOUND."""
+    fixed_values = [Fraction(aut.model.start)] + [Fraction(v) for fl in aut.model.fluents.values()
+                                                  if fl.sort == ir.NUMBER
+                                                  for v in (*fl.initial.values(), *([fl.default] if fl.default is not None else []))]
+    squares = [Fraction(2)]  # x - y <= 0 (times in order, a value carried to the next step)
+    squares += [Fraction(v.denominator ** 2 + v.numerator ** 2) for v in fixed_values]
+    for lin, _ in rows:
+        scale = math.lcm(lin.const.denominator, *[c.denominator for c in lin.coeffs.values()])
+        squares.append(Fraction((lin.const * scale) ** 2 + sum((c * scale) ** 2 for c in lin.coeffs.values())))
+    norm = math.sqrt(float(max(squares)))
+    if unknowns * math.log10(norm) > math.log10(MAX_PROVEN_BOUND):
+        return None
+    ray = norm ** unknowns
+    reach = ray * float(spread) + float(offset)
+    if reach > MAX_PROVEN_BOUND:
+        return None
+    return TimeBound(reach, True, margin=0.0, ray=ray)
 
 
 def _margin(rows, start: Fraction, unknowns: int) -> float:

@@ -42,8 +42,8 @@ from tgolc.compiler.backends.milp.encode import (
     add_coeffs,
     exclusive_groups,
     has_strict,
-    model_bound,
     objective_expression,
+    proven_box,
     reachable,
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
@@ -248,8 +248,7 @@ class ArcEncoder:
         self.max_actions = max_actions
         self.b = Builder(exact)
         model = aut.model
-        self.time_bound = time_bound(aut, action_bounds(aut)[1] or 0)
-        self.bound = model_bound(self.time_bound, aut, objective)
+        self.time_bound, self.bound = proven_box(time_bound(aut, action_bounds(aut)[1] or 0), aut, objective)
         self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows

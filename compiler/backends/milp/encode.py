@@ -349,8 +349,7 @@ class Encoder:
         self.b = Builder(exact)
         model = aut.model
         from tgolc.compiler.passes.timebounds import time_bound
-        self.time_bound = time_bound(aut, horizon)
-        self.bound = model_bound(self.time_bound, aut, objective)
+        self.time_bound, self.bound = proven_box(time_bound(aut, horizon), aut, objective)
         self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         # the state between steps: only what a step (a chain's net effects) can change from its initial value
@@ -958,6 +957,18 @@ def model_bound(bound, aut: Automaton, objective) -> float:
         denominator = math.lcm(*[c.denominator for c in lin.coeffs.values()]) if lin.coeffs else 1
         weight = float(sum(abs(c) for c in lin.coeffs.values()) * denominator)
     return bound.box(weight)
+
+
+def proven_box(bound, aut: Automaton, objective):
+    """(the TimeBound, the MILP's T): T is model_bound's, and a proven bound whose box for this objective
+    passes what the solvers can represent (a wide ray, passes/timebounds.py) is assumed instead."""
+    from tgolc.compiler.passes.timebounds import MAX_PROVEN_BOUND, TimeBound
+
+    box = model_bound(bound, aut, objective)
+    if bound.proven and box > MAX_PROVEN_BOUND:
+        why = f"the proven bound's box {box:.3g} for this objective is past what the solvers can represent"
+        return TimeBound(bound.reach, False, why), bound.reach
+    return bound, box
 
 
 def objective_expression(aut: Automaton, obj: ir.Objective) -> Lin:
