@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
+from tgolc.compiler.passes.numargs import shown_action
 from tgolc.compiler.semantics import ir
 
 TOLERANCE = 1e-6  # a slack below this is no violation (solver tolerances); amounts are rounded to the data's grid
@@ -191,7 +192,7 @@ class _Phases:
     def schedule(self, values) -> list:
         milp = self.em.milp
         chosen = sorted(((k, e) for col, k, e in milp.x_cols if values[col] > 0.5), key=lambda t: t[0])
-        return [(str(a), self.exact(values[milp.tau_cols[k + 1]])) for k, e in chosen for a in e.actions]
+        return [(shown_action(a), self.exact(values[milp.tau_cols[k + 1]])) for k, e in chosen for a in e.actions]
 
     def exact(self, value: float) -> Fraction:
         """A solver's value on the data's grid (1/grid), or the nearest simple fraction off it."""
@@ -226,7 +227,7 @@ def _order(c) -> tuple:
 
 def _what(c) -> str:
     if c.kind == "precondition":
-        return f"the precondition of {c.action}"
+        return f"the precondition of {shown_action(c.action)}"
     where = ", ".join(f"{name} = {value}" for name, value in c.where)
     return f"the test ({where})" if where else "the test"
 

@@ -53,9 +53,11 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
 
 
 def _finished_early(name, args, t):
-    """`t` is None where the trace leaves times free (the monitor's can_do): then no time is shown."""
+    """`t` is None where the trace leaves times free (the monitor's can_do): then no time is shown; a
+    numeric argument the trace leaves free (None: the re-timing of a compiler's answer) shows as `_`."""
     from tgolc.runtime.semantics import Why
-    parts = [*args] if t is None else [*args, str(t)]
+    args = ["_" if a is None else a for a in args]
+    parts = args if t is None else [*args, str(t)]
     shown = f"{name}({', '.join(parts)})" if parts else name
     return Why("finished-early", f"the program has finished, but the schedule goes on with {shown}", None)
 

@@ -607,7 +607,7 @@ class Semantics(Evaluator):
         values = None if given is None else tuple(objects.get(g) if isinstance(g, str) else g for g in given)
         if values is None or any(v is None or (isinstance(v, ir.Obj) and self.model.objects[v] != p.sort)
                                  for v, p in zip(values, act.params)):
-            self.fail(cfg.sit, Why("mismatch", f"{name}({', '.join(args)}) is no instance of the exogenous action {name}", act.span))
+            self.fail(cfg.sit, Why("mismatch", f"{name}({_args_text(args)}) is no instance of the exogenous action {name}", act.span))
             return
         ga = GroundAction(act, values, Lin.num(time) if time is not None else self.store.new_var(f"time({name})"))
         # the action as a statement, for the places and labels `perform` reports (it does not evaluate it)

@@ -7,20 +7,15 @@ from pathlib import Path
 
 import pytest
 from tgolc.compiler.api import compile_file, load_model
+from tgolc.compiler.semantics import ir
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.retime import retime
 from tgolc.runtime.semantics import Limits
 
-from tests.cases import NUMERIC_ARGS
-
 ROOT = Path(__file__).resolve().parent.parent
-# numeric action arguments over unknowns: the compiler refuses them (tests/test_numargs.py) until it
-# encodes them (issue 14, item 1)
-REFUSED = {NUMERIC_ARGS.program}
 PROGRAMS = sorted([ROOT / "examples" / "coffee.gol", ROOT / "examples" / "singing.gol",
-                   *(p for p in (ROOT / "tests" / "cases" / "programs").glob("*.gol")
-                     if p not in REFUSED)])  # the concurrent ones too
+                   *(ROOT / "tests" / "cases" / "programs").glob("*.gol")])  # the concurrent ones too
 
 
 BOUND = 12  # executions are compared up to this many actions (some programs have infinitely many)
@@ -43,13 +38,20 @@ def test_compiled_optimum_equals_best_interpreted_makespan(path):
         return
     # chooseTimes fixes the earliest first action, which need not give the least makespan of an
     # execution (tests/cases/programs/lex_vs_makespan.gol): compare with each execution's exact optimum
+    # (numeric arguments are free there, as the interpreter's pi over reals leaves them: numargs_fuel.gol)
     model = load_model(path)
-    best = min(retime(model, [(a.name, tuple(map(str, a.args))) for a in e.actions], ("makespan", None),
+    best = min(retime(model, [(a.name, _free_numbers(model, a)) for a in e.actions], ("makespan", None),
                       str(path)).objective for e in truth.executions)
     assert result.status == "optimal", result.message
     assert result.objective == best
     assert result.check is not None and result.check.valid
     assert check_schedule(load_model(path), result.schedule).valid
+
+
+def _free_numbers(model, action) -> tuple:
+    """An action's arguments as runtime.retime takes them, the numeric ones free (None)."""
+    params = model.actions[action.name].params
+    return tuple(None if p.sort == ir.NUMBER else str(x) for p, x in zip(params, action.args))
 
 
 def test_coffee_default_horizon_finds_155_joe_bill_mary_sue():
@@ -282,11 +284,16 @@ def test_rows_over_three_unknowns_are_bounded_by_their_subdeterminants(steps, ma
 
 
 def test_the_time_bound_of_the_examples_is_proven():
+    """For 12 steps; the programs whose rows relate three unknowns (numeric arguments over unknowns in
+    effects) for the horizon of their corpus case: the subdeterminant argument grows with the steps."""
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.passes.timebounds import time_bound
+
+    from tests.cases import CASES
+    horizon = {c.program: c.horizon for c in CASES if "numeric-args-unknown" in c.features}
     for path in PROGRAMS:
-        assert time_bound(compress(ground(load_model(path))), 12).proven, path.name
+        assert time_bound(compress(ground(load_model(path))), horizon.get(path, 12)).proven, path.name
 
 
 @pytest.mark.parametrize("program, value", [

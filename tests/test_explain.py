@@ -27,6 +27,9 @@ EDITS = {
                          row="-x <= -5", old="window(t1, 5, 6);", new="window(t1, 4, 6);"),
     "coffee_late": dict(place=("coffee_robot.gol", 55, 9), what="the test (p = sue, t1 = 0, t2 = 8)", amount="8",
                         row="wait <= -8", old="wantsCoffee(sue, 0, 8);", new="wantsCoffee(sue, 0, 16);"),
+    # a numeric argument over unknowns: the load of 16 fits when the dock closes 3 later
+    "numargs_infeasible": dict(place=("numargs_infeasible.gol", 8, 32), what="the precondition of load(_)", amount="3",
+                               row="t <= 6", old="t <= 6 and", new="t <= 9 and"),
 }
 NO_EXECUTION = [c for c in CASES if c.status == "no-execution"]
 WITH_EXECUTION = [c for c in COMPILED_CASES if c.status == "execution"]

@@ -1,17 +1,18 @@
 """Numeric action arguments besides the time (`action move(d: number, t)`, issue 14 item 1): the
 resolver, the interpreter (exact: an argument is a linear term over the store's unknowns, chosen
-after the times), the checker (a schedule's argument is matched exactly) and the compiler's
-refusal. The corpus case `numeric_args` (tests/cases) runs through every layer's tests as well."""
+after the times), the checker (a schedule's argument is matched exactly) and the compiler (an
+argument over unknowns is a term over the MILP's columns; compiler/passes/numargs.py). The corpus case `numeric_args` (tests/cases) runs through every layer's tests as well."""
 from __future__ import annotations
 
 import json
 from fractions import Fraction
 
 import pytest
-from tgolc.compiler.api import load_model_text, load_program
+from tgolc.compiler.api import compile_file, compile_model, continue_model, load_model, load_model_text, load_program
 from tgolc.compiler.errors import CompileError, ResolveError
 from tgolc.compiler.passes.ground import ground
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.automaton import residual_symbols
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.monitor import Monitor
@@ -100,18 +101,89 @@ def test_an_observed_exogenous_action_with_a_numeric_argument():
     assert not bad.valid and bad.kind == "mismatch"
 
 
-def test_the_compiler_refuses_an_argument_over_unknowns_at_its_action(tmp_path):
+def test_an_argument_over_unknowns_compiles_and_the_retiming_chooses_it(tmp_path):
+    # the program the compiler refused until it encoded such arguments (d: a pi over reals)
     text = TANK + "action wait(t);\nmain { wait(0);\n  pi d [ ?(d >= 2); burn(d, 1) ] }\n"
-    with pytest.raises(CompileError) as e:
-        ground(load_model_text(text))
-    assert "the compiler does not yet encode numeric action arguments that depend on unknowns (`d` of `burn`" in e.value.message
-    assert (e.value.span.line, e.value.span.column) == (6, 21)
     path = tmp_path / "tank.gol"
     path.write_text(text)
-    run = run_cli("compile", path)
-    assert run.status == 2 and "Traceback" not in run.err
-    assert "tank.gol:6:21: unsupported: the compiler does not yet encode numeric action arguments" in run.err
-    assert run_cli("interpret", path).status == 0
+    run = run_cli("compile", path, "--json")
+    assert run.status == 0, run.err
+    doc = json.loads(run.out)
+    assert doc["status"] == "optimal" and doc["objective"]["value"] == "1"
+    assert doc["actions"][-1] == {"name": "burn", "args": ["2"], "time": "1"}  # the least d, after the times
+    maxed = compile_file(path, objective="minimize fuel")
+    assert maxed.status == "optimal" and maxed.objective == 0 and maxed.schedule.actions[-1].args == ("10",)
+    assert maxed.check.valid
+
+
+# a register that only an effect reads, two steps after its pi: liveness must carry it there (the MILP
+# left it free, and minimised fuel = 10 - d to -63 with d at the box's edge, while d <= fuel - 7 = 3)
+CARRIED = """fluent fuel: number { initially 10; = fuel - d after burn(d, t); }
+action burn(d: number, t);
+action a(t);
+action b(t);
+minimize fuel;
+main { pi d [ ?(d >= 2 and d <= fuel - 7); a(now + 1); [a(now + 1) | b(now + 2)]; burn(d, now + 1) ] }
+"""
+
+
+@pytest.mark.parametrize("encoding", ["steps", "auto"])
+def test_a_register_only_an_effect_reads_is_carried_to_its_step(encoding):
+    result = compile_model(load_model_text(CARRIED), encoding=encoding)
+    assert result.status == "optimal" and result.objective == 7, result.message
+    assert result.milp_objective == pytest.approx(7)
+    assert [a.args for a in result.schedule.actions][-1] == ("3",)
+
+
+def test_liveness_counts_the_registers_of_arguments_and_effects():
+    aut = ground(load_model_text(CARRIED))
+    (burn,) = [e for n in aut.nodes for e in n.acts if e.action.name == "burn"]
+    (d,) = [r for r in aut.registers if r.var.name == "d"]
+    assert d in aut.nodes[burn.src].registers
+    assert d not in residual_symbols(burn.guard) and d not in burn.time.coeffs  # read by the effect only
+
+
+@pytest.mark.parametrize("objective, value, args", [
+    ("maximize fuel", 14, ("6", "4")),  # walk the most: w = 4 costs 4, driving the other 6 costs 12
+    ("minimize fuel", 0, ("13", "4")),
+    ("makespan", 5, ("10", "0")),
+])
+@pytest.mark.parametrize("encoding", ["steps", "auto"])
+def test_an_objective_over_the_fluents_the_arguments_change(objective, value, args, encoding):
+    from tests.cases import BY_ID
+    model, goal = load_program(BY_ID["numargs_fuel"].program, objective)
+    result = compile_model(model, objective=goal, encoding=encoding)
+    assert result.status == "optimal" and result.objective == value, result.message
+    assert result.check.valid and check_schedule(model, result.schedule).valid
+    if objective != "minimize fuel":  # (fuel 0 has other optima: drive(15), walk(0))
+        assert tuple(a.args[0] for a in result.schedule.actions) == args
+    best = interpret(model, all=True, objective=goal).best()
+    assert best is not None and best[1].bound == value
+
+
+def test_an_unbounded_objective_over_an_argument_is_unbounded():
+    text = """fluent fuel: number { initially 0; = fuel + d after fill(d, t); }
+action fill(d: number, t) poss d >= 1;
+maximize fuel;
+"""
+    bounded = compile_model(load_model_text(text + "main { pi d [ ?(d <= 40); fill(d, 1) ] | fill(30, 1) }\n"))
+    assert bounded.status == "optimal" and bounded.objective == 40
+    unbounded = compile_model(load_model_text(text + "main { pi d [ ?(d <= 40); fill(d, 1) ] | "
+                                                     "{ fill(30, 1); pi d [ fill(d, 2) ] } }\n"))
+    assert unbounded.status == "unbounded", unbounded.message
+    assert unbounded.schedule.actions[0].args == ("30",) and unbounded.check.valid
+
+
+def test_the_milp_continuation_gives_way_to_the_search_for_arguments_over_unknowns():
+    from tests.cases import NUMERIC_ARGS
+    model = load_model(NUMERIC_ARGS.program)
+    late = [TimedAction("drive", ("mine", "4"), Fraction(2))]
+    assert continue_model(model, late, ("makespan", None)).status == "unsupported"
+    plan = interpret(model).executions[0].schedule
+    mon = Monitor(model, plan)
+    update = mon.observe("drive", ("mine", "4"), Fraction(2))
+    assert update.status in ("retimed", "replanned"), update.message
+    assert [(a.name, a.args, a.time) for a in mon.rest] == [("refuel", ("3",), 5), ("drive", ("depot", "4"), 6)]
 
 
 def test_the_compiler_refuses_an_exogenous_action_with_a_numeric_argument():

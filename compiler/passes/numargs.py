@@ -68,3 +68,11 @@ def is_unknown_argument(arg) -> bool:
 def unknown_arguments(aut) -> bool:
     """Does some action edge of the automaton have a numeric argument over unknowns?"""
     return any(is_unknown_argument(x) for n in aut.nodes for e in n.acts for a in e.actions for x in a.args)
+
+
+def shown_action(ga) -> str:
+    """The ground action as a message names it: a numeric argument over unknowns as `_` (its value is
+    the execution's to choose), as the interpreter shows it."""
+    if not any(is_unknown_argument(x) for x in ga.args):
+        return str(ga)
+    return f"{ga.name}({', '.join('_' if is_unknown_argument(x) else str(x) for x in ga.args)})"

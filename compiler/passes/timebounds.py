@@ -32,7 +32,6 @@ import scipy.sparse as sp
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.quiet import quiet_stdout
-from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
     NOW,
     TIME,
@@ -290,13 +289,15 @@ def _run(h) -> np.ndarray | None:
 #   `time` inside that interval, the other constraints must be in difference form, as above.
 #
 # * Subdeterminants. Otherwise (rows over three unknowns: `fuel' = fuel - d` with d a numeric
-#   argument bound by a pi, `time = now + q`), scale every row to integers. A nonempty polyhedron
+#   argument bound by a pi, `time = now + q`), substitute the unknowns the start fixes (its time,
+#   the initial values: F of them) and scale every row to integers. A nonempty polyhedron
 #   {x : A x <= b} has a point in each minimal face (so in the optimal face, when the objective is
-#   bounded) whose coordinates are ratios det(A'_i) / det(A') of square submatrices of [A b] with
-#   at most N rows, det(A') a nonzero integer; by Hadamard's inequality |det(A'_i)| <= R^N, R the
-#   largest Euclidean norm of a row of [A b] (the start and the initial values included, each
-#   `x = c` scaled). So reach = R^N, proven while it stays below MAX_PROVEN_BOUND. The recession
-#   cone's extreme rays have integer components of size at most R^N as well (`TimeBound.ray`): an
+#   bounded) whose coordinates are ratios det(A'_i) / det(A') of square submatrices of A with at most
+#   N - F rows, A'_i with column i replaced by b; det(A') is a nonzero integer. Expanding det(A'_i)
+#   along its b column and bounding each minor by Hadamard's inequality, |det(A'_i)| <= n B R^(n-1),
+#   n = N - F, B the largest |b| (the fixed values moved into it) and R the largest Euclidean norm of
+#   a row of A. So reach = n B R^(n-1), proven while it stays below MAX_PROVEN_BOUND. The recession
+#   cone's extreme rays have integer components of size at most R^(n-1) (`TimeBound.ray`): an
 #   unbounded objective needs a box that many times wider (`box`). No margin is proven for strict
 #   rows (the closure model decides, as for any margin not proven).
 #
@@ -365,22 +366,28 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
 
 def _subdeterminant_bound(rows, aut: Automaton, unknowns: int, spread, offset) -> TimeBound | None:
     """The bound of the subdeterminant argument (see above), or None when it passes MAX_PROVEN_BOUND."""
-    fixed_values = [Fraction(aut.model.start)] + [Fraction(v) for fl in aut.model.fluents.values()
-                                                  if fl.sort == ir.NUMBER
-                                                  for v in (*fl.initial.values(), *([fl.default] if fl.default is not None else []))]
-    squares = [Fraction(2)]  # x - y <= 0 (times in order, a value carried to the next step)
-    squares += [Fraction(v.denominator ** 2 + v.numerator ** 2) for v in fixed_values]
+    fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
+    fixed = [Fraction(aut.model.start)]  # the start time and the initial values: constants, substituted
+    for f, k in fluents:
+        fl = aut.model.fluents[f]
+        fixed.append(Fraction(fl.initial.get(k, fl.default)))
+    scale_fixed = math.lcm(*[c.denominator for c in fixed])
+    largest_fixed = max(abs(c) for c in fixed)
+    free = max(1, unknowns - len(fixed))
+    squares, largest = [Fraction(2)], Fraction(largest_fixed * scale_fixed)  # x - y <= 0 (times in order, ...)
     for lin, _ in rows:
-        scale = math.lcm(lin.const.denominator, *[c.denominator for c in lin.coeffs.values()])
-        squares.append(Fraction((lin.const * scale) ** 2 + sum((c * scale) ** 2 for c in lin.coeffs.values())))
-    norm = math.sqrt(float(max(squares)))
-    if unknowns * math.log10(norm) > math.log10(MAX_PROVEN_BOUND):
+        scale = math.lcm(lin.const.denominator, *[c.denominator for c in lin.coeffs.values()]) * scale_fixed
+        squares.append(sum((c * scale) ** 2 for c in lin.coeffs.values()))
+        largest = max(largest, abs(lin.const * scale) + sum(abs(c * scale) for c in lin.coeffs.values()) * largest_fixed)
+    norm = max(1.0, math.sqrt(float(max(squares))))
+    log_ray = (free - 1) * math.log10(norm)
+    log_reach = log_ray + math.log10(free) + math.log10(max(1.0, float(largest)))
+    if log_reach > math.log10(MAX_PROVEN_BOUND):
         return None
-    ray = norm ** unknowns
-    reach = ray * float(spread) + float(offset)
+    reach = max(10 ** log_reach, float(largest_fixed)) * float(spread) + float(offset)
     if reach > MAX_PROVEN_BOUND:
         return None
-    return TimeBound(reach, True, margin=0.0, ray=ray)
+    return TimeBound(reach, True, margin=0.0, ray=10 ** log_ray)
 
 
 def _margin(rows, start: Fraction, unknowns: int) -> float:

@@ -748,8 +748,8 @@ BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
 
 # Numeric action arguments besides the time (issue 14, item 1). Those grounding computes the compiler
-# substitutes (numeric_args_computed); one bound by a pi over reals it refuses until the encoders carry
-# a column for it (numeric_args: the interpreter and the checker only; tests/test_numargs.py)
+# substitutes (numeric_args_computed); those over unknowns (a pi over reals: numeric_args, numargs_*)
+# are terms over the MILP's columns (compiler/passes/numargs.py; tests/test_numargs.py)
 NUMARGS_ANSWER = [("drive", ("mine", "4"), "1"), ("refuel", ("3",), "4"), ("drive", ("depot", "4"), "5")]
 NUMERIC_ARGS = Case(
     "numeric_args", _p("numeric_args.gol"), horizon=3, status="execution", best_makespan=Fraction(5),
@@ -791,12 +791,52 @@ NUMERIC_ARGS_COMPUTED = Case(
     ],
     features=("numeric-args", "function", "functional-fluent", "rigid"),
 )
-CASES += [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED]
-BY_ID.update({c.id: c for c in (NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED)})
-__all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED"]
+FUEL_ANSWER = [("drive", ("6",), "3"), ("walk", ("4",), "7")]
+NUMARGS_FUEL = Case(
+    "numargs_fuel", _p("numargs_fuel.gol"), horizon=2, status="execution", best_makespan=Fraction(5),
+    executions=1, answers=[FUEL_ANSWER],
+    valid=[FUEL_ANSWER, [("drive", ("10",), "5"), ("walk", ("0",), "5")], [("drive", ("8",), "4"), ("walk", ("2",), "6")]],
+    invalid=[
+        Invalid([("drive", ("6",), "4"), ("walk", ("4",), "8")], "constraint", 1, "drive(d) happens at now + d / 2 = 3"),
+        Invalid([("drive", ("5",), "5/2"), ("walk", ("4",), "13/2")], "constraint", 2, "pos = 9 is short of 10 (a test over the arguments)"),
+        Invalid([("drive", ("5",), "5/2"), ("walk", ("5",), "15/2")], "constraint", 2, "walk's precondition w <= 4"),
+        Invalid([("drive", ("16",), "8"), ("walk", ("0",), "8")], "constraint", 1, "drive's precondition 2 d <= fuel = 30"),
+        Invalid([("drive", ("10",), "5")], "unfinished", None, "the walk is missing"),
+    ],
+    features=("numeric-args", "numeric-args-unknown", "real-pi", "numeric-fluent", "lexicographic", "linear"),
+)
+WINDOW_ONE = [("arrive", (), "1"), ("load", ("6",), "3")]
+WINDOW_TWO = [("arrive", (), "1"), ("load", ("3",), "2"), ("load", ("3",), "3")]
+NUMARGS_WINDOW = Case(
+    "numargs_window", _p("numargs_window.gol"), horizon=3, status="execution", best_makespan=Fraction(3),
+    executions=2, answers=[WINDOW_ONE, WINDOW_TWO],
+    valid=[WINDOW_ONE, WINDOW_TWO, [("arrive", (), "1"), ("load", ("15",), "6")],
+           [("arrive", (), "1"), ("load", ("1",), "2"), ("load", ("5",), "11/3")]],
+    invalid=[
+        Invalid([("arrive", (), "1"), ("load", ("6",), "5/2")], "constraint", 2, "q <= 3 (t - now) = 9/2"),
+        Invalid([("arrive", (), "1"), ("load", ("18",), "7")], "constraint", 2, "the dock closes at 6"),
+        Invalid([("arrive", (), "1"), ("load", ("3",), "2")], "unfinished", None,
+                "cargo 3 is short of 6: the program can only go on with a second load"),
+        Invalid([("arrive", (), "1"), ("load", ("1/2",), "2"), ("load", ("6",), "4")], "constraint", 2,
+                "load's precondition q >= 1"),
+    ],
+    features=("numeric-args", "numeric-args-unknown", "real-pi", "choice", "window", "linear"),
+)
+NUMARGS_INFEASIBLE = Case(
+    "numargs_infeasible", _p("numargs_infeasible.gol"), horizon=2, status="no-execution", best_makespan=None,
+    executions=0, answers=[],
+    invalid=[
+        Invalid([("arrive", (), "1"), ("load", ("16",), "6")], "constraint", 2, "16 > 2 (6 - 1)"),
+        Invalid([("arrive", (), "1"), ("load", ("10",), "6")], "constraint", 2, "the test q >= 16 before the load"),
+    ],
+    features=("numeric-args", "numeric-args-unknown", "real-pi", "window", "linear"),
+)
+NUMARGS_CASES = [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED, NUMARGS_FUEL, NUMARGS_WINDOW, NUMARGS_INFEASIBLE]
+CASES += NUMARGS_CASES
+BY_ID.update({c.id: c for c in NUMARGS_CASES})
+__all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED", "NUMARGS_CASES"]
 
-# the cases `tgolc compile` compiles: every case (the concurrent ones too, issue 14 item 2) but those
-# with numeric action arguments over unknowns, which the compiler refuses until it encodes them; the
-# compiler's tests iterate these
-COMPILED_CASES: list[Case] = [c for c in CASES if "numeric-args-unknown" not in c.features]
+# the cases `tgolc compile` compiles: every case (the concurrent ones and those with numeric arguments
+# over unknowns too, issue 14 items 1 and 2); the compiler's tests iterate these
+COMPILED_CASES: list[Case] = list(CASES)
 __all__ += ["COMPILED_CASES"]
