@@ -33,7 +33,7 @@ from tgolc.runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
-from tests.generators.programs import cases, concurrent_cases, deepening_cases
+from tests.generators.programs import cases, concurrent_cases, deepening_cases, numeric_cases
 
 INTERPRET_SECONDS = 20
 REFUSALS_ALLOWED = 0.05  # of the examples
@@ -158,6 +158,55 @@ def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions(
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_OPTIMUM)
     assert tally["attained"] >= 0.2 * examples(N_OPTIMUM), tally
+
+
+N_NUMERIC = 160
+
+
+def test_numeric_arguments_over_unknowns_compile_to_the_interpreters_best():
+    """Issue 14: `pay(d, t)` with d a pi over reals, `now` or the fluent `spent`: the compiler's status and
+    optimum against the best value over every interpreter execution and every time and argument."""
+    tally: Counter = Counter()
+
+    @fixed(N_NUMERIC)
+    @given(numeric_cases())
+    def optimum(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        assume(truth.complete)
+        result = _compile(model, case, tally)
+        if result is None:
+            return
+        tally[result.status] += 1
+        maximize = objective[0] == "expr" and objective[1].sense == "maximize"
+        if not result.bound_proven:
+            tally["assumed bound"] += 1
+            assert result.status in ("feasible", "unknown", "unbounded"), result.message
+            if result.schedule is not None and result.status != "unbounded":
+                _assert_checked(model, result, case.horizon)
+            return
+        if truth.value is None:
+            assert result.status == "infeasible", result.message
+            return
+        best = truth.value
+        if best.value is None:
+            assert result.status == "unbounded", result.message
+            return
+        assert result.status == "optimal" or (result.status == "feasible" and not best.attained), result.message
+        _assert_checked(model, result, case.horizon)
+        if objective[0] == "none":
+            return
+        if best.attained:
+            assert result.objective == best.value, (result.objective, best)
+            tally["attained"] += 1
+        else:
+            assert (result.objective < best.value) if maximize else (result.objective > best.value)
+
+    optimum()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_NUMERIC)
+    assert tally["attained"] >= 0.2 * examples(N_NUMERIC) and tally["infeasible"] >= 1, tally
 
 
 N_INTERPRET_BEST = 120
@@ -302,7 +351,8 @@ N_SHAPES = 200
 def test_the_generator_draws_the_shapes_of_issue_10():
     """Numeric parameters that change along a tail recursion (`p0(T + 2)`, item 6), strict bounds on the counter
     in preconditions (`poss count < 3`, item 4) and real windows narrower than the MILP's margin for strict
-    inequalities (`x0 < now + 1.00005`) are among the drawn programs, so the properties above cover them."""
+    inequalities (`x0 < now + 1.00005`) are among the drawn programs, so the properties above cover them; so
+    are numeric arguments, over unknowns too (`pay(x0, now + 1)`, issue 14)."""
     import re
 
     tally: Counter = Counter()
@@ -317,11 +367,13 @@ def test_the_generator_draws_the_shapes_of_issue_10():
         tally["poss"] += "Poss" in case.features  # issue 14: poss(a(...)) in tests, exogenous actions declared
         tally["exogenous"] += "exogenous" in case.features
         tally["numeric-args"] += bool(re.search(r"\bpay\(\S", case.text.split("action pay")[-1]))  # a call or poss of pay(d, t)
+        tally["unknown-args"] += bool(re.search(r"\bpay\((x\d|lo\d|hi\d|n|T|now|spent)\b", case.text.split("action pay")[-1]))
 
     draw()
     assert tally["stride"] >= 0.05 * N_SHAPES and tally["strict"] >= 0.05 * N_SHAPES, tally
     assert tally["poss"] >= 0.05 * N_SHAPES and tally["exogenous"] >= 0.05 * N_SHAPES, tally
     assert tally["close"] >= 0.02 * N_SHAPES and tally["numeric-args"] >= 0.05 * N_SHAPES, tally
+    assert tally["unknown-args"] >= 0.02 * N_SHAPES, tally
 
 
 # ---------------------------------------------------------------------------------------------

@@ -18,6 +18,8 @@ the compiler can run:
   once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
+* `pay(d, t)`'s amount d a number grounding computes or a term over unknowns (a pi over reals, `now`,
+  the fluent `spent`: issue 14, numeric arguments);
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
   any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
   so that its effects must never happen offline, in the compiler as in the interpreter;
@@ -158,9 +160,10 @@ CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
 
 
 @st.composite
-def domains(draw, spend: bool = True) -> Domain:
+def domains(draw, spend: bool = True, always_spend: bool = False) -> Domain:
     """`spend`: sometimes declare pay(d: number, t) (off for the concurrent programs, whose draws it
-    would shift: their derandomized examples keep to issue 14's concurrency)."""
+    would shift: their derandomized examples keep to issue 14's concurrency); `always_spend`: always
+    (numeric_cases)."""
     sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
     decls: list = [_sort_decl("A", sorts["A"])]
     if draw(st.booleans()):
@@ -189,7 +192,7 @@ def domains(draw, spend: bool = True) -> Domain:
         dom.actions["mark"] = None
     if dom.place:
         dom.actions["move"] = dom.place
-    if spend and draw(st.integers(0, 4)) == 0:  # pay(d, t): its amount a number grounding knows (a constant, a cost)
+    if always_spend or (spend and draw(st.integers(0, 4)) == 0):  # pay(d, t): a numeric argument besides the time
         dom.spend = True
         dom.actions["pay"] = None
     if len(dom.actions) > 1 and draw(st.integers(0, 3)) == 0:  # one of them the world's: its effects never happen offline
@@ -463,11 +466,14 @@ def actions(draw, dom: Domain, scope: Scope) -> ast.Prog:
 @st.composite
 def amounts(draw, dom: Domain, scope: Scope) -> ast.Expr:
     """pay's amount: a number grounding computes (a constant, a cost, twice a cost), which the compiler
-    substitutes; one over unknowns (a pi variable, a fluent) it refuses (tests/test_numargs.py)."""
+    substitutes, or a term over unknowns (a real-valued pi variable or a numeric parameter, `now`, the
+    fluent `spent`), which the MILP carries as a term over its columns (compiler/passes/numargs.py)."""
     choices: list[ast.Expr] = [num(1), num(2), num(Fraction(1, 2))]
     if dom.cost:
         costs = [app("cost", o) for o in objects_of(dom, scope, dom.cost)]
         choices += costs + [ast.Arith(SPAN, "*", num(2), c) for c in costs]
+    unknown = [name(x) for x in scope.numbers] + ([name("now")] if scope.now else []) + [name("spent")]
+    choices += unknown + [plus(u, 1) for u in unknown[:1]]
     return pick(draw, choices)
 
 
@@ -761,6 +767,38 @@ def cases(draw, max_horizon: int = 4, depth: int = 3) -> Case:
         objective = None
     text = program_text(decls)
     return Case(decls, text, draw(st.integers(1, max_horizon)), objective, features(decls))
+
+
+@st.composite
+def numeric_cases(draw, max_horizon: int = 3, depth: int = 2) -> Case:
+    """Programs with a numeric argument over unknowns (issue 14): `pi x0 [?(x0 >= k ...); pay(AMOUNT, now +
+    j); ...]` before or after drawn statements, AMOUNT the pi variable, `x0 + 1`, `x0 - now`, `now` or the
+    fluent `spent` (pay's precondition `spent + d <= K` and its effect `spent = spent + d` read it), and
+    an objective that may weigh `spent`."""
+    dom = draw(domains(always_spend=True))
+    procs = draw(procedures(dom))
+    scope = Scope().with_number("x0")
+    bounds = [compare(pick(draw, [">=", ">"]), name("x0"), num(draw(st.integers(0, 2))))]
+    if draw(st.booleans()):
+        bounds.append(compare("<=", name("x0"), plus(name("now"), draw(st.integers(0, 4)))))
+    amount = pick(draw, [name("x0"), plus(name("x0"), 1), ast.Arith(SPAN, "-", name("x0"), name("now")),
+                         name("now"), name("spent")])
+    pay = call("pay", amount, plus(name("now"), draw(st.integers(0, 2))))
+    body = [test(conj(*bounds)), pay]
+    if draw(st.booleans()):
+        body.append(draw(programs(dom, procs, scope, 1, False)))
+    parts = [ast.Pi(SPAN, (param("x0"),), seq(*body))]
+    if draw(st.booleans()):
+        parts.insert(draw(st.integers(0, 1)), draw(programs(dom, procs, Scope(), draw(st.integers(1, depth)), False)))
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
+    objective = pick(draw, ["makespan", "minimize spent", "maximize spent", "actions"]
+                     + [o for o in OBJECTIVES[3:] if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    return Case(decls, program_text(decls), draw(st.integers(1, max_horizon)), objective, features(decls))
 
 
 @st.composite
