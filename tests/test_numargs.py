@@ -222,3 +222,39 @@ def test_the_monitor_takes_numeric_arguments_of_observed_actions():
     assert bad.status == "rejected" and "`x` is not a number" in bad.message
     wrong = mon.observe("refuel", ("3",), Fraction(5))
     assert wrong.status == "rejected" and "cannot perform refuel(3) here" in wrong.message
+
+
+HOT = """fluent fuel: number { initially 10; = fuel - 2 * d after go(d, t) when d > 3; }
+fluent hot { true after go(d, t) when d > 3; }
+action go(d: number, t);
+action done(t) poss hot;
+"""
+
+
+@pytest.mark.parametrize("encoding", ["steps", "auto"])
+def test_an_effect_condition_over_an_argument_over_unknowns_is_a_case_split(encoding):
+    # before: the condition, undecided by the tables, was taken as false, and `done` never possible: "infeasible"
+    model = load_model_text(HOT + "main { pi d [ ?(d >= 0 and d <= 5); go(d, 1) ]; done(2) }\n")
+    result = compile_model(model, encoding=encoding)
+    assert result.status == "optimal" and result.objective == 2, result.message
+    (go, _) = result.schedule.actions
+    assert Fraction(go.args[0]) > 3 and result.check.valid
+    best = compile_file_text(HOT + "maximize fuel;\nmain { pi d [ ?(d >= 0 and d <= 5); go(d, 1) ]; done(2) }\n")
+    assert best.status == "feasible" and "not attained" in best.message  # sup 10 - 2 * 3 = 4: hot needs d > 3
+    assert 0 <= best.objective < 4
+    assert best.check.valid
+
+
+def compile_file_text(text: str):
+    return compile_model(load_model_text(text))
+
+
+def test_an_object_fluent_effect_condition_over_an_argument_over_unknowns_is_refused_at_its_place(tmp_path):
+    text = "sort P = {a, b};\nfluent at: P { initially a; = b after go(d, t) when d > 3; }\naction go(d: number, t);\n" \
+           "action done(t) poss at = b;\nmain { pi d [ ?(d >= 0 and d <= 5); go(d, 1) ]; done(2) }\n"
+    path = tmp_path / "at.gol"
+    path.write_text(text)
+    run = run_cli("compile", path)
+    assert run.status == 2 and "Traceback" not in run.err
+    assert "at.gol:2:29: unsupported: the compiler does not yet encode effect conditions over numeric arguments" in run.err
+    assert run_cli("interpret", path).status == 0

@@ -38,7 +38,7 @@ from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.dead_ends import without_dead_ends
 from tgolc.compiler.passes.liveness import live_registers
-from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeric_arguments
+from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeric_arguments, shown_action
 from tgolc.compiler.passes.simplify import static_literals
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
@@ -620,7 +620,12 @@ class _Grounder(Evaluator):
                 if e.action is not act:
                     continue
                 for env in self.matches(e, ga, state):
-                    if not self.static_true(e.when, env, ostate):
+                    decided = self.decided(e.when, env, ostate)
+                    if decided is None:  # over a numeric argument that depends on unknowns (passes/numargs.py)
+                        raise CompileError(f"the compiler does not yet encode effect conditions over numeric arguments "
+                                           f"that depend on unknowns on an object-valued fluent (`when` on an effect "
+                                           f"of {fl.name}, for {shown_action(ga)}); `tgolc interpret` runs it", e.span)
+                    if not decided:
                         continue
                     key = tuple(env[v] for v in fl.params)
                     val = self.value(e.value, {**env, e.time: TIME}, state)
@@ -646,14 +651,16 @@ class _Grounder(Evaluator):
                 if e.action is not act:
                     continue
                 for env in self.matches(e, ga, state):
-                    if id(e) not in self.conditional and not self.static_true(e.when, env, ostate):
+                    # a condition over a numeric argument that depends on unknowns is decided per edge, as one over the state
+                    decided = None if id(e) in self.conditional else self.decided(e.when, env, ostate)
+                    if decided is False:
                         continue
                     key = tuple(env[v] for v in fl.params)
                     if e.kind == "value":
                         made = ("value", (fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
                     else:
                         made = (e.kind, (fl.name, key))
-                    if id(e) in self.conditional:
+                    if decided is None:
                         conditional.append((e, env, made))
                     elif e.kind == "true":
                         eff.adds.append(made[1])
@@ -741,6 +748,14 @@ class _Grounder(Evaluator):
 
     def static_true(self, f, env, ostate) -> bool:
         return any(g == TRUE for _, g in self.holds(f, env, GroundState(ostate)))
+
+    def decided(self, f, env, ostate) -> bool | None:
+        """A condition the tables and the object state decide (no fluent, `now` or time in it): True or
+        False, or None when it reads a numeric argument over unknowns (a residual over its registers)."""
+        found = [g for _, g in self.holds(f, env, GroundState(ostate))]
+        if any(g == TRUE for g in found):
+            return True
+        return False if all(g == FALSE for g in found) else None
 
     # ------------------------------------------------------------------ checks
     def check_eps_acyclic(self) -> None:

@@ -289,8 +289,9 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
         when = app(pick(draw, rels), name("o"))
     elif cond == "cost" and sort and dom.cost == sort:
         when = compare(pick(draw, [">=", "<"]), app("cost", name("o")), num(draw(st.integers(0, 3))))
-    elif cond == "time":  # over the action's time or the state (issue 14): a case split in both
-        when = compare(pick(draw, [">=", "<", "<="]), name("t"), num(draw(st.integers(0, 5))))
+    elif cond == "time":  # over the action's time or the state (issue 14): a case split in both; pay's over its
+        # numeric argument, which the compiler splits on too where it depends on unknowns
+        when = compare(pick(draw, [">=", "<", "<="]), name("d" if action == "pay" else "t"), num(draw(st.integers(0, 5))))
     elif cond == "flag" and others:
         other = pick(draw, others)
         atom = app(other, name("o")) if dom.flags[other] else name(other)
