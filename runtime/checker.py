@@ -47,6 +47,8 @@ def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = 
 def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: float | None = None) -> CheckResult:
     trace = [(a.name, a.args, a.time) for a in schedule.actions]
     limits = limits or Limits(max_steps=len(trace) + 1)
+    if schedule.derivation is not None and _follows(model, trace, limits, schedule.derivation, deadline):
+        return CheckResult(True)
     sem = Semantics(model, Store(), limits, trace)
     for _ in explore(sem, deadline):
         return CheckResult(True)
@@ -59,6 +61,14 @@ def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: f
     index = depth + 1 if depth < len(trace) else None
     action = schedule.actions[depth] if depth < len(trace) else None
     return CheckResult(False, why.message, why.kind, index, action, why.span)
+
+
+def _follows(model: ir.Model, trace: list, limits: Limits, derivation: tuple[int, ...], deadline: float | None) -> bool:
+    """Does the given derivation perform the schedule? The same semantics and the same exact constraints
+    as the search, along one path: a path that reaches the end is an execution of the schedule whoever
+    proposed it; one that does not proves nothing (the search decides)."""
+    sem = Semantics(model, Store(), limits, trace)
+    return next(explore(sem, deadline, follow=derivation), None) is not None
 
 
 def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:

@@ -44,16 +44,17 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     best: tuple | None = None
     store = Store()
     sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
-    for sit in explore(sem, deadline):
+    path: list[int] = []
+    for sit in explore(sem, deadline, record=path):
         opt = optimum(store, sem, sit, objective)
         if best is None or better(opt, best[0], objective):
             actions = sit.actions()
             numbers = [x for a in actions for x in numeric_args(a)]
             chosen = store.choose_times_with([a.time for a in actions] + numbers, opt.fixed)
-            best = (opt, chosen[:len(actions)], sit, [c.value for c in chosen[len(actions):]])
+            best = (opt, chosen[:len(actions)], sit, [c.value for c in chosen[len(actions):]], tuple(path))
     if best is None:
         return None
-    opt, times, sit, numbers = best
+    opt, times, sit, numbers, derivation = best
     values = iter(numbers)
     timed = [TimedAction(a.name, schedule_args(a, values), t.value) for a, t in zip(sit.actions(), times)]
     name = objective[0] if objective[0] != "expr" else objective[1].sense
@@ -64,7 +65,7 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
         value = Fraction(len(timed))
     if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
         value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times, numbers)
-    return Retimed(Schedule(timed, program, "", (name, value)), value, opt.attained, opt.bound)
+    return Retimed(Schedule(timed, program, "", (name, value), derivation=derivation), value, opt.attained, opt.bound)
 
 
 def _maximize(objective) -> bool:

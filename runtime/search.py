@@ -16,12 +16,17 @@ class TimeUp(Exception):
     pass
 
 
-def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation]:
+def explore(sem: Semantics, deadline: float | None = None, record: list[int] | None = None,
+            follow: tuple[int, ...] | None = None) -> Iterator[Situation]:
     """Every final situation of the main program, in search order. The store holds the path's
-    constraints while the consumer looks at a yielded situation."""
+    constraints while the consumer looks at a yielded situation.
+
+    A derivation is the path to a final situation: at each depth, which alternative of the
+    transitions there was taken (0 = the first). `record`: set to the derivation of each situation
+    as it is yielded; `follow`: only that derivation is tried (nothing is yielded if it fails here)."""
     store = sem.store
     root = Config((sem.model.main, None), {}, initial_situation(sem.model))
-    stack = [(iter([(root, (), None)]), store.level)]
+    stack = [(_frame(iter([(root, (), None)]), 0, follow), store.level)]
     count = 0
     while stack:
         it, level = stack[-1]
@@ -39,17 +44,60 @@ def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation
         if deadline is not None and count % 256 == 0 and time.monotonic() > deadline:
             raise TimeUp()
         if cfg.stack is None and sem.exogenous_next(cfg.sit) is not None:  # the program is done, the world is not
-            stack.append((sem.successors(cfg), store.level))
+            stack.append((_frame(sem.successors(cfg), len(stack), follow), store.level))
             continue
         if cfg.stack is None:
             if sem.trace is not None and cfg.sit.length < len(sem.trace):
                 name, args, t = sem.trace[cfg.sit.length]
                 sem.fail(cfg.sit, _finished_early(name, args, t))
                 continue
+            if record is not None:
+                record[:] = [frame.taken for frame, _ in stack]
             yield cfg.sit
             continue
-        stack.append((sem.successors(cfg), store.level))
+        stack.append((_frame(sem.successors(cfg), len(stack), follow), store.level))
     store.pop_to(0)
+
+
+class _Counted:
+    """A frame's alternatives, counting those taken (`taken`: the index of the last one)."""
+
+    __slots__ = ("it", "taken")
+
+    def __init__(self, it: Iterator) -> None:
+        self.it, self.taken = it, -1
+
+    def __iter__(self) -> _Counted:
+        return self
+
+    def __next__(self):
+        item = next(self.it)
+        self.taken += 1
+        return item
+
+
+class _Only(_Counted):
+    """Only alternative `index` of a frame (the ones before it are generated and passed over)."""
+
+    __slots__ = ("index",)
+
+    def __init__(self, it: Iterator, index: int) -> None:
+        super().__init__(it)
+        self.index = index
+
+    def __next__(self):
+        while self.taken < self.index:
+            item = next(self.it)
+            self.taken += 1
+            if self.taken == self.index:
+                return item
+        raise StopIteration
+
+
+def _frame(it: Iterator, depth: int, follow: tuple[int, ...] | None) -> _Counted:
+    if follow is None:
+        return _Counted(it)
+    return _Only(it, follow[depth] if depth < len(follow) else -1)
 
 
 def _finished_early(name, args, t):

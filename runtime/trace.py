@@ -30,6 +30,10 @@ class Schedule:
     status: str = "execution"
     objective: tuple[str, Fraction | None] | None = None
     extra: dict = field(default_factory=dict)
+    # How the reference semantics derived these actions (runtime/search.py's `explore`, `record`), when
+    # it did (the exact re-timing): a hint that lets the checker try that derivation before searching.
+    # Not part of the schedule: not compared, not written to JSON.
+    derivation: tuple[int, ...] | None = field(default=None, compare=False, repr=False)
 
     def to_json(self) -> dict:
         doc = {"format": FORMAT, "program": self.program, "status": self.status}

@@ -1,6 +1,7 @@
 """The trace checker, and the tgolc-schedule/1 JSON format it reads."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -482,3 +483,79 @@ def test_the_world_acts_before_the_programs_next_test():
     model = load(BY_ID["exogenous_alarm"].program)
     result = check_schedule(model, to_schedule([("alarm", (), "1"), ("work", (), "2")]))
     assert not result.valid and result.kind == "constraint" and result.index == 2
+
+
+# ---------------------------------------------------------------------------------------------- derivation hints
+# The exact re-timing records how the semantics derived a schedule (Schedule.derivation); the checker
+# follows that derivation first and searches only when following it fails. A hint may make the check
+# cheaper, never change its verdict.
+def _derived(case, steps):
+    """The schedule of `steps`' actions as runtime/retime.py times it, with the derivation it records."""
+    from tgolc.compiler.result import Objective
+    from tgolc.runtime.retime import retime
+
+    model = load(case.program)
+    retimed = retime(model, [(name, tuple(args)) for name, args, _ in steps], Objective.of_model(model), "")
+    assert retimed is not None
+    return model, retimed.schedule
+
+
+def _follows(model, schedule, derivation) -> bool:
+    from tgolc.runtime.checker import _follows as follows
+    from tgolc.runtime.semantics import Limits
+
+    trace = [(a.name, a.args, a.time) for a in schedule.actions]
+    return follows(model, trace, Limits(max_steps=len(trace) + 1), derivation, None)
+
+
+def _wrong(derivation: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """Derivations that are not this one: each choice one further, the path cut short, one made longer."""
+    bumped = tuple(k + 1 for k in derivation)
+    last = max((i for i, k in enumerate(derivation) if k > 0), default=len(derivation) - 1)
+    other = derivation[:last] + (derivation[last] + 1,) + derivation[last + 1:]
+    return [bumped, other, derivation[:-1], derivation + (0,), ()]
+
+
+HINTED = [(c, i) for c in CASES for i in range(len(c.valid))
+          if not {"exogenous", "concurrency"} & set(c.features)]
+
+
+@pytest.mark.parametrize("case, i", HINTED, ids=_ids(HINTED))
+def test_the_retimed_derivation_is_followed_and_a_wrong_one_changes_no_verdict(case, i):
+    model, schedule = _derived(case, case.valid[i])
+    assert schedule.derivation is not None
+    assert _follows(model, schedule, schedule.derivation), "the re-timing's own derivation performs its schedule"
+    assert check_schedule(model, schedule).valid
+    for wrong in _wrong(schedule.derivation):
+        hinted = Schedule(schedule.actions, derivation=wrong)
+        assert check_schedule(model, hinted).valid, f"a wrong hint {wrong} made a valid schedule invalid"
+    assert not _follows(model, schedule, schedule.derivation[:-1])  # a path cut short reaches no end
+
+
+@pytest.mark.parametrize("case, i", INVALID, ids=_ids(INVALID))
+def test_a_hint_never_makes_an_invalid_schedule_valid(case, i):
+    """The derivation of another (valid) schedule of the program given with an invalid one: the verdict and
+    its explanation are the search's."""
+    if not case.valid or {"exogenous", "concurrency"} & set(case.features):
+        pytest.skip("no valid schedule to take a derivation from")
+    bad = case.invalid[i]
+    model, good = _derived(case, case.valid[0])
+    plain = check_schedule(model, to_schedule(bad.schedule))
+    for hint in (good.derivation, *_wrong(good.derivation)):
+        hinted = to_schedule(bad.schedule)
+        hinted.derivation = hint
+        result = check_schedule(model, hinted)
+        assert not result.valid, f"{bad.why}: valid under the hint {hint}"
+        assert (result.kind, result.index, result.reason) == (plain.kind, plain.index, plain.reason)
+
+
+def test_a_compiled_schedule_carries_its_derivation_and_the_check_follows_it():
+    from tgolc.compiler.api import compile_file
+
+    case = BY_ID["coffee"]
+    r = compile_file(case.program)
+    assert r.check is not None and r.check.valid
+    assert r.schedule.derivation is not None
+    assert _follows(r.model, r.schedule, r.schedule.derivation)
+    assert dataclasses.replace(r.schedule, derivation=None) == r.schedule  # the hint is not part of the schedule
+    assert "derivation" not in r.schedule.to_json()
