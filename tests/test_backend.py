@@ -250,7 +250,10 @@ def _names(actions) -> str:
     return "".join(a.name for a in actions)
 
 
-def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found():
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found(solver):
+    if not backend.available(solver):
+        pytest.skip(f"{solver} is not installed")
     m = _choice_model()
     seen: list[str] = []
 
@@ -258,13 +261,16 @@ def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found():
         seen.append(_names(actions))
         return _names(actions) != "a"
 
-    r = backend.solve(m, executable=executable)
+    r = backend.solve(m, solver, executable=executable)
     assert (r.status, r.objective, r.excluded, _names(m.decode(r.values))) == ("optimal", 2.0, 1, "b")
     assert seen == ["a", "b"]
 
 
-def test_when_every_answer_is_rejected_there_is_no_execution():
-    r = backend.solve(_choice_model(), executable=lambda actions: False)
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_when_every_answer_is_rejected_there_is_no_execution(solver):
+    if not backend.available(solver):
+        pytest.skip(f"{solver} is not installed")
+    r = backend.solve(_choice_model(), solver, executable=lambda actions: False)
     assert (r.status, r.excluded, r.values) == ("infeasible", 3, None)
 
 
