@@ -516,8 +516,7 @@ def _wrong(derivation: tuple[int, ...]) -> list[tuple[int, ...]]:
     return [bumped, other, derivation[:-1], derivation + (0,), ()]
 
 
-HINTED = [(c, i) for c in CASES for i in range(len(c.valid))
-          if not {"exogenous", "concurrency"} & set(c.features)]
+HINTED = VALID
 
 
 @pytest.mark.parametrize("case, i", HINTED, ids=_ids(HINTED))
@@ -536,7 +535,7 @@ def test_the_retimed_derivation_is_followed_and_a_wrong_one_changes_no_verdict(c
 def test_a_hint_never_makes_an_invalid_schedule_valid(case, i):
     """The derivation of another (valid) schedule of the program given with an invalid one: the verdict and
     its explanation are the search's."""
-    if not case.valid or {"exogenous", "concurrency"} & set(case.features):
+    if not case.valid:
         pytest.skip("no valid schedule to take a derivation from")
     bad = case.invalid[i]
     model, good = _derived(case, case.valid[0])
