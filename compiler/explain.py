@@ -203,9 +203,9 @@ class _Phases:
 def _with_row(milp, coeffs, rhs: float):
     """milp with the row coeffs . x <= rhs."""
     import numpy as np
-    import scipy.sparse as sp
-    return replace(milp, A_ub=sp.vstack([milp.A_ub, sp.csr_matrix(coeffs.reshape(1, -1))]).tocsr(),
-                   b_ub=np.append(milp.b_ub, rhs))
+    from tgolc.compiler.backends.milp.rows import Rows
+    row = Rows.of_dicts([{int(i): float(coeffs[i]) for i in np.flatnonzero(coeffs)}], len(coeffs))
+    return replace(milp, A_ub=Rows.stack([Rows.of(milp.A_ub), row], len(coeffs)), b_ub=np.append(milp.b_ub, rhs))
 
 
 def _grid(aut) -> int:

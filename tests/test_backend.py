@@ -306,3 +306,27 @@ def test_the_time_left_for_a_solver_is_read_once_and_never_zero():
     with pytest.raises(TimeLimitReached) as e:
         passed.rest("encoding")
     assert e.value.message == "the time limit of 5 s ran out while encoding"
+
+
+# ---------------------------------------------------------------------------------------------- rows as HiGHS takes them
+def test_rows_are_the_matrices_scipy_builds():
+    """backends/milp/rows.py against scipy.sparse: building from dictionaries (entries sorted within each
+    row), stacking, scaling, widening and one more entry per row give the same matrices."""
+    import numpy as np
+    import scipy.sparse as sp
+    from tgolc.compiler.backends.milp.rows import Rows
+
+    dicts = [{3: 1.5, 0: -2.0}, {}, {4: 1.0, 1: 2.0, 2: -1.0}]
+    a = Rows.of_dicts(dicts, 5)
+    ref = sp.csr_matrix(([v for r in dicts for v in r.values()],
+                         ([i for i, r in enumerate(dicts) for _ in r], [c for r in dicts for c in r])), shape=(3, 5))
+    assert (a.scipy() != ref).nnz == 0 and a.nnz == 5
+    assert all(list(a.indices[a.indptr[i]:a.indptr[i + 1]]) == sorted(dicts[i]) for i in range(3))
+    b = Rows.of_dicts([{1: 4.0}], 5)
+    stacked = Rows.stack([a.scaled(-1.0), b, Rows.empty(5)], 5)
+    assert (stacked.scipy() != sp.vstack([-ref, b.scipy()]).tocsr()).nnz == 0 and stacked.shape == (4, 5)
+    extra = a.with_entry_per_row(np.array([5, 6, 5]), -1.0, 7)
+    want = sp.hstack([ref, sp.csr_matrix(([-1.0] * 3, ([0, 1, 2], [0, 1, 0])), shape=(3, 2))]).tocsr()
+    assert (extra.scipy() != want).nnz == 0 and extra.shape == (3, 7)
+    assert a.widened(9).scipy().shape == (3, 9)
+    assert (Rows.of(ref).scipy() != ref).nnz == 0 and Rows.of(a) is a

@@ -125,7 +125,7 @@ def test_the_float_model_is_unchanged_by_the_exact_mode():
     exact = Encoder(aut, 9, ("makespan", None), exact=True).build()
     assert plain.names == exact.names
     for a, b in ((plain.A_ub, exact.A_ub), (plain.A_eq, exact.A_eq)):
-        assert a.shape == b.shape and (a != b).nnz == 0
+        assert a.shape == b.shape and (a.scipy() != b.scipy()).nnz == 0
     assert (plain.b_ub == exact.b_ub).all() and (plain.b_eq == exact.b_eq).all() and (plain.c == exact.c).all()
 
 

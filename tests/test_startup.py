@@ -69,6 +69,7 @@ def test_compile_with_the_default_solver_does_not_import_cvxpy():
     status, roots = _imported("compile", COFFEE)
     assert status == 0
     assert "highspy" in roots and "cvxpy" not in roots
+    assert "scipy" not in roots  # the rows go to HiGHS as CSR arrays (backends/milp/rows.py): no scipy.sparse
     assert "z3" not in roots  # the exact re-timing of coffee.gol is decided by the store's graph: z3 is a fallback
 
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-import scipy.sparse as sp
+from tgolc.compiler.backends.milp.rows import Rows
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.quiet import quiet_stdout
@@ -189,11 +189,10 @@ class _Blocks:
                                  (self.A_eq, self.b_eq, self.eq_block, -1.0)):
             if A is None:
                 continue
-            slack = sp.csr_matrix((-np.ones(len(rows)), (np.arange(len(rows)), rows)), shape=(len(rows), nb))
-            parts.append(sp.hstack([sign * A, slack]))
+            parts.append(A.scaled(sign).with_entry_per_row(n + np.asarray(rows), -1.0, n + nb))  # row - slack(block)
             rhs.append(sign * b)
         c = np.concatenate([np.zeros(n), np.ones(nb)])
-        x = _lp(c, sp.vstack(parts).tocsr(), np.concatenate(rhs), None, None,
+        x = _lp(c, Rows.stack(parts, n + nb), np.concatenate(rhs), None, None,
                 np.concatenate([self.lower, np.zeros(nb)]), np.concatenate([self.upper, np.full(nb, np.inf)]))
         return {i for i in range(nb) if x[n + i] > 1e-7}
 
@@ -219,14 +218,8 @@ class _Blocks:
         return _run(self._solver[1])
 
 
-def _matrix(rows, ncols):
-    data, ri, ci = [], [], []
-    for r, row in enumerate(rows):
-        for c, v in row.items():
-            ri.append(r)
-            ci.append(c)
-            data.append(v)
-    return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+def _matrix(rows, ncols) -> Rows:
+    return Rows.of_dicts(rows, ncols)
 
 
 def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
@@ -240,7 +233,7 @@ def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
     import highspy
     blocks = [(A, np.full(A.shape[0], -np.inf), b) for A, b in ((A_ub, b_ub),) if A is not None]
     blocks += [(A, b, b) for A, b in ((A_eq, b_eq),) if A is not None]
-    A = sp.vstack([a for a, _, _ in blocks]).tocsc() if blocks else sp.csc_matrix((0, len(c)))
+    A = Rows.stack([a for a, _, _ in blocks], len(c))
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = len(c), A.shape[0]
     lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, lower, upper
@@ -249,7 +242,7 @@ def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
     if rows_free is not None and blocks:
         lp.row_lower_ = np.where(rows_free, -np.inf, lp.row_lower_)
         lp.row_upper_ = np.where(rows_free, np.inf, lp.row_upper_)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     with quiet_stdout():
         h = highspy.Highs()

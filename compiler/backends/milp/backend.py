@@ -135,23 +135,24 @@ def write_model(m, path: str, lp=None):
 
 def _highs_lp(m, cuts: list | None = None):
     """The MILP as a highspy HighsLp, minimised (a maximisation's costs negated): the rows A_ub, the
-    no-good cuts (see solve), then A_eq, column-wise, as the encoder built them."""
+    no-good cuts (see solve), then A_eq, row-wise, as the encoder built them (rows.py)."""
     import highspy
     import numpy as np
-    import scipy.sparse as sp
+    from tgolc.compiler.backends.milp.rows import Rows
 
-    A_ub, b_ub = m.A_ub, m.b_ub
+    n = len(m.names)
+    A_ub, b_ub = Rows.of(m.A_ub), m.b_ub
     if cuts:
-        A_cut, b_cut = _cut_rows(cuts, len(m.names))
-        A_ub, b_ub = sp.vstack([A_ub, A_cut]), np.concatenate([b_ub, b_cut])
-    A = sp.vstack([A_ub, m.A_eq]).tocsc()
+        A_cut, b_cut = _cut_rows(cuts, n)
+        A_ub, b_ub = Rows.stack([A_ub, A_cut], n), np.concatenate([b_ub, b_cut])
+    A = Rows.stack([A_ub, Rows.of(m.A_eq)], n)
     lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.num_col_, lp.num_row_ = n, A.shape[0]
     lp.col_cost_ = m.c if m.sense == "min" else -m.c
     lp.col_lower_, lp.col_upper_ = m.lower, m.upper
     lp.row_lower_ = np.concatenate([np.full(A_ub.shape[0], -np.inf), m.b_eq])
     lp.row_upper_ = np.concatenate([b_ub, m.b_eq])
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     integer, continuous = highspy.HighsVarType.kInteger, highspy.HighsVarType.kContinuous
     flags = m.integer.tolist() if isinstance(m.integer, np.ndarray) else m.integer  # Python bools: fast to test
@@ -222,15 +223,12 @@ def _no_good(selectors: list[int], values) -> tuple[list[int], list[int]]:
 
 
 def _cut_rows(cuts, n: int):
+    """The no-good cuts sum(ones) - sum(zeros) <= len(ones) - 1: their rows (rows.py) and right-hand sides."""
     import numpy as np
-    import scipy.sparse as sp
+    from tgolc.compiler.backends.milp.rows import Rows
 
-    rows, cols, data = [], [], []
-    for i, (ones, zeros) in enumerate(cuts):
-        rows += [i] * (len(ones) + len(zeros))
-        cols += ones + zeros
-        data += [1.0] * len(ones) + [-1.0] * len(zeros)
-    return sp.csr_matrix((data, (rows, cols)), shape=(len(cuts), n)), np.array([len(o) - 1.0 for o, _ in cuts])
+    rows = [{**dict.fromkeys(ones, 1.0), **dict.fromkeys(zeros, -1.0)} for ones, zeros in cuts]
+    return Rows.of_dicts(rows, n), np.array([len(o) - 1.0 for o, _ in cuts])
 
 
 def _restart_highs_pool() -> None:
@@ -314,6 +312,12 @@ def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bo
 
 # ---------------------------------------------------------------------------------------------
 # every other solver, through cvxpy
+def _scipy(A):
+    """A matrix of the model as scipy takes it (backends/milp/rows.py's Rows, or scipy's own)."""
+    from tgolc.compiler.backends.milp.rows import Rows
+    return A.scipy() if isinstance(A, Rows) else A
+
+
 def _solve_cvxpy(m, solver, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANCES, cuts=()) -> SolveResult:
     import warnings
 
@@ -327,6 +331,7 @@ def _solve_cvxpy(m, solver, time_limit, gap, threads, tol: Tolerances = DEFAULT_
     xc = cp.Variable(len(conts)) if len(conts) else None
 
     def full(A):
+        A = _scipy(A)
         parts = []
         if xb is not None:
             parts.append(A[:, ints] @ xb)

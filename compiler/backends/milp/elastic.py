@@ -21,8 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
 from tgolc.compiler.backends.milp.encode import Builder, Encoder, MilpModel, add_coeffs
+from tgolc.compiler.backends.milp.rows import Rows
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import TRUE, Automaton, GroundAction, RAnd, RLin
 from tgolc.compiler.semantics.linear import Lin
@@ -143,9 +143,8 @@ def encode_elastic(aut: Automaton, horizon: int, objective, deadline: Deadline =
 def _extended(milp: MilpModel, binaries: int, rows: list[dict[int, float]]) -> MilpModel:
     """milp with `binaries` more binary columns and the rows `row . x <= 0`."""
     n = milp.lower.size + binaries
-    A_ub = sp.vstack([sp.hstack([milp.A_ub, sp.csr_matrix((milp.A_ub.shape[0], binaries))]),
-                      Builder.matrix(rows, n)]).tocsr()
-    A_eq = sp.hstack([milp.A_eq, sp.csr_matrix((milp.A_eq.shape[0], binaries))]).tocsr()
+    A_ub = Rows.stack([Rows.of(milp.A_ub).widened(n), Builder.matrix(rows, n)], n)
+    A_eq = Rows.of(milp.A_eq).widened(n)
     stats = milp.stats | {"encoding": "elastic steps", "variables": n, "binaries": milp.stats["binaries"] + binaries,
                           "rows": A_ub.shape[0] + A_eq.shape[0], "nonzeros": int(A_ub.nnz + A_eq.nnz)}
     return replace(milp, names=milp.names + [f"violated[{i}]" for i in range(binaries)],

@@ -24,10 +24,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import chain
 
 import numpy as np
-import scipy.sparse as sp
+from tgolc.compiler.backends.milp.rows import Rows
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.semantics import ir
@@ -104,9 +103,9 @@ class MilpModel:
     lower: np.ndarray
     upper: np.ndarray
     integer: np.ndarray
-    A_ub: sp.csr_matrix
+    A_ub: Rows  # backends/milp/rows.py: CSR arrays, as HiGHS takes them
     b_ub: np.ndarray
-    A_eq: sp.csr_matrix
+    A_eq: Rows
     b_eq: np.ndarray
     c: np.ndarray
     sense: str  # "min" | "max"
@@ -294,19 +293,10 @@ class Builder:
                           {k: exact_number(v) for k, v in objective.items() if v != 0}, sense)
 
     @staticmethod
-    def matrix(rows, ncols):
+    def matrix(rows, ncols) -> Rows:
         """The rows (column -> coefficient dictionaries) as a CSR matrix, built from its arrays (no
-        triplets): the same matrix, with sorted indices, as from (data, (row, col))."""
-        lengths = [len(r) for r in rows]
-        nnz = sum(lengths)
-        index = np.int32 if max(nnz, ncols) < 2 ** 31 else np.int64
-        indptr = np.zeros(len(rows) + 1, dtype=index)
-        np.cumsum(lengths, out=indptr[1:])
-        indices = np.fromiter(chain.from_iterable(rows), dtype=index, count=nnz)
-        data = np.fromiter(chain.from_iterable(r.values() for r in rows), dtype=float, count=nnz)
-        m = sp.csr_matrix((data, indices, indptr), shape=(len(rows), ncols))
-        m.sort_indices()
-        return m
+        triplets), each row's entries sorted by column."""
+        return Rows.of_dicts(rows, ncols)
 
 
 def _value(v, exact: bool):
