@@ -133,7 +133,8 @@ def highs_table(sizes: list[int], seed: int, repeat: int, timeout: float, direct
     """The whole compile against HiGHS alone on the model the compile emits (medians of `repeat`)."""
     lines = ["| N | tgolc status | makespan | HiGHS status | HiGHS objective | compile wall s | compile CPU s | "
              "HiGHS process wall s | HiGHS CPU s | HiGHS run() s | ratio compile / HiGHS process (wall) | "
-             "ratio compile / HiGHS run() |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "ratio compile / HiGHS process (CPU) | ratio compile / HiGHS run() |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for n in sizes:
         path = write(n, seed, "feasible", directory)
         mps = directory / f"coffee_n{n}.mps"
@@ -155,13 +156,13 @@ def highs_table(sizes: list[int], seed: int, repeat: int, timeout: float, direct
                          "h_status": highs["status"], "h_obj": highs["objective"], "cw": compiled[0], "cc": compiled[1],
                          "hw": alone[0], "hc": alone[1], "hr": highs["run"]})
         if not runs:
-            lines.append(f"| {n} | failed or timed out (> {timeout:g} s) |" + " |" * 10)
+            lines.append(f"| {n} | failed or timed out (> {timeout:g} s) |" + " |" * 11)
             continue
         m = {k: _median(runs, k) for k in ("cw", "cc", "hw", "hc", "hr")}
         r = runs[0]
         lines.append(f"| {n} | {r['status']} | {r['makespan']} | {r['h_status']} | {r['h_obj']:g} | {m['cw']:.2f} | "
                      f"{m['cc']:.2f} | {m['hw']:.2f} | {m['hc']:.2f} | {m['hr']:.2f} | {m['cw'] / m['hw']:.2f}x | "
-                     f"{m['cw'] / m['hr']:.2f}x |")
+                     f"{m['cc'] / m['hc']:.2f}x | {m['cw'] / m['hr']:.2f}x |")
     return lines
 
 
