@@ -21,7 +21,7 @@
  12. check       the schedule shown              -> CheckResult (runtime/checker.py)
 
 The reference semantics runs once to re-time (10), once more for 11 when asked, and once to check
-(12). compiler/api.py is the public API over these passes; `continue_model` runs 3 to 9 on the
+(12), along the derivation 10 recorded (the search only if that path fails). compiler/api.py is the public API over these passes; `continue_model` runs 3 to 9 on the
 program after an executed prefix (compiler/passes/prefix.py).
 """
 from __future__ import annotations
