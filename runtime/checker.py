@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tgolc.compiler.errors import ExecutionError
 from tgolc.compiler.semantics import ir
 from tgolc.runtime.search import explore
 from tgolc.runtime.semantics import Limits, Semantics, Why
@@ -66,9 +67,14 @@ def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: f
 def _follows(model: ir.Model, trace: list, limits: Limits, derivation: tuple[int, ...], deadline: float | None) -> bool:
     """Does the given derivation perform the schedule? The same semantics and the same exact constraints
     as the search, along one path: a path that reaches the end is an execution of the schedule whoever
-    proposed it; one that does not proves nothing (the search decides)."""
+    proposed it; one that does not proves nothing (the search decides). An error of the semantics on the
+    way (an effect condition it cannot decide, ...) proves nothing either: the search, which may never
+    take that path, decides."""
     sem = Semantics(model, Store(), limits, trace)
-    return next(explore(sem, deadline, follow=derivation), None) is not None
+    try:
+        return next(explore(sem, deadline, follow=derivation), None) is not None
+    except ExecutionError:
+        return False
 
 
 def _unknown_action(model: ir.Model, schedule: Schedule) -> CheckResult | None:

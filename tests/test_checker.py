@@ -558,3 +558,25 @@ def test_a_compiled_schedule_carries_its_derivation_and_the_check_follows_it():
     assert _follows(r.model, r.schedule, r.schedule.derivation)
     assert dataclasses.replace(r.schedule, derivation=None) == r.schedule  # the hint is not part of the schedule
     assert "derivation" not in r.schedule.to_json()
+
+
+def test_an_error_on_the_hinted_path_changes_no_verdict(monkeypatch):
+    """Following a hint may lead into a branch that the search, stopping at its first execution, never
+    evaluates, and there the semantics may refuse a construct (ExecutionError): that proves nothing, and the
+    search decides (here: an error raised on every hinted path)."""
+    from tgolc.compiler.errors import ExecutionError
+    from tgolc.runtime import checker
+
+    def explore(sem, deadline=None, record=None, follow=None):
+        if follow is not None:
+            raise ExecutionError("a construct the semantics refuses on this path", None)
+        yield from search_explore(sem, deadline, record, follow)
+
+    search_explore = checker.explore
+    monkeypatch.setattr(checker, "explore", explore)
+    case = BY_ID["coffee"]
+    model, schedule = _derived(case, case.valid[0])
+    assert check_schedule(model, schedule).valid
+    bad = to_schedule(case.invalid[0].schedule)
+    bad.derivation = schedule.derivation
+    assert not check_schedule(model, bad).valid
