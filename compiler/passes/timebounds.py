@@ -317,14 +317,18 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     scale = max([Fraction(1)] + list(aut.constants))
     rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
     found = list(_linear_rows(aut))
+    registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
+    pairs = _register_sums(aut, found)
+    if pairs:  # the registers w of the pairs become their sums w + t (one unknown for one)
+        found = list(_linear_rows(aut, pairs))
     rows = [(lin, op) for lin, op in found if op != "value"]
     values = [lin for lin, op in found if op == "value"]
-    registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
     fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
     unknowns = (steps + 1) * (1 + len(registers) + len(fluents))
     base = max(Fraction(1), abs(start), scale)
-    # a substituted register is a combination of the others: within spread * reach + its constant
-    spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values])
+    # a substituted register is a combination of the others: within spread * reach + its constant; a
+    # paired register is its sum minus its partner, so within twice the reach, and so are the values
+    spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values]) * (2 if pairs else 1)
     offset = max([Fraction(0)] + [abs(v.const) for v in values])
     bad = _first_non_difference(rows, {})
     if bad is None:
@@ -360,11 +364,12 @@ def _bounded(reach, rule_of_thumb: float) -> TimeBound:
     return TimeBound(reach, True)
 
 
-def _linear_rows(aut: Automaton):
+def _linear_rows(aut: Automaton, pairs: dict | None = None):
     """Every linear constraint of the automaton as (lin, 'op 0'): a chain's own register copies and the
     slack registers substituted by their values (exact: each is a function of the others), `now` replaced
-    by the start where no action can have happened yet. Also the substituted values (their sizes widen
-    the bound)."""
+    by the start where no action can have happened yet, and the registers of `pairs` (`_register_sums`)
+    written through their sums where their partner is in scope. Also the substituted values (their sizes
+    widen the bound)."""
     facts = _EdgeFacts()
     slack = _slack_registers(aut, facts)
     first = _before_any_action(aut)
@@ -377,9 +382,115 @@ def _linear_rows(aut: Automaton):
                 found = _eliminated(rows, e, slack[e.eid], values, facts)
             else:
                 found = _slack_variants(aut, rows, e, slack, values, facts)
+            summed = _sums_at(aut, e, pairs) if pairs else {}
             for lin, op in found:
+                lin = substitute_values(lin, summed)
                 yield (substitute_values(lin, start) if n.index in first else lin), op
     yield from ((v, "value") for v in values)
+
+
+# ---------------------------------------------------------------------------------------------
+# Register sums: a unimodular change of unknowns that puts rows like `t + w <= c` in difference form
+#
+# A concurrent program keeps the registers of one branch across the other branch's steps, so a chain
+# no longer ends at the action that makes a register a slack (coffee's `t + wait`, bound to `now` and
+# picked by a pi, then tested against a window one step and taken as pickupCoffee's time a step or
+# more later). Such rows `t + w <= c` relate two unknowns with the same sign. With `u = t + w` at every
+# boundary where both are in scope (and `u = w` where only w is), `w` becomes `u - t`: the map is
+# linear with integer inverse, one-to-one on each path's executions, so it maps their polyhedron,
+# its faces and its optimal face onto those of the rows written in `u`. If those are in difference
+# form, the argument above gives a point within N C of 0 in the new unknowns, hence within 2 N C in
+# the old (|w| <= |u| + |t|). The map must also keep the carried values in difference form: where w is
+# carried (its column persists from one boundary to the next, or one boundary reads it on several
+# edges), `u` is carried too, which needs t carried with it, or out of scope at both ends
+# (`_pairable`). Where w gets a fresh value, u does: nothing links them.
+@dataclass(frozen=True)
+class RegisterSum:
+    """The unknown `w + t` that stands for register w (in the time bound's proof only)."""
+
+    w: object
+    t: object
+
+    def __repr__(self) -> str:
+        return f"({self.w!r} + {self.t!r})"
+
+
+def _register_sums(aut: Automaton, found: list) -> dict:
+    """Pairs w -> RegisterSum(w, t) that turn rows `t + w <= c` into difference form, chosen one at a
+    time while each removes rows outside it; {} if none is needed or none helps."""
+    facts = _EdgeFacts()
+    pairs: dict = {}
+    rows = [(lin, op) for lin, op in found if op != "value"]
+    while True:
+        bad = _non_difference(rows)
+        if not bad:
+            return pairs
+        used = set(pairs) | {p.t for p in pairs.values()}
+        best = None
+        for w, t in _sum_candidates(bad):
+            if w in used or t in used or not _pairable(aut, w, t, facts):
+                continue
+            trial = {**pairs, w: RegisterSum(w, t)}
+            rows_t = [(lin, op) for lin, op in _linear_rows(aut, trial) if op != "value"]
+            if len(_non_difference(rows_t)) < len(bad) and (best is None or len(_non_difference(rows_t)) < best[0]):
+                best = (len(_non_difference(rows_t)), trial, rows_t)
+        if best is None:
+            return pairs
+        _, pairs, rows = best
+
+
+def _non_difference(rows) -> list:
+    return [(lin, op) for lin, op in rows if _first_non_difference([(lin, op)], {}) is not None]
+
+
+def _sum_candidates(bad) -> list[tuple]:
+    """(w, t) for rows whose two registers have one coefficient (`a t + a w + ...`), both ways round."""
+    out = []
+    for lin, _ in bad:
+        regs = [(s, c) for s, c in lin.coeffs.items() if is_register(s) and not isinstance(s, RegisterSum)]
+        for (a, ca), (b, cb) in ((x, y) for i, x in enumerate(regs) for y in regs[i + 1:]):
+            if ca == cb:
+                for pair in ((a, b), (b, a)):
+                    if pair not in out:
+                        out.append(pair)
+    return sorted(out, key=repr)
+
+
+def _pairable(aut: Automaton, w, t, facts: _EdgeFacts) -> bool:
+    """Whether u = w + t (w where t is out of scope) is carried wherever w is: along an action-free edge
+    (one boundary, one column) that has w in scope at both ends, t is in scope at both or at neither; an
+    action edge into a state with w in scope either gives w a fresh value (a pi at the chain's end) or
+    carries it from a state with w in scope, t then carried alike (in scope at both ends, not given a
+    value by the chain) or out of scope at both."""
+    for n in aut.nodes:
+        src = set(n.registers)
+        for e in n.eps:
+            dst = set(aut.nodes[e.dst].registers)
+            if w in src and w in dst and (t in src) != (t in dst):
+                return False
+        for e in n.acts:
+            dst = set(aut.nodes[e.dst].registers)
+            if w not in dst:
+                continue
+            outs = dict(e.outs)
+            if w in outs:
+                if w not in facts.fresh_outs(e):
+                    return False
+                continue
+            if w not in src or (t in src) != (t in dst) or (t in dst and t in outs):
+                return False
+    return True
+
+
+def _sums_at(aut: Automaton, e, pairs: dict) -> dict:
+    """The substitution w -> u - t (or w -> u) for the rows of edge e: an action edge's rows read the
+    state where it starts; an action-free edge's the end that has w in scope (both agree: `_pairable`)."""
+    src, dst = set(aut.nodes[e.src].registers), set(aut.nodes[e.dst].registers)
+    out = {}
+    for w, u in pairs.items():
+        scope = src if isinstance(e, ActEdge) or w in src else dst
+        out[w] = Lin.var(u) - Lin.var(u.t) if u.t in scope else Lin.var(u)
+    return out
 
 
 def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list, facts: _EdgeFacts):
