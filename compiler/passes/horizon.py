@@ -44,14 +44,82 @@ def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
     acts = {e.eid for n in aut.nodes for e in n.acts}
     w = lambda i: weight(edges[i]) if i in acts else 0
     taken, heaviest = 0, 0  # the most once-edges an execution takes, and the most weight they have
+    limits: list[tuple[set[int], int]] = []  # per instance: its once-edges and how many an execution takes
     for ids, after in analysis(aut, "once_edges", lambda: _once_edges(aut))[2]:
         if after is None:  # a group: one of its edges, once
             taken += 1
             heaviest += max(w(i) for i in ids)
+            limits.append((ids, 1))
         else:
-            taken += _longest_chain(ids, after, lambda i: 1)
+            most = _longest_chain(ids, after, lambda i: 1)
+            taken += most
             heaviest += _longest_chain(ids, after, w)
-    return shortest, heaviest + (taken + 1) * L
+            limits.append((ids, most))
+    bound = heaviest + (taken + 1) * L
+    counted = _longest_counted(aut, limits, weight, bound)
+    return shortest, bound if counted is None else min(bound, counted)
+
+
+MAX_COUNTED_STATES = 200_000  # (state, counts) pairs `_longest_counted` explores before it gives up
+
+
+def _longest_counted(aut: Automaton, limits: list[tuple[set[int], int]], weight, cap: int) -> int | None:
+    """The most weight on a walk from the root to a final state that takes the once-edges of each
+    instance at most as often as an execution can (`limits`): a bound on every execution, tighter than
+    k + (k + 1) L where the once-edges sit in different places (the branches of a concurrent program:
+    the gaps between one branch's once-edges are not filled by the other's). The walks are the paths of
+    the graph over (state, counts so far), acyclic because the automaton without its once-edges is and
+    a once-edge raises a count; None if that graph has more than MAX_COUNTED_STATES nodes (or a walk
+    would be heavier than `cap`, which then bounds it already)."""
+    member: dict[int, list[int]] = {}
+    for j, (ids, _) in enumerate(limits):
+        for i in ids:
+            member.setdefault(i, []).append(j)
+    most = [m for _, m in limits]
+
+    def moves(node: int, counts: tuple):
+        n = aut.nodes[node]
+        for e, w in [(e, 0) for e in n.eps] + [(e, weight(e)) for e in n.acts]:
+            js = member.get(e.eid)
+            if not js:
+                yield (e.dst, counts), w
+                continue
+            raised = list(counts)
+            for j in js:
+                raised[j] += 1
+            if all(raised[j] <= most[j] for j in js):
+                yield (e.dst, tuple(raised)), w
+
+    order: list[tuple] = []  # the (state, counts) pairs reachable from the root, children first
+    root = (aut.root, tuple(0 for _ in limits))
+    state = {root: 1}  # 1: on the stack, 2: done
+    stack = [(root, moves(*root))]
+    while stack:
+        key, it = stack[-1]
+        nxt = next(it, None)
+        if nxt is None:
+            stack.pop()
+            state[key] = 2
+            order.append(key)
+            continue
+        child = nxt[0]
+        seen = state.get(child)
+        if seen == 1:
+            return None  # a cycle without a once-edge: no bound (the caller has found none either)
+        if seen is None:
+            if len(state) >= MAX_COUNTED_STATES:
+                return None
+            state[child] = 1
+            stack.append((child, moves(*child)))
+    best: dict[tuple, int | None] = {}  # the most weight on to a final state; None: none reachable
+    for key in order:
+        ways = [best[child] + w for child, w in moves(*key) if best[child] is not None]
+        if aut.nodes[key[0]].final:
+            ways.append(0)
+        best[key] = max(ways, default=None)
+        if best[key] is not None and best[key] > cap:
+            return None
+    return best[root] if best[root] is not None else 0
 
 
 def _longest_chain(ids, after: dict, w) -> int:

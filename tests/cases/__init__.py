@@ -742,7 +742,33 @@ INTERRUPTS = Case(
     ],
     features=("concurrency", "interrupts", "pi-relation"),
 )
-CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS]
+# A register bound to `now` in one branch, summed with a wait that branch picks, kept across the other
+# branch's step: the rows t + w >= c relate two registers with one sign, and the time bound is proven
+# through the sum (compiler/passes/timebounds.py, "Register sums"; docs/encoding.md, section 1e)
+REGISTER_WINDOW_ANSWER = [("a", (), "2"), ("b", (), "20"), ("act", (), "20")]
+CONC_REGISTER_WINDOW = Case(
+    "conc_register_window", _p("conc_register_window.gol"), horizon=3, status="execution",
+    best_makespan=Fraction(20), executions=1, answers=[REGISTER_WINDOW_ANSWER],
+    valid=[REGISTER_WINDOW_ANSWER],
+    invalid=[
+        Invalid([("a", (), "2"), ("b", (), "21"), ("act", (), "21")], "constraint", 3,
+                "act at t + w = 21 is past the window's end 20 that the robot's test fixed before b"),
+        Invalid([("a", (), "2"), ("act", (), "20"), ("b", (), "20")], "precondition", 2, "act needs ready, which only b makes true"),
+    ],
+    features=("concurrency", "now"),
+)
+REGISTER_LATE_ANSWER = [("a", (), "1"), ("b", (), "100"), ("act", (), "100")]
+CONC_REGISTER_LATE = Case(
+    "conc_register_late", _p("conc_register_late.gol"), horizon=3, status="execution",
+    best_makespan=Fraction(100), executions=1, answers=[REGISTER_LATE_ANSWER],
+    valid=[REGISTER_LATE_ANSWER, [("a", (), "1"), ("b", (), "100"), ("act", (), "250")]],
+    invalid=[
+        Invalid([("a", (), "1"), ("b", (), "100"), ("act", (), "99")], "time", 3, "act at 99 after b at 100"),
+        Invalid([("a", (), "1"), ("b", (), "99"), ("act", (), "99")], "constraint", 2, "b's pi needs s >= 100"),
+    ],
+    features=("concurrency", "now"),
+)
+CONCURRENT_CASES: list[Case] = [CONC_INTERLEAVE, PCONC, INTERRUPTS, CONC_REGISTER_WINDOW, CONC_REGISTER_LATE]
 CASES += CONCURRENT_CASES
 BY_ID.update({c.id: c for c in CONCURRENT_CASES})
 __all__ += ["CONCURRENT_CASES"]
