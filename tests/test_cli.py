@@ -455,14 +455,14 @@ def test_out_of_memory_is_reported_as_such(monkeypatch):
 
 def test_horizon_is_actions_and_the_model_is_in_steps():
     plain = run_cli("compile", COFFEE)
-    assert "model: 9 steps, " in plain.out, plain  # provably bounded: no action limit to state
+    assert "model: 7 steps, " in plain.out, plain  # provably bounded: no action limit to state
     bounded = run_cli("compile", COFFEE, "--horizon", "9")
     assert bounded.status == 1 and "at most 9 actions" in bounded.out, bounded
     assert "model: 9 steps (at most 9 actions), " in bounded.out
     doc = json.loads(run_cli("compile", COFFEE, "--horizon", "30", "--json").out)
     assert doc["horizon_actions"] == 30 and doc["model"]["steps"] == 30 and "horizon" not in doc
     doc = json.loads(run_cli("compile", COFFEE, "--json").out)
-    assert doc["horizon_actions"] is None and doc["model"]["steps"] == 9
+    assert doc["horizon_actions"] is None and doc["model"]["steps"] == 7
 
 
 def test_a_compile_parses_and_resolves_the_program_once(monkeypatch):

@@ -318,9 +318,7 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
     found = list(_linear_rows(aut))
     registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
-    pairs = _register_sums(aut, found)
-    if pairs:  # the registers w of the pairs become their sums w + t (one unknown for one)
-        found = list(_linear_rows(aut, pairs))
+    pairs, found = _register_sums(aut, found)  # registers w of pairs become their sums w + t (one for one)
     rows = [(lin, op) for lin, op in found if op != "value"]
     values = [lin for lin, op in found if op == "value"]
     fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
@@ -415,28 +413,33 @@ class RegisterSum:
         return f"({self.w!r} + {self.t!r})"
 
 
-def _register_sums(aut: Automaton, found: list) -> dict:
+MAX_SUM_TRIALS = 16  # pairs `_register_sums` tries (each re-reads the automaton's rows)
+
+
+def _register_sums(aut: Automaton, found: list) -> tuple[dict, list]:
     """Pairs w -> RegisterSum(w, t) that turn rows `t + w <= c` into difference form, chosen one at a
-    time while each removes rows outside it; {} if none is needed or none helps."""
+    time while each removes rows outside it (at most MAX_SUM_TRIALS tried; {} if none is needed or
+    helps), and `found` (the `_linear_rows`) written with them."""
     facts = _EdgeFacts()
     pairs: dict = {}
-    rows = [(lin, op) for lin, op in found if op != "value"]
-    while True:
-        bad = _non_difference(rows)
-        if not bad:
-            return pairs
+    bad = _non_difference([(lin, op) for lin, op in found if op != "value"])
+    trials = 0
+    while bad:
         used = set(pairs) | {p.t for p in pairs.values()}
         best = None
         for w, t in _sum_candidates(bad):
-            if w in used or t in used or not _pairable(aut, w, t, facts):
+            if w in used or t in used or trials >= MAX_SUM_TRIALS or not _pairable(aut, w, t, facts):
                 continue
+            trials += 1
             trial = {**pairs, w: RegisterSum(w, t)}
-            rows_t = [(lin, op) for lin, op in _linear_rows(aut, trial) if op != "value"]
-            if len(_non_difference(rows_t)) < len(bad) and (best is None or len(_non_difference(rows_t)) < best[0]):
-                best = (len(_non_difference(rows_t)), trial, rows_t)
+            rows = list(_linear_rows(aut, trial))
+            left = _non_difference([(lin, op) for lin, op in rows if op != "value"])
+            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):
+                best = (trial, left, rows)
         if best is None:
-            return pairs
-        _, pairs, rows = best
+            break
+        pairs, bad, found = best
+    return pairs, found
 
 
 def _non_difference(rows) -> list:
