@@ -17,7 +17,7 @@ from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
 from tgolc.runtime.semantics import Limits
 
-from tests.cases import BY_ID, from_schedule, to_schedule
+from tests.cases import BY_ID, CONCURRENT_CASES, from_schedule, to_schedule
 from tests.support import run_cli
 
 ACTIONS = "action a(t);\naction b(t);\naction c(t);\naction d(t);\n"
@@ -286,13 +286,33 @@ def test_the_concurrent_coffee_example():
 def test_the_concurrent_coffee_product_is_provably_bounded():
     # the once-edges of a product have one copy per place of the other branch (giveCoffee's test, the
     # calls' tests and answers): counted as the longest sequence an execution can take of them, the
-    # bound is 56 steps; counted one per copy, it was 2758
+    # bound was 56 steps (counted one per copy, 2758); the longest walk that takes each instance's
+    # once-edges at most that often (horizon._longest_counted) gives 15: the executions have 12 actions.
+    # Its time bound is proven through the sum t + wait (timebounds._register_sums)
     from tgolc.compiler.api import load_model
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.horizon import action_bounds
+    from tgolc.compiler.passes.timebounds import RegisterSum, _linear_rows, _register_sums, time_bound
 
     from tests.cases import EXAMPLES
 
     aut = compress(ground(load_model(EXAMPLES / "coffee_concurrent.gol")))
     shortest, longest = action_bounds(aut)
-    assert longest is not None and 12 <= longest <= 56
+    assert longest is not None and 12 <= longest <= 15, longest
+    assert time_bound(aut, longest).proven
+    pairs, _ = _register_sums(aut, list(_linear_rows(aut)))
+    assert [(aut.registers.get(w, str(w)).split("@")[0], type(u)) for w, u in pairs.items()] == [("wait", RegisterSum)]
+
+
+@pytest.mark.parametrize("case", [c for c in CONCURRENT_CASES if "interrupts" not in c.features])  # those loop: no bound
+def test_the_length_bound_of_a_product_holds_every_execution(case):
+    """horizon.action_bounds against the interpreter: no execution has more actions than the bound."""
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import action_bounds
+
+    model = load_model(case.program)
+    _, most = action_bounds(compress(ground(model)), "actions")
+    executions = interpret(model, all=True, limits=Limits(max_steps=case.horizon + 4)).executions
+    assert executions and most is not None
+    assert max(len(e.actions) for e in executions) <= most
