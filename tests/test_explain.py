@@ -86,7 +86,7 @@ def test_the_human_explanation_shows_the_place_the_row_and_the_schedule(tmp_path
     assert run.status == 1
     lines = run.out.splitlines()
     assert lines[0].startswith("infeasible: the program has no execution")
-    assert lines[2] == "the least relaxation that gives an execution of at most 30 actions changes 1 construct"
+    assert lines[2] == "the least relaxation that gives an execution of at most 22 actions changes 1 construct"
     assert lines[3].endswith("coffee_robot.gol:55:9: the test (p = sue, t1 = 0, t2 = 8) must allow 8 more")
     assert lines[4].strip().startswith("?(wantsCoffee(p, t1, t2)") and lines[5].strip().startswith("^^^")
     assert "then this schedule exists (makespan = 130):" in lines
@@ -97,7 +97,7 @@ def test_by_default_an_infeasible_compile_explains_in_short(tmp_path):
     program = copy_examples(tmp_path) / "coffee_late.gol"
     run = run_cli("compile", program)
     assert run.status == 1
-    assert "why: the least relaxation that gives an execution of at most 30 actions changes 1 construct" in run.out
+    assert "why: the least relaxation that gives an execution of at most 22 actions changes 1 construct" in run.out
     assert "coffee_robot.gol:55:9: the test (p = sue, t1 = 0, t2 = 8) must allow 8 more" in run.out
     assert "then this schedule exists" not in run.out and "^" not in run.out
 
