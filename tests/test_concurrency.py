@@ -287,7 +287,8 @@ def test_the_concurrent_coffee_product_is_provably_bounded():
     # the once-edges of a product have one copy per place of the other branch (giveCoffee's test, the
     # calls' tests and answers): counted as the longest sequence an execution can take of them, the
     # bound was 56 steps (counted one per copy, 2758); the longest walk that takes each instance's
-    # once-edges at most that often (horizon._longest_counted) gives 15: the executions have 12 actions.
+    # once-edges at most that often, and none of g after an edge that makes g true (horizon._longest_counted),
+    # gives 12: what the executions have.
     # Its time bound is proven through the sum t + wait (timebounds._register_sums)
     from tgolc.compiler.api import load_model
     from tgolc.compiler.passes.chains import compress
@@ -298,7 +299,7 @@ def test_the_concurrent_coffee_product_is_provably_bounded():
 
     aut = compress(ground(load_model(EXAMPLES / "coffee_concurrent.gol")))
     shortest, longest = action_bounds(aut)
-    assert longest is not None and 12 <= longest <= 15, longest
+    assert longest == 12, longest  # what the executions have
     assert time_bound(aut, longest).proven
     pairs, _ = _register_sums(aut, list(_linear_rows(aut)))
     assert [(aut.registers.get(w, str(w)).split("@")[0], type(u)) for w, u in pairs.items()] == [("wait", RegisterSum)]

@@ -44,17 +44,17 @@ def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
     acts = {e.eid for n in aut.nodes for e in n.acts}
     w = lambda i: weight(edges[i]) if i in acts else 0
     taken, heaviest = 0, 0  # the most once-edges an execution takes, and the most weight they have
-    limits: list[tuple[set[int], int]] = []  # per instance: its once-edges and how many an execution takes
-    for ids, after in analysis(aut, "once_edges", lambda: _once_edges(aut))[2]:
+    limits: list[tuple[set[int], int, tuple]] = []  # per instance g: its once-edges, how many an execution takes, g
+    for ids, after, g in analysis(aut, "once_edges", lambda: _once_edges(aut))[2]:
         if after is None:  # a group: one of its edges, once
             taken += 1
             heaviest += max(w(i) for i in ids)
-            limits.append((ids, 1))
+            limits.append((ids, 1, g))
         else:
             most = _longest_chain(ids, after, lambda i: 1)
             taken += most
             heaviest += _longest_chain(ids, after, w)
-            limits.append((ids, most))
+            limits.append((ids, most, g))
     bound = heaviest + (taken + 1) * L
     counted = _longest_counted(aut, limits, weight, bound)
     return shortest, bound if counted is None else min(bound, counted)
@@ -63,31 +63,41 @@ def _action_bounds(aut: Automaton, count: str) -> tuple[int | None, int | None]:
 MAX_COUNTED_STATES = 200_000  # (state, counts) pairs `_longest_counted` explores before it gives up
 
 
-def _longest_counted(aut: Automaton, limits: list[tuple[set[int], int]], weight, cap: int) -> int | None:
+def _longest_counted(aut: Automaton, limits: list[tuple[set[int], int, tuple]], weight, cap: int) -> int | None:
     """The most weight on a walk from the root to a final state that takes the once-edges of each
-    instance at most as often as an execution can (`limits`): a bound on every execution, tighter than
-    k + (k + 1) L where the once-edges sit in different places (the branches of a concurrent program:
-    the gaps between one branch's once-edges are not filled by the other's). The walks are the paths of
-    the graph over (state, counts so far), acyclic because the automaton without its once-edges is and
-    a once-edge raises a count; None if that graph has more than MAX_COUNTED_STATES nodes (or a walk
-    would be heavier than `cap`, which then bounds it already)."""
+    instance g at most as often as an execution can (`limits`), and none after an edge that makes g
+    true (a once-edge needs g false, and nothing makes g false again): a bound on every execution,
+    tighter than k + (k + 1) L where the once-edges sit in different places (the branches of a
+    concurrent program: the gaps between one branch's once-edges are not filled by the other's). The
+    walks are the paths of the graph over (state, counts so far), acyclic because the automaton without
+    its once-edges is and a once-edge raises a count; None if that graph has more than
+    MAX_COUNTED_STATES nodes (or a walk would be heavier than `cap`, which then bounds it already)."""
     member: dict[int, list[int]] = {}
-    for j, (ids, _) in enumerate(limits):
+    for j, (ids, _, _) in enumerate(limits):
         for i in ids:
             member.setdefault(i, []).append(j)
-    most = [m for _, m in limits]
+    most = [m for _, m, _ in limits]
+    by_instance = {g: j for j, (_, _, g) in enumerate(limits)}
+    makes_true: dict[int, list[int]] = {}  # action edge -> the instances whose g it makes true (its own effects)
+    for n in aut.nodes:
+        for e in n.acts:
+            js = [by_instance[g] for g in (e.effects or aut.effects[e.action]).adds if g in by_instance]
+            if js:
+                makes_true[e.eid] = js
 
     def moves(node: int, counts: tuple):
         n = aut.nodes[node]
         for e, w in [(e, 0) for e in n.eps] + [(e, weight(e)) for e in n.acts]:
-            js = member.get(e.eid)
-            if not js:
+            js, done = member.get(e.eid), makes_true.get(e.eid)
+            if not js and not done:
                 yield (e.dst, counts), w
                 continue
             raised = list(counts)
-            for j in js:
+            for j in js or ():
                 raised[j] += 1
-            if all(raised[j] <= most[j] for j in js):
+            if all(raised[j] <= most[j] for j in js or ()):
+                for j in done or ():
+                    raised[j] = most[j]  # g is true for good: no once-edge of g any more
                 yield (e.dst, tuple(raised)), w
 
     order: list[tuple] = []  # the (state, counts) pairs reachable from the root, children first
@@ -182,7 +192,7 @@ def _required_false(guard) -> list:
 def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
     """The once-edges; the groups of which an execution takes at most one edge, once: the once-edges
     that require the same instance g false, none reaching another without making g true; and per
-    instance g, how an execution can take its once-edges: (ids, None) for a group, else (ids, after)
+    instance g, how an execution can take its once-edges: (ids, None, g) for a group, else (ids, after, g)
     with after[e] the ones it can take after e (e does not make g true, and their source is
     reachable from e's destination without making g true: g stays false until then). An execution
     takes g's once-edges in a sequence along `after` (each edge once), so the longest such sequence
@@ -209,7 +219,7 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
         if not _reaches(aut, {e.dst for e in edges if e.eid not in adders[g]}, sources, adders[g]):
             once.update(e.eid for e in edges)
             groups.append({e.eid for e in edges})
-            shapes.append(({e.eid for e in edges}, None))
+            shapes.append(({e.eid for e in edges}, None, g))
             continue
         # not as a group: each edge on its own; then those as a group (a product of concurrent branches
         # has one copy of such an edge per position of the other branches)
@@ -221,7 +231,7 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
             by_src.setdefault(e.src, []).append(e.eid)
         after = {e.eid: ([] if e.eid in adders[g] else
                          [j for n in _reached(aut, {e.dst}, adders[g]) for j in by_src.get(n, ())]) for e in alone}
-        shapes.append(({e.eid for e in alone}, after))
+        shapes.append(({e.eid for e in alone}, after, g))
         for e in alone:
             if e.eid not in once:
                 once.add(e.eid)
