@@ -9,7 +9,10 @@ a relational-fluent instance g to be false, where no action ever makes g false a
 cycle through the edge passes an action that makes g true, is taken at most once (a *once-edge*:
 `deliverOneCoffee` serving person p requires `not hasCoffee(p)`, and `giveCoffee(p)` makes it
 true for good). If the automaton without its once-edges has no cycle, every execution has at most
-k + (k + 1) L actions, k once-edges and L the longest path of actions between them.
+k + (k + 1) L actions, k once-edges and L the longest path of actions between them; tighter, the
+heaviest walk that takes each instance's once-edges at most that often and none after the instance is
+made true (`_longest_counted`: the branches of a concurrent product fill each other's gaps no more
+than an execution can).
 """
 from __future__ import annotations
 
