@@ -113,7 +113,9 @@ def world_actions(model: ir.Model, steps) -> dict | None:
         act = model.actions.get(step.name)
         if act is None or not act.exogenous:
             continue
-        if _reads_object_fluent(act.poss, g):
+        # the object state here is the initial one, not the one the prefix left: nothing may depend on it
+        if _reads_object_fluent(act.poss, g) or any(_reads_object_fluent(e, g) for f in model.fluents.values()
+                                                     for e in f.effects if e.action is act):
             return None
         ga = GroundAction(act, tuple(objects[a] for a in step.args))
         base, conditional = g.instantiate_effects(ga, act, start.ostate)
@@ -572,12 +574,15 @@ class _Grounder(Evaluator):
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
             base, conditional = self.instantiate_effects(ga, act, ostate)
-            self.effects.setdefault(ga, base)
+            # the action's effects depend on the object state it is grounded in (a value, a pattern or a
+            # condition may read an object-valued fluent): an edge whose effects are not the action's
+            # (Automaton.effects, the first state's) carries its own, so every edge's effects are its own
+            own = None if self.effects.setdefault(ga, base) == base else base
             for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
                 edge_guard = guard if case == TRUE else r_and([guard, case])  # (r_and would copy a large guard)
                 if edge_guard != FALSE:
                     out.append(_Move((rest, env2, new_ostate), edge_guard, span=prog.span, atomic=True,
-                                     act=(ga, time), effects=effects))
+                                     act=(ga, time), effects=own if effects is None else effects))
         return out
 
     def effect_cases(self, base: Effects, conditional: list, ostate, time: Lin, span):

@@ -122,10 +122,9 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
     deleted = {g for eff in aut.all_effects() for g in eff.dels}  # the conditional ones too
     adders: dict[tuple, set] = {}  # instance -> ids of the action edges (chains) with an action making it true
     for n in aut.nodes:
-        for e in n.acts:
-            for ga in e.actions:
-                for g in aut.effects[ga].adds:
-                    adders.setdefault(g, set()).add(e.eid)
+        for e in n.acts:  # the edge's own effects (a chain's net ones: g is never made false, so every add is in them)
+            for g in (e.effects or aut.effects[e.action]).adds:
+                adders.setdefault(g, set()).add(e.eid)
     by_instance: dict[tuple, list] = {}
     for e, _ in _edges(aut):
         for g in _required_false(e.guard):

@@ -249,8 +249,10 @@ class ActEdge:
     guard: Residual
     span: object = None
     chain: tuple = ()  # all actions, in order (compressed edges)
-    # the edge's own effects: a chain's net effects (compressed edges), or one case of an action's conditional
-    # effects (the guard holds that case's conditions); None: the action's, Automaton.effects
+    # the edge's own effects: a chain's net effects (compressed edges), one case of an action's conditional
+    # effects (the guard holds that case's conditions), or the action's effects in this edge's object state
+    # when they are not Automaton.effects[action] (a value, pattern or condition reads an object-valued
+    # fluent); None only when they are exactly Automaton.effects[action]
     effects: Effects | None = None
     binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
     outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
