@@ -101,7 +101,7 @@ class Monitor:
 
     # ------------------------------------------------------------- state
     def plan(self, actions: list[TimedAction], facts: Facts | None = None) -> None:
-        self.steps: list[Step] = [(a.name, a.args) for a in actions]
+        self.steps: list[Step] = [(a.name, self.canonical(a.name, a.args)) for a in actions]
         timeline = build_timeline(self.model, self.steps, self.objective)
         direction = sense(self.objective)
         self.tracks = [_Track(BranchTimes(b, direction), facts or Facts()) for b in timeline.branches]
@@ -148,13 +148,22 @@ class Monitor:
 
     def observe(self, name: str, args: tuple[str, ...], time: Fraction) -> Update:
         start = _time.monotonic()
-        obs = Observation(name, tuple(_normal(a) for a in args), Fraction(time))
+        obs = Observation(name, self.canonical(name, tuple(_normal(a) for a in args)), Fraction(time))
         update = self._observe(obs)
         update.seconds = _time.monotonic() - start
         update.executed = len(self.executed)
         if update.status != "rejected":
             update.objective = self.objective_value()
         return update
+
+    def canonical(self, name: str, args: tuple[str, ...]) -> tuple[str, ...]:
+        """The numeric arguments as exact numbers, written one way: `3.0`, `6/2` and `3` are one number,
+        `3` (as a schedule writes it); the others as they are (reject_reason judges them)."""
+        act = self.model.actions.get(name)
+        if act is None or len(args) != len(act.params):
+            return args
+        return tuple(fmt_time(v) if p.sort == ir.NUMBER and (v := parse_number(x)) is not None else x
+                     for x, p in zip(args, act.params))
 
     def _observe(self, obs: Observation) -> Update:
         problem = self.reject_reason(obs)

@@ -15,7 +15,7 @@ import sys
 from fractions import Fraction
 
 import pytest
-from tgolc.compiler.api import continue_model, load_model
+from tgolc.compiler.api import continue_model, load_model, load_model_text
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.continuations import NoContinuation, Replanned, Search, can_do, check_given_prefix, replan
 from tgolc.runtime.interpreter import interpret
@@ -505,3 +505,46 @@ def test_the_milp_with_an_exogenous_action_in_the_prefix(alarm_model):
     at_the_end = continue_model(alarm_model, [TimedAction("work", (), F(2)), TimedAction("work", (), F(5)),
                                               TimedAction("alarm", (), F(6))])
     assert at_the_end.status == "optimal" and at_the_end.steps[-1] == ("alarm", ())
+
+
+# an exogenous action whose effect reads an object-valued fluent that the program changed: the prefix walk
+# evaluated it in the initial object state (pos + dist(a), not pos + dist(b)) and the MILP found no continuation
+BUMP = """
+sort Loc = {a, b};
+function dist(Loc): number;
+dist(a) = 1; dist(b) = 10;
+fluent loc: Loc { initially a; = l after go(l, t); }
+fluent pos: number { initially 0; = pos + dist(loc) after bump(t); }
+action go(l: Loc, t);
+exogenous action bump(t);
+action done(t);
+action wait(t);
+main { go(b, 1); { ?(pos >= 10); done(now + 1) | ?(pos < 10); wait(now + 1) } }
+"""
+
+
+def test_an_exogenous_effect_reads_the_object_state_the_prefix_left():
+    model = load_model_text(BUMP, "bump.gol")
+    executed = [TimedAction("go", ("b",), F(1)), TimedAction("bump", (), F(2))]
+    assert continue_model(model, executed).status != "infeasible"
+    mon = Monitor(model, interpret(model).executions[0].schedule, search=Search(planner=continue_model))
+    assert mon.observe("go", ("b",), F(1)).status == "on-schedule"
+    update = mon.observe("bump", (), F(2))
+    assert update.status == "replanned", update.message
+    assert update.rest == [TimedAction("done", (), F(3))]
+
+
+# numeric arguments are numbers: `5.0`, `10/2` and `5` are one argument (they were compared as text)
+COMPUTED = ROOT / "tests" / "cases" / "programs" / "numeric_args_computed.gol"
+
+
+@pytest.mark.parametrize("written", ["5", "5.0", "10/2", "50e-1"])
+def test_an_observed_numeric_argument_is_compared_as_a_number(monkeypatch, tmp_path, written):
+    plan = interpret(load_model(COMPUTED)).executions[0].schedule
+    assert [(a.name, a.args, a.time) for a in plan.actions] == [("drive", ("mine", "5"), F(5))]
+    path = tmp_path / "plan.json"
+    path.write_text(plan.dumps())
+    r = monitor_cli(monkeypatch, COMPUTED, path, "--json", lines=[f"drive(mine, {written}) 5", f"drive(mine, {written}) 6"])
+    docs = [json.loads(line) for line in r.out.splitlines()]
+    assert docs[0]["status"] == "on-schedule", docs[0]
+    assert r.status == 2 and docs[1]["status"] == "rejected"  # the schedule is complete: nothing more to do
