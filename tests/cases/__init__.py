@@ -280,6 +280,8 @@ def _ticks(n: int) -> list[Step]:
 
 RECURSION_ANSWER = [("step", (), "3"), ("step", (), "5"), ("step", (), "6"), ("done", (), "6")]
 
+OBJECT_STATE_ANSWER = [("look", ("b",), "1"), ("step", (), "2"), ("go", ("b",), "3"), ("step", (), "4"),
+                       ("look", ("b",), "15")]
 SMALL = [
     Case("sequence", _p("sequence.gol"), horizon=3, status="execution", best_makespan=Fraction(4), executions=1,
          answers=[SEQUENCE_ANSWER], valid=[SEQUENCE_ANSWER],
@@ -457,6 +459,17 @@ SMALL = [
                      "a tick before 5 does not make late true"),
          ],
          features=("conditional-effect", "pi-sort", "real-pi", "test")),
+    # effects that read an object-valued fluent (a pattern argument, a value, a condition): one ground action
+    # has different effects in different object states, and each action edge makes those of its own state
+    Case("object_state_effects", _p("object_state_effects.gol"), horizon=5, status="execution",
+         best_makespan=Fraction(15), executions=1, answers=[OBJECT_STATE_ANSWER], valid=[OBJECT_STATE_ANSWER],
+         invalid=[
+             Invalid([("look", ("b",), "1"), ("step", (), "2"), ("go", ("b",), "3"), ("step", (), "4"), ("look", ("b",), "6")],
+                     "constraint", 5, "pos is 1 + dist(b) = 11 after the second step, so the look is at 4 + 11"),
+             Invalid([("look", ("b",), "1"), ("step", (), "2"), ("step", (), "3")], "mismatch", 3,
+                     "the robot must go to b before the second step"),
+         ],
+         features=("functional-fluent", "function", "conditional-effect", "test", "rigid")),
     # an exogenous action (issue 14): never performed offline; in a schedule (what happened) the world's
     # action, which the program reacts to (tests/test_checker.py and tests/test_monitor.py check such histories)
     Case("exogenous_alarm", _p("exogenous_alarm.gol"), horizon=2, status="execution", best_makespan=Fraction(5),

@@ -18,6 +18,9 @@ the compiler can run:
   once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
+* effects that read the object-valued fluent `loc`: as a pattern argument (`true after act(loc, t)`,
+  the instance `loc` names before the action), in a `when` (`loc = o`), in a counter's new value
+  (`count + cost(loc)`), so that one ground action has different effects in different object states;
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
   any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
   so that its effects must never happen offline, in the compiler as in the interpreter;
@@ -247,6 +250,8 @@ def _fluents(draw, dom: Domain) -> None:
             value = plus(name("count"), pick(draw, [-1, 2, Fraction(1, 2)]))
             if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
+            elif dom.cost and dom.place == dom.cost and draw(st.booleans()):  # a value that reads the object fluent
+                value = ast.Arith(SPAN, "+", name("count"), app("cost", name("loc")))
             extra.append(ast.Effect(SPAN, "value", value, call(action, *args, name("t")), None))
         decl = _numeric_fluent("count", plus(name("count"), 1), "tick")
         dom.decls.append(replace(decl, effects=decl.effects + tuple(extra)))
@@ -274,6 +279,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     args: list[ast.Expr] = []
     if asort is not None:
         choices = [name("z")] + dom.sorts[asort] + ([name("o")] if asort == sort else [])
+        choices += [name("loc")] if dom.place == asort else []  # the instance the object fluent names then
         args.append(pick(draw, choices))
     if action == "pay":
         args.append(name("d"))  # a fresh variable, as the time
@@ -281,7 +287,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     when = None
     rels = [r for r, s in dom.relations.items() if s == sort]
     others = [f for f, s in sorted(dom.flags.items()) if s is None or s == sort]
-    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag"])  # one draw: every case as likely as before
+    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag", "place"])  # one draw
     if cond == "relation" and sort and rels:  # a static condition
         when = app(pick(draw, rels), name("o"))
     elif cond == "cost" and sort and dom.cost == sort:
@@ -292,6 +298,9 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
         other = pick(draw, others)
         atom = app(other, name("o")) if dom.flags[other] else name(other)
         when = ast.Not(SPAN, atom) if draw(st.booleans()) else atom
+    elif cond == "place" and dom.place:  # over the object fluent: decided by the object state
+        here = name("o") if sort == dom.place else pick(draw, dom.sorts[dom.place])
+        when = compare(pick(draw, ["=", "!="]), name("loc"), here)
     return ast.Effect(SPAN, kind, None, call(action, *args, name("t")), when)
 
 
