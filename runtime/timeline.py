@@ -311,7 +311,7 @@ def objective_value(sem: Semantics, sit: Situation, objective: tuple | None) -> 
 
 
 def sense(objective: tuple | None) -> str | None:
-    """'min' | 'max' | None for an objective spec as compiler.api resolves it."""
+    """'min' | 'max' | None for an objective spec as compiler/pipeline.py resolves it (objective_for)."""
     kind, obj = objective or ("makespan", None)
     if kind == "makespan":
         return "min"

@@ -289,7 +289,7 @@ def _run(h) -> np.ndarray | None:
 #   `time` inside that interval, the other constraints must be in difference form, as above.
 #
 # Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
-# then never calls an answer optimal or infeasible (compiler/api.py).
+# then never calls an answer optimal or infeasible (compiler/pipeline.py, _assumed_bound).
 MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
 
 

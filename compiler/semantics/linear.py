@@ -187,7 +187,3 @@ def ground_truth(c: Constraint) -> bool | None:
     lin, op = c
     return _TEST[op](lin.const) if lin.is_const else None
 
-
-def satisfied(c: Constraint, values: dict[int, Fraction]) -> bool:
-    lin, op = c
-    return _TEST[op](lin.substitute(values).const)

@@ -75,7 +75,7 @@ class _Analysis:
 
 def supports(aut: Automaton, objective) -> str | None:
     """None when the arc encoding can serve the program and the objective, else why not (capabilities
-    as data: compiler/api.py asks every encoding before it picks one)."""
+    as data: compiler/pipeline.py's choose_encoding asks every encoding before it picks one)."""
     why = arc_form(aut)
     if why is None and objective[0] == "expr" and _rewards_later_end(aut, objective[1]):
         why = (f"the objective `{objective[1].sense} ...` rewards a later end, and the arc encoding's end time "
