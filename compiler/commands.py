@@ -26,7 +26,8 @@ def register(sub) -> None:
     cp.add_argument("--gap", type=gap_fraction, default=0.0,
                     help="relative MIP gap in [0, 1) at which to stop (default 0: prove optimality)")
     cp.add_argument("--threads", type=positive, help="threads for the solver")
-    cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps", help="write the MILP (HiGHS only)")
+    cp.add_argument("--emit-model", metavar="FILE.lp|FILE.mps|FILE.smt2",
+                    help="write the model solved: the MILP as LP or MPS; with --solver Z3 the exact model as SMT-LIB 2")
     cp.add_argument("--encoding", choices=ENCODINGS, default="auto",
                     help="steps: unroll over a horizon (any program); arcs: one selector per edge (programs that "
                          "visit every control state once, such as a tour); auto (default): arcs where they apply")
@@ -85,8 +86,10 @@ def _compile(args) -> int:
     from tgolc.compiler.result import ObjectiveKind
 
     deadline = Deadline.after(args.time_limit)  # the whole command: reading the program included
-    if args.emit_model and not args.emit_model.endswith((".lp", ".mps")):
-        raise UsageError("--emit-model needs a file name ending in .lp or .mps")
+    exact = args.solver == "Z3"  # Z3 solves the exact model: written as SMT-LIB 2
+    if args.emit_model and not args.emit_model.endswith((".smt2",) if exact else (".lp", ".mps")):
+        raise UsageError("--emit-model with --solver Z3 needs a file name ending in .smt2 (the exact model)" if exact
+                         else "--emit-model needs a file name ending in .lp or .mps (.smt2 with --solver Z3)")
     if args.emit_model:  # every output refused before any work, not after the solve
         check_target(args.emit_model, args.force, protect=(args.program,), what="model")
     check_output(args, args.program)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -115,6 +116,22 @@ def test_the_emitted_model_has_readable_names_and_the_same_optimum(tmp_path):
     h.readModel(str(path))
     h.run()
     assert h.getInfo().objective_function_value == pytest.approx(155)
+
+
+def test_with_z3_the_emitted_model_is_the_exact_one_z3_solves(tmp_path):
+    """--emit-model with --solver Z3 writes the exact model as SMT-LIB 2 (rational numbers, its objective
+    as z3's `minimize`), not the float MILP: z3 reads it back and proves the same optimum, exactly."""
+    import z3
+
+    path = tmp_path / "coffee.smt2"
+    r = compile_file(COFFEE, solver="Z3", emit_model=str(path))
+    text = path.read_text()
+    assert "; c0: tau[0]" in text and "(minimize " in text and "giveCoffee(sue)" in text
+    opt = z3.Optimize()
+    opt.from_string(text)
+    assert r.status == "optimal" and opt.check() == z3.sat
+    best = opt.model().eval(opt.objectives()[0])
+    assert Fraction(best.numerator_as_long(), best.denominator_as_long()) == r.objective == 155
 
 
 # ---------------------------------------------------------------------------------------------

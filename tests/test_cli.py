@@ -401,6 +401,20 @@ def test_emit_model_writes_the_model_atomically(tmp_path):
     assert again.status == 2 and "exists" in again.err
 
 
+@pytest.mark.parametrize("solver, name, wrong", [("Z3", "m.smt2", "m.lp"), ("HIGHS", "m.lp", "m.smt2")])
+def test_emit_model_writes_the_model_of_the_solver(tmp_path, solver, name, wrong):
+    """The MILP as LP/MPS; with --solver Z3 the exact model it solves, as SMT-LIB 2 (.smt2)."""
+    refused = run_cli("compile", COFFEE, "--solver", solver, "--emit-model", tmp_path / wrong)
+    assert refused.status == 2 and ".smt2" in refused.err and "Traceback" not in refused.err, refused
+    path = tmp_path / name
+    run = run_cli("compile", COFFEE, "--solver", solver, "--emit-model", path)
+    assert run.status == 0, run
+    assert ("(declare-const c0 Real)" in path.read_text()) == (solver == "Z3")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]  # no temporary file left behind
+    again = run_cli("compile", COFFEE, "--solver", solver, "--emit-model", path)
+    assert again.status == 2 and "exists" in again.err
+
+
 def test_a_failed_write_leaves_the_old_file_whole_and_no_temporary(tmp_path):
     from tgolc.compiler.output import atomic_path
 

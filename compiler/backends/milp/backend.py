@@ -181,7 +181,10 @@ def solve(m, solver: str = "HIGHS", time_limit: float | None = None, gap: float 
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise UsageError(f"a time limit of {time_limit} s: it must be a finite number of seconds above 0")
     built = None  # the HighsLp of m without cuts, built once for the file and the first solve
-    if emit:
+    if emit and solver.upper() == "Z3":  # the exact model, the one Z3 solves (SMT-LIB), not the float one
+        from tgolc.compiler.backends.z3.optimize import write_smtlib
+        write_smtlib(m, emit)
+    elif emit:
         built = write_model(m, emit, _highs_lp(m) if solver.upper() == "HIGHS" else None)
     solver = solver.upper()
     if solver not in SOLVERS:

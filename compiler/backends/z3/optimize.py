@@ -100,6 +100,23 @@ def smtlib(exact, cuts=()) -> str:
     return "\n".join(lines)
 
 
+def write_smtlib(m, path: str) -> None:
+    """Write the exact model this backend solves (`smtlib`, then its objective as z3's `minimize` or
+    `maximize` extension, `(check-sat)` and `(get-model)`: `z3 FILE.smt2` solves it), a comment per
+    column naming what it stands for (the encoder's names, as in the LP file). Written atomically
+    (compiler/output.py); the caller has refused an existing file without --force."""
+    from tgolc.compiler.output import atomic_path
+
+    exact = m.exact_form()
+    lines = ["; tgolc's exact model (the Z3 backend's): rational numbers, strict rows strict, indicator rows as =>",
+             *(f"; c{i}: {name}" for i, name in enumerate(m.names)), smtlib(exact)]
+    if exact.objective:
+        lines.append(f"({'minimize' if exact.sense == 'min' else 'maximize'} {_sum_text(exact.objective)})")
+    lines += ["(check-sat)", "(get-model)", ""]
+    with atomic_path(path, force=True) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write("\n".join(lines))
+
+
 def _text(value: Fraction) -> str:
     """A rational in SMT-LIB: 3, (- 3), (/ 1 3), (- (/ 1 3))."""
     magnitude = str(abs(value.numerator)) if value.denominator == 1 else f"(/ {abs(value.numerator)} {value.denominator})"
