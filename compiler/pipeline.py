@@ -237,6 +237,13 @@ class _Run:
     def expired(self) -> bool:
         return self.deadline.expired()
 
+    @property
+    def pruning(self) -> bool:
+        """Prune the model by the time-bound LPs' float bounds? Not for an exact solver, whose `optimal`
+        and `infeasible` rest on exact reasoning only (encode.exact_times)."""
+        from tgolc.compiler.backends.milp.backend import EXACT_SOLVERS
+        return self.options.solver.upper() not in EXACT_SOLVERS
+
     def milp(self, milp, emit: bool = False, judge=None):
         """Solve one MILP; `emit`: the program's own model (written to --emit-model, and its answers checked
         by `executable`), not a check's, whose answers `judge` checks if given (backend.solve's `executable`)."""
@@ -251,7 +258,7 @@ class _Run:
 
     def encoded(self, encode, *args, **kwargs):
         t1 = _time.monotonic()
-        milp = encode(*args, deadline=self.deadline, **kwargs)
+        milp = encode(*args, deadline=self.deadline, pruning=self.pruning, **kwargs)
         self.seconds["encode"] = self.seconds.get("encode", 0) + _time.monotonic() - t1
         return milp
 
@@ -260,7 +267,8 @@ class _Run:
         goes in result.milp_objective."""
         from tgolc.compiler.backends.milp.encode import encode
         milp = self.encoded(encode, self.aut, h, self.goal, most)
-        return self.answer(milp, most, bounded, lambda: encode(self.aut, h, self.goal, most, 0.0, deadline=self.deadline))
+        return self.answer(milp, most, bounded, lambda: encode(self.aut, h, self.goal, most, 0.0, deadline=self.deadline,
+                                                               pruning=self.pruning))
 
     def arcs(self, bounds: Bounds):
         from tgolc.compiler.backends.milp.arcs import encode_arcs
@@ -268,7 +276,8 @@ class _Run:
         milp = self.encoded(encode_arcs, self.aut, self.goal, horizon)
         bounded = horizon is None or (bounds.most_actions is not None and horizon >= bounds.most_actions)
         result, actions = self.answer(milp, horizon, bounded,
-                                      lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline))
+                                      lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
+                                                          pruning=self.pruning))
         result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
         return result, actions
 

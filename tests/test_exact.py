@@ -129,6 +129,32 @@ def test_the_float_model_is_unchanged_by_the_exact_mode():
     assert (plain.b_ub == exact.b_ub).all() and (plain.b_eq == exact.b_eq).all() and (plain.c == exact.c).all()
 
 
+def test_models_for_z3_are_not_pruned_by_float_bounds():
+    """Z3's `optimal` and `infeasible` rest on exact reasoning only: its models keep every (step, edge) that
+    structure allows, where HiGHS's drop the ones the time-bound LPs' floats put out of time (coffee: a
+    person with an early window at a late step); both give the same optimum."""
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.backends.milp.arcs import encode_arcs
+    from tgolc.compiler.backends.milp.encode import encode
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.ground import ground
+
+    aut = compress(ground(load_model(ROOT_COFFEE)))
+    pruned, whole = encode(aut, 9, ("makespan", None)), encode(aut, 9, ("makespan", None), pruning=False)
+    assert set(pruned.names) < set(whole.names)
+    assert whole.exact_form() is not None and len(whole.exact_form().lower) == len(whole.names)
+    highs, z3 = compile_file(ROOT_COFFEE), compile_file(ROOT_COFFEE, solver="Z3")
+    assert highs.status == z3.status == "optimal" and highs.objective == z3.objective == 155
+    assert z3.stats["variables"] > highs.stats["variables"]
+    tour = load_model_text("sort P = {p, q}; relation win(P, number, number); win(p, 0, 3); win(q, 1, 2);"
+                           "fluent done(x: P) { true after go(x, t); } action go(x: P, t) poss not done(x);"
+                           "main { pi x: P, a, b [ ?(win(x, a, b) and now + 2 <= b); go(x, now + 2) ]; "
+                           "pi y: P, a, b [ ?(win(y, a, b) and now + 2 <= b); go(y, now + 2) ] }", "tour.gol")
+    aut = compress(ground(tour))
+    arcs_pruned, arcs_whole = encode_arcs(aut, ("makespan", None)), encode_arcs(aut, ("makespan", None), pruning=False)
+    assert set(arcs_pruned.names) < set(arcs_whole.names)  # q at 4 misses its window (prune drops it)
+
+
 def test_a_time_limit_too_short_for_z3_is_feasible_or_unknown_never_optimal():
     """coffee with 16 people is past what z3 solves quickly (docs/encoding.md, "The exact backend"): at a
     short limit the answer is an honest `feasible` (a checked schedule) or `unknown`."""

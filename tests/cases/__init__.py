@@ -614,6 +614,17 @@ SCALED_NOW = Case(
 )
 
 UNDEFINED_IN_DISJUNCT_ANSWER = [("lift", ("small",), "1")]
+PRUNING_ULP_B = [("a", (), "1000000001/10"), ("b", (), "1000000003/10")]
+PRUNING_ULP_C = [("a", (), "1000000001/10"), ("c", (), "1000000051/10")]
+PRUNING_ULP = Case(
+    "pruning_ulp", FOUND / "pruning_ulp.gol", horizon=2, status="execution", best_makespan=Fraction(1000000003, 10),
+    executions=2, answers=[PRUNING_ULP_B, PRUNING_ULP_C], valid=[PRUNING_ULP_B, PRUNING_ULP_C],
+    invalid=[
+        Invalid([("a", (), "1000000001/10"), ("b", (), "1000000004/10")], "constraint", 2, "b is at now + 0.2"),
+        Invalid([("a", (), "1000000002/10"), ("b", (), "1000000004/10")], "constraint", 1, "a is at start + 0.1"),
+    ],
+    features=("start", "choice", "precondition", "rigid", "found"),
+)
 UNDEFINED_IN_DISJUNCT = Case(
     "undefined_in_disjunct", FOUND / "undefined_in_disjunct.gol", horizon=1, status="execution",
     best_makespan=Fraction(1), executions=1, answers=[UNDEFINED_IN_DISJUNCT_ANSWER], valid=[UNDEFINED_IN_DISJUNCT_ANSWER],
@@ -678,7 +689,7 @@ MARGIN_HIDDEN_OPEN = Case(
     ],
     features=("strict", "real-pi", "found"),
 )
-FOUND_CASES: list[Case] = [START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
+FOUND_CASES: list[Case] = [PRUNING_ULP, START_CHAIN, BACKWARDS_CHAIN, VACUOUS_QUANTIFIER, DEEPENING_LOOP, SCALED_NOW, MARGIN_ATTAINED,
                            MARGIN_INFIMUM, MARGIN_TIE, UNDEFINED_IN_DISJUNCT, MARGIN_HIDDEN,
                            MARGIN_HIDDEN_OPEN]
 _CHAIN_BUG = ("BUG: `tgolc compile` appears to require only the last action of a chain (actions with no choice point between "

@@ -37,14 +37,17 @@ from fractions import Fraction
 import numpy as np
 from tgolc.compiler.backends.milp.encode import (
     EPS,
+    PRUNE_ALLOWANCE,
     Builder,
     MilpModel,
     add_coeffs,
+    exact_times,
     exclusive_groups,
     has_strict,
     model_bound,
     objective_expression,
     reachable,
+    too_late,
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
@@ -235,8 +238,9 @@ class ArcModel(MilpModel):
 
 class ArcEncoder:
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
-                 deadline: Deadline = NO_DEADLINE, exact: bool = False):
+                 deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True):
         self.args = (aut, objective, max_actions, margin, deadline)
+        self.pruning = pruning  # False: the exact path's model, no arc dropped on a float bound (encode.exact_times)
         self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         self.deadline = deadline
         found = _analyse(aut)
@@ -254,6 +258,8 @@ class ArcEncoder:
         self.start = float(model.start)
         self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows
         self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
+        if not pruning:
+            self.times = exact_times(self.times, self.bound)
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
@@ -474,7 +480,7 @@ class ArcEncoder:
         if b.exact:
             model.exact = b.exact_model(self.terms, self.sense)
         args = self.args
-        model.rebuild_exact = lambda: ArcEncoder(*args, exact=True).build()
+        model.rebuild_exact = lambda: ArcEncoder(*args, exact=True, pruning=self.pruning).build()
         return model
 
     def prune(self, edges: list) -> list:
@@ -487,7 +493,7 @@ class ArcEncoder:
             low = {k: b.lower[c] for k, c in self.T.items()}
             low["start"] = self.start
             kept = [e for e in edges if not isinstance(e, ActEdge) or
-                    low[self.a.source[e.src]] + self.times[e.eid].wait <= self.times[e.eid].hi + 1e-9]
+                    not too_late(low[self.a.source[e.src]] + self.times[e.eid].wait, self.times[e.eid].hi)]
             best: dict[object, float] = {}
             for e in kept:
                 if isinstance(e, ActEdge):
@@ -495,8 +501,9 @@ class ArcEncoder:
                     best[k] = min(best.get(k, float("inf")), max(tb.lo, low[self.a.source[e.src]] + tb.wait))
             raised = False
             for k, c in self.T.items():
-                if k in best and best[k] > b.lower[c] + 1e-9:
-                    b.lower[c] = min(best[k], b.upper[c])
+                # raised to a float sum less its allowance (encode.too_late), so as to cut off no exact time
+                if k in best and best[k] - PRUNE_ALLOWANCE * max(1.0, abs(best[k])) > b.lower[c] + 1e-9:
+                    b.lower[c] = min(best[k] - PRUNE_ALLOWANCE * max(1.0, abs(best[k])), b.upper[c])
                     raised = True
             if len(kept) == len(edges) and not raised:
                 return kept
@@ -578,7 +585,7 @@ def _shown(e) -> str:
 
 
 def encode_arcs(aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
-                deadline: Deadline = NO_DEADLINE) -> ArcModel:
+                deadline: Deadline = NO_DEADLINE, pruning: bool = True) -> ArcModel:
     """The arc MILP of the program's executions (supports(aut, objective) must be None); `margin` 0: strict
     inequalities relaxed to <= (a relaxation: if it is infeasible, so is the program)."""
-    return ArcEncoder(aut, objective, max_actions, margin, deadline).build()
+    return ArcEncoder(aut, objective, max_actions, margin, deadline, pruning=pruning).build()

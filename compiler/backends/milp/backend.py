@@ -84,6 +84,7 @@ CVXPY_SOLVERS = {
                          "MSK_IPAR_NUM_THREADS", "MSK_DPAR_MIO_TOL_FEAS", "MSK_DPAR_MIO_TOL_ABS_RELAX_INT"),
     "COPT": CvxpySolver("coptpy", None, "RelGap", "TimeLimit", "Threads", "FeasTol", "IntTol"),
 }
+EXACT_SOLVERS = frozenset({"Z3"})  # solve the model's exact form: models for them are not pruned by float bounds
 DIRECT_SOLVERS = {"HIGHS": "highspy", "Z3": "z3"}  # called directly, not through cvxpy: name -> module
 SOLVERS = {**DIRECT_SOLVERS, **{name: s.module for name, s in CVXPY_SOLVERS.items()}}  # name -> module
 

@@ -333,8 +333,9 @@ def supports(aut: Automaton, objective) -> str | None:
 class Encoder:
     def __init__(self, aut: Automaton, horizon: int, objective: tuple[str, ir.Objective | None],
                  max_actions: int | None = None, prefix_of: int | None = None, margin: float = EPS,
-                 deadline: Deadline = NO_DEADLINE, exact: bool = False):
+                 deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True):
         self.args = (aut, horizon, objective, max_actions, prefix_of, margin, deadline)
+        self.pruning = pruning  # False: the exact path's model, no edge dropped on a float bound (exact_times)
         self.aut = aut
         self.deadline = deadline
         self.H = horizon
@@ -365,6 +366,8 @@ class Encoder:
         self.fractional = fractional_fluents(aut)
         from tgolc.compiler.passes.timebounds import edge_bounds
         self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
+        if not pruning:
+            self.times = exact_times(self.times, self.bound)
         self.s: dict[tuple[int, object], int] = {}
         self.v: dict[tuple[int, object], int] = {}
         self.R: dict[tuple[int, object], int] = {}
@@ -407,7 +410,7 @@ class Encoder:
                     if tb is None:
                         continue
                     arrive = max(t + tb.wait, tb.lo)
-                    if arrive > tb.hi + 1e-9:
+                    if too_late(arrive, tb.hi):
                         continue  # too late for this edge whatever the earlier steps did
                     step.append(e)
                     nxt[e.dst] = min(nxt.get(e.dst, INF), arrive)
@@ -716,7 +719,7 @@ class Encoder:
         if b.exact:
             model.exact = b.exact_model(terms, sense)
         args = self.args
-        model.rebuild_exact = lambda: Encoder(*args, exact=True).build()
+        model.rebuild_exact = lambda: Encoder(*args, exact=True, pruning=self.pruning).build()
         return model
 
     def lasting_tests(self) -> dict[int, list[RLit]]:
@@ -947,6 +950,27 @@ def _args(key) -> str:
     return f"({','.join(map(str, key))})" if key else ""
 
 
+PRUNE_ALLOWANCE = 1e-6  # relative: the LPs' bounds and their sums are floats (ulp 1.5e-8 at 1e8)
+
+
+def too_late(arrive: float, hi: float) -> bool:
+    """Is `arrive` (the earliest time an edge can be reached, a sum of the time-bound LPs' floats) past
+    its latest time `hi` by more than float error? An allowance relative to the magnitude: an absolute
+    1e-9 once dropped `b(now + 0.2) poss t <= 100000000.3` after `a(now + 0.1)` from 100000000 (the
+    float sum is one ulp, 1.5e-8, above) and gave a false optimum (tests/cases/found/pruning_ulp.gol)."""
+    return arrive > hi + PRUNE_ALLOWANCE * max(1.0, abs(hi), abs(arrive))
+
+
+def exact_times(times: dict, bound: float) -> dict:
+    """The edge time bounds of a model for an exact solver: none of the time-bound LPs' (HiGHS's floats,
+    which a 1e-9 allowance does not make proofs), only what holds exactly in every execution: the time of
+    an action is in the box [-T, T] and no earlier than `now` (the temporal rule). So the reachability
+    pruning (`active_sets`, the arc encoding's `prune`) drops no edge and leaves out no column on a
+    float comparison, and an edge whose guard the LP found infeasible is kept (docs/encoding.md section 7)."""
+    from tgolc.compiler.passes.timebounds import EdgeTimes
+    return {eid: EdgeTimes(-bound, bound, 0.0) for eid in times}
+
+
 def model_bound(bound, aut: Automaton, objective) -> float:
     """The MILP's T from a TimeBound (passes/timebounds.py): for an objective that may be unbounded, wide
     enough that an unbounded one shows as an unbounded action sequence (runtime/retime.py proves it)."""
@@ -971,10 +995,11 @@ def objective_expression(aut: Automaton, obj: ir.Objective) -> Lin:
 
 
 def encode(aut: Automaton, horizon: int, objective, max_actions: int | None = None, margin: float = EPS,
-           deadline: Deadline = NO_DEADLINE) -> MilpModel:
+           deadline: Deadline = NO_DEADLINE, pruning: bool = True) -> MilpModel:
     """The MILP of executions with at most `horizon` steps (and at most `max_actions` actions). Strict
-    inequalities get the `margin`; 0 relaxes them to <= (if that is infeasible, so is the program)."""
-    return Encoder(aut, horizon, objective, max_actions, margin=margin, deadline=deadline).build()
+    inequalities get the `margin`; 0 relaxes them to <= (if that is infeasible, so is the program).
+    `pruning` False: no pruning by float bounds (`exact_times`), for an exact solver."""
+    return Encoder(aut, horizon, objective, max_actions, margin=margin, deadline=deadline, pruning=pruning).build()
 
 
 def has_strict(aut: Automaton) -> bool:
@@ -986,8 +1011,9 @@ def has_strict(aut: Automaton) -> bool:
     return any(strict(e.guard) for n in aut.nodes for e in (*n.eps, *n.acts))
 
 
-def encode_prefixes(aut: Automaton, horizon: int, min_actions: int, deadline: Deadline = NO_DEADLINE) -> MilpModel:
+def encode_prefixes(aut: Automaton, horizon: int, min_actions: int, deadline: Deadline = NO_DEADLINE,
+                    pruning: bool = True) -> MilpModel:
     """The least end time of a run of at most `horizon` steps with at least `min_actions` actions that need
     not finish (strict inequalities relaxed): a lower bound on the makespan of every execution with at
     least `min_actions` actions that takes its first `min_actions` within `horizon` steps."""
-    return Encoder(aut, horizon, ("makespan", None), None, prefix_of=min_actions, deadline=deadline).build()
+    return Encoder(aut, horizon, ("makespan", None), None, prefix_of=min_actions, deadline=deadline, pruning=pruning).build()
