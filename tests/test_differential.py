@@ -7,6 +7,8 @@ For every generated case (a domain, a program, a horizon H and an objective):
   every interpreter execution and every time assignment it allows (tests/generators/oracle.py);
 * HiGHS and SCIP agree on the status and the optimal value; so do HiGHS and Z3 (the exact backend), the
   optima equal as Fractions;
+* programs that do one action in two object states, its effects reading the object fluent (`A; move(o);
+  A; ?(...)`, generators `object_state_cases`), compile to the same optimum;
 * the checker accepts every interpreter answer;
 * the checker rejects a mutated schedule (time shifted, actions swapped, dropped, duplicated,
   argument changed, action appended) unless the mutant is itself an execution.
@@ -33,7 +35,7 @@ from tgolc.runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
-from tests.generators.programs import cases, concurrent_cases, deepening_cases
+from tests.generators.programs import cases, concurrent_cases, deepening_cases, object_state_cases
 
 INTERPRET_SECONDS = 20
 REFUSALS_ALLOWED = 0.05  # of the examples
@@ -106,58 +108,82 @@ def test_compiler_finds_an_execution_within_the_horizon_iff_the_interpreter_does
 N_OPTIMUM = 300
 
 
+def _judge_optimum(case, tally: Counter) -> None:
+    """The compiled optimum against the best value over every interpreter execution within the horizon."""
+    model = _model(case)
+    objective = objective_of(model, case.objective)
+    truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+    assume(truth.complete)
+    result = _compile(model, case, tally)
+    if result is None:
+        return
+    maximize = objective[0] == "expr" and objective[1].sense == "maximize"
+    if not result.bound_proven:  # assumed time bound: never optimal nor infeasible, never better than the truth
+        tally["assumed bound"] += 1
+        assert result.status in ("feasible", "unknown", "unbounded"), result.message
+        if result.status == "feasible" and objective[0] != "none" and truth.value is not None \
+                and truth.value.value is not None:
+            assert (result.objective <= truth.value.value) if maximize else (result.objective >= truth.value.value)
+        return
+    if truth.value is None:
+        assert result.status == "infeasible", result.message
+        tally["no execution"] += 1
+        return
+    best = truth.value
+    if best.value is None:  # unbounded: the compiler says so
+        assert result.status == "unbounded", result.message
+        tally["unbounded"] += 1
+        return
+    assert result.status == "optimal" or (result.status == "feasible" and not best.attained), result.message
+    _assert_checked(model, result, case.horizon)
+    note(f"best over {truth.executions} executions: {best}; compiled: {result.objective}")
+    if objective[0] == "none":  # nothing to compare
+        tally["none"] += 1
+        return
+    # the compiled action sequence has the same optimum (or infimum) ...
+    trace = [(a.name, a.args, None) for a in result.schedule.actions]
+    mine = best_value(model, objective, case.horizon, trace=trace).value
+    assert mine.value == best.value
+    # ... and the compiled schedule attains it when it can be attained
+    if best.attained:
+        assert result.objective == best.value
+        tally["attained"] += 1
+    else:
+        assert (result.objective < best.value) if maximize else (result.objective > best.value)
+        tally["infimum"] += 1
+
+
 def test_compiled_optimum_equals_the_best_value_over_all_interpreter_executions():
     tally: Counter = Counter()
 
     @fixed(N_OPTIMUM)
     @given(cases())
     def optimum(case):
-        model = _model(case)
-        objective = objective_of(model, case.objective)
-        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
-        assume(truth.complete)
-        result = _compile(model, case, tally)
-        if result is None:
-            return
-        maximize = objective[0] == "expr" and objective[1].sense == "maximize"
-        if not result.bound_proven:  # assumed time bound: never optimal nor infeasible, never better than the truth
-            tally["assumed bound"] += 1
-            assert result.status in ("feasible", "unknown", "unbounded"), result.message
-            if result.status == "feasible" and objective[0] != "none" and truth.value is not None \
-                    and truth.value.value is not None:
-                assert (result.objective <= truth.value.value) if maximize else (result.objective >= truth.value.value)
-            return
-        if truth.value is None:
-            assert result.status == "infeasible", result.message
-            tally["no execution"] += 1
-            return
-        best = truth.value
-        if best.value is None:  # unbounded: the compiler says so
-            assert result.status == "unbounded", result.message
-            tally["unbounded"] += 1
-            return
-        assert result.status == "optimal" or (result.status == "feasible" and not best.attained), result.message
-        _assert_checked(model, result, case.horizon)
-        note(f"best over {truth.executions} executions: {best}; compiled: {result.objective}")
-        if objective[0] == "none":  # nothing to compare
-            tally["none"] += 1
-            return
-        # the compiled action sequence has the same optimum (or infimum) ...
-        trace = [(a.name, a.args, None) for a in result.schedule.actions]
-        mine = best_value(model, objective, case.horizon, trace=trace).value
-        assert mine.value == best.value
-        # ... and the compiled schedule attains it when it can be attained
-        if best.attained:
-            assert result.objective == best.value
-            tally["attained"] += 1
-        else:
-            assert (result.objective < best.value) if maximize else (result.objective > best.value)
-            tally["infimum"] += 1
+        _judge_optimum(case, tally)
 
     optimum()
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_OPTIMUM)
     assert tally["attained"] >= 0.2 * examples(N_OPTIMUM), tally
+
+
+N_OBJECT_STATE = 240
+
+
+def test_an_action_done_in_two_object_states_compiles_to_the_best_value():
+    """`A; move(o); A; ...` with effects of A that read the object fluent `loc` (generators/programs.py
+    `object_state_cases`): each edge of A makes the effects of its own object state."""
+    tally: Counter = Counter()
+
+    @fixed(N_OBJECT_STATE)
+    @given(object_state_cases())
+    def optimum(case):
+        _judge_optimum(case, tally)
+
+    optimum()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
+    _assert_refusals_rare(tally, N_OBJECT_STATE)
+    assert tally["attained"] >= 0.2 * examples(N_OBJECT_STATE), tally
 
 
 N_INTERPRET_BEST = 120

@@ -21,6 +21,7 @@ the compiler can run:
 * effects that read the object-valued fluent `loc`: as a pattern argument (`true after act(loc, t)`,
   the instance `loc` names before the action), in a `when` (`loc = o`), in a counter's new value
   (`count + cost(loc)`), so that one ground action has different effects in different object states;
+  `object_state_cases` makes that the point of the program (`A; move(o); A; ?(...)`);
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
   any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
   so that its effects must never happen offline, in the compiler as in the interpreter;
@@ -795,6 +796,47 @@ def deepening_cases(draw, depth: int = 2) -> Case:
         decls.append(ast.ObjectiveDecl(SPAN, sense, value))
         objective = None
     return Case(decls, program_text(decls), 2, objective, features(decls) | {"deepening"})
+
+
+@st.composite
+def object_state_cases(draw, max_horizon: int = 5) -> Case:
+    """`A; move(o, now + k); A; REST`: one ground action A done in two object states, with effects that
+    read the object fluent `loc`: `= score + dist(loc) after A(..., t)` and, when A takes an object of
+    loc's sort, `true after A(loc, t)` on `seen`, so that A's effects differ between its edges
+    (tests/cases/programs/object_state_effects.gol: grounding once gave every edge of A the effects of
+    the first state it met). A test on what they made follows; the objective is often the score."""
+    dom = draw(domains().filter(lambda d: d.place is not None and len(d.sorts[d.place]) > 1
+                                and any(a not in ("move", "pay") for a in d.performed())))
+    place = dom.place
+    act = pick(draw, [a for a in dom.performed() if a not in ("move", "pay")])
+    sort = dom.actions[act]
+    dom.decls.append(ast.FunctionDecl(SPAN, "dist", (place,), "number"))
+    for o in dom.sorts[place]:
+        dom.decls.append(ast.Fact(SPAN, "dist", (o,), num(draw(st.integers(0, 3))), None))
+    pattern = ([name("z")] if sort else []) + [name("t")]
+    score = ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("score"), app("dist", name("loc"))), call(act, *pattern), None)
+    dom.decls.append(ast.FluentDecl(SPAN, "score", (), "number", num(0), (score,)))
+    about = [compare(pick(draw, [">=", "<="]), name("score"), num(draw(st.integers(0, 6))))]
+    if sort == place:
+        seen = ast.Effect(SPAN, "true", None, call(act, name("loc"), name("t")), None)
+        dom.decls.append(ast.FluentDecl(SPAN, "seen", (param("o", place),), None, None, (seen,)))
+        atom = app("seen", pick(draw, dom.sorts[place]))
+        about.append(ast.Not(SPAN, atom) if draw(st.booleans()) else atom)
+    procs = draw(procedures(dom))
+    again = call(act, *([pick(draw, dom.sorts[sort])] if sort else []), plus(name("now"), draw(st.integers(0, 2))))
+    elsewhere = call("move", pick(draw, dom.sorts[place][1:]), plus(name("now"), draw(st.integers(0, 2))))
+    parts = [again, elsewhere, again]
+    if draw(st.booleans()):
+        parts.append(draw(programs(dom, procs, Scope(), 1, False)))
+    parts.append(test(pick(draw, about)))  # a test on what the effects made
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
+    objective = pick(draw, ["maximize score", "minimize score"] + [o for o in OBJECTIVES if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    return Case(decls, program_text(decls), draw(st.integers(3, max_horizon)), objective, features(decls))
 
 
 def _objective_ok(objective: str, dom: Domain) -> bool:
