@@ -18,10 +18,10 @@ the compiler can run:
   once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
-* effects that read the object-valued fluent `loc`: as a pattern argument (`true after act(loc, t)`,
-  the instance `loc` names before the action), in a `when` (`loc = o`), in a counter's new value
-  (`count + cost(loc)`), so that one ground action has different effects in different object states;
-  `object_state_cases` makes that the point of the program (`A; move(o); A; ?(...)`);
+* `object_state_cases`: one action done in two object states (`A; move(o); A; ?(...)`), its effects
+  reading the object-valued fluent `loc` (`score + dist(loc)`, `seen(loc)`, and in these domains also
+  as a pattern argument `true after act(loc, t)`, in a `when` (`loc = o`), in a counter's new value
+  `count + cost(loc)`), so that one ground action has different effects in different object states;
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
   any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
   so that its effects must never happen offline, in the compiler as in the interpreter;
@@ -113,6 +113,7 @@ class Domain:
     decls: list = field(default_factory=list)
     exogenous: frozenset[str] = frozenset()  # actions the world performs: never in a program (never offline)
     spend: bool = False  # `pay(d: number, t)`, a numeric argument besides the time, and `spent: number` (issue 14)
+    place_reads: bool = False  # effects may read `loc` (a pattern argument, a condition, a counter's value)
 
     def performed(self) -> list[str]:
         """The actions a program may call, sorted."""
@@ -162,9 +163,11 @@ CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
 
 
 @st.composite
-def domains(draw, spend: bool = True) -> Domain:
+def domains(draw, spend: bool = True, place_reads: bool = False) -> Domain:
     """`spend`: sometimes declare pay(d: number, t) (off for the concurrent programs, whose draws it
-    would shift: their derandomized examples keep to issue 14's concurrency)."""
+    would shift: their derandomized examples keep to issue 14's concurrency). `place_reads`: effects
+    may read the object fluent `loc` (on for `object_state_cases` only: it would shift the draws of
+    every other property)."""
     sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
     decls: list = [_sort_decl("A", sorts["A"])]
     if draw(st.booleans()):
@@ -174,7 +177,7 @@ def domains(draw, spend: bool = True) -> Domain:
         sorts["L"] = [name("home")] + [app("at", o) for o in sorts["A"]]
         decls.append(ast.SortDecl(SPAN, "L", (ast.SortElem(SPAN, "home", None), ast.SortElem(SPAN, "at", ("A",)))))
     sort_names = st.sampled_from(sorted(sorts))
-    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls)
+    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls, place_reads=place_reads)
     for i in range(draw(st.integers(0, 2))):
         _relation(draw, dom, f"r{i}", draw(sort_names))
     if draw(st.booleans()):
@@ -251,7 +254,7 @@ def _fluents(draw, dom: Domain) -> None:
             value = plus(name("count"), pick(draw, [-1, 2, Fraction(1, 2)]))
             if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
-            elif dom.cost and dom.place == dom.cost and draw(st.booleans()):  # a value that reads the object fluent
+            elif dom.place_reads and dom.cost and dom.place == dom.cost and draw(st.booleans()):  # reads the object fluent
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("loc")))
             extra.append(ast.Effect(SPAN, "value", value, call(action, *args, name("t")), None))
         decl = _numeric_fluent("count", plus(name("count"), 1), "tick")
@@ -280,7 +283,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     args: list[ast.Expr] = []
     if asort is not None:
         choices = [name("z")] + dom.sorts[asort] + ([name("o")] if asort == sort else [])
-        choices += [name("loc")] if dom.place == asort else []  # the instance the object fluent names then
+        choices += [name("loc")] if dom.place_reads and dom.place == asort else []  # the instance loc names then
         args.append(pick(draw, choices))
     if action == "pay":
         args.append(name("d"))  # a fresh variable, as the time
@@ -288,7 +291,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     when = None
     rels = [r for r, s in dom.relations.items() if s == sort]
     others = [f for f, s in sorted(dom.flags.items()) if s is None or s == sort]
-    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag", "place"])  # one draw
+    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag"] + (["place"] if dom.place_reads else []))  # one draw
     if cond == "relation" and sort and rels:  # a static condition
         when = app(pick(draw, rels), name("o"))
     elif cond == "cost" and sort and dom.cost == sort:
@@ -805,7 +808,7 @@ def object_state_cases(draw, max_horizon: int = 5) -> Case:
     loc's sort, `true after A(loc, t)` on `seen`, so that A's effects differ between its edges
     (tests/cases/programs/object_state_effects.gol: grounding once gave every edge of A the effects of
     the first state it met). A test on what they made follows; the objective is often the score."""
-    dom = draw(domains().filter(lambda d: d.place is not None and len(d.sorts[d.place]) > 1
+    dom = draw(domains(place_reads=True).filter(lambda d: d.place is not None and len(d.sorts[d.place]) > 1
                                 and any(a not in ("move", "pay") for a in d.performed())))
     place = dom.place
     act = pick(draw, [a for a in dom.performed() if a not in ("move", "pay")])
