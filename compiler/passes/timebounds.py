@@ -288,6 +288,19 @@ def _run(h) -> np.ndarray | None:
 #   [start, hi] over the steps (2 * now + 1 doubles per step: 1, 3, 7, ..., 127); with `now` and
 #   `time` inside that interval, the other constraints must be in difference form, as above.
 #
+# * Subdeterminants. Otherwise (rows over three unknowns: `fuel' = fuel - d` with d a numeric
+#   argument bound by a pi, `time = now + q`), substitute the unknowns the start fixes (its time,
+#   the initial values: F of them) and scale every row to integers. A nonempty polyhedron
+#   {x : A x <= b} has a point in each minimal face (so in the optimal face, when the objective is
+#   bounded) whose coordinates are ratios det(A'_i) / det(A') of square submatrices of A with at most
+#   N - F rows, A'_i with column i replaced by b; det(A') is a nonzero integer. Expanding det(A'_i)
+#   along its b column and bounding each minor by Hadamard's inequality, |det(A'_i)| <= n B R^(n-1),
+#   n = N - F, B the largest |b| (the fixed values moved into it) and R the largest Euclidean norm of
+#   a row of A. So reach = n B R^(n-1), proven while it stays below MAX_PROVEN_BOUND. The recession
+#   cone's extreme rays have integer components of size at most R^(n-1) (`TimeBound.ray`): an
+#   unbounded objective needs a box that many times wider (`box`). No margin is proven for strict
+#   rows (the closure model decides, as for any margin not proven).
+#
 # Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
 # then never calls an answer optimal or infeasible (compiler/pipeline.py, _assumed_bound).
 MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
@@ -302,13 +315,14 @@ class TimeBound:
     # difference form with constants of common denominator D, a strict system is feasible iff every
     # cycle through a strict row has weight >= 1/D, so a margin of 1/(D (N + 1)) keeps it feasible
     margin: float = 0.0
+    ray: float = 1.0  # the largest component of an extreme ray of a path's recession cone, its others integers
 
     def box(self, objective_weight: float = 0.0) -> float:
         """T for an objective with sum |c| * denominator `objective_weight` (0: one bounded below by
         the start, like the makespan): large enough that, if the objective is unbounded, the MILP's
         optimum lies on an unbounded path (its value beats reach |c| + |c0|, which no bounded path
-        exceeds, by at least the ray's gain 1/D for each unit beyond reach)."""
-        return self.reach * (2.0 + 2.0 * objective_weight)
+        exceeds, by at least the ray's gain 1/D for each step of at most `ray` along every axis)."""
+        return self.reach * (2.0 + 2.0 * objective_weight * self.ray)
 
 
 def time_bound(aut: Automaton, steps: int) -> TimeBound:
@@ -342,9 +356,38 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
             whole = start.denominator == 1 and all(x.denominator == 1 for n in aut.nodes for e in n.acts
                                                    for x in (e.time.const, *e.time.coeffs.values()))
             return TimeBound(found.reach, found.proven, found.why, _margin(rows, start, unknowns) if whole else 0.0)
+    general = _subdeterminant_bound(rows, aut, unknowns, spread, offset)
+    if general is not None:
+        return general
     lin, where = bad
     return TimeBound(rule_of_thumb, False, f"the constraint `{_shown_lin(lin, aut)} {where}` relates its unknowns "
                                            "with coefficients other than +-1 (the model's time bound is then assumed)")
+
+
+def _subdeterminant_bound(rows, aut: Automaton, unknowns: int, spread, offset) -> TimeBound | None:
+    """The bound of the subdeterminant argument (see above), or None when it passes MAX_PROVEN_BOUND."""
+    fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
+    fixed = [Fraction(aut.model.start)]  # the start time and the initial values: constants, substituted
+    for f, k in fluents:
+        fl = aut.model.fluents[f]
+        fixed.append(Fraction(fl.initial.get(k, fl.default)))
+    scale_fixed = math.lcm(*[c.denominator for c in fixed])
+    largest_fixed = max(abs(c) for c in fixed)
+    free = max(1, unknowns - len(fixed))
+    squares, largest = [Fraction(2)], Fraction(largest_fixed * scale_fixed)  # x - y <= 0 (times in order, ...)
+    for lin, _ in rows:
+        scale = math.lcm(lin.const.denominator, *[c.denominator for c in lin.coeffs.values()]) * scale_fixed
+        squares.append(sum((c * scale) ** 2 for c in lin.coeffs.values()))
+        largest = max(largest, abs(lin.const * scale) + sum(abs(c * scale) for c in lin.coeffs.values()) * largest_fixed)
+    norm = max(1.0, math.sqrt(float(max(squares))))
+    log_ray = (free - 1) * math.log10(norm)
+    log_reach = log_ray + math.log10(free) + math.log10(max(1.0, float(largest)))
+    if log_reach > math.log10(MAX_PROVEN_BOUND):
+        return None
+    reach = max(10 ** log_reach, float(largest_fixed)) * float(spread) + float(offset)
+    if reach > MAX_PROVEN_BOUND:
+        return None
+    return TimeBound(reach, True, margin=0.0, ray=10 ** log_ray)
 
 
 def _margin(rows, start: Fraction, unknowns: int) -> float:
