@@ -295,7 +295,7 @@ def _run(h) -> np.ndarray | None:
 #   rows (the closure model decides, as for any margin not proven).
 #
 # Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
-# then never calls an answer optimal or infeasible (compiler/api.py).
+# then never calls an answer optimal or infeasible (compiler/pipeline.py, _assumed_bound).
 MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
 
 

@@ -18,6 +18,10 @@ the compiler can run:
   once hid the optimum behind a false `optimal`;
 * function tables are total, numeric relation columns are bound by their atom before any other
   use, and `all`/negation never range over real-valued variables;
+* `object_state_cases`: one action done in two object states (`A; move(o); A; ?(...)`), its effects
+  reading the object-valued fluent `loc` (`score + dist(loc)`, `seen(loc)`, and in these domains also
+  as a pattern argument `true after act(loc, t)`, in a `when` (`loc = o`), in a counter's new value
+  `count + cost(loc)`), so that one ground action has different effects in different object states;
 * `pay(d, t)`'s amount d a number grounding computes or a term over unknowns (a pi over reals, `now`,
   the fluent `spent`: issue 14, numeric arguments);
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
@@ -111,6 +115,7 @@ class Domain:
     decls: list = field(default_factory=list)
     exogenous: frozenset[str] = frozenset()  # actions the world performs: never in a program (never offline)
     spend: bool = False  # `pay(d: number, t)`, a numeric argument besides the time, and `spent: number` (issue 14)
+    place_reads: bool = False  # effects may read `loc` (a pattern argument, a condition, a counter's value)
 
     def performed(self) -> list[str]:
         """The actions a program may call, sorted."""
@@ -160,10 +165,11 @@ CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
 
 
 @st.composite
-def domains(draw, spend: bool = True, always_spend: bool = False) -> Domain:
+def domains(draw, spend: bool = True, always_spend: bool = False, place_reads: bool = False) -> Domain:
     """`spend`: sometimes declare pay(d: number, t) (off for the concurrent programs, whose draws it
     would shift: their derandomized examples keep to issue 14's concurrency); `always_spend`: always
-    (numeric_cases)."""
+    (numeric_cases). `place_reads`: effects may read the object fluent `loc` (on for
+    `object_state_cases` only: it would shift the draws of every other property)."""
     sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
     decls: list = [_sort_decl("A", sorts["A"])]
     if draw(st.booleans()):
@@ -173,7 +179,7 @@ def domains(draw, spend: bool = True, always_spend: bool = False) -> Domain:
         sorts["L"] = [name("home")] + [app("at", o) for o in sorts["A"]]
         decls.append(ast.SortDecl(SPAN, "L", (ast.SortElem(SPAN, "home", None), ast.SortElem(SPAN, "at", ("A",)))))
     sort_names = st.sampled_from(sorted(sorts))
-    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls)
+    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls, place_reads=place_reads)
     for i in range(draw(st.integers(0, 2))):
         _relation(draw, dom, f"r{i}", draw(sort_names))
     if draw(st.booleans()):
@@ -250,6 +256,8 @@ def _fluents(draw, dom: Domain) -> None:
             value = plus(name("count"), pick(draw, [-1, 2, Fraction(1, 2)]))
             if dom.cost and dom.actions[action] == dom.cost and draw(st.booleans()):
                 value = ast.Arith(SPAN, "+", name("count"), app("cost", name("z")))
+            elif dom.place_reads and dom.cost and dom.place == dom.cost and draw(st.booleans()):  # reads the object fluent
+                value = ast.Arith(SPAN, "+", name("count"), app("cost", name("loc")))
             extra.append(ast.Effect(SPAN, "value", value, call(action, *args, name("t")), None))
         decl = _numeric_fluent("count", plus(name("count"), 1), "tick")
         dom.decls.append(replace(decl, effects=decl.effects + tuple(extra)))
@@ -277,6 +285,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     args: list[ast.Expr] = []
     if asort is not None:
         choices = [name("z")] + dom.sorts[asort] + ([name("o")] if asort == sort else [])
+        choices += [name("loc")] if dom.place_reads and dom.place == asort else []  # the instance loc names then
         args.append(pick(draw, choices))
     if action == "pay":
         args.append(name("d"))  # a fresh variable, as the time
@@ -284,7 +293,7 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
     when = None
     rels = [r for r, s in dom.relations.items() if s == sort]
     others = [f for f, s in sorted(dom.flags.items()) if s is None or s == sort]
-    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag"])  # one draw: every case as likely as before
+    cond = pick(draw, ["none"] * 4 + ["relation", "cost", "time", "flag"] + (["place"] if dom.place_reads else []))  # one draw
     if cond == "relation" and sort and rels:  # a static condition
         when = app(pick(draw, rels), name("o"))
     elif cond == "cost" and sort and dom.cost == sort:
@@ -296,6 +305,9 @@ def _flag_effect(draw, dom: Domain, flag: str, sort: str | None) -> ast.Effect:
         other = pick(draw, others)
         atom = app(other, name("o")) if dom.flags[other] else name(other)
         when = ast.Not(SPAN, atom) if draw(st.booleans()) else atom
+    elif cond == "place" and dom.place:  # over the object fluent: decided by the object state
+        here = name("o") if sort == dom.place else pick(draw, dom.sorts[dom.place])
+        when = compare(pick(draw, ["=", "!="]), name("loc"), here)
     return ast.Effect(SPAN, kind, None, call(action, *args, name("t")), when)
 
 
@@ -825,6 +837,47 @@ def deepening_cases(draw, depth: int = 2) -> Case:
         decls.append(ast.ObjectiveDecl(SPAN, sense, value))
         objective = None
     return Case(decls, program_text(decls), 2, objective, features(decls) | {"deepening"})
+
+
+@st.composite
+def object_state_cases(draw, max_horizon: int = 5) -> Case:
+    """`A; move(o, now + k); A; REST`: one ground action A done in two object states, with effects that
+    read the object fluent `loc`: `= score + dist(loc) after A(..., t)` and, when A takes an object of
+    loc's sort, `true after A(loc, t)` on `seen`, so that A's effects differ between its edges
+    (tests/cases/programs/object_state_effects.gol: grounding once gave every edge of A the effects of
+    the first state it met). A test on what they made follows; the objective is often the score."""
+    dom = draw(domains(place_reads=True).filter(lambda d: d.place is not None and len(d.sorts[d.place]) > 1
+                                and any(a not in ("move", "pay") for a in d.performed())))
+    place = dom.place
+    act = pick(draw, [a for a in dom.performed() if a not in ("move", "pay")])
+    sort = dom.actions[act]
+    dom.decls.append(ast.FunctionDecl(SPAN, "dist", (place,), "number"))
+    for o in dom.sorts[place]:
+        dom.decls.append(ast.Fact(SPAN, "dist", (o,), num(draw(st.integers(0, 3))), None))
+    pattern = ([name("z")] if sort else []) + [name("t")]
+    score = ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("score"), app("dist", name("loc"))), call(act, *pattern), None)
+    dom.decls.append(ast.FluentDecl(SPAN, "score", (), "number", num(0), (score,)))
+    about = [compare(pick(draw, [">=", "<="]), name("score"), num(draw(st.integers(0, 6))))]
+    if sort == place:
+        seen = ast.Effect(SPAN, "true", None, call(act, name("loc"), name("t")), None)
+        dom.decls.append(ast.FluentDecl(SPAN, "seen", (param("o", place),), None, None, (seen,)))
+        atom = app("seen", pick(draw, dom.sorts[place]))
+        about.append(ast.Not(SPAN, atom) if draw(st.booleans()) else atom)
+    procs = draw(procedures(dom))
+    again = call(act, *([pick(draw, dom.sorts[sort])] if sort else []), plus(name("now"), draw(st.integers(0, 2))))
+    elsewhere = call("move", pick(draw, dom.sorts[place][1:]), plus(name("now"), draw(st.integers(0, 2))))
+    parts = [again, elsewhere, again]
+    if draw(st.booleans()):
+        parts.append(draw(programs(dom, procs, Scope(), 1, False)))
+    parts.append(test(pick(draw, about)))  # a test on what the effects made
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
+    objective = pick(draw, ["maximize score", "minimize score"] + [o for o in OBJECTIVES if _objective_ok(o, dom)])
+    if objective.startswith(("minimize", "maximize")):
+        sense, *expr = objective.split()
+        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+        objective = None
+    return Case(decls, program_text(decls), draw(st.integers(3, max_horizon)), objective, features(decls))
 
 
 def _objective_ok(objective: str, dom: Domain) -> bool:
