@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -115,6 +116,22 @@ def test_the_emitted_model_has_readable_names_and_the_same_optimum(tmp_path):
     h.readModel(str(path))
     h.run()
     assert h.getInfo().objective_function_value == pytest.approx(155)
+
+
+def test_with_z3_the_emitted_model_is_the_exact_one_z3_solves(tmp_path):
+    """--emit-model with --solver Z3 writes the exact model as SMT-LIB 2 (rational numbers, its objective
+    as z3's `minimize`), not the float MILP: z3 reads it back and proves the same optimum, exactly."""
+    import z3
+
+    path = tmp_path / "coffee.smt2"
+    r = compile_file(COFFEE, solver="Z3", emit_model=str(path))
+    text = path.read_text()
+    assert "; c0: tau[0]" in text and "(minimize " in text and "giveCoffee(sue)" in text
+    opt = z3.Optimize()
+    opt.from_string(text)
+    assert r.status == "optimal" and opt.check() == z3.sat
+    best = opt.model().eval(opt.objectives()[0])
+    assert Fraction(best.numerator_as_long(), best.denominator_as_long()) == r.objective == 155
 
 
 # ---------------------------------------------------------------------------------------------
@@ -250,7 +267,10 @@ def _names(actions) -> str:
     return "".join(a.name for a in actions)
 
 
-def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found():
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found(solver):
+    if not backend.available(solver):
+        pytest.skip(f"{solver} is not installed")
     m = _choice_model()
     seen: list[str] = []
 
@@ -258,13 +278,16 @@ def test_a_rejected_answer_is_cut_off_and_the_next_best_one_found():
         seen.append(_names(actions))
         return _names(actions) != "a"
 
-    r = backend.solve(m, executable=executable)
+    r = backend.solve(m, solver, executable=executable)
     assert (r.status, r.objective, r.excluded, _names(m.decode(r.values))) == ("optimal", 2.0, 1, "b")
     assert seen == ["a", "b"]
 
 
-def test_when_every_answer_is_rejected_there_is_no_execution():
-    r = backend.solve(_choice_model(), executable=lambda actions: False)
+@pytest.mark.parametrize("solver", ["HIGHS", "SCIP"])
+def test_when_every_answer_is_rejected_there_is_no_execution(solver):
+    if not backend.available(solver):
+        pytest.skip(f"{solver} is not installed")
+    r = backend.solve(_choice_model(), solver, executable=lambda actions: False)
     assert (r.status, r.excluded, r.values) == ("infeasible", 3, None)
 
 
@@ -300,3 +323,27 @@ def test_the_time_left_for_a_solver_is_read_once_and_never_zero():
     with pytest.raises(TimeLimitReached) as e:
         passed.rest("encoding")
     assert e.value.message == "the time limit of 5 s ran out while encoding"
+
+
+# ---------------------------------------------------------------------------------------------- rows as HiGHS takes them
+def test_rows_are_the_matrices_scipy_builds():
+    """backends/milp/rows.py against scipy.sparse: building from dictionaries (entries sorted within each
+    row), stacking, scaling, widening and one more entry per row give the same matrices."""
+    import numpy as np
+    import scipy.sparse as sp
+    from tgolc.compiler.backends.milp.rows import Rows
+
+    dicts = [{3: 1.5, 0: -2.0}, {}, {4: 1.0, 1: 2.0, 2: -1.0}]
+    a = Rows.of_dicts(dicts, 5)
+    ref = sp.csr_matrix(([v for r in dicts for v in r.values()],
+                         ([i for i, r in enumerate(dicts) for _ in r], [c for r in dicts for c in r])), shape=(3, 5))
+    assert (a.scipy() != ref).nnz == 0 and a.nnz == 5
+    assert all(list(a.indices[a.indptr[i]:a.indptr[i + 1]]) == sorted(dicts[i]) for i in range(3))
+    b = Rows.of_dicts([{1: 4.0}], 5)
+    stacked = Rows.stack([a.scaled(-1.0), b, Rows.empty(5)], 5)
+    assert (stacked.scipy() != sp.vstack([-ref, b.scipy()]).tocsr()).nnz == 0 and stacked.shape == (4, 5)
+    extra = a.with_entry_per_row(np.array([5, 6, 5]), -1.0, 7)
+    want = sp.hstack([ref, sp.csr_matrix(([-1.0] * 3, ([0, 1, 2], [0, 1, 0])), shape=(3, 2))]).tocsr()
+    assert (extra.scipy() != want).nnz == 0 and extra.shape == (3, 7)
+    assert a.widened(9).scipy().shape == (3, 9)
+    assert (Rows.of(ref).scipy() != ref).nnz == 0 and Rows.of(a) is a

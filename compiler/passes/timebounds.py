@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-import scipy.sparse as sp
+from tgolc.compiler.backends.milp.rows import Rows
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.chains import Local
 from tgolc.compiler.quiet import quiet_stdout
@@ -199,11 +199,10 @@ class _Blocks:
                                  (self.A_eq, self.b_eq, self.eq_block, -1.0)):
             if A is None:
                 continue
-            slack = sp.csr_matrix((-np.ones(len(rows)), (np.arange(len(rows)), rows)), shape=(len(rows), nb))
-            parts.append(sp.hstack([sign * A, slack]))
+            parts.append(A.scaled(sign).with_entry_per_row(n + np.asarray(rows), -1.0, n + nb))  # row - slack(block)
             rhs.append(sign * b)
         c = np.concatenate([np.zeros(n), np.ones(nb)])
-        x = _lp(c, sp.vstack(parts).tocsr(), np.concatenate(rhs), None, None,
+        x = _lp(c, Rows.stack(parts, n + nb), np.concatenate(rhs), None, None,
                 np.concatenate([self.lower, np.zeros(nb)]), np.concatenate([self.upper, np.full(nb, np.inf)]))
         return {i for i in range(nb) if x[n + i] > 1e-7}
 
@@ -258,14 +257,8 @@ def _tied_to_time(e) -> dict:
     return tied
 
 
-def _matrix(rows, ncols):
-    data, ri, ci = [], [], []
-    for r, row in enumerate(rows):
-        for c, v in row.items():
-            ri.append(r)
-            ci.append(c)
-            data.append(v)
-    return sp.csr_matrix((data, (ri, ci)), shape=(len(rows), ncols))
+def _matrix(rows, ncols) -> Rows:
+    return Rows.of_dicts(rows, ncols)
 
 
 def _lp(c, A_ub, b_ub, A_eq, b_eq, lower, upper) -> np.ndarray | None:
@@ -279,7 +272,7 @@ def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
     import highspy
     blocks = [(A, np.full(A.shape[0], -np.inf), b) for A, b in ((A_ub, b_ub),) if A is not None]
     blocks += [(A, b, b) for A, b in ((A_eq, b_eq),) if A is not None]
-    A = sp.vstack([a for a, _, _ in blocks]).tocsc() if blocks else sp.csc_matrix((0, len(c)))
+    A = Rows.stack([a for a, _, _ in blocks], len(c))
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = len(c), A.shape[0]
     lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, lower, upper
@@ -288,7 +281,7 @@ def _highs(c, A_ub, b_ub, A_eq, b_eq, lower, upper, rows_free=None):
     if rows_free is not None and blocks:
         lp.row_lower_ = np.where(rows_free, -np.inf, lp.row_lower_)
         lp.row_upper_ = np.where(rows_free, np.inf, lp.row_upper_)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     with quiet_stdout():
         h = highspy.Highs()
@@ -341,7 +334,7 @@ def _run(h) -> np.ndarray | None:
 #   rows (the closure model decides, as for any margin not proven).
 #
 # Otherwise T is the old rule of thumb |start| + 2 (steps + 2) max|c|, *assumed*: the compiler
-# then never calls an answer optimal or infeasible (compiler/api.py).
+# then never calls an answer optimal or infeasible (compiler/pipeline.py, _assumed_bound).
 MAX_PROVEN_BOUND = 1e12  # beyond this the solvers' floating point cannot tell the rows apart
 
 
@@ -370,14 +363,16 @@ def time_bound(aut: Automaton, steps: int) -> TimeBound:
     scale = max([Fraction(1)] + list(aut.constants))
     rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
     found = list(_linear_rows(aut))
+    registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
+    pairs, found = _register_sums(aut, found)  # registers w of pairs become their sums w + t (one for one)
     rows = [(lin, op) for lin, op in found if op != "value"]
     values = [lin for lin, op in found if op == "value"]
-    registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
     fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
     unknowns = (steps + 1) * (1 + len(registers) + len(fluents))
     base = max(Fraction(1), abs(start), scale)
-    # a substituted register is a combination of the others: within spread * reach + its constant
-    spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values])
+    # a substituted register is a combination of the others: within spread * reach + its constant; a
+    # paired register is its sum minus its partner, so within twice the reach, and so are the values
+    spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values]) * (2 if pairs else 1)
     offset = max([Fraction(0)] + [abs(v.const) for v in values])
     bad = _first_non_difference(rows, {})
     if bad is None:
@@ -442,11 +437,12 @@ def _bounded(reach, rule_of_thumb: float) -> TimeBound:
     return TimeBound(reach, True)
 
 
-def _linear_rows(aut: Automaton):
+def _linear_rows(aut: Automaton, pairs: dict | None = None):
     """Every linear constraint of the automaton as (lin, 'op 0'): a chain's own register copies and the
     slack registers substituted by their values (exact: each is a function of the others), `now` replaced
-    by the start where no action can have happened yet. Also the substituted values (their sizes widen
-    the bound)."""
+    by the start where no action can have happened yet, and the registers of `pairs` (`_register_sums`)
+    written through their sums where their partner is in scope. Also the substituted values (their sizes
+    widen the bound)."""
     facts = _EdgeFacts()
     slack = _slack_registers(aut, facts)
     first = _before_any_action(aut)
@@ -459,9 +455,120 @@ def _linear_rows(aut: Automaton):
                 found = _eliminated(rows, e, slack[e.eid], values, facts)
             else:
                 found = _slack_variants(aut, rows, e, slack, values, facts)
+            summed = _sums_at(aut, e, pairs) if pairs else {}
             for lin, op in found:
+                lin = substitute_values(lin, summed)
                 yield (substitute_values(lin, start) if n.index in first else lin), op
     yield from ((v, "value") for v in values)
+
+
+# ---------------------------------------------------------------------------------------------
+# Register sums: a unimodular change of unknowns that puts rows like `t + w <= c` in difference form
+#
+# A concurrent program keeps the registers of one branch across the other branch's steps, so a chain
+# no longer ends at the action that makes a register a slack (coffee's `t + wait`, bound to `now` and
+# picked by a pi, then tested against a window one step and taken as pickupCoffee's time a step or
+# more later). Such rows `t + w <= c` relate two unknowns with the same sign. With `u = t + w` at every
+# boundary where both are in scope (and `u = w` where only w is), `w` becomes `u - t`: the map is
+# linear with integer inverse, one-to-one on each path's executions, so it maps their polyhedron,
+# its faces and its optimal face onto those of the rows written in `u`. If those are in difference
+# form, the argument above gives a point within N C of 0 in the new unknowns, hence within 2 N C in
+# the old (|w| <= |u| + |t|). The map must also keep the carried values in difference form: where w is
+# carried (its column persists from one boundary to the next, or one boundary reads it on several
+# edges), `u` is carried too, which needs t carried with it, or out of scope at both ends
+# (`_pairable`). Where w gets a fresh value, u does: nothing links them.
+@dataclass(frozen=True)
+class RegisterSum:
+    """The unknown `w + t` that stands for register w (in the time bound's proof only)."""
+
+    w: object
+    t: object
+
+    def __repr__(self) -> str:
+        return f"({self.w!r} + {self.t!r})"
+
+
+MAX_SUM_TRIALS = 16  # pairs `_register_sums` tries (each re-reads the automaton's rows)
+
+
+def _register_sums(aut: Automaton, found: list) -> tuple[dict, list]:
+    """Pairs w -> RegisterSum(w, t) that turn rows `t + w <= c` into difference form, chosen one at a
+    time while each removes rows outside it (at most MAX_SUM_TRIALS tried; {} if none is needed or
+    helps), and `found` (the `_linear_rows`) written with them."""
+    facts = _EdgeFacts()
+    pairs: dict = {}
+    bad = _non_difference([(lin, op) for lin, op in found if op != "value"])
+    trials = 0
+    while bad:
+        used = set(pairs) | {p.t for p in pairs.values()}
+        best = None
+        for w, t in _sum_candidates(bad):
+            if w in used or t in used or trials >= MAX_SUM_TRIALS or not _pairable(aut, w, t, facts):
+                continue
+            trials += 1
+            trial = {**pairs, w: RegisterSum(w, t)}
+            rows = list(_linear_rows(aut, trial))
+            left = _non_difference([(lin, op) for lin, op in rows if op != "value"])
+            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):
+                best = (trial, left, rows)
+        if best is None:
+            break
+        pairs, bad, found = best
+    return pairs, found
+
+
+def _non_difference(rows) -> list:
+    return [(lin, op) for lin, op in rows if _first_non_difference([(lin, op)], {}) is not None]
+
+
+def _sum_candidates(bad) -> list[tuple]:
+    """(w, t) for rows whose two registers have one coefficient (`a t + a w + ...`), both ways round."""
+    out = []
+    for lin, _ in bad:
+        regs = [(s, c) for s, c in lin.coeffs.items() if is_register(s) and not isinstance(s, RegisterSum)]
+        for (a, ca), (b, cb) in ((x, y) for i, x in enumerate(regs) for y in regs[i + 1:]):
+            if ca == cb:
+                for pair in ((a, b), (b, a)):
+                    if pair not in out:
+                        out.append(pair)
+    return sorted(out, key=repr)
+
+
+def _pairable(aut: Automaton, w, t, facts: _EdgeFacts) -> bool:
+    """Whether u = w + t (w where t is out of scope) is carried wherever w is: along an action-free edge
+    (one boundary, one column) that has w in scope at both ends, t is in scope at both or at neither; an
+    action edge into a state with w in scope either gives w a fresh value (a pi at the chain's end) or
+    carries it from a state with w in scope, t then carried alike (in scope at both ends, not given a
+    value by the chain) or out of scope at both."""
+    for n in aut.nodes:
+        src = set(n.registers)
+        for e in n.eps:
+            dst = set(aut.nodes[e.dst].registers)
+            if w in src and w in dst and (t in src) != (t in dst):
+                return False
+        for e in n.acts:
+            dst = set(aut.nodes[e.dst].registers)
+            if w not in dst:
+                continue
+            outs = dict(e.outs)
+            if w in outs:
+                if w not in facts.fresh_outs(e):
+                    return False
+                continue
+            if w not in src or (t in src) != (t in dst) or (t in dst and t in outs):
+                return False
+    return True
+
+
+def _sums_at(aut: Automaton, e, pairs: dict) -> dict:
+    """The substitution w -> u - t (or w -> u) for the rows of edge e: an action edge's rows read the
+    state where it starts; an action-free edge's the end that has w in scope (both agree: `_pairable`)."""
+    src, dst = set(aut.nodes[e.src].registers), set(aut.nodes[e.dst].registers)
+    out = {}
+    for w, u in pairs.items():
+        scope = src if isinstance(e, ActEdge) or w in src else dst
+        out[w] = Lin.var(u) - Lin.var(u.t) if u.t in scope else Lin.var(u)
+    return out
 
 
 def _slack_variants(aut: Automaton, rows, e, slack: dict, values: list, facts: _EdgeFacts):
