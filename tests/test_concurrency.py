@@ -317,3 +317,26 @@ def test_the_length_bound_of_a_product_holds_every_execution(case):
     executions = interpret(model, all=True, limits=Limits(max_steps=case.horizon + 4)).executions
     assert executions and most is not None
     assert max(len(e.actions) for e in executions) <= most
+
+
+
+def test_the_counted_walk_gives_up_before_it_starts_on_a_tour(tmp_path):
+    """A tour over n places has 2^n count vectors: _longest_counted must not explore them (on TSPTW n40
+    it spent 46 s reaching its state limit) but give up at once, leaving the plain bound; the
+    concurrent example's product (4 instances) is explored."""
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import _once_edges, action_bounds, counted_walk_fits
+
+    places = [f"p{i}" for i in range(8)]
+    (tmp_path / "tour.gol").write_text(
+        f"sort P = {{{', '.join(places)}}};\nfluent seen(p: P) {{ true after visit(p, t); }}\n"
+        "action visit(p: P, t) poss not seen(p);\n"
+        "main { while some p (not seen(p)) do pi p: P [ visit(p, now + 1) ] endwhile }\n")
+    aut = compress(ground(load_model(tmp_path / "tour.gol")))
+    limits = [(ids, 1 if after is None else 2, g) for ids, after, g in _once_edges(aut)[2]]
+    assert len(limits) == len(places)
+    assert not counted_walk_fits(len(aut.nodes), limits * 3)  # 2^24 vectors
+    assert counted_walk_fits(1432, limits[:4] * 1)
+    _, most = action_bounds(aut, "actions")
+    assert most is not None and most >= len(places)

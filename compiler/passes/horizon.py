@@ -74,7 +74,12 @@ def _longest_counted(aut: Automaton, limits: list[tuple[set[int], int, tuple]], 
     concurrent program: the gaps between one branch's once-edges are not filled by the other's). The
     walks are the paths of the graph over (state, counts so far), acyclic because the automaton without
     its once-edges is and a once-edge raises a count; None if that graph has more than
-    MAX_COUNTED_STATES nodes (or a walk would be heavier than `cap`, which then bounds it already)."""
+    MAX_COUNTED_STATES nodes (or a walk would be heavier than `cap`, which then bounds it already).
+    When the states times the count vectors that could occur exceed that number, it gives up before it
+    starts: a tour over n customers (TSPTW) has 2^n count vectors, and exploring until the limit cost
+    tens of seconds there (the bound it would give is only a tightening: None is always sound)."""
+    if not counted_walk_fits(len(aut.nodes), limits):
+        return None
     member: dict[int, list[int]] = {}
     for j, (ids, _, _) in enumerate(limits):
         for i in ids:
@@ -133,6 +138,17 @@ def _longest_counted(aut: Automaton, limits: list[tuple[set[int], int, tuple]], 
         if best[key] is not None and best[key] > cap:
             return None
     return best[root] if best[root] is not None else 0
+
+
+def counted_walk_fits(states: int, limits: list[tuple[set[int], int, tuple]]) -> bool:
+    """Whether `states` automaton states times the count vectors the `limits` allow stay within
+    MAX_COUNTED_STATES (a bound on the (state, counts) pairs `_longest_counted` could meet)."""
+    vectors = 1
+    for _, most, _ in limits:
+        vectors *= most + 1
+        if states * vectors > MAX_COUNTED_STATES:
+            return False
+    return True
 
 
 def _longest_chain(ids, after: dict, w) -> int:
