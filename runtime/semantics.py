@@ -440,8 +440,7 @@ class Semantics(Evaluator):
             case ir.Interrupts(items=items):
                 prog = ConcFrame(prog, (None,) * len(items), "interrupts", env)
             case ir.ConcStar():
-                yield from self.conc_star_moves(prog, rest, env, sit, cfg.unfold, finals)
-                return
+                prog = ConcFrame(prog, (), "||*", env)
         if prog.kind == "interrupts":
             if not finals:  # while they run, the interrupts never end without a step (`stop` is one)
                 yield from self.interrupts_moves(prog, rest, env, sit, cfg.unfold)
@@ -450,18 +449,21 @@ class Semantics(Evaluator):
 
     def frame_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
         """ConGolog's Final first (every branch ends: the program goes on after the frame), then the
-        steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step."""
+        steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step; under
+        `||*` the running copies' steps, then a new copy's."""
         for cs in self.all_final(frame.threads, sit, unfold):
             yield Config(rest, env, sit, unfold), cs, None, False
         if finals:
             return
         for i, thread in enumerate(frame.threads):
-            if thread is None:
-                continue
+            if thread is None or (frame.kind == "||*" and _same_as_earlier(frame.threads, i)):
+                continue  # a copy just like an earlier one: its steps lead where the earlier one's did
             for c, cs, why in self.steps(thread, sit, unfold):
                 yield Config((frame.replace(i, c), rest), env, c.sit, c.unfold), cs, why, True
             if frame.kind == ">>" and self.can_step(partial(self.steps, thread, sit, unfold)):
                 return
+        if frame.kind == "||*":
+            yield from self.new_copy_moves(frame, rest, env, sit, unfold)
 
     def all_final(self, threads, sit: Situation, unfold: int) -> list[tuple]:
         combos: list[tuple] = [()]
@@ -470,15 +472,14 @@ class Semantics(Evaluator):
                 combos = list(dict.fromkeys(a + b for a in combos for b in self.finals(thread, sit, unfold)))
         return combos
 
-    def conc_star_moves(self, prog: ir.ConcStar, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
-        """`p ||*`: it ends (first), or p takes a step and runs on concurrently with a new `p ||*`."""
-        yield Config(rest, env, sit, unfold), (), None, False
-        if finals or not self.unfold_ok(Config(None, env, sit, unfold)):
+    def new_copy_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
+        """`δ ||*`'s other step: a step of a new copy of δ, which then runs beside the copies already
+        running. The copies are the threads of one frame, so that a long run keeps one frame (in
+        ConGolog's terms, `δ' || δ ||*` nests a new `||*` per step; the order of the steps is the same)."""
+        if not self.unfold_ok(Config(None, env, sit, unfold)):
             return
-        again = Thread((prog, None), env)
-        for c, cs, why in self.steps(Thread((prog.body, None), env), sit, unfold + 1):
-            frame = ConcFrame(prog, (Thread(c.stack, c.env) if c.stack is not None else None, again), "||", env)
-            yield Config((frame, rest), env, c.sit, c.unfold), cs, why, True
+        for c, cs, why in self.steps(Thread((frame.node.body, None), frame.env), sit, unfold + 1):
+            yield Config((frame.add(c), rest), env, c.sit, c.unfold), cs, why, True
 
     def interrupts_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
         """Interrupt 1's steps (its running body's, then, where that body can end, a new firing),
@@ -646,11 +647,12 @@ class Thread:
 @dataclass(frozen=True, eq=False)
 class ConcFrame:
     """A running `||`, `>>`, `||*` or `prioritized_interrupts` (`node`): one thread per branch (for
-    interrupts: per interrupt, None while its body is not running), and the bindings it began with."""
+    interrupts: per interrupt, None while its body is not running; for `||*`: per running copy, in
+    the order they started), and the bindings it began with."""
 
     node: object
     threads: tuple[Thread | None, ...]
-    kind: str  # "||"; ">>" (also the bodies still running after interrupts stop); "interrupts"
+    kind: str  # "||"; ">>" (also the bodies still running after interrupts stop); "||*"; "interrupts"
     env: Env
 
     @property
@@ -658,9 +660,16 @@ class ConcFrame:
         return self.node.span
 
     def replace(self, i: int, cfg: Config) -> ConcFrame:
-        """This frame with thread i continued as `cfg` says (None when it has ended)."""
+        """This frame with thread i continued as `cfg` says (None when it has ended; a copy of `||*`
+        that has ended is dropped)."""
         thread = Thread(cfg.stack, cfg.env) if cfg.stack is not None else None
-        return ConcFrame(self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.kind, self.env)
+        kept = (thread,) if thread is not None or self.kind != "||*" else ()
+        return ConcFrame(self.node, self.threads[:i] + kept + self.threads[i + 1:], self.kind, self.env)
+
+    def add(self, cfg: Config) -> ConcFrame:
+        """This `||*` frame with a new copy, continued as `cfg` says, after the others."""
+        new = (Thread(cfg.stack, cfg.env),) if cfg.stack is not None else ()
+        return ConcFrame(self.node, self.threads + new, self.kind, self.env)
 
 
 @dataclass(frozen=True)
@@ -678,6 +687,12 @@ def _firing(interrupt: ir.Interrupt) -> ir.Prog:
 class _Condition(ir.Test):
     """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
     conditionals and loops test their condition together with the first step of the branch)."""
+
+
+def _same_as_earlier(threads: tuple, i: int) -> bool:
+    """Is copy i of a `||*` at the same point with the same bindings as a copy before it?"""
+    t = threads[i]
+    return any(u.stack == t.stack and u.env == t.env for u in threads[:i])
 
 
 def _freeze_env(env: Env) -> frozenset:

@@ -177,6 +177,35 @@ def test_a_priority_that_depends_on_unknown_times_is_not_proven():
     assert check_schedule(load_model_text(text), schedule).valid
 
 
+COUNTERS = (ACTIONS + "fluent n: number { initially 0; = n + 1 after a(t); }\n"
+            "fluent m: number { initially 0; = m + 1 after b(t); }\n")
+
+
+# regression: each step of a `||*` copy nested a new frame inside the last one, so the search
+# recursed once per copy started: `{a(now); b(now)} ||*` raised RecursionError after a few hundred
+# steps in-process (and took time cubic in the steps, over 300 s for 400). The copies are now the
+# threads of one frame. The other long runs (interleaved loops, priorities, interrupts, a while
+# loop) must not nest either: each is run on Python's default recursion limit.
+@pytest.mark.parametrize("body, actions", [
+    ("{ a(now); b(now) } ||*; ?(n >= 300)", 600),
+    ("{ a(now); ?(n >= 200); b(now) } ||*; ?(m >= 200)", 400),  # 200 copies running at once
+    ("{ while n < 600 do a(now) endwhile } || { while m < 600 do b(now) endwhile }", 1200),
+    ("{ while n < 600 do a(now) endwhile } >> { while m < 600 do b(now) endwhile }", 1200),
+    ("prioritized_interrupts { <m < 600 and n > m -> b(now)>; <n < 600 -> a(now)>; }", 1200),
+    ("while n < 1200 do a(now) endwhile", 1200),
+])
+def test_long_runs_do_not_nest_a_frame_per_step(body, actions):
+    import sys
+    model = load_model_text(COUNTERS + f"main {{ {body} }}")
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(1000)  # Python's default: the CLI's deep stack must not be what saves it
+    try:
+        result = interpret(model)
+    finally:
+        sys.setrecursionlimit(limit)
+    assert result.status == "execution" and len(result.executions[0].actions) == actions
+
+
 # ---------------------------------------------------------------------------------------------- checker
 def test_the_checker_judges_priority_without_the_schedule():
     # the schedule goes on with b, but the program can do a(2) there: b must wait, whatever comes next
