@@ -2,6 +2,10 @@
 
 An explicit stack of choice points (no Python recursion, so long executions do not overflow); each
 choice point remembers the constraint store's level, which is restored when the search backtracks.
+A configuration whose whole subtree was explored without an execution is remembered by its key
+(`Semantics.config_key`: only where no unknown time or value is involved), and an equal one met
+later (the same actions in another interleaving, say) is not explored again: its subtree is the
+same, so neither the executions found, their order, nor the deepest failure change.
 """
 from __future__ import annotations
 
@@ -9,46 +13,49 @@ import time
 from collections.abc import Iterator
 
 from tgolc.compiler.semantics import ir
-from tgolc.runtime.semantics import Config, Semantics, Situation, initial_situation
-
-
-class TimeUp(Exception):
-    pass
+from tgolc.runtime.semantics import Config, Semantics, Situation, TimeUp, initial_situation
 
 
 def explore(sem: Semantics, deadline: float | None = None) -> Iterator[Situation]:
     """Every final situation of the main program, in search order. The store holds the path's
     constraints while the consumer looks at a yielded situation."""
     store = sem.store
+    sem.deadline = deadline
     root = Config((sem.model.main, None), {}, initial_situation(sem.model))
-    stack = [(iter([(root, (), None)]), store.level)]
-    count = 0
+    stack = [(iter([(root, (), None)]), store.level, None, 0)]
+    failed: set = set()  # keys of configurations explored without an execution
+    found = 0
     while stack:
-        it, level = stack[-1]
+        it, level, key, found_before = stack[-1]
         store.pop_to(level)  # before the generator goes on: it may consult the store (checks, concurrent branches)
         nxt = next(it, None)
         if nxt is None:
             stack.pop()
+            if key is not None and found == found_before:
+                failed.add(key)
             continue
         cfg, cs, why = nxt
         if not store.push(cs):
             if why is not None:
                 sem.fail(cfg.sit if why.kind != "constraint" or cfg.sit.parent is None else cfg.sit.parent, why)
             continue
-        count += 1
-        if deadline is not None and count % 256 == 0 and time.monotonic() > deadline:
+        if deadline is not None and time.monotonic() > deadline:
             raise TimeUp()
         if cfg.stack is None and sem.exogenous_next(cfg.sit) is not None:  # the program is done, the world is not
-            stack.append((sem.successors(cfg), store.level))
+            stack.append((sem.successors(cfg), store.level, None, found))
             continue
         if cfg.stack is None:
             if sem.trace is not None and cfg.sit.length < len(sem.trace):
                 name, args, t = sem.trace[cfg.sit.length]
                 sem.fail(cfg.sit, _finished_early(name, args, t))
                 continue
+            found += 1
             yield cfg.sit
             continue
-        stack.append((sem.successors(cfg), store.level))
+        key = sem.config_key(cfg)
+        if key is not None and key in failed:
+            continue
+        stack.append((sem.successors(cfg), store.level, key, found))
     store.pop_to(0)
 
 

@@ -13,9 +13,11 @@ both drive `Search`, so there is one semantics.
 """
 from __future__ import annotations
 
+import time
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from itertools import product
 
 from tgolc.compiler.errors import ExecutionError
@@ -30,6 +32,10 @@ from tgolc.runtime.trace import parse_number
 Value = ir.Obj | Lin
 
 
+class TimeUp(Exception):
+    """The search's deadline passed (`--time-limit`)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Situation:
     """do(action, parent) with the fluent values that hold in it (relational: set of true tuples)."""
@@ -39,6 +45,23 @@ class Situation:
     values: dict  # fluent name -> frozenset of tuples | dict tuple -> value
     length: int
     start: Lin  # start(s): the time of the last action, or the start of S0
+
+    @cached_property
+    def state(self) -> tuple | None:
+        """What the rest of a program can observe of this situation: its length (the `--max-steps`
+        bound), start and fluent values, hashable; None when any of them is an unknown of the store
+        (then the constraints on it matter too)."""
+        if not self.start.is_const:
+            return None
+        values = []
+        for name, v in self.values.items():
+            if isinstance(v, frozenset):
+                values.append((name, v))
+                continue
+            if any(isinstance(x, Lin) and not x.is_const for x in v.values()):
+                return None
+            values.append((name, frozenset((k, x.const if isinstance(x, Lin) else x) for k, x in v.items())))
+        return self.length, self.start.const, frozenset(values)
 
     def actions(self) -> list[GroundAction]:
         out, s = [], self
@@ -129,6 +152,8 @@ class Semantics(Evaluator):
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
         self.failures: list[tuple[int, Why]] = []  # under a schedule: every failure (the checker picks)
         self.deepest: Failure | None = None  # otherwise: the one that got furthest (the interpreter reports it)
+        self.deadline: float | None = None  # time.monotonic() at which the search gives up (search.explore sets it)
+        self.moves_made = 0
 
     def fail(self, sit: Situation, why: Why) -> None:
         if self.trace is not None:
@@ -137,6 +162,20 @@ class Semantics(Evaluator):
         failure = Failure(sit, why)
         if failure.outranks(self.deepest):
             self.deepest = failure
+
+    def config_key(self, cfg: Config) -> tuple | None:
+        """A hashable key such that configurations with equal keys have the same futures (the same
+        executions after them, the same failures at the same depths), or None when that is not
+        known: when a time, a fluent value or a binding is an unknown of the store (its constraints,
+        which the key leaves out, matter then), or the continuation is long (the key would cost more
+        than it saves). Used to prune configurations already explored without an execution."""
+        if self.trace is not None or cfg.sit.state is None:
+            return None
+        try:
+            stack = _stack_key(cfg.stack, [_KEY_BUDGET])
+            return stack, _env_key(cfg.env), cfg.sit.state, cfg.unfold
+        except (_NoKey, TypeError):  # TypeError: a value that is not hashable
+            return None
 
     # ----------------------------------------------------------------- the state: a situation
     def now(self, sit: Situation) -> Lin:
@@ -384,6 +423,7 @@ class Semantics(Evaluator):
             return
         todo = [(self.moves(cfg, finals), acc)]
         while todo:
+            self.tick()
             it, base = todo[-1]
             move = next(it, None)
             if move is None:
@@ -401,6 +441,12 @@ class Semantics(Evaluator):
                 yield nxt, both, why, True
             else:
                 todo.append((self.moves(nxt, finals), both))
+
+    def tick(self) -> None:
+        """Count a move; past the deadline, stop the search (every 256 moves: a clock read is dearer)."""
+        self.moves_made += 1
+        if self.deadline is not None and self.moves_made % 256 == 0 and time.monotonic() > self.deadline:
+            raise TimeUp()
 
     def steps(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()):
         return ((c, cs, why) for c, cs, why, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc)
@@ -687,6 +733,47 @@ def _firing(interrupt: ir.Interrupt) -> ir.Prog:
 class _Condition(ir.Test):
     """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
     conditionals and loops test their condition together with the first step of the branch)."""
+
+
+class _NoKey(Exception):
+    """A configuration has no key (`Semantics.config_key`)."""
+
+
+_KEY_BUDGET = 1000  # most continuation entries (all threads' together) a key is built from
+
+
+def _stack_key(stack, budget: list) -> tuple:
+    """The continuation as a hashable key: program nodes by identity (the model's, and the memoised
+    tests and firings, live as long as the search), running concurrent programs by their threads
+    (the copies of a `||*` as a multiset: which copy started first changes the order of the
+    search, not its results), saved bindings by their values."""
+    out = []
+    while stack is not None:
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise _NoKey()
+        item, stack = stack
+        match item:
+            case ("restore", saved):
+                out.append(("restore", _env_key(saved)))
+            case ConcFrame(node=node, threads=threads, kind=kind, env=env):
+                keys = [None if t is None else (_stack_key(t.stack, budget), _env_key(t.env)) for t in threads]
+                shape = frozenset(Counter(keys).items()) if kind == "||*" else tuple(keys)
+                out.append((id(node), kind, _env_key(env), shape))
+            case _:
+                out.append(id(item))
+    return tuple(out)
+
+
+def _env_key(env: Env) -> frozenset:
+    out = []
+    for var, v in env.items():
+        if isinstance(v, Lin):
+            if not v.is_const:
+                raise _NoKey()
+            v = v.const
+        out.append((id(var), v))
+    return frozenset(out)
 
 
 def _same_as_earlier(threads: tuple, i: int) -> bool:

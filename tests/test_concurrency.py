@@ -206,6 +206,32 @@ def test_long_runs_do_not_nest_a_frame_per_step(body, actions):
     assert result.status == "execution" and len(result.executions[0].actions) == actions
 
 
+# regression: with no execution within --max-steps, the search went through every interleaving of
+# the copies' actions (exponentially many; `--max-steps 100` ran over 300 s). Configurations whose
+# subtree had no execution are now remembered where no unknown is involved, and the many
+# interleavings that reach the same copies and the same n are explored once: the number of moves
+# grows with the square of the bound, and the answer is still the honest "cut, not proven"
+def test_a_search_without_execution_does_not_revisit_interleavings():
+    from tgolc.runtime.interpreter import executions
+
+    model = load_model_text(COUNTERS + "main { { a(now); b(now) } ||*; ?(n >= 400) }")
+    holder: list = []
+    assert list(executions(model, Limits(max_steps=40), sem_out=holder)) == []
+    sem = holder[0]
+    assert sem.cut and sem.deepest.why.kind == "limit" and sem.deepest.depth == 40
+    assert sem.moves_made < 10_000, sem.moves_made  # 2983 moves; every interleaving: well over a million
+    result = interpret(model, limits=Limits(max_steps=40))
+    assert result.status == "unknown" and result.cut and not result.timed_out
+
+
+# regression: the time limit was looked at only between the search's choice points, so a thread's
+# step that takes long to find (here: a million loop iterations without an action) ran past it
+def test_the_time_limit_holds_inside_a_threads_step():
+    model = load_model_text(COUNTERS + "main { { while true do ?(true) endwhile } || a(1) }")
+    result = interpret(model, limits=Limits(max_unfold=10**6), time_limit=0.5)
+    assert result.timed_out and result.status == "unknown" and not result.executions
+
+
 # ---------------------------------------------------------------------------------------------- checker
 def test_the_checker_judges_priority_without_the_schedule():
     # the schedule goes on with b, but the program can do a(2) there: b must wait, whatever comes next
