@@ -137,7 +137,8 @@ def _interpret(args) -> int:
             print(f"best{'' if complete else ' of these'}: {goal.name} = {_optimum_text(opt, goal.sense)} (execution {i})",
                   file=out if complete else status_out)
         if complete:
-            print(f"{len(docs)} execution(s)", file=out)
+            more = f" ({result.derivations} derivations)" if result.derivations != len(docs) else ""
+            print(f"{len(docs)} execution(s){more}", file=out)
     return 0
 
 

@@ -25,6 +25,15 @@ class Execution:
     # the objective's optimum over every time this action sequence allows (None unless asked for):
     # what the compiler optimises, where `schedule.objective` is its value at chooseTimes' times
     best: Optimum | None = None
+    derivations: int = 1  # the search's ways to this schedule (see `interpret`)
+
+    def merge(self, other: Execution, objective: Objective) -> None:
+        """Another derivation of the same schedule: counted, and its optimum kept if it is better
+        (the times it allows may differ, e.g. a branch's test of `now` taken before or after another
+        branch's action, though chooseTimes picks the same ones)."""
+        self.derivations += 1
+        if other.best is not None and (self.best is None or better(other.best, self.best, objective)):
+            self.best = other.best
 
 
 @dataclass
@@ -37,6 +46,12 @@ class InterpretResult:
     seconds: float
     deepest: Failure | None = None  # the failure with the most actions behind it: why there is no execution
     objective: Objective = Objective.makespan()  # what each execution's schedule reports
+
+    @property
+    def derivations(self) -> int:
+        """The search's derivations behind the executions listed (more than them where several
+        derivations give the same schedule)."""
+        return sum(ex.derivations for ex in self.executions)
 
     def best(self) -> tuple[int, Optimum] | None:
         """The execution (1-based) whose times can reach the best objective value, and that value; None
@@ -130,7 +145,13 @@ def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = Non
               time_limit: float | None = None, objective: Objective | None = None) -> InterpretResult:
     """The first execution (`all`: every one, each with its objective's optimum, so that the best
     compares with the compiler's). `objective`: what to report (default: the program's declaration,
-    else the makespan)."""
+    else the makespan).
+
+    Under `all` each distinct schedule (the actions with the arguments and times chooseTimes gives
+    them: the ground situation the paper's query answers) is listed once, at its first derivation in
+    search order, with the best optimum over the derivations that give it: the search derives one
+    schedule in several ways where a concurrent branch's test can come before or after another
+    branch's action (ConGolog's tests are steps), and each way may allow other times."""
     goal = objective or Objective.of_model(model)
     limits = limits or Limits()
     start = time.monotonic()
@@ -139,10 +160,17 @@ def interpret(model: ir.Model, *, all: bool = False, limits: Limits | None = Non
     holder: list[Semantics] = []
     exhausted = timed_out = False
     try:
+        index: dict[tuple, Execution] = {}
         for ex in executions(model, limits, deadline, holder, goal, optima=all):
-            found.append(ex)
             if not all:
+                found.append(ex)
                 break
+            key = tuple((a.name, a.args, a.time) for a in ex.schedule.actions)
+            if key in index:
+                index[key].merge(ex, goal)
+            else:
+                index[key] = ex
+                found.append(ex)
         else:
             exhausted = True
     except TimeUp:

@@ -105,12 +105,12 @@ def test_interpret_all_reports_the_declared_objective_and_its_best_as_compile_fi
     run = run_cli("interpret", path, "--all")
     assert run.status == 0, run
     lines = run.out.splitlines()
-    assert "maximize = 1 at these times; at best 5 for these actions" in lines
+    # both branches of the choice give the schedule a(1) b(1): one execution, two derivations, at best
+    # the better one's 7 (a(x) with x = 3 lets b wait until 7; a(1) only until 5)
     assert "maximize = 1 at these times; at best 7 for these actions" in lines
-    assert "best: maximize = 7 (execution 2)" in lines
+    assert lines[-2:] == ["best: maximize = 7 (execution 1)", "1 execution(s) (2 derivations)"]
     docs = [json.loads(line) for line in run_cli("interpret", path, "--all", "--json").out.splitlines()]
     assert [(d["objective"], d["optimum"]) for d in docs] == [
-        ({"name": "maximize", "value": "1"}, {"value": "5", "attained": True}),
         ({"name": "maximize", "value": "1"}, {"value": "7", "attained": True})]
     compiled = json.loads(run_cli("compile", path, "--json").out)
     assert compiled["status"] == "optimal" and compiled["objective"]["value"] == "7"

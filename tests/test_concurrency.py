@@ -263,6 +263,31 @@ def test_interpret_all_lists_exactly_the_interleavings():
                    [("c", "2"), ("a", "2"), ("b", "3")]]
 
 
+# regression: --all listed one execution per derivation, so an action sequence came once per place a
+# branch's test of `now` can take among the other branch's actions (examples/coffee_concurrent.gol:
+# 1828 "executions" of 6 action sequences). Each sequence is now listed once, at its first
+# derivation, with the best optimum over all of them: here a b is derived first with b's test after
+# a (t <= 1: at best 1), then with the test before a (t <= 10: at best 10)
+def test_interpret_all_lists_each_action_sequence_once_with_its_best_derivation():
+    text = ACTIONS + "main { pi t { ?(t <= 10); a(t) } || { ?(now <= 1); b(now) } }\nmaximize now;\n"
+    result = interpret(load_model_text(text), all=True)
+    assert [[a.name for a in e.actions] for e in result.executions] == [["a", "b"], ["b", "a"]]
+    assert [e.derivations for e in result.executions] == [2, 1] and result.derivations == 3
+    assert [(e.best.bound, e.best.attained) for e in result.executions] == [(10, True), (10, True)]
+    assert [e.schedule.objective[1] for e in result.executions] == [0, 0]  # chooseTimes' of the first derivation
+    assert result.best()[0] == 1 and result.best()[1].bound == 10
+    first = interpret(load_model_text(text))  # the first answer is the paper's, as before
+    assert [(a.name, str(a.time)) for a in first.executions[0].schedule.actions] == [("a", "0"), ("b", "0")]
+
+
+def test_interpret_all_says_how_many_derivations_it_merged(tmp_path):
+    program = tmp_path / "twice.gol"
+    program.write_text(ACTIONS + "main { pi t { ?(t <= 10); a(t) } || { ?(now <= 1); b(now) } }\nmaximize now;\n")
+    run = run_cli("interpret", str(program), "--all")
+    assert run.status == 0, run.err
+    assert run.out.splitlines()[-2:] == ["best: maximize = 10 (execution 1)", "2 execution(s) (3 derivations)"]
+
+
 # the compiler against the interpreter on hand-worked programs of each construct: (body, horizon, the
 # least makespan over every execution the interpreter finds within the horizon, None: no execution)
 COMPILED = [
