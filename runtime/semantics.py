@@ -710,6 +710,8 @@ class ConcFrame:
         that has ended is dropped)."""
         thread = Thread(cfg.stack, cfg.env) if cfg.stack is not None else None
         kept = (thread,) if thread is not None or self.kind != "||*" else ()
+        if thread is not None and self.kind in ("||", "||*") and _ends_in_interleaving(thread.stack):
+            kept = tuple(t for t in thread.stack[0].threads if t is not None)
         return ConcFrame(self.node, self.threads[:i] + kept + self.threads[i + 1:], self.kind, self.env)
 
     def add(self, cfg: Config) -> ConcFrame:
@@ -733,6 +735,20 @@ def _firing(interrupt: ir.Interrupt) -> ir.Prog:
 class _Condition(ir.Test):
     """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
     conditionals and loops test their condition together with the first step of the branch)."""
+
+
+def _ends_in_interleaving(stack) -> bool:
+    """Is this thread a running `||` and nothing after it but restored bindings? Then its branches
+    are the frame's own: `d1 || (d2 || d3)` steps d1, d2, d3 in this order and ends when all three
+    can, as `d1 || d2 || d3` does, so a procedure that recurses through `||` keeps one frame."""
+    frame, rest = stack
+    if not isinstance(frame, ConcFrame) or frame.kind != "||":
+        return False
+    while rest is not None:
+        if not (isinstance(rest[0], tuple) and rest[0][0] == "restore"):
+            return False
+        rest = rest[1]
+    return True
 
 
 class _NoKey(Exception):

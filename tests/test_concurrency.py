@@ -206,6 +206,25 @@ def test_long_runs_do_not_nest_a_frame_per_step(body, actions):
     assert result.status == "execution" and len(result.executions[0].actions) == actions
 
 
+# regression: a procedure that recurses through `||` nested a frame per call, and raised
+# RecursionError after a couple of hundred calls; a branch that is a running `||` with nothing
+# after it is now spliced into the frame around it (the same steps in the same order)
+@pytest.mark.parametrize("body", ["b(now) || p", "p || b(now)"])
+def test_a_procedure_recursing_through_interleaving_does_not_nest(body):
+    import sys
+    model = load_model_text(COUNTERS + f"proc p a(now); if n < 250 then {{ {body} }} endif endproc\nmain {{ p }}")
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(1000)
+    try:
+        result = interpret(model)
+    finally:
+        sys.setrecursionlimit(limit)
+    assert result.status == "execution" and len(result.executions[0].actions) == 499
+    small = load_model_text(COUNTERS + f"proc p a(now); if n < 3 then {{ {body} }} endif endproc\nmain {{ p }}")
+    orders = [[a.name for a in e.actions] for e in interpret(small, all=True).executions]
+    assert len(orders) == len({tuple(o) for o in orders}) and all(o.count("a") == 3 and o.count("b") == 2 for o in orders)
+
+
 # regression: with no execution within --max-steps, the search went through every interleaving of
 # the copies' actions (exponentially many; `--max-steps 100` ran over 300 s). Configurations whose
 # subtree had no execution are now remembered where no unknown is involved, and the many
