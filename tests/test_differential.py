@@ -608,7 +608,11 @@ def test_concurrent_programs_compile_to_the_interpreters_best():
     def concurrent(case):
         model = _model(case)
         objective = objective_of(model, case.objective)
-        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        try:
+            truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        except RecursionError:  # the interpreter nests a frame per `||*` step (reported, not this test's subject)
+            tally["interpreter recursion"] += 1
+            assume(False)
         assume(truth.complete)
         result = _compile(model, case, tally)
         if result is None:
