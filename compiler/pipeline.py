@@ -2,7 +2,9 @@
 
   1. parse       a path or a text                -> declarations (ast)             once per compile
   2. resolve     declarations, --objective       -> ir.Model and its Objective     once per compile
-  3. ground      ir.Model                        -> Automaton (compiler/passes/ground.py)
+  3. ground      ir.Model, horizon               -> Automaton (compiler/passes/ground.py); return stacks deeper
+                 than 64 frames only as deep as executions of at most --horizon (else MAX_DEEPENING)
+                 actions reach: the Automaton says so (`within`), and 8 claims no more than that
   4. compress    Automaton                       -> Automaton whose edges are chains of actions
                  (compiler/passes/chains.py); back-map: every edge keeps its chain's actions
   5. analyse     Automaton                       -> Bounds: fewest/most steps, most actions (passes/horizon.py)
@@ -121,7 +123,7 @@ def compile_resolved(model: ir.Model, goal: Objective, options: Options, deadlin
     t0 = _time.monotonic()
     exact = Executable(model, goal, program, deadline)
     try:
-        aut = automaton(model, deadline)  # 3, 4
+        aut = automaton(model, deadline, horizon=grounding_horizon(options))  # 3, 4
         seconds["ground"] = _time.monotonic() - t0
         result, actions = solve_automaton(aut, goal, options, deadline, seconds, exact)  # 5 to 9
     except TimeLimitReached as e:
@@ -141,16 +143,22 @@ def compile_resolved(model: ir.Model, goal: Objective, options: Options, deadlin
 
 # ---------------------------------------------------------------------------------------------
 # 3-4. ground and compress chains
-def automaton(model: ir.Model, deadline: Deadline, prefix=None):
+def grounding_horizon(options: Options) -> int:
+    """The most actions of the executions a compile looks at: --horizon, else deepening's last horizon."""
+    return options.horizon if options.horizon is not None else MAX_DEEPENING
+
+
+def automaton(model: ir.Model, deadline: Deadline, prefix=None, horizon: int | None = None):
     """The program's automaton with its chains compressed; with `prefix` (executed actions), the automaton
-    of its continuations (None when the prefix walk does not model the program's state)."""
+    of its continuations (None when the prefix walk does not model the program's state). `horizon`: the
+    executions that matter have at most that many actions (deep return stacks are cut by it)."""
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground, world_actions
 
     world = world_actions(model, prefix or [])  # the exogenous actions that happened
     if world is None:
         return None
-    aut = ground(model, deadline=deadline, world=world)
+    aut = ground(model, deadline=deadline, world=world, horizon=horizon)
     if prefix is not None:
         from tgolc.compiler.passes.prefix import after_prefix
         aut = after_prefix(aut, prefix, world)
@@ -211,6 +219,10 @@ def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, 
     run = _Run(aut, goal, options, seconds, deadline, executable)
     if choose_encoding(aut, goal, options.encoding) == "arcs":
         return run.arcs(bounds)
+    if bounds.shortest is None and aut.within is not None:
+        return CompileResult(Status.INFEASIBLE, aut.within, goal.name, seconds=seconds,
+                             message=f"no execution within horizon {aut.within} (at most {aut.within} actions): no path "
+                                     "of its control graph within it ends; longer executions may exist"), None
     if bounds.shortest is None:
         return CompileResult(Status.INFEASIBLE, None, goal.name, provably_bounded=True, seconds=seconds,
                              message="no execution: the program can never finish (no path of its control graph ends)"), None
@@ -218,6 +230,8 @@ def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, 
     if horizon is not None or longest is not None:
         h, most = (horizon, horizon) if horizon is not None else (max(longest, 0), None)
         result, actions = run.steps(h, most, most is None or (most_actions is not None and most >= most_actions))
+        if most is None and aut.within is not None:  # every path: every execution of at most `within` actions
+            result.horizon = most = aut.within
         result.message = _message(result, [(h, most)])
         return result, actions
     return _deepen(run, max(bounds.shortest, 1), most_actions)
@@ -269,15 +283,18 @@ class _Run:
         bounded = horizon is None or (bounds.most_actions is not None and horizon >= bounds.most_actions)
         result, actions = self.answer(milp, horizon, bounded,
                                       lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline))
-        result.message = _message(result, [(horizon, horizon)] if horizon is not None else [])
+        if self.aut.within is not None:  # every path of the automaton: every execution of at most `within` actions
+            result.horizon = horizon if horizon is not None else self.aut.within
+        result.message = _message(result, [(result.horizon, result.horizon)] if result.horizon is not None else [])
         return result, actions
 
     def answer(self, milp, horizon: int | None, bounded: bool, closure):
         """Solve the program's MILP and make its status honest; `closure()`: the same model without the
         strict inequalities' margin. (result, the action sequence to report or None)."""
         solved = self.milp(milp, emit=True)
+        # an automaton cut by the horizon (`within`) holds no proof about longer executions
         result = CompileResult(solved.status, horizon, self.goal.name, gap=solved.gap, stats=milp.stats,
-                               seconds=self.seconds, provably_bounded=bounded)
+                               seconds=self.seconds, provably_bounded=bounded and self.aut.within is None)
         _assumed_bound(result, milp)
         exact_strict = milp.margin_proven or solved.strict  # no margin, or one that loses nothing
         actions = None
@@ -468,7 +485,13 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
     if best is None:
         last.message = _message(last, [(t, t) for t in tried])
         return last, None
-    if best.status == Status.OPTIMAL and not (best.provably_bounded or best.longer_checked):
+    within = run.aut.within
+    if within is not None and best.status == Status.OPTIMAL and (best.provably_bounded or best.longer_checked):
+        # the proof over longer executions holds on an automaton that has every execution of at most `within`
+        best.provably_bounded = best.longer_checked = False
+        best.horizon = within
+        best.message = _message(best, [(t, t) for t in tried])
+    elif best.status == Status.OPTIMAL and not (best.provably_bounded or best.longer_checked):
         best.status = Status.FEASIBLE
         best.message = (f"best within horizon {best.horizon}: no proof covers executions of more than "
                         f"{best.horizon} actions, which may be better")

@@ -103,7 +103,7 @@ class _Compressor:
                 end, walk = edge
                 self.emit(nodes, index[a], index[end], walk)
         return Automaton(self.aut.model, nodes, index[self.aut.root], self.aut.effects, self.aut.registers,
-                         self.aut.constants)
+                         self.aut.constants, within=self.aut.within)
 
     def segment(self, start: int, first, local: bool = True):
         walk = _Walk(Lin.var(NOW), {}, {}, [], [], [], set(), set(), local)

@@ -15,7 +15,13 @@ state (`GroundState`). `ground` then runs the passes simplify.py (static literal
 dead_ends.py (the ways that cannot end dropped) and liveness.py (the registers live at each state).
 
 Procedure calls in tail position become jumps (so tail recursion is finite); other calls push a
-return frame; a program whose grounding does not stay finite within the node limit is refused.
+return frame. A return stack of at most MAX_RETURN_FRAMES frames is grounded whatever its depth
+costs; a deeper one only within the horizon (`ground(horizon=H)`): each frame stands for the actions
+its caller performs before the call and after it (passes/horizon.py, `actions_before_calls` and
+`fewest_actions`), and a control state whose stack needs more than H actions is left out (the
+automaton then holds every execution of at most H actions: `Automaton.within`). Refused: a deeper
+stack without a horizon, inside a concurrent program, or of more than MAX_RETURN_FRAMES frames that
+stand for no action (no horizon bounds those); and a grounding beyond the node limit.
 A numeric argument is a constant of the control state when it is one, except where it changes along
 a tail recursion: there (`proc q(T) a(T); {nil | q(T + 4)} endproc`, called as `q(0)`) it is a
 register, for parameters whose value only flows into action times and such parameters
@@ -37,6 +43,7 @@ from itertools import count, product
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
 from tgolc.compiler.passes.dead_ends import without_dead_ends
+from tgolc.compiler.passes.horizon import INF, actions_before_calls, fewest_actions, fewest_in
 from tgolc.compiler.passes.liveness import live_registers
 from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeric_arguments
 from tgolc.compiler.passes.simplify import static_literals
@@ -72,23 +79,26 @@ from tgolc.compiler.semantics.evaluate import Env, Evaluator, free_vars, walk
 from tgolc.compiler.semantics.linear import Lin
 from tgolc.compiler.semantics.tables import Undefined
 
-MAX_RETURN_FRAMES = 64  # return frames of non-tail calls on one control state
+MAX_RETURN_FRAMES = 64  # return frames grounded whatever the horizon (deeper: within it), and frames that stand for no action
 MAX_EFFECT_CASES = 6  # conditional effects of one ground action that read the state: 2^6 edges at most
 MAX_UNROLLED_VALUES = 64  # constants one tail-recursive call gives a parameter before it becomes a register
 
 
 def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DEADLINE,
-           world: dict | None = None) -> Automaton:
+           world: dict | None = None, horizon: int | None = None) -> Automaton:
     """The automaton, its static literals decided (passes/simplify.py), its dead ends dropped
     (passes/dead_ends.py) and its live registers computed (passes/liveness.py). `world`: the exogenous actions that happened (`world_actions`),
-    whose effects count among what may change a fluent."""
+    whose effects count among what may change a fluent. `horizon`: the most actions of the executions that
+    matter, by which return stacks deeper than MAX_RETURN_FRAMES are cut (None: such a stack is refused)."""
     refuse_numeric_arguments(model)
-    aut = _Grounder(model, max_nodes, deadline).run()
+    grounder = _Grounder(model, max_nodes, deadline, horizon)
+    aut = grounder.run()
     for ga, (_, effects) in (world or {}).items():
         aut.effects.setdefault(ga, effects)
     aut = live_registers(without_dead_ends(static_literals(aut, deadline)))
     constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
-    return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants)
+    return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants,
+                     within=horizon if grounder.cut else None)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
@@ -149,9 +159,16 @@ class _Grounder(Evaluator):
     TRUE = TRUE
     merge_disjuncts = False  # alternatives become guards of a disjunction (r_or) or edges: a repeat costs nothing
 
-    def __init__(self, model: ir.Model, max_nodes: int, deadline: Deadline = NO_DEADLINE):
+    def __init__(self, model: ir.Model, max_nodes: int, deadline: Deadline = NO_DEADLINE, horizon: int | None = None):
         super().__init__(model)
         self.max_nodes = max_nodes
+        self.horizon = horizon
+        self.cut = False  # a control state that an execution of more than `horizon` actions might reach was left out
+        self.lower: tuple | None = None  # (fewest_actions, actions_before_calls), once a stack is deep
+        # per continuation (by id, the stack kept alive): (its number, its return frames); and what it needs
+        self.stack_ids: dict[int, tuple] = {}
+        self.interned: dict[tuple, int] = {}
+        self.needs: dict[int, tuple] = {}
         self.deadline = deadline
         self.nodes: list[Node] = []
         self.index: dict[tuple, int] = {}
@@ -205,18 +222,15 @@ class _Grounder(Evaluator):
         self.resolve_priorities()
         return Automaton(self.model, self.nodes, root, self.effects, self.registers, [])
 
-    def node(self, config) -> int:
+    def node(self, config) -> int | None:
+        """The node of a configuration; None when it is left out (its return stack needs more actions
+        than the horizon)."""
         stack, env, ostate = config
-        key = _config_key(config)
-        depth = sum(1 for item in key[0] if item[0] == "restore")
-        if depth > MAX_RETURN_FRAMES:
-            raise CompileError(f"a procedure call that is not in tail position recurses more than {MAX_RETURN_FRAMES} "
-                               "levels deep: the compiler cannot unroll a growing return stack",
-                               getattr(stack[0], "span", None) if stack else None,
-                               hint=f"at {_label(stack)}; make the recursive call the last statement of its procedure "
-                                    "(tail recursion), or use the interpreter")
+        key = self.config_key(config)
         if key in self.index:
             return self.index[key]
+        if self.depth(stack) > MAX_RETURN_FRAMES and self.beyond_horizon(stack):
+            return None
         if len(self.nodes) >= self.max_nodes:
             raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
                                hint=self.size_hint())
@@ -225,6 +239,83 @@ class _Grounder(Evaluator):
         self.nodes.append(Node(i, (), ostate, label=self.label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
+
+    def beyond_horizon(self, stack) -> bool:
+        """Does a control state with this return stack (deeper than MAX_RETURN_FRAMES) need more actions
+        than the horizon? Refused where no horizon bounds the stack."""
+        needs = None if self.horizon is None else self.stack_needs(stack)
+        if needs is None or needs[1] > MAX_RETURN_FRAMES:
+            span = getattr(stack[0], "span", None) if stack else None
+            if self.horizon is None:
+                why = "without a horizon the compiler does not unroll a growing return stack"
+            elif needs is None:
+                why = "the compiler does not unroll a growing return stack inside a concurrent program"
+            else:
+                why = "with no action between the calls and their returns, so that no horizon bounds its return stack"
+            raise CompileError(f"a procedure call that is not in tail position recurses more than {MAX_RETURN_FRAMES} "
+                               f"levels deep {why}", span,
+                               hint=f"at {_label(stack)}; make the recursive call the last statement of its procedure "
+                                    "(tail recursion), let the procedure act around it, or use the interpreter")
+        if needs[0] <= self.horizon:
+            return False
+        self.cut |= needs[0] != INF  # a state that can never end is on no execution: leaving it out loses nothing
+        return True
+
+    def stack_needs(self, stack) -> tuple[float, int] | None:
+        """(the fewest actions of an execution through a control state with this continuation, the number of
+        its return frames that stand for none); None inside a concurrent program. A return frame stands for
+        the actions its caller performed before the call (`actions_before_calls`, found by the statement
+        the caller goes on with, which follows the frame) and those it performs after it (its statements
+        down to the next frame); the statements above the first frame are the running procedure's rest."""
+        if self.lower is None:
+            fewest = fewest_actions(self.model)
+            self.lower = (fewest, actions_before_calls(self.model, fewest))
+        summary = _fold(stack, self.needs, (0, 0, 0), self.push_needs)
+        return None if summary is None else summary[:2]
+
+    def push_needs(self, stack, below):
+        """What `stack` needs, from what its rest needs: (fewest actions, frames that stand for none, fewest
+        actions of its statements above its first frame), None inside a concurrent program."""
+        item, rest = stack
+        if below is None or isinstance(item, (_Frame, _End)):
+            return None
+        total, free, lead = below
+        if isinstance(item, tuple):  # a return frame; its caller goes on with rest[0]
+            fewest, before = self.lower
+            charge = before.get(id(rest[0]), 0) if rest is not None else 0
+            return total + charge, free + (charge + lead == 0), 0
+        cost = self.memo("fewest", item, partial(fewest_in, item, self.lower[0]))
+        return total + cost, free, lead + cost
+
+    def config_key(self, config) -> tuple:
+        stack, env, ostate = config
+        return (self.stack_id(stack), _freeze(env), ostate)
+
+    def stack_id(self, stack) -> int:
+        """A number per distinct continuation, hash-consed: the key of a stack is its top item's and the
+        number of its rest, so a deep return stack costs one step to key, not its depth."""
+        return 0 if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)[0]
+
+    def depth(self, stack) -> int:
+        """The return frames on the stack."""
+        return 0 if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)[1]
+
+    def push_id(self, stack, below: tuple[int, int]) -> tuple[int, int]:
+        item = stack[0]
+        if isinstance(item, tuple):
+            key = ("restore", _freeze(item[1]))
+        elif isinstance(item, _Frame):
+            key = ("frame", item.kind, id(item.node), item.lock, _freeze(item.env),
+                   tuple(None if t is None else (self.stack_id(t[0]), _freeze(t[1])) for t in item.threads))
+        elif isinstance(item, _End):
+            key = ("end", self.stack_id(item.stack), _freeze(item.env))
+        else:
+            key = ("at", id(item))
+        key = (key, below[0])
+        sid = self.interned.get(key)
+        if sid is None:
+            sid = self.interned[key] = len(self.interned) + 1
+        return sid, below[1] + isinstance(item, tuple)
 
     def label(self, stack) -> str:
         """_label, once per program position (formatting a span builds a Path)."""
@@ -237,11 +328,13 @@ class _Grounder(Evaluator):
         if stack is None:
             self.nodes[n].final = True
             return []
-        return [self.emit(n, m) for m in self.moves(self.configs[n])]
+        return [dst for dst in (self.emit(n, m) for m in self.moves(self.configs[n])) if dst is not None]
 
-    def emit(self, src: int, m: _Move) -> int:
-        """The edge of a move, from node src; the index of its destination."""
+    def emit(self, src: int, m: _Move) -> int | None:
+        """The edge of a move, from node src; the index of its destination (None: left out, no edge)."""
         dst = self.node(m.config)
+        if dst is None:
+            return None
         if m.act is not None:
             ga, time = m.act
             edge = ActEdge(src, dst, ga, time, m.guard, m.span, effects=m.effects)
@@ -487,7 +580,7 @@ class _Grounder(Evaluator):
         """An edge's guard with its priority condition, computed on first use (a nested `>>`)."""
         pending = self.deferred.pop(id(e), None)
         if pending is not None:
-            blocked = [self.can_step(self.index[_config_key(c)], memo) for c in pending[1]]
+            blocked = [self.can_step(self.index[self.config_key(c)], memo) for c in pending[1]]
             e.guard = r_and([e.guard, *(r_not(b) for b in blocked)])
         return e.guard
 
@@ -932,11 +1025,6 @@ def _eliminate(r, reg, span):
     return r_and(keep + pairs)
 
 
-def _config_key(config) -> tuple:
-    stack, env, ostate = config
-    return (_stack_key(stack), _freeze(env), ostate)
-
-
 def _is_tail(rest) -> bool:
     """Nothing of the caller follows the call but a return: the caller's bindings are dead."""
     return rest is None or (isinstance(rest[0], tuple) and rest[0][0] == "restore")
@@ -1018,20 +1106,23 @@ def _uses(node, ctx):
                 yield from _uses(getattr(node, name), inner)
 
 
-def _stack_key(stack):
-    out = []
+def _fold(stack, memo: dict, bottom, push):
+    """push(stack, the value of its rest) from the bottom up (`bottom` below the last item), memoised per
+    stack by id in `memo` (which keeps each stack alive): a continuation shares its rest with the one it
+    came from, so a new one costs a step or two, whatever its depth."""
+    pending = []
+    value = bottom
     while stack is not None:
-        item, stack = stack
-        if isinstance(item, tuple):
-            out.append(("restore", _freeze(item[1])))
-        elif isinstance(item, _Frame):
-            out.append(("frame", item.kind, id(item.node), item.lock, _freeze(item.env),
-                        tuple(None if t is None else (_stack_key(t[0]), _freeze(t[1])) for t in item.threads)))
-        elif isinstance(item, _End):
-            out.append(("end", _stack_key(item.stack), _freeze(item.env)))
-        else:
-            out.append(("at", id(item)))
-    return tuple(out)
+        hit = memo.get(id(stack))
+        if hit is not None:
+            value = hit[1]
+            break
+        pending.append(stack)
+        stack = stack[1]
+    for st in reversed(pending):
+        value = push(st, value)
+        memo[id(st)] = (st, value)
+    return value
 
 
 def _label(stack) -> str:

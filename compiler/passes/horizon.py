@@ -10,9 +10,16 @@ cycle through the edge passes an action that makes g true, is taken at most once
 `deliverOneCoffee` serving person p requires `not hasCoffee(p)`, and `giveCoffee(p)` makes it
 true for good). If the automaton without its once-edges has no cycle, every execution has at most
 k + (k + 1) L actions, k once-edges and L the longest path of actions between them.
+
+Read off the program instead (for grounding, which cuts return stacks by the horizon:
+compiler/passes/ground.py): `fewest_actions`, the fewest actions a run of each procedure's body to its
+end performs, and `actions_before_calls`, the fewest a procedure performs before each of its calls
+that are not in tail position. Both are lower bounds over the program's structure (tests assumed to
+pass), so a control state they show cannot end within H actions is on no execution of at most H.
 """
 from __future__ import annotations
 
+from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import Automaton, RAnd, RLit
 
 INF = float("inf")
@@ -218,3 +225,80 @@ def _longest_without(aut: Automaton, once: set[int], weight) -> int | None:
                 state[m] = 1
                 stack.append((m, iter(succ[m])))
     return max(longest.values(), default=0)
+
+
+# ---------------------------------------------------------------------------------------------
+# lower bounds read off the program (for grounding's return stacks)
+def fewest_actions(model: ir.Model) -> dict[str, float]:
+    """Per procedure, the fewest actions of a run of its body to its end (INF: no run ends). The
+    greatest fixpoint of `fewest_in` from INF down: each round is the fewest over derivations one
+    call deeper, and a round that changes nothing has reached the fewest over every derivation."""
+    fewest = {name: INF for name in model.procs}
+    changed = True
+    while changed:
+        changed = False
+        for name, proc in model.procs.items():
+            value = fewest_in(proc.body, fewest)
+            if value < fewest[name]:
+                fewest[name], changed = value, True
+    return fewest
+
+
+def fewest_in(prog, fewest: dict[str, float]) -> float:
+    """The fewest actions a run of `prog` to its end performs, the procedures' own given by `fewest`.
+    A loop, a test, `||*` and interrupts may perform none (a test is assumed to pass)."""
+    match prog:
+        case ir.Act():
+            return 1
+        case ir.Call(proc=p):
+            return fewest[p.name]
+        case ir.Seq(items=items) | ir.Conc(items=items) | ir.PConc(items=items):  # every branch of `||` ends
+            return sum((fewest_in(x, fewest) for x in items), 0)
+        case ir.Choice(items=items):
+            return min(fewest_in(x, fewest) for x in items)
+        case ir.If(then=t, orelse=e):
+            return min(fewest_in(t, fewest), fewest_in(e, fewest))
+        case ir.Pi(body=b):
+            return fewest_in(b, fewest)
+    return 0
+
+
+def actions_before_calls(model: ir.Model, fewest: dict[str, float]) -> dict[int, float]:
+    """id(the statement that follows a call not in tail position) -> the fewest actions the procedure
+    (or main) performs before such a call: a return frame whose caller goes on with that statement
+    stands for that many actions already performed. A statement follows the call when it is the next
+    of a sequence, or the loop a loop's body ends in. Inside a concurrent program none are counted
+    (the branches share what came before them), nor for the frame a concurrent program's end pushes."""
+    out: dict[int, float] = {}
+
+    def visit(prog, before: float, after, counting: bool) -> None:
+        match prog:
+            case ir.Call():
+                if after is not None:
+                    out[id(after)] = min(out.get(id(after), INF), before if counting else 0)
+            case ir.Seq(items=items):
+                for i, item in enumerate(items):
+                    visit(item, before, items[i + 1] if i + 1 < len(items) else after, counting)
+                    before += fewest_in(item, fewest)
+            case ir.Choice(items=items):
+                for item in items:
+                    visit(item, before, after, counting)
+            case ir.If(then=t, orelse=e):
+                visit(t, before, after, counting)
+                visit(e, before, after, counting)
+            case ir.Pi(body=b):
+                visit(b, before, after, counting)
+            case ir.While(body=b) | ir.Star(body=b):
+                visit(b, before, prog, counting)
+            case ir.Conc() | ir.PConc() | ir.ConcStar() | ir.Interrupts():
+                if after is not None:  # the frame that restores the bindings when it ends stands for none
+                    out[id(after)] = 0
+                bodies = [i.body for i in prog.items] if isinstance(prog, ir.Interrupts) else \
+                    [prog.body] if isinstance(prog, ir.ConcStar) else list(prog.items)
+                for body in bodies:
+                    visit(body, 0, None, False)
+
+    visit(model.main, 0, None, True)
+    for proc in model.procs.values():
+        visit(proc.body, 0, None, True)
+    return out

@@ -292,6 +292,9 @@ class Automaton:
     effects: dict[GroundAction, Effects]
     registers: dict[object, str]  # register -> readable name
     constants: list[Fraction]  # every number of the program and its data (for bounds)
+    # None: the automaton holds every execution of the program; N: every execution of at most N actions,
+    # and maybe not longer ones (grounding left out return stacks too deep to end within N: passes/ground.py)
+    within: int | None = None
     # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
     # complete when it is built (every pass builds a new one), so what is read off it never changes
     analyses: dict = field(default_factory=dict, compare=False, repr=False)
