@@ -3,7 +3,7 @@
   1. parse       a path or a text                -> declarations (ast)             once per compile
   2. resolve     declarations, --objective       -> ir.Model and its Objective     once per compile
   3. ground      ir.Model, horizon               -> Automaton (compiler/passes/ground.py); return stacks deeper
-                 than 64 frames only as deep as executions of at most --horizon (else MAX_DEEPENING)
+                 than 64 frames only as deep as executions of at most --horizon (else DEEP_STACK_HORIZON)
                  actions reach: the Automaton says so (`within`), and 8 claims no more than that
   4. compress    Automaton                       -> Automaton whose edges are chains of actions
                  (compiler/passes/chains.py); back-map: every edge keeps its chain's actions
@@ -38,6 +38,7 @@ from tgolc.compiler.result import OBJECTIVE_WORDS, SENSES, CompileResult, Object
 from tgolc.compiler.semantics import ir
 
 MAX_DEEPENING = 1024
+DEEP_STACK_HORIZON = 256  # without --horizon: return stacks deeper than 64 frames are grounded for executions this long
 DEEPER_AFTER_FIRST = 2  # deepening goes on this many doublings past the first horizon with a schedule, while it improves
 ENCODINGS = ("auto", "steps", "arcs")
 AUTO_ORDER = ("arcs", "steps")  # `auto`: the first encoding that supports the program and its objective
@@ -144,8 +145,9 @@ def compile_resolved(model: ir.Model, goal: Objective, options: Options, deadlin
 # ---------------------------------------------------------------------------------------------
 # 3-4. ground and compress chains
 def grounding_horizon(options: Options) -> int:
-    """The most actions of the executions a compile looks at: --horizon, else deepening's last horizon."""
-    return options.horizon if options.horizon is not None else MAX_DEEPENING
+    """The most actions of the executions whose return stacks grounding unrolls beyond 64 frames: --horizon,
+    else DEEP_STACK_HORIZON (the cost of grounding and compressing such a stack grows with its depth)."""
+    return options.horizon if options.horizon is not None else DEEP_STACK_HORIZON
 
 
 def automaton(model: ir.Model, deadline: Deadline, prefix=None, horizon: int | None = None):
@@ -227,11 +229,11 @@ def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, 
         return CompileResult(Status.INFEASIBLE, None, goal.name, provably_bounded=True, seconds=seconds,
                              message="no execution: the program can never finish (no path of its control graph ends)"), None
     horizon, longest, most_actions = options.horizon, bounds.longest, bounds.most_actions
+    if aut.within is not None and horizon is None:  # cut at deepening's last horizon: its longest path proves little
+        longest = None
     if horizon is not None or longest is not None:
         h, most = (horizon, horizon) if horizon is not None else (max(longest, 0), None)
         result, actions = run.steps(h, most, most is None or (most_actions is not None and most >= most_actions))
-        if most is None and aut.within is not None:  # every path: every execution of at most `within` actions
-            result.horizon = most = aut.within
         result.message = _message(result, [(h, most)])
         return result, actions
     return _deepen(run, max(bounds.shortest, 1), most_actions)
@@ -464,7 +466,9 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
     while the best value improves, at most DEEPER_AFTER_FIRST more times; `optimal` only where an argument
     covers every longer execution (`_longer_cannot_win`), else `feasible`, best within the last horizon."""
     best, best_actions, tried, last, first = None, None, [], None, None
-    while h <= MAX_DEEPENING:
+    limit = run.aut.within  # an automaton cut by grounding has no execution of more actions to look for
+    h = min(h, limit) if limit is not None else h
+    while h <= (limit or MAX_DEEPENING):
         result, actions = run.steps(h, h, most_actions is not None and h >= most_actions)
         tried.append(h)
         last = result
@@ -481,7 +485,9 @@ def _deepen(run: _Run, h: int, most_actions: int | None):
                 break
         elif run.expired() or (result.status == Status.UNKNOWN and not result.unproven_infeasible):  # the time limit
             break
-        h *= 2
+        if limit is not None and h >= limit:
+            break
+        h = min(h * 2, limit) if limit is not None else h * 2
     if best is None:
         last.message = _message(last, [(t, t) for t in tried])
         return last, None
