@@ -106,7 +106,7 @@ def explain_model(model: ir.Model, objective: tuple, horizon: int | None = None,
     from tgolc.compiler.passes.horizon import action_bounds
     from tgolc.compiler.passes.timebounds import time_bound
 
-    aut = ground(model, deadline=deadline)
+    aut = ground(model, deadline=deadline, horizon=horizon)  # a return stack deeper than 64 frames: within it
     shortest, longest = action_bounds(aut, "actions")
     if shortest is None:
         return Explanation("none", horizon or 0, message="no explanation: no path of the program's control graph "

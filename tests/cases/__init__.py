@@ -795,6 +795,43 @@ CASES += [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED]
 BY_ID.update({c.id: c for c in (NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED)})
 __all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED"]
 
+# ---------------------------------------------------------------------------------------------
+# Non-tail recursion deeper than 64 return frames (issue 14, item 1): the compiler grounds the return
+# stack as deep as an execution within the horizon can reach (compiler/passes/ground.py)
+DEEP_RECURSION_ANSWER = [("a", (), str(i)) for i in range(1, 101)] + [("b", (), "100")] * 100
+
+
+def _deep_stack(k: int) -> list[Step]:
+    """q as b^k a c^k: b at 1..k, a at k, the c's 2 apart from k + 2 to 3k."""
+    return [("b", (), str(i)) for i in range(1, k + 1)] + [("a", (), str(k))] + \
+        [("c", (), str(k + 2 * i)) for i in range(1, k + 1)]
+
+
+DEEP_STACK_ANSWERS = [_deep_stack(k) for k in range(65, 70)]  # 3k >= 195, and 2k + 1 <= 140
+
+DEEP_CASES = [
+    Case("deep_recursion", _p("deep_recursion.gol"), horizon=200, status="execution", best_makespan=Fraction(100),
+         executions=1, answers=[DEEP_RECURSION_ANSWER], valid=[DEEP_RECURSION_ANSWER],
+         invalid=[
+             Invalid(DEEP_RECURSION_ANSWER[:-1], "unfinished", None, "the last return's b missing"),
+             Invalid(drop(DEEP_RECURSION_ANSWER, 100), "mismatch", 100, "99 a's, then the 100th level's b: "
+                     "p(1) cannot end, and ?(n = 0) fails at n = 1"),
+             Invalid(retime(DEEP_RECURSION_ANSWER, 101, "101"), "constraint", 101, "the innermost b is at now = 100"),
+         ],
+         features=("recursion", "deep-stack", "now", "rigid")),
+    Case("deep_stack", _p("deep_stack.gol"), horizon=140, status="execution", best_makespan=Fraction(195),
+         executions=5, answers=DEEP_STACK_ANSWERS, valid=DEEP_STACK_ANSWERS,
+         invalid=[
+             Invalid(_deep_stack(64), "test", None, "3 * 64 = 192 < 195"),
+             Invalid(retime(_deep_stack(65), 67, "68"), "constraint", 67, "the first c is at now + 2 = 67"),
+             Invalid(_deep_stack(65)[:-1], "unfinished", None, "the last c missing"),
+         ],
+         features=("recursion", "deep-stack", "now", "test", "rigid")),
+]
+CASES += DEEP_CASES
+BY_ID.update({c.id: c for c in DEEP_CASES})
+__all__ += ["DEEP_CASES"]
+
 # the cases `tgolc compile` compiles: every case (the concurrent ones too, issue 14 item 2) but those
 # with numeric action arguments over unknowns, which the compiler refuses until it encodes them; the
 # compiler's tests iterate these
