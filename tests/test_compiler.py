@@ -133,6 +133,79 @@ def test_the_hint_about_non_tail_recursion_appears_only_when_it_applies(program,
     assert ("tail" in e.value.hint) == tail, e.value.hint
 
 
+# ---------------------------------------------------------------------------------------------- deep return stacks
+# issue 14: non-tail recursion deeper than 64 return frames was refused even within a finite horizon
+@pytest.mark.parametrize("case_id", ["deep_recursion", "deep_stack"])
+def test_a_return_stack_deeper_than_64_frames_compiles_within_the_horizon(case_id):
+    from tests.cases import BY_ID
+
+    case = BY_ID[case_id]
+    result = compile_file(case.program, horizon=case.horizon, time_limit=300)
+    assert (result.status, result.objective) == ("optimal", case.best_makespan), result.message
+    assert result.check.valid
+    # states too deep to end within the horizon were left out: no claim beyond it
+    assert not result.provably_bounded and f"among executions of at most {case.horizon} actions" in result.message
+
+
+def test_without_a_horizon_a_deep_stack_is_grounded_for_the_executions_deepening_reaches():
+    from tgolc.compiler.pipeline import DEEP_STACK_HORIZON
+
+    result = compile_file(ROOT / "tests" / "cases" / "programs" / "deep_recursion.gol", time_limit=300)
+    assert (result.status, result.objective) == ("optimal", 100), result.message
+    assert f"among executions of at most {DEEP_STACK_HORIZON} actions" in result.message and not result.provably_bounded
+
+
+def test_a_stack_cut_by_the_horizon_never_proves_there_is_no_execution():
+    """deep_stack needs 131 actions; within 100 the cut automaton is finite and acyclic, which alone would
+    'prove' that the program has no execution at all."""
+    result = compile_file(ROOT / "tests" / "cases" / "programs" / "deep_stack.gol", horizon=100, time_limit=300)
+    assert result.status == "infeasible" and not result.provably_bounded, result.message
+    assert "no execution within horizon 100" in result.message and "longer executions may exist" in result.message
+
+
+def test_a_cut_automaton_says_so_and_a_shallow_one_does_not():
+    from tgolc.compiler.passes.ground import ground
+
+    model = load_model(ROOT / "tests" / "cases" / "programs" / "deep_stack.gol")
+    assert ground(model, horizon=140).within == 140
+    assert ground(load_model(ROOT / "tests" / "cases" / "programs" / "recursion.gol"), horizon=2).within is None
+
+
+@pytest.mark.parametrize("program, horizon, words", [
+    ("proc p a(now) | {p; ?(true)} endproc\nmain { p }", 50, "no action between the calls and their returns"),
+    ("proc p a(now) | {b(now); p; b(now)} endproc\nmain { p }", None, "without a horizon"),
+    ("proc p a(now) | {b(now); p; b(now)} endproc\nmain { p || a(now) }", 200, "inside a concurrent program"),
+])
+def test_a_return_stack_no_horizon_bounds_is_refused_at_its_place(program, horizon, words):
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.errors import CompileError
+    from tgolc.compiler.passes.ground import ground
+
+    model = load_model_text("action a(t);\naction b(t);\n" + program + "\n", "deep.gol")
+    with pytest.raises(CompileError) as e:
+        ground(model, horizon=horizon)
+    assert "more than 64 levels deep" in e.value.message and words in e.value.message, e.value.message
+    assert e.value.span is not None
+
+
+def test_the_fewest_actions_of_procedures_and_before_calls():
+    """p: a; {nil | p}; b needs 2 (a, b); the frame of its inner call stands for the a before it. r never ends."""
+    from tgolc.compiler.api import load_model_text
+    from tgolc.compiler.passes.horizon import INF, actions_before_calls, fewest_actions
+    from tgolc.compiler.semantics import ir
+
+    text = ("action a(t);\naction b(t);\nproc p a(now); {nil | p}; b(now) endproc\n"
+            "proc r a(now); r; b(now) endproc\nmain { a(now); p; b(now) }\n")
+    model = load_model_text(text, "fewest.gol")
+    fewest = fewest_actions(model)
+    assert fewest == {"p": 2, "r": INF}
+    before = actions_before_calls(model, fewest)
+    body = model.procs["p"].body.items  # a(now); {nil | p}; b(now)
+    assert before[id(body[2])] == 1
+    main = model.main.items if isinstance(model.main, ir.Seq) else ()
+    assert before[id(main[2])] == 1
+
+
 # ---------------------------------------------------------------------------------------------- solver tolerances
 STRICT_COUNT = """fluent cnt: number { initially 0; = cnt + 1 after a(t); }
 fluent cost: number { initially 0; = cost + 3 after a(t); }

@@ -33,7 +33,7 @@ from tgolc.runtime.trace import Schedule, TimedAction
 from tests.cases import FOUND_CASES, OPEN_BUGS
 from tests.generators import examples, fixed
 from tests.generators.oracle import best_value, is_execution, objective_of
-from tests.generators.programs import cases, concurrent_cases, deepening_cases
+from tests.generators.programs import DEEP_LEVELS, cases, concurrent_cases, deep_cases, deepening_cases
 
 INTERPRET_SECONDS = 20
 REFUSALS_ALLOWED = 0.05  # of the examples
@@ -101,6 +101,39 @@ def test_compiler_finds_an_execution_within_the_horizon_iff_the_interpreter_does
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_EXISTS)
     assert tally["optimal"] >= 0.2 * examples(N_EXISTS) and tally["infeasible"] >= 0.1 * examples(N_EXISTS), tally
+
+
+N_DEEP = 20
+
+
+def test_deep_non_tail_recursion_compiles_to_the_interpreters_best_within_the_horizon():
+    """Return stacks of 65 to 72 frames bounded only by the horizon (issue 14): the compiler grounds them as
+    deep as an execution within the horizon reaches, and finds the interpreter's best makespan, or none."""
+    tally: Counter = Counter()
+
+    @fixed(N_DEEP)
+    @given(deep_cases())
+    def deep(case):
+        model = _model(case)
+        objective = objective_of(model, case.objective)
+        truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
+        assume(truth.complete)
+        result = _compile(model, case, tally)
+        if result is None:
+            return
+        if truth.value is None:  # (`infeasible` may be proven: a first action that is never possible)
+            assert result.status in ("infeasible", "unknown"), result.message
+            tally["no execution"] += 1
+            return
+        assert result.status == "optimal", result.message
+        _assert_checked(model, result, case.horizon)
+        assert result.objective == truth.value.value
+        tally["optimal" if len(result.schedule.actions) > DEEP_LEVELS[0] else "optimal, shallow"] += 1
+
+    deep()
+    print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")
+    _assert_refusals_rare(tally, N_DEEP)
+    assert tally["optimal"] >= 0.2 * examples(N_DEEP), tally
 
 
 N_OPTIMUM = 300

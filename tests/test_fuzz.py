@@ -452,6 +452,7 @@ ENDLESS_ACTING = A + "main { while true do a(now + 1) endwhile }\n"
 ENDLESS_SILENT_LOOP = A + "main { while true do nil endwhile; a(1) }\n"
 ENDLESS_RECURSION = A + "proc p p endproc\nmain { p }\n"
 GROWING_STACK = "action a(t);\naction b(t);\nproc p a(now + 1); {nil | p}; b(now + 1) endproc\nmain { p }\n"
+FREE_STACK = "action a(t);\nproc p a(now) | {p; ?(true)} endproc\nmain { p }\n"  # frames that need no action
 COUNTING = ("fluent count: number { initially 0; = count + 1 after tick(t); }\naction tick(t);\n"
             "main { {tick(now + 1)}*; ?(count >= 5000) }\n")
 
@@ -505,16 +506,23 @@ def _limit_memory():
 
 # regression (found while writing these tests; fixed in a5dc8df): grounding a growing return stack went on to the
 # 200,000-state limit, each state keyed by its whole stack, so time and memory grew about quadratically (8000
-# states took 24 s; the default limit hours and more than 15 GB) before the refusal
-def test_compiler_refuses_a_growing_stack_promptly_and_names_the_bound(tmp_path):
-    program = _write(tmp_path, GROWING_STACK)
+# states took 24 s; the default limit hours and more than 15 GB) before the refusal. Now (issue 14) such a stack
+# is grounded as deep as the horizon allows, each state keyed in a step; one whose frames need no action (which no
+# horizon bounds) is still refused promptly, naming the bound
+@pytest.mark.parametrize("text, horizon, refused", [(GROWING_STACK, "4", False), (FREE_STACK, "4", True)],
+                         ids=["growing", "free"])
+def test_compiler_grounds_a_growing_stack_promptly_or_refuses_and_names_the_bound(tmp_path, text, horizon, refused):
+    program = _write(tmp_path, text)
     try:
-        done = subprocess.run([str(TGOLC), "compile", str(program), "--horizon", "4"], capture_output=True, text=True,
+        done = subprocess.run([str(TGOLC), "compile", str(program), "--horizon", horizon], capture_output=True, text=True,
                               timeout=HANG, preexec_fn=_limit_memory)  # it took hours; now a second or two
     except subprocess.TimeoutExpired:
         pytest.fail(f"tgolc compile did not answer within {HANG} s")
     assert_clean(Run(done.returncode, done.stdout, done.stderr), program)
-    assert done.returncode == 2 and re.search(r"more than \d+", done.stderr), done.stderr
+    if refused:
+        assert done.returncode == 2 and re.search(r"more than \d+", done.stderr), done.stderr
+    else:
+        assert done.returncode == 0 and f"among executions of at most {horizon} actions" in done.stdout, done.stdout
 
 
 # ---------------------------------------------------------------------------------------------

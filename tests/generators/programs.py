@@ -9,8 +9,9 @@ the compiler can run:
 * every loop acts: `while count < K do BODY; tick(...) endwhile` (tick counts up), `*` and
   recursive calls only around programs that perform an action on every path (`acting`), so no
   cycle is action-free and the interpreter's search is finite within a horizon;
-* recursion is in tail position, or else bounded by a constant argument (the compiler refuses a
-  return stack that grows beyond 64 frames); a numeric parameter may change along a tail recursion
+* recursion is in tail position, or else bounded by a constant argument; `deep_cases` draws
+  non-tail recursion deeper than 64 return frames with no bound but the horizon (which the compiler
+  cuts the return stack by); a numeric parameter may change along a tail recursion
   (`p(T + k)`, the actions timed by T), which the compiler must keep as a register;
 * strict inequalities on the counter after it is counted up (`poss count < K`), the shape in which a
   solver's tolerance once passed count = 2.9999 as `count < 3`; real-valued windows narrower than the
@@ -786,6 +787,31 @@ def deepening_cases(draw, depth: int = 2) -> Case:
         decls.append(ast.ObjectiveDecl(SPAN, sense, value))
         objective = None
     return Case(decls, program_text(decls), 2, objective, features(decls) | {"deepening"})
+
+
+DEEP_LEVELS = (65, 72)  # the return frames of deep_cases: more than the 64 the compiler grounds whatever the horizon
+
+
+@st.composite
+def deep_cases(draw) -> Case:
+    """Non-tail recursion deeper than 64 return frames, bounded only by the horizon:
+    `proc p(n) ?(n = 0) | { BEFORE; p(n - 1); AFTER } endproc` (one action each, or nil for one of them)
+    and `main { FIRST; p(N) }`, N in DEEP_LEVELS. The test may be passed over below 0, so the stack has
+    no bound of its own; the horizon, 2N + 1 actions (+ 0..2), holds an execution of N levels. The
+    interpreter's search is linear in it (one way on per level); preconditions may stop it anywhere."""
+    dom = draw(domains())
+    levels = draw(st.integers(*DEEP_LEVELS))
+    before, after = draw(actions(dom, Scope())), draw(actions(dom, Scope()))
+    one = draw(st.sampled_from(["both", "before", "after"]))
+    before = before if one != "after" else ast.Nil(SPAN)
+    after = after if one != "before" else ast.Nil(SPAN)
+    again = seq(before, call("p", plus(name("n"), -1)), after)
+    body = ast.Choice(SPAN, (test(compare("=", name("n"), num(0))), again))
+    procs = Procs()
+    _add_proc(procs, "p", (("n", CONSTANT),), body, False)
+    decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(draw(actions(dom, Scope())), call("p", num(levels))))]
+    horizon = (2 if one == "both" else 1) * levels + 1 + draw(st.integers(0, 2))
+    return Case(decls, program_text(decls), horizon, "makespan", features(decls) | {"deep-stack"})
 
 
 def _objective_ok(objective: str, dom: Domain) -> bool:
