@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
+from tgolc.compiler.passes.numargs import shown_action
 from tgolc.compiler.semantics import ir
 
 TOLERANCE = 1e-6  # a slack below this is no violation (solver tolerances); amounts are rounded to the data's grid
@@ -191,7 +192,7 @@ class _Phases:
     def schedule(self, values) -> list:
         milp = self.em.milp
         chosen = sorted(((k, e) for col, k, e in milp.x_cols if values[col] > 0.5), key=lambda t: t[0])
-        return [(str(a), self.exact(values[milp.tau_cols[k + 1]])) for k, e in chosen for a in e.actions]
+        return [(shown_action(a), self.exact(values[milp.tau_cols[k + 1]])) for k, e in chosen for a in e.actions]
 
     def exact(self, value: float) -> Fraction:
         """A solver's value on the data's grid (1/grid), or the nearest simple fraction off it."""
@@ -203,9 +204,9 @@ class _Phases:
 def _with_row(milp, coeffs, rhs: float):
     """milp with the row coeffs . x <= rhs."""
     import numpy as np
-    import scipy.sparse as sp
-    return replace(milp, A_ub=sp.vstack([milp.A_ub, sp.csr_matrix(coeffs.reshape(1, -1))]).tocsr(),
-                   b_ub=np.append(milp.b_ub, rhs))
+    from tgolc.compiler.backends.milp.rows import Rows
+    row = Rows.of_dicts([{int(i): float(coeffs[i]) for i in np.flatnonzero(coeffs)}], len(coeffs))
+    return replace(milp, A_ub=Rows.stack([Rows.of(milp.A_ub), row], len(coeffs)), b_ub=np.append(milp.b_ub, rhs))
 
 
 def _grid(aut) -> int:
@@ -226,7 +227,7 @@ def _order(c) -> tuple:
 
 def _what(c) -> str:
     if c.kind == "precondition":
-        return f"the precondition of {c.action}"
+        return f"the precondition of {shown_action(c.action)}"
     where = ", ".join(f"{name} = {value}" for name, value in c.where)
     return f"the test ({where})" if where else "the test"
 

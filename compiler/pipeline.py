@@ -23,7 +23,7 @@
  12. check       the schedule shown              -> CheckResult (runtime/checker.py)
 
 The reference semantics runs once to re-time (10), once more for 11 when asked, and once to check
-(12). compiler/api.py is the public API over these passes; `continue_model` runs 3 to 9 on the
+(12), along the derivation 10 recorded (the search only if that path fails). compiler/api.py is the public API over these passes; `continue_model` runs 3 to 9 on the
 program after an executed prefix (compiler/passes/prefix.py).
 """
 from __future__ import annotations
@@ -599,9 +599,12 @@ class Executable:
         self.seconds = 0.0
 
     def retime(self, actions):
+        from tgolc.compiler.passes.numargs import is_unknown_argument
         from tgolc.runtime.retime import retime
 
-        seq = [(a.name, tuple(map(str, a.args))) for a in actions]
+        # a numeric argument over unknowns (a `pi` over reals, `now`, a fluent) is free: the re-timing solves
+        # it exactly with the times, as the MILP did with its columns; a computed one is its number
+        seq = [(a.name, tuple(None if is_unknown_argument(x) else str(x) for x in a.args)) for a in actions]
         if self.last is None or self.last[0] != seq:
             t = _time.monotonic()
             at = self.deadline.at if self.deadline is not None else None
@@ -695,6 +698,7 @@ def times(result: CompileResult, options: Options) -> bool:
     if options.times != "earliest":
         new, result.notes = retimed(result.model, result.schedule, result.goal, options.times, branches=branches)
         new.status = result.schedule.status
+        new.derivation = result.schedule.derivation  # the same actions, so the same derivation: the checker's hint
         result.schedule = new
     if options.slack:
         result.slack = slack(result.model, result.schedule, result.goal, branches=branches)
