@@ -297,7 +297,7 @@ class _Grounder(Evaluator):
         return 0 if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)[0]
 
     def depth(self, stack) -> int:
-        """The return frames on the stack."""
+        """The return frames on the stack (with those of its concurrent branches, the deepest one's)."""
         return 0 if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)[1]
 
     def push_id(self, stack, below: tuple[int, int]) -> tuple[int, int]:
@@ -315,7 +315,11 @@ class _Grounder(Evaluator):
         sid = self.interned.get(key)
         if sid is None:
             sid = self.interned[key] = len(self.interned) + 1
-        return sid, below[1] + isinstance(item, tuple)
+        if isinstance(item, _Frame):  # a concurrent program's branches: the deepest one's frames count too
+            inner = max((self.depth(t[0]) for t in item.threads if t is not None), default=0)
+        else:
+            inner = self.depth(item.stack) if isinstance(item, _End) else 0
+        return sid, below[1] + isinstance(item, tuple) + inner
 
     def label(self, stack) -> str:
         """_label, once per program position (formatting a span builds a Path)."""
