@@ -358,15 +358,17 @@ def test_rows_over_three_unknowns_are_bounded_by_their_subdeterminants(steps, ma
 
 def test_the_time_bound_of_the_examples_is_proven():
     """For 12 steps; the programs whose rows relate three unknowns (numeric arguments over unknowns in
-    effects) for the horizon of their corpus case: the subdeterminant argument grows with the steps."""
+    effects) for the horizon of their corpus case: the subdeterminant argument grows with the steps; so
+    the deep stacks (they need it to be grounded)."""
     from tgolc.compiler.passes.chains import compress
     from tgolc.compiler.passes.ground import ground
     from tgolc.compiler.passes.timebounds import time_bound
 
     from tests.cases import CASES
-    horizon = {c.program: c.horizon for c in CASES if "numeric-args-unknown" in c.features}
-    for path in PROGRAMS:
-        assert time_bound(compress(ground(load_model(path))), horizon.get(path, 12)).proven, path.name
+    horizon = {c.program: c.horizon for c in CASES if {"numeric-args-unknown", "deep-stack"} & set(c.features)}
+    for path in PROGRAMS:  # a return stack deeper than 64 frames is grounded within the horizon only
+        h = horizon.get(path, 12)
+        assert time_bound(compress(ground(load_model(path), horizon=h)), h).proven, path.name
 
 
 @pytest.mark.parametrize("program, value", [
