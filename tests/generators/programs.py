@@ -890,10 +890,18 @@ def deep_cases(draw) -> Case:
     `proc p(n) ?(n = 0) | { BEFORE; p(n - 1); AFTER } endproc` (one action each, or nil for one of them)
     and `main { FIRST; p(N) }`, N in DEEP_LEVELS. The test may be passed over below 0, so the stack has
     no bound of its own; the horizon, 2N + 1 actions (+ 0..2), holds an execution of N levels. The
-    interpreter's search is linear in it (one way on per level); preconditions may stop it anywhere."""
+    interpreter's search is linear in it (one way on per level); preconditions may stop it anywhere
+    (the case's own action `lift`, drawn half the time, has none, so that many stacks can end)."""
     dom = draw(domains())
     levels = draw(st.integers(*DEEP_LEVELS))
-    before, after = draw(actions(dom, Scope())), draw(actions(dom, Scope()))
+    dom.decls.append(ast.ActionDecl(SPAN, "lift", (param("t"),), None))  # always possible: a stack that can end
+
+    def level_action() -> ast.Prog:  # the domain's (whose preconditions may stop the recursion) or `lift`
+        if draw(st.booleans()):
+            return call("lift", plus(name("now"), draw(st.integers(0, 2))))
+        return draw(actions(dom, Scope()))
+
+    before, after = level_action(), level_action()
     one = draw(st.sampled_from(["both", "before", "after"]))
     before = before if one != "after" else ast.Nil(SPAN)
     after = after if one != "before" else ast.Nil(SPAN)
