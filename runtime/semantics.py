@@ -208,10 +208,13 @@ class Semantics(Evaluator):
                 values[fl.name] = self.apply_effects(fl, effects, ga, sit, decided or {})
         return Situation(sit, ga, values, sit.length + 1, ga.time)
 
-    def outcomes(self, ga: GroundAction, sit: Situation) -> Iterator[tuple[Situation, tuple]]:
+    def outcomes(self, ga: GroundAction, sit: Situation, context: tuple = ()) -> Iterator[tuple[Situation, tuple]]:
         """The successor situations and the constraints under which each is the one: an effect
         condition over unknowns (`when t >= 5`, with t a pi variable) holds on some branches and not
-        on others, so each of its cases is a branch with its constraints, exactly as a test's."""
+        on others, so each of its cases is a branch with its constraints, exactly as a test's.
+        With several such conditions, a case whose constraints cannot hold together with the store
+        and `context` (the branch's own: the time, the precondition) is no branch: two value
+        effects with complementary conditions (`when d > 3`, `when d <= 3`) never both apply."""
         open_conditions = list(self.open_conditions(ga, sit))
         if not open_conditions:
             yield self.do_action(ga, sit), ()
@@ -220,6 +223,8 @@ class Semantics(Evaluator):
             cases = [(e.when if holds else ir.NotF(e.when, e.span), env) for (e, env), holds in zip(open_conditions, choice)]
             decided = {(id(e), _freeze_env(env)): holds for (e, env), holds in zip(open_conditions, choice)}
             for cs in self.all_hold(cases, sit):
+                if len(open_conditions) > 1 and cs and not self.store.feasible_with(context + cs):
+                    continue
                 yield self.do_action(ga, sit, decided), cs
 
     def open_conditions(self, ga: GroundAction, sit: Situation) -> Iterator[tuple[ir.Effect, Env]]:
@@ -574,7 +579,7 @@ class Semantics(Evaluator):
             found = True
             what = "time or arguments violate" if numeric_args(ga) else "time violates"
             why = Why("constraint", f"{self.given(ga, sit) if self.trace else _show(ga)}: the {what} the program's temporal constraints or the precondition", prog.span)
-            for nxt, ecs in self.outcomes(ga, sit):
+            for nxt, ecs in self.outcomes(ga, sit, cs + (temporal,) + pcs):
                 yield Config(rest, env, nxt, 0), cs + (temporal,) + pcs + ecs, why
         if not found:
             self.fail(sit, Why("precondition", f"the precondition of {self.given(ga, sit) if self.trace else _show(ga)} is false", ga.action.poss.span or ga.action.span))

@@ -201,6 +201,7 @@ def test_numeric_arguments_over_unknowns_compile_to_the_interpreters_best():
         objective = objective_of(model, case.objective)
         truth = best_value(model, objective, case.horizon, seconds=INTERPRET_SECONDS)
         assume(truth.complete)
+        tally["complementary effects"] += sum(e.kind == "value" for e in model.fluents["spent"].effects) == 2
         result = _compile(model, case, tally)
         if result is None:
             return
@@ -233,6 +234,7 @@ def test_numeric_arguments_over_unknowns_compile_to_the_interpreters_best():
     print(f"examples: {examples_run(tally)}; outcomes: {dict(tally)}")  # shown by pytest -s / -rP
     _assert_refusals_rare(tally, N_NUMERIC)
     assert tally["attained"] >= 0.2 * examples(N_NUMERIC) and tally["infeasible"] >= 1, tally
+    assert tally["complementary effects"] >= 1, tally  # spent's two value effects with complementary conditions
 
 
 N_INTERPRET_BEST = 120

@@ -881,7 +881,24 @@ NUMARGS_INFEASIBLE = Case(
     ],
     features=("numeric-args", "numeric-args-unknown", "real-pi", "window", "linear"),
 )
-NUMARGS_CASES = [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED, NUMARGS_FUEL, NUMARGS_WINDOW, NUMARGS_INFEASIBLE]
+# two value effects of one numeric fluent with complementary conditions over a numeric argument and over
+# the time: the split's case where both of a pair hold is inconsistent, not two values (the interpreter
+# raised "two effects give fuel different values")
+COMPLEMENTARY_ANSWER = [("move", ("6",), "2")]
+COMPLEMENTARY_EFFECTS = Case(
+    "complementary_effects", _p("complementary_effects.gol"), horizon=1, status="execution",
+    best_makespan=Fraction(2), executions=1, answers=[COMPLEMENTARY_ANSWER],
+    valid=[COMPLEMENTARY_ANSWER, [("move", ("5",), "3")], [("move", ("9/2",), "7/2")]],
+    invalid=[
+        Invalid([("move", ("4",), "4")], "test", None, "a move at 4 wears the engine by 2 (the case t >= 4)"),
+        Invalid([("move", ("3",), "5")], "test", None, "a short move costs 2 d = 6 (fuel 14) but is at 5: wear 2"),
+        Invalid([("move", ("7",), "1")], "constraint", 1, "a long move costs d = 7: fuel 13 < 14"),
+        Invalid([("move", ("6",), "3")], "constraint", 1, "move(d) happens at now + 8 - d = 2"),
+    ],
+    features=("numeric-args", "numeric-args-unknown", "real-pi", "conditional-effect", "numeric-fluent", "test"),
+)
+NUMARGS_CASES = [NUMERIC_ARGS, NUMERIC_ARGS_COMPUTED, NUMARGS_FUEL, NUMARGS_WINDOW, NUMARGS_INFEASIBLE,
+                 COMPLEMENTARY_EFFECTS]
 CASES += NUMARGS_CASES
 BY_ID.update({c.id: c for c in NUMARGS_CASES})
 __all__ += ["NUMERIC_ARGS", "NUMERIC_ARGS_COMPUTED", "NUMARGS_CASES"]

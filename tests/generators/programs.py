@@ -23,7 +23,8 @@ the compiler can run:
   as a pattern argument `true after act(loc, t)`, in a `when` (`loc = o`), in a counter's new value
   `count + cost(loc)`), so that one ground action has different effects in different object states;
 * `pay(d, t)`'s amount d a number grounding computes or a term over unknowns (a pi over reals, `now`,
-  the fluent `spent`: issue 14, numeric arguments);
+  the fluent `spent`: issue 14, numeric arguments); sometimes `spent` has two value effects with
+  complementary conditions over d or t (`spent + d when d > k`, `spent + 2 * d when d <= k`);
 * `poss(a(...))` atoms in tests and conditions (not in preconditions, so that none reaches itself), of
   any action, an exogenous one too; sometimes one action is exogenous, declared and never called,
   so that its effects must never happen offline, in the compiler as in the interpreter;
@@ -264,8 +265,16 @@ def _fluents(draw, dom: Domain) -> None:
     if dom.clock:
         dom.decls.append(_numeric_fluent("last", name("t"), "mark"))
     if dom.spend:
-        effect = ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("spent"), name("d")), call("pay", name("d"), name("t")), None)
-        dom.decls.append(ast.FluentDecl(SPAN, "spent", (), "number", num(0), (effect,)))
+        pattern = call("pay", name("d"), name("t"))
+        effects = (ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("spent"), name("d")), pattern, None),)
+        if draw(st.integers(0, 2)) == 2:  # two value effects with complementary conditions over d or t: each
+            # case of the split makes one (the case where both hold is inconsistent, not two values)
+            over, k = pick(draw, ["d", "t"]), num(draw(st.integers(0, 5)))
+            op, other = pick(draw, [(">", "<="), (">=", "<")])
+            double = ast.Arith(SPAN, "+", name("spent"), ast.Arith(SPAN, "*", num(2), name("d")))
+            effects = (replace(effects[0], when=compare(op, name(over), k)),
+                       ast.Effect(SPAN, "value", double, pattern, compare(other, name(over), k)))
+        dom.decls.append(ast.FluentDecl(SPAN, "spent", (), "number", num(0), effects))
     if dom.place:
         first = dom.sorts[dom.place][0]
         effect = ast.Effect(SPAN, "value", name("o"), call("move", name("o"), name("t")), None)
