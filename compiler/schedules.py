@@ -113,7 +113,7 @@ class _Printer:
         if self.json:
             return
         if self.mon.failed:
-            print("the monitor has failed: no continuation of the program exists", file=sys.stderr)
+            print(f"the monitor has failed: {self.mon.failure}", file=sys.stderr)  # "there may be one" when cut short
 
 
 def _status(status: str) -> str:
@@ -149,6 +149,8 @@ def update_json(u) -> dict:
         doc["objective"] = {"name": u.objective[0], "value": None if u.objective[1] is None else fmt_time(u.objective[1])}
     if u.verdict is not None:
         doc["checked"] = bool(u.verdict.valid)
+    if u.planner is not None:
+        doc["planner"] = u.planner
     return doc
 
 

@@ -22,6 +22,7 @@ from typing import Protocol
 import z3
 from tgolc.compiler.result import Objective, ObjectiveKind, Status
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.linear import Lin
 from tgolc.runtime.checker import _PRIORITY, CheckResult, check_schedule
 from tgolc.runtime.search import TimeUp, explore
 from tgolc.runtime.semantics import GroundAction, Why
@@ -67,6 +68,8 @@ class Replanned:
     objective: Fraction | None
     deviations: dict[int, Deviation]
     proven: bool  # the search was complete: no better continuation exists
+    planner: str = "search"  # which found it: "milp" (compiler.api.continue_model) or "search" (`replan`)
+    milp_note: str = ""  # why the MILP did not answer, when the search did
 
 
 @dataclass
@@ -101,17 +104,19 @@ def best_continuation(model: ir.Model, executed: list[TimedAction], objective: t
     branch and bound (`replan`) when the MILP does not model the prefix or stops without an
     answer, and to name the constraints that cut every branch when there is no continuation."""
     options = options or Search()
-    if options.planner is not None:
-        found = options.planner(model, executed, Objective.of(objective), time_limit=options.time_limit,
-                               max_actions=options.max_extra)
-        if found.steps is not None:
-            return Replanned(found.steps, None, {}, found.status == Status.OPTIMAL and found.provably_bounded)
-        if found.status == Status.INFEASIBLE and found.provably_bounded:
-            searched = replan(model, executed, objective, options)  # for the reasons; it is the judge
-            if isinstance(searched, NoContinuation):
-                searched.complete = True  # the MILP proved it even if the search ran out of time
-            return searched
-    return replan(model, executed, objective, options)
+    if options.planner is None:
+        return replan(model, executed, objective, options)
+    found = options.planner(model, executed, Objective.of(objective), time_limit=options.time_limit,
+                           max_actions=options.max_extra)
+    if found.steps is not None:
+        return Replanned(found.steps, None, {}, found.status == Status.OPTIMAL and found.provably_bounded, "milp")
+    searched = replan(model, executed, objective, options)  # for the reasons too; it is the judge
+    if found.status == Status.INFEASIBLE and found.provably_bounded:
+        if isinstance(searched, NoContinuation):
+            searched.complete = True  # the MILP proved it even if the search ran out of time
+    elif isinstance(searched, Replanned):  # the MILP does not model this prefix (unsupported) or stopped
+        searched.milp_note = found.message or str(found.status)
+    return searched
 
 
 def replan(model: ir.Model, executed: list[TimedAction], objective: tuple | None,
@@ -128,7 +133,8 @@ def replan(model: ir.Model, executed: list[TimedAction], objective: tuple | None
         for sit in explore(sem, deadline):
             value = _optimum(store, objective_value(sem, sit, objective), sense(objective))
             if best is None or _better(value, best.objective, sense(objective)):
-                done = [(a.name, tuple(map(str, a.args))) for a in sit.actions()]
+                done = _concrete_steps(store, sit.actions(), executed, objective_value(sem, sit, objective),
+                                       sense(objective))
                 best = Replanned(done, value, {k: d for k, d in sem.deviations.items() if k < len(steps)}, False)
                 if sense(objective) is None:
                     break
@@ -140,6 +146,31 @@ def replan(model: ir.Model, executed: list[TimedAction], objective: tuple | None
         best.proven = complete and sense(objective) is not None and not sem.cut
         return best
     return NoContinuation(_reasons(sem, len(steps), options.explain_limit), complete and not sem.cut, _structural(sem))
+
+
+def _concrete_steps(store: LabelledStore, actions: list[GroundAction], executed: list[TimedAction], lin,
+                    direction: str | None) -> list[Step]:
+    """A branch's actions as steps with every numeric argument a number: an executed action's as
+    observed; a continuation's argument over unknowns (a pi over the reals) the value that one model
+    of the branch's constraints gives it, a model at the objective's optimum where there is one (the
+    monitor then times the rest with these arguments fixed, and the optimum's times still fit them)."""
+    steps = [(a.name, executed[k].args if k < len(executed) else tuple(map(str, a.args))) for k, a in enumerate(actions)]
+    open_args = [(k, i) for k, a in enumerate(actions) if k >= len(executed)
+                 for i, x in enumerate(a.args) if isinstance(x, Lin) and not x.is_const]
+    if not open_args:
+        return steps
+    opt = z3.Optimize()
+    opt.add(*store.solver.assertions())
+    if lin is not None and direction is not None and not lin.is_const:
+        opt.minimize(store.z3(lin)) if direction == "min" else opt.maximize(store.z3(lin))
+    if opt.check() != z3.sat:  # cannot happen: the search yields satisfiable branches only
+        raise AssertionError("a branch of the search has no model")
+    m = opt.model()
+    for k, i in open_args:
+        args = list(steps[k][1])
+        args[i] = str(_fraction(m.eval(store.z3(actions[k].args[i]), model_completion=True)))
+        steps[k] = (steps[k][0], tuple(args))
+    return steps
 
 
 def _optimum(store: LabelledStore, lin, direction: str | None) -> Fraction | None:

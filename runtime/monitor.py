@@ -33,7 +33,7 @@ from tgolc.compiler.result import Objective, ObjectiveKind
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.source import SourceFile, Span
 from tgolc.runtime.checker import CheckResult, check_schedule
-from tgolc.runtime.continuations import NoContinuation, Search, best_continuation, can_do, check_given_prefix
+from tgolc.runtime.continuations import NoContinuation, Replanned, Search, best_continuation, can_do, check_given_prefix
 from tgolc.runtime.timeline import Deviation, Step, build_timeline, sense
 from tgolc.runtime.timing import BranchTimes, Chosen, Facts
 from tgolc.runtime.trace import Schedule, TimedAction, fmt_time, parse_number, parse_time
@@ -71,6 +71,7 @@ class Update:
     verdict: CheckResult | None = None
     seconds: float = 0.0
     executed: int = 0  # actions executed after this update
+    planner: str | None = None  # replanned: which found the continuation, "milp" or "search"
 
 
 @dataclass
@@ -96,6 +97,7 @@ class Monitor:
             raise MonitorError(f"the schedule is not an execution of the program: {verdict.render()}")
         self.executed: list[TimedAction] = []
         self.failed = False
+        self.failure = ""  # why it failed, when it has: no continuation, or none found within the limits
         self._value = schedule.objective[1] if schedule.objective else None  # for minimize/maximize
         self.plan(list(schedule.actions))
 
@@ -284,8 +286,9 @@ class Monitor:
         deviation = found.deviations.get(last) or track.times.deviation(replay(track.times, executed[:last]), last,
                                                                         executed[last].time)
         note = note or self.deviation_note(track, deviation)
-        message = f"{why}; a new continuation from what happened" + proven + _continuing(note)
-        return Update("replanned", obs, message + _notes(chosen), self.rest, deviation, verdict=verdict)
+        message = f"{why}; a new continuation from what happened" + _planner(found) + proven + _continuing(note)
+        return Update("replanned", obs, message + _notes(chosen), self.rest, deviation, verdict=verdict,
+                      planner=found.planner)
 
     def fail(self, obs: Observation, found: NoContinuation, note: str = "") -> Update:
         self.failed = True
@@ -300,6 +303,7 @@ class Monitor:
             head = "no continuation of the program from here"
         if not found.complete:
             head = "no continuation found within the search limits (there may be one)"
+        self.failure = head
         return Update("failed", obs, head + note, [], reasons=reasons)
 
     # ------------------------------------------------------------- helpers
@@ -330,6 +334,13 @@ def replay(times: BranchTimes, executed: list[TimedAction]) -> Facts:
     for k, a in enumerate(executed):
         facts = facts.add(k, a.time, times.deviation(facts, k, a.time))
     return facts
+
+
+def _planner(found: Replanned) -> str:
+    """Which planner found the continuation: the MILP, or the interpreter's search and why not the MILP."""
+    if found.planner == "milp":
+        return " (by the MILP)"
+    return f" (by the interpreter's search: {found.milp_note})" if found.milp_note else " (by the interpreter's search)"
 
 
 def _better(value, than, direction) -> bool:

@@ -548,3 +548,36 @@ def test_an_observed_numeric_argument_is_compared_as_a_number(monkeypatch, tmp_p
     docs = [json.loads(line) for line in r.out.splitlines()]
     assert docs[0]["status"] == "on-schedule", docs[0]
     assert r.status == 2 and docs[1]["status"] == "rejected"  # the schedule is complete: nothing more to do
+
+
+# the MILP continuation does not model numeric arguments over unknowns (continue_model: unsupported): the
+# monitor re-plans with the interpreter's search, says so, and the search's continuation has numbers for
+# its arguments (they were the store's unknowns printed as text, `1*0`, and no timeline fitted: "failed")
+PROGRAMS = ROOT / "tests" / "cases" / "programs"
+
+
+def _compiled_plan(tmp_path, program):
+    path = tmp_path / "plan.json"
+    r = run_cli("compile", program, "-o", path)
+    assert r.status == 0, r.err
+    return path
+
+
+def test_an_unsupported_milp_continuation_is_replanned_by_the_search(monkeypatch, tmp_path):
+    program = PROGRAMS / "numeric_args.gol"
+    r = monitor_cli(monkeypatch, program, _compiled_plan(tmp_path, program), "--json",
+                    lines=["drive(mine, 4) 1", "refuel(5) 6"])
+    assert r.status == 0, r.out + r.err
+    docs = [json.loads(line) for line in r.out.splitlines()]
+    assert docs[1]["status"] == "replanned" and docs[1]["planner"] == "search", docs[1]
+    assert "by the interpreter's search" in docs[1]["message"] and docs[1]["checked"] is True
+    assert docs[1]["rest"] == [{"name": "drive", "args": ["depot", "4"], "time": "7"}]
+
+
+def test_a_searched_continuation_gets_numbers_for_its_numeric_arguments(monkeypatch, tmp_path):
+    program = PROGRAMS / "numargs_window.gol"
+    r = monitor_cli(monkeypatch, program, _compiled_plan(tmp_path, program), lines=["arrive 1", "load(3) 2"])
+    assert r.status == 0, r.out + r.err
+    assert "load(3) at 2: re-planned" in r.out and "by the interpreter's search" in r.out, r.out
+    assert "load(3)" in r.out.split("re-planned", 1)[1] and "checked: valid" in r.out, r.out  # a second load of 3 at 3
+    assert "makespan = 3" in r.out.split("re-planned", 1)[1], r.out
