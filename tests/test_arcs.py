@@ -119,3 +119,27 @@ def test_the_encoding_option_of_tgolc_compile(tmp_path):
         assert run.status == 0 and f"model: {shape}" in run.out and "optimal: makespan = 9 " in run.out, run
     run = run_cli("compile", str(ROOT / "examples" / "coffee.gol"), "--encoding", "arcs")
     assert run.status == 2 and "the arc encoding does not apply" in run.err, run
+
+
+def test_order_rows_stay_unless_a_wait_is_proven_far_above_the_tolerances():
+    """An edge went without its MTZ order row when the time-bound LP's float wait was above 1e-9: a wait of
+    1e-8, or one the LP's floats overstate, does not cut a cycle in a MILP whose rows may slip by 1e-6. The
+    row is left out only for a wait proven exactly (`proven_wait`) and far above that (WAIT_MARGIN)."""
+    from tgolc.compiler.backends.milp.arcs import ArcEncoder, encode_arcs
+    from tgolc.compiler.result import Objective
+
+    def arcs_of(c1_c2: str):
+        d = (("0", "5", "5", "5"), ("5", "0", c1_c2, "7"), ("5", c1_c2, "0", "7"), ("5", "7", "7", "0"))
+        inst = Instance("tiny", d, (("0", "100"), ("0", "60"), ("0", "60"), ("0", "60")))
+        return inst, compress(ground(_model(inst)))
+
+    inst, aut = arcs_of("1/100000000")
+    enc = ArcEncoder(aut, Objective.of(None))
+    model = enc.build()
+    assert any(name.startswith("u[") for name in model.names)
+    tiny = [e for n in aut.nodes for e in n.acts if 0 < enc.proven_wait(e) < Fraction(1, 1000)]
+    assert tiny and all(enc.times[e.eid].wait > 1e-9 for e in tiny)  # the float bound the old test trusted
+    r = compile_model(_model(inst), encoding="arcs")
+    assert r.status == "optimal" and r.objective == brute_force(inst, "makespan")
+    _, aut = arcs_of("1")  # every wait proven at least 1: the time rows cut every cycle, no order rows
+    assert not any(name.startswith("u[") for name in encode_arcs(aut, Objective.of(None)).names)

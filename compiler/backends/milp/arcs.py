@@ -25,7 +25,8 @@ one column per (state, register): each state is visited once, so its registers h
 Guards, the time equation and register bindings are big-M rows on X_e with M from the columns'
 bounds, as in the step encoding (encode.py); registers not rebound on an edge are carried. Cycles
 with a positive duration are cut by the time rows (summing them around a cycle gives
-0 >= its duration); cycles of zero-duration edges by MTZ order rows u_dst >= u_src + 1 - K (1 - X_e).
+0 >= its duration); the other edges by MTZ order rows u_dst >= u_src + 1 - K (1 - X_e), left out only
+for an edge whose wait is proven exactly and far above the solver's tolerances (`ArcEncoder.order`).
 This is the hand-written arc-and-time TSPTW model (benchmarks/tsptw/reference_milp.py), derived
 from the program.
 """
@@ -51,7 +52,7 @@ from tgolc.compiler.backends.milp.encode import (
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
-from tgolc.compiler.passes.timebounds import edge_bounds, time_bound
+from tgolc.compiler.passes.timebounds import conjuncts, edge_bounds, time_bound
 from tgolc.compiler.semantics.automaton import (
     NOW,
     TIME,
@@ -66,6 +67,12 @@ from tgolc.compiler.semantics.automaton import (
     substitute_values,
 )
 from tgolc.compiler.semantics.linear import Lin
+
+# An action edge whose exactly proven wait (time - now) exceeds WAIT_MARGIN times its scale (ArcEncoder.scale:
+# 1 + the magnitudes of its time rows' columns, which bound their big-Ms) needs no MTZ row: the solvers'
+# tolerances (1e-6 on a row, 1e-6 on a binary, which times such a big-M lets a time row slip by about
+# 1e-6 of the scale) cannot close a cycle of such edges, a hundred times over
+WAIT_MARGIN = 1e-4
 
 
 @dataclass
@@ -509,9 +516,12 @@ class ArcEncoder:
             edges = kept
 
     def order(self, edges: list, X: dict[int, int]) -> None:
-        """MTZ rows on the action edges that can take no time: no cycle of them without a positive duration."""
-        still = [e for e in edges if isinstance(e, ActEdge) and self.times[e.eid].wait <= 1e-9
-                 and self.a.source.get(e.src) not in (None, "start")]
+        """MTZ rows on the action edges that may take no time: no cycle of them without a positive duration.
+        An edge goes without its row only if its wait is proven exactly (`proven_wait`, from the edge's own
+        data in rationals, not the time-bound LP's floats) and far above what the solver's tolerances let
+        its time rows slip: then the time rows alone cut every cycle through it."""
+        still = [e for e in edges if isinstance(e, ActEdge) and self.a.source.get(e.src) not in (None, "start")
+                 and not (self.proven_wait(e) > WAIT_MARGIN * self.scale(e))]
         if not still:
             return
         K = float(len(self.T) + 1)
@@ -522,6 +532,49 @@ class ArcEncoder:
                 self.b.le({X[e.eid]: 1.0}, 0.0)
                 continue
             self.b.le({u[src]: 1.0, u[dst]: -1.0, X[e.eid]: K + 1.0}, K)
+
+    def scale(self, e: ActEdge) -> float:
+        """1 + the largest magnitude the columns of the edge's time rows can have (its source's and its own
+        time, the registers its time reads): a big-M of those rows is at most a few times this."""
+        cols = [self.T[self.key(e)], self.time_of(self.a.source[e.src])]
+        ends = [abs(float(x)) for c in cols if isinstance(c, int) for x in (self.b.lower[c], self.b.upper[c])]
+        time = substitute_values(e.time, self.bindings(e))
+        for sym, k in time.coeffs.items():
+            if sym is not NOW and sym is not TIME:
+                lo, hi = self.ranges.get(sym, (-self.bound, self.bound))
+                ends.append(abs(float(k)) * max(abs(lo), abs(hi)))
+        return 1.0 + sum(ends)
+
+    def proven_wait(self, e: ActEdge) -> Fraction:
+        """An exact lower bound (0 if none is found) on time - now over the edge's executions: its time is
+        `now + d` with d's symbols each bounded by a conjunct of the guard over that symbol alone (TSPTW's
+        `now + dist + w` with `w >= 0`: dist), or a conjunct bounds `time - now` itself (`t >= now + 1`)."""
+        bound = self.bindings(e)
+        time = substitute_values(e.time, bound)
+
+        def over_time(lin: Lin) -> Lin:
+            return substitute_values(substitute_values(lin, bound), {TIME: time})
+
+        parts = [(over_time(c.lin), c.op) for c in conjuncts(e.guard)]
+        found = [Fraction(0)]
+        d = time - Lin.var(NOW)
+        if NOW not in d.coeffs:  # d's least value from single-symbol bounds (a relaxation of the guard)
+            least = d.const
+            for sym, k in d.coeffs.items():
+                ends = [-lin.const / lin.coeffs[sym] for lin, op in parts if set(lin.coeffs) == {sym}
+                        and (op == "=" or (lin.coeffs[sym] < 0) == (k > 0))]  # a * sym + c <= 0: sym's end -c/a
+                if not ends:
+                    least = None
+                    break
+                least += k * (max(ends) if k > 0 else min(ends))
+            if least is not None:
+                found.append(least)
+        for c in conjuncts(e.guard):  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
+            lin = substitute_values(c.lin, bound)
+            k = lin.coeffs.get(NOW)
+            if set(lin.coeffs) == {NOW, TIME} and k is not None and k > 0 and lin.coeffs[TIME] == -k:
+                found.append(lin.const / k)
+        return max(found)
 
     def objective_row(self, edges: list, X: dict[int, int]) -> np.ndarray:
         b = self.b
