@@ -13,9 +13,11 @@ both drive `Search`, so there is one semantics.
 """
 from __future__ import annotations
 
+import time
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from itertools import product
 
 from tgolc.compiler.errors import ExecutionError
@@ -30,6 +32,10 @@ from tgolc.runtime.trace import parse_number
 Value = ir.Obj | Lin
 
 
+class TimeUp(Exception):
+    """The search's deadline passed (`--time-limit`)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Situation:
     """do(action, parent) with the fluent values that hold in it (relational: set of true tuples)."""
@@ -39,6 +45,23 @@ class Situation:
     values: dict  # fluent name -> frozenset of tuples | dict tuple -> value
     length: int
     start: Lin  # start(s): the time of the last action, or the start of S0
+
+    @cached_property
+    def state(self) -> tuple | None:
+        """What the rest of a program can observe of this situation: its length (the `--max-steps`
+        bound), start and fluent values, hashable; None when any of them is an unknown of the store
+        (then the constraints on it matter too)."""
+        if not self.start.is_const:
+            return None
+        values = []
+        for name, v in self.values.items():
+            if isinstance(v, frozenset):
+                values.append((name, v))
+                continue
+            if any(isinstance(x, Lin) and not x.is_const for x in v.values()):
+                return None
+            values.append((name, frozenset((k, x.const if isinstance(x, Lin) else x) for k, x in v.items())))
+        return self.length, self.start.const, frozenset(values)
 
     def actions(self) -> list[GroundAction]:
         out, s = [], self
@@ -129,6 +152,8 @@ class Semantics(Evaluator):
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
         self.failures: list[tuple[int, Why]] = []  # under a schedule: every failure (the checker picks)
         self.deepest: Failure | None = None  # otherwise: the one that got furthest (the interpreter reports it)
+        self.deadline: float | None = None  # time.monotonic() at which the search gives up (search.explore sets it)
+        self.moves_made = 0
 
     def fail(self, sit: Situation, why: Why) -> None:
         if self.trace is not None:
@@ -137,6 +162,20 @@ class Semantics(Evaluator):
         failure = Failure(sit, why)
         if failure.outranks(self.deepest):
             self.deepest = failure
+
+    def config_key(self, cfg: Config) -> tuple | None:
+        """A hashable key such that configurations with equal keys have the same futures (the same
+        executions after them, the same failures at the same depths), or None when that is not
+        known: when a time, a fluent value or a binding is an unknown of the store (its constraints,
+        which the key leaves out, matter then), or the continuation is long (the key would cost more
+        than it saves). Used to prune configurations already explored without an execution."""
+        if self.trace is not None or cfg.sit.state is None:
+            return None
+        try:
+            stack = _stack_key(cfg.stack, [_KEY_BUDGET])
+            return stack, _env_key(cfg.env), cfg.sit.state, cfg.unfold
+        except (_NoKey, TypeError):  # TypeError: a value that is not hashable
+            return None
 
     # ----------------------------------------------------------------- the state: a situation
     def now(self, sit: Situation) -> Lin:
@@ -389,6 +428,7 @@ class Semantics(Evaluator):
             return
         todo = [(self.moves(cfg, finals), acc)]
         while todo:
+            self.tick()
             it, base = todo[-1]
             move = next(it, None)
             if move is None:
@@ -406,6 +446,12 @@ class Semantics(Evaluator):
                 yield nxt, both, why, True
             else:
                 todo.append((self.moves(nxt, finals), both))
+
+    def tick(self) -> None:
+        """Count a move; past the deadline, stop the search (every 256 moves: a clock read is dearer)."""
+        self.moves_made += 1
+        if self.deadline is not None and self.moves_made % 256 == 0 and time.monotonic() > self.deadline:
+            raise TimeUp()
 
     def steps(self, thread: Thread, sit: Situation, unfold: int, acc: tuple = ()):
         return ((c, cs, why) for c, cs, why, done in self.closure(Config(thread.stack, thread.env, sit, unfold), acc)
@@ -445,8 +491,7 @@ class Semantics(Evaluator):
             case ir.Interrupts(items=items):
                 prog = ConcFrame(prog, (None,) * len(items), "interrupts", env)
             case ir.ConcStar():
-                yield from self.conc_star_moves(prog, rest, env, sit, cfg.unfold, finals)
-                return
+                prog = ConcFrame(prog, (), "||*", env)
         if prog.kind == "interrupts":
             if not finals:  # while they run, the interrupts never end without a step (`stop` is one)
                 yield from self.interrupts_moves(prog, rest, env, sit, cfg.unfold)
@@ -455,18 +500,21 @@ class Semantics(Evaluator):
 
     def frame_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
         """ConGolog's Final first (every branch ends: the program goes on after the frame), then the
-        steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step."""
+        steps of branch 1, 2, ...; under `>>` branch i only if no branch before it has a step; under
+        `||*` the running copies' steps, then a new copy's."""
         for cs in self.all_final(frame.threads, sit, unfold):
             yield Config(rest, env, sit, unfold), cs, None, False
         if finals:
             return
         for i, thread in enumerate(frame.threads):
-            if thread is None:
-                continue
+            if thread is None or (frame.kind == "||*" and _same_as_earlier(frame.threads, i)):
+                continue  # a copy just like an earlier one: its steps lead where the earlier one's did
             for c, cs, why in self.steps(thread, sit, unfold):
                 yield Config((frame.replace(i, c), rest), env, c.sit, c.unfold), cs, why, True
             if frame.kind == ">>" and self.can_step(partial(self.steps, thread, sit, unfold)):
                 return
+        if frame.kind == "||*":
+            yield from self.new_copy_moves(frame, rest, env, sit, unfold)
 
     def all_final(self, threads, sit: Situation, unfold: int) -> list[tuple]:
         combos: list[tuple] = [()]
@@ -475,15 +523,14 @@ class Semantics(Evaluator):
                 combos = list(dict.fromkeys(a + b for a in combos for b in self.finals(thread, sit, unfold)))
         return combos
 
-    def conc_star_moves(self, prog: ir.ConcStar, rest, env: Env, sit: Situation, unfold: int, finals: bool = False):
-        """`p ||*`: it ends (first), or p takes a step and runs on concurrently with a new `p ||*`."""
-        yield Config(rest, env, sit, unfold), (), None, False
-        if finals or not self.unfold_ok(Config(None, env, sit, unfold)):
+    def new_copy_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
+        """`δ ||*`'s other step: a step of a new copy of δ, which then runs beside the copies already
+        running. The copies are the threads of one frame, so that a long run keeps one frame (in
+        ConGolog's terms, `δ' || δ ||*` nests a new `||*` per step; the order of the steps is the same)."""
+        if not self.unfold_ok(Config(None, env, sit, unfold)):
             return
-        again = Thread((prog, None), env)
-        for c, cs, why in self.steps(Thread((prog.body, None), env), sit, unfold + 1):
-            frame = ConcFrame(prog, (Thread(c.stack, c.env) if c.stack is not None else None, again), "||", env)
-            yield Config((frame, rest), env, c.sit, c.unfold), cs, why, True
+        for c, cs, why in self.steps(Thread((frame.node.body, None), frame.env), sit, unfold + 1):
+            yield Config((frame.add(c), rest), env, c.sit, c.unfold), cs, why, True
 
     def interrupts_moves(self, frame: ConcFrame, rest, env: Env, sit: Situation, unfold: int):
         """Interrupt 1's steps (its running body's, then, where that body can end, a new firing),
@@ -651,11 +698,12 @@ class Thread:
 @dataclass(frozen=True, eq=False)
 class ConcFrame:
     """A running `||`, `>>`, `||*` or `prioritized_interrupts` (`node`): one thread per branch (for
-    interrupts: per interrupt, None while its body is not running), and the bindings it began with."""
+    interrupts: per interrupt, None while its body is not running; for `||*`: per running copy, in
+    the order they started), and the bindings it began with."""
 
     node: object
     threads: tuple[Thread | None, ...]
-    kind: str  # "||"; ">>" (also the bodies still running after interrupts stop); "interrupts"
+    kind: str  # "||"; ">>" (also the bodies still running after interrupts stop); "||*"; "interrupts"
     env: Env
 
     @property
@@ -663,9 +711,18 @@ class ConcFrame:
         return self.node.span
 
     def replace(self, i: int, cfg: Config) -> ConcFrame:
-        """This frame with thread i continued as `cfg` says (None when it has ended)."""
+        """This frame with thread i continued as `cfg` says (None when it has ended; a copy of `||*`
+        that has ended is dropped)."""
         thread = Thread(cfg.stack, cfg.env) if cfg.stack is not None else None
-        return ConcFrame(self.node, self.threads[:i] + (thread,) + self.threads[i + 1:], self.kind, self.env)
+        kept = (thread,) if thread is not None or self.kind != "||*" else ()
+        if thread is not None and self.kind in ("||", "||*") and _ends_in_interleaving(thread.stack):
+            kept = tuple(t for t in thread.stack[0].threads if t is not None)
+        return ConcFrame(self.node, self.threads[:i] + kept + self.threads[i + 1:], self.kind, self.env)
+
+    def add(self, cfg: Config) -> ConcFrame:
+        """This `||*` frame with a new copy, continued as `cfg` says, after the others."""
+        new = (Thread(cfg.stack, cfg.env),) if cfg.stack is not None else ()
+        return ConcFrame(self.node, self.threads + new, self.kind, self.env)
 
 
 @dataclass(frozen=True)
@@ -683,6 +740,67 @@ def _firing(interrupt: ir.Interrupt) -> ir.Prog:
 class _Condition(ir.Test):
     """The test of an `if` or `while` condition: not a step of its own under concurrency (ConGolog's
     conditionals and loops test their condition together with the first step of the branch)."""
+
+
+def _ends_in_interleaving(stack) -> bool:
+    """Is this thread a running `||` and nothing after it but restored bindings? Then its branches
+    are the frame's own: `d1 || (d2 || d3)` steps d1, d2, d3 in this order and ends when all three
+    can, as `d1 || d2 || d3` does, so a procedure that recurses through `||` keeps one frame."""
+    frame, rest = stack
+    if not isinstance(frame, ConcFrame) or frame.kind != "||":
+        return False
+    while rest is not None:
+        if not (isinstance(rest[0], tuple) and rest[0][0] == "restore"):
+            return False
+        rest = rest[1]
+    return True
+
+
+class _NoKey(Exception):
+    """A configuration has no key (`Semantics.config_key`)."""
+
+
+_KEY_BUDGET = 1000  # most continuation entries (all threads' together) a key is built from
+
+
+def _stack_key(stack, budget: list) -> tuple:
+    """The continuation as a hashable key: program nodes by identity (the model's, and the memoised
+    tests and firings, live as long as the search), running concurrent programs by their threads
+    (the copies of a `||*` as a multiset: which copy started first changes the order of the
+    search, not its results), saved bindings by their values."""
+    out = []
+    while stack is not None:
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise _NoKey()
+        item, stack = stack
+        match item:
+            case ("restore", saved):
+                out.append(("restore", _env_key(saved)))
+            case ConcFrame(node=node, threads=threads, kind=kind, env=env):
+                keys = [None if t is None else (_stack_key(t.stack, budget), _env_key(t.env)) for t in threads]
+                shape = frozenset(Counter(keys).items()) if kind == "||*" else tuple(keys)
+                out.append((id(node), kind, _env_key(env), shape))
+            case _:
+                out.append(id(item))
+    return tuple(out)
+
+
+def _env_key(env: Env) -> frozenset:
+    out = []
+    for var, v in env.items():
+        if isinstance(v, Lin):
+            if not v.is_const:
+                raise _NoKey()
+            v = v.const
+        out.append((id(var), v))
+    return frozenset(out)
+
+
+def _same_as_earlier(threads: tuple, i: int) -> bool:
+    """Is copy i of a `||*` at the same point with the same bindings as a copy before it?"""
+    t = threads[i]
+    return any(u.stack == t.stack and u.env == t.env for u in threads[:i])
 
 
 def _freeze_env(env: Env) -> frozenset:

@@ -576,7 +576,11 @@ def test_an_unsupported_milp_continuation_is_replanned_by_the_search(monkeypatch
 
 def test_a_searched_continuation_gets_numbers_for_its_numeric_arguments(monkeypatch, tmp_path):
     program = PROGRAMS / "numargs_window.gol"
-    r = monitor_cli(monkeypatch, program, _compiled_plan(tmp_path, program), lines=["arrive 1", "load(3) 2"])
+    plan = interpret(load_model(program)).executions[0].schedule  # one load of 6 at 3 (the corpus's first answer)
+    assert [(a.name, a.args) for a in plan.actions] == [("arrive", ()), ("load", ("6",))]
+    path = tmp_path / "plan.json"
+    path.write_text(plan.dumps())
+    r = monitor_cli(monkeypatch, program, path, lines=["arrive 1", "load(3) 2"])
     assert r.status == 0, r.out + r.err
     assert "load(3) at 2: re-planned" in r.out and "by the interpreter's search" in r.out, r.out
     assert "load(3)" in r.out.split("re-planned", 1)[1] and "checked: valid" in r.out, r.out  # a second load of 3 at 3
