@@ -117,6 +117,7 @@ class Domain:
     exogenous: frozenset[str] = frozenset()  # actions the world performs: never in a program (never offline)
     spend: bool = False  # `pay(d: number, t)`, a numeric argument besides the time, and `spent: number` (issue 14)
     place_reads: bool = False  # effects may read `loc` (a pattern argument, a condition, a counter's value)
+    complementary: bool = False  # `spent` may have two value effects with complementary conditions (numeric_cases)
 
     def performed(self) -> list[str]:
         """The actions a program may call, sorted."""
@@ -169,8 +170,9 @@ CONSTANTS = {"A": ("a1", "a2", "a3"), "B": ("b1", "b2")}
 def domains(draw, spend: bool = True, always_spend: bool = False, place_reads: bool = False) -> Domain:
     """`spend`: sometimes declare pay(d: number, t) (off for the concurrent programs, whose draws it
     would shift: their derandomized examples keep to issue 14's concurrency); `always_spend`: always
-    (numeric_cases). `place_reads`: effects may read the object fluent `loc` (on for
-    `object_state_cases` only: it would shift the draws of every other property)."""
+    (numeric_cases), and then `spent` may have two value effects with complementary conditions (not
+    with `spend` alone: that draw would shift the examples of every other property). `place_reads`:
+    effects may read the object fluent `loc` (on for `object_state_cases` only, for the same reason)."""
     sorts = {"A": [name(c) for c in CONSTANTS["A"][: draw(st.integers(1, 3))]]}
     decls: list = [_sort_decl("A", sorts["A"])]
     if draw(st.booleans()):
@@ -180,7 +182,8 @@ def domains(draw, spend: bool = True, always_spend: bool = False, place_reads: b
         sorts["L"] = [name("home")] + [app("at", o) for o in sorts["A"]]
         decls.append(ast.SortDecl(SPAN, "L", (ast.SortElem(SPAN, "home", None), ast.SortElem(SPAN, "at", ("A",)))))
     sort_names = st.sampled_from(sorted(sorts))
-    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls, place_reads=place_reads)
+    dom = Domain(sorts, {}, None, None, {}, False, False, None, {}, decls, place_reads=place_reads,
+                 complementary=always_spend)
     for i in range(draw(st.integers(0, 2))):
         _relation(draw, dom, f"r{i}", draw(sort_names))
     if draw(st.booleans()):
@@ -267,7 +270,7 @@ def _fluents(draw, dom: Domain) -> None:
     if dom.spend:
         pattern = call("pay", name("d"), name("t"))
         effects = (ast.Effect(SPAN, "value", ast.Arith(SPAN, "+", name("spent"), name("d")), pattern, None),)
-        if draw(st.integers(0, 2)) == 2:  # two value effects with complementary conditions over d or t: each
+        if dom.complementary and draw(st.integers(0, 2)) == 2:  # two value effects with complementary conditions over d or t: each
             # case of the split makes one (the case where both hold is inconsistent, not two values)
             over, k = pick(draw, ["d", "t"]), num(draw(st.integers(0, 5)))
             op, other = pick(draw, [(">", "<="), (">=", "<")])
