@@ -366,7 +366,7 @@ def _behind_margin(result: CompileResult, closure, exact, goal: Objective):
                 return None  # no execution even without the margin
         elif value is not None and (best_open is None or not _better(float(best_open[0].bound), value, goal)):
             found = milp.decode(solved.values)
-            retimed = exact.retime(found) if exact is not None else None
+            retimed = exact.retime(found, value) if exact is not None else None
             if retimed is not None:
                 result.bound_active = milp.bound_active(solved.values)
                 result.milp_objective = value
@@ -405,7 +405,7 @@ def _confirm_optimal(result: CompileResult, actions, closure, exact, goal: Objec
             if not _better(value, result.milp_objective, goal):
                 return actions  # no execution is better than the answer: it is the optimum
             found = milp.decode(solved.values)
-            retimed = exact.retime(found) if exact is not None else None
+            retimed = exact.retime(found, value) if exact is not None else None
             if retimed is not None and retimed.attained and _close(retimed.objective, value):
                 result.milp_objective = value  # the closure's optimum is an execution's: the true optimum
                 result.bound_active = milp.bound_active(solved.values)
@@ -578,19 +578,35 @@ class Executable:
         self.last: tuple | None = None
         self.seconds = 0.0
 
-    def retime(self, actions):
+    def retime(self, actions, value: float | None = None):
+        """The exact re-timing of the answer's action sequence. A decoded answer (automaton.Decoded) names
+        the objects its typed `pi` variables take: the re-timing follows those bindings (the solver's
+        derivation, one LP) and searches every branch only if they fail. `value`: the solver's objective
+        value for this answer; a hinted re-timing whose value is not the solver's is redone over every
+        branch, so that the value reported (and judged against the solver's) is the sequence's best."""
         from tgolc.compiler.passes.numargs import is_unknown_argument
-        from tgolc.runtime.retime import retime
 
         # a numeric argument over unknowns (a `pi` over reals, `now`, a fluent) is free: the re-timing solves
         # it exactly with the times, as the MILP did with its columns; a computed one is its number
         seq = [(a.name, tuple(None if is_unknown_argument(x) else str(x) for x in a.args)) for a in actions]
+        hints = getattr(actions, "scopes", None)
         if self.last is None or self.last[0] != seq:
-            t = _time.monotonic()
-            at = self.deadline.at if self.deadline is not None else None
-            self.last = (seq, retime(self.model, seq, self.goal, self.program, deadline=at))
+            self.last = (seq, self._timed(seq, hints))
+        found = self.last[1]
+        if found is not None and found.hinted and value is not None and self.goal.valued \
+                and not _close(found.objective, value):
+            self.last = (seq, found := self._timed(seq, None))
+        return found
+
+    def _timed(self, seq, hints):
+        from tgolc.runtime.retime import retime
+
+        t = _time.monotonic()
+        at = self.deadline.at if self.deadline is not None else None
+        try:
+            return retime(self.model, seq, self.goal, self.program, deadline=at, hints=hints)
+        finally:
             self.seconds += _time.monotonic() - t
-        return self.last[1]
 
     def __call__(self, actions) -> bool:
         from tgolc.runtime.search import TimeUp
@@ -609,7 +625,7 @@ def retime(result: CompileResult, actions, exact: Executable, deadline: Deadline
     from tgolc.runtime.search import TimeUp
 
     try:
-        retimed = exact.retime(actions)
+        retimed = exact.retime(actions, result.milp_objective)
     except TimeUp:  # the solver's times are floats: no schedule is shown until they are exact
         result.seconds["retime"] = exact.seconds
         result.message = (f"unknown: {deadline.reached('timing exactly the schedule the solver found').message} "

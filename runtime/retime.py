@@ -8,7 +8,7 @@ from fractions import Fraction
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.linear import Constraint, Lin, constraint
 from tgolc.runtime.lp import certified_minimum
-from tgolc.runtime.search import explore
+from tgolc.runtime.search import Hints, explore
 from tgolc.runtime.semantics import Limits, Semantics, Situation, numeric_args, schedule_args
 from tgolc.runtime.store import Bound, Store, _epsilons, _fraction
 from tgolc.runtime.trace import Schedule, TimedAction
@@ -23,6 +23,9 @@ class Retimed:
     # schedule then only comes near `bound` (within 1, or within a width the constraints leave).
     attained: bool = True
     bound: Fraction | None = None  # the optimum, or the open infimum/supremum; None: unbounded or no objective
+    # True: timed along the compiler's hinted bindings only (retime's `hints`), the best of those branches; a
+    # caller that needs the best of every branch (the value differs from the solver's) times it again without
+    hinted: bool = False
 
 
 @dataclass
@@ -37,23 +40,41 @@ class Optimum:
 
 
 def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objective: tuple[str, ir.Objective | None],
-           program: str, deadline: float | None = None) -> Retimed | None:
+           program: str, deadline: float | None = None, hints=None) -> Retimed | None:
     """None when no branch of the program performs this sequence (then the compiler is wrong).
-    `deadline` (on time.monotonic()'s clock): past it, runtime.search.TimeUp is raised."""
+    `deadline` (on time.monotonic()'s clock): past it, runtime.search.TimeUp is raised. `hints`: the
+    objects the compiler's answer binds typed `pi` variables to (per action, runtime.search.Hints): only
+    the branches with those bindings are timed, the best of them if one attains its optimum (then
+    `Retimed.hinted`); else, or with no hints, every branch that performs the sequence."""
     trace = [(name, args, None) for name, args in actions]
+    if hints is not None and any(hints):
+        found = _best(model, trace, objective, deadline, Hints(hints, {str(o): o for o in model.objects}))
+        if found is not None and found[0][0].attained:
+            return _retimed(model, objective, program, *found, hinted=True)
+    found = _best(model, trace, objective, deadline, None)
+    return None if found is None else _retimed(model, objective, program, *found, hinted=False)
+
+
+def _best(model: ir.Model, trace: list, objective, deadline: float | None, hints: Hints | None) -> tuple | None:
+    """The best branch performing the trace (among those with the hinted bindings), or None: ((its
+    Optimum, the chosen times, its final situation, the numeric arguments' values, its derivation),
+    the store and the semantics that found it)."""
     best: tuple | None = None
     store = Store()
     sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
     path: list[int] = []
-    for sit in explore(sem, deadline, record=path):
+    for sit in explore(sem, deadline, record=path, hints=hints):
         opt = optimum(store, sem, sit, objective)
         if best is None or better(opt, best[0], objective):
             actions = sit.actions()
             numbers = [x for a in actions for x in numeric_args(a)]
             chosen = store.choose_times_with([a.time for a in actions] + numbers, opt.fixed)
             best = (opt, chosen[:len(actions)], sit, [c.value for c in chosen[len(actions):]], tuple(path))
-    if best is None:
-        return None
+    return None if best is None else (best, store, sem)
+
+
+def _retimed(model: ir.Model, objective, program: str, best: tuple, store: Store, sem: Semantics, *,
+             hinted: bool) -> Retimed:
     opt, times, sit, numbers, derivation = best
     values = iter(numbers)
     timed = [TimedAction(a.name, schedule_args(a, values), t.value) for a, t in zip(sit.actions(), times)]
@@ -65,7 +86,8 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
         value = Fraction(len(timed))
     if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
         value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times, numbers)
-    return Retimed(Schedule(timed, program, "", (name, value), derivation=derivation), value, opt.attained, opt.bound)
+    return Retimed(Schedule(timed, program, "", (name, value), derivation=derivation), value, opt.attained, opt.bound,
+                   hinted)
 
 
 def _maximize(objective) -> bool:

@@ -6,9 +6,11 @@ choice point remembers the constraint store's level, which is restored when the 
 from __future__ import annotations
 
 import time
+from bisect import bisect_left
 from collections.abc import Iterator
 
 from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.automaton import pi_site
 from tgolc.runtime.semantics import Config, Semantics, Situation, initial_situation
 
 
@@ -17,13 +19,16 @@ class TimeUp(Exception):
 
 
 def explore(sem: Semantics, deadline: float | None = None, record: list[int] | None = None,
-            follow: tuple[int, ...] | None = None) -> Iterator[Situation]:
+            follow: tuple[int, ...] | None = None, hints: Hints | None = None) -> Iterator[Situation]:
     """Every final situation of the main program, in search order. The store holds the path's
     constraints while the consumer looks at a yielded situation.
 
     A derivation is the path to a final situation: at each depth, which alternative of the
     transitions there was taken (0 = the first). `record`: set to the derivation of each situation
-    as it is yielded; `follow`: only that derivation is tried (nothing is yielded if it fails here)."""
+    as it is yielded; `follow`: only that derivation is tried (nothing is yielded if it fails here).
+    `hints` (Hints): only the alternatives that bind pi and test variables to the hinted objects are
+    tried (a restriction of the search: what it yields are executions; the recorded indices are those
+    of the whole search, so `follow` replays them without hints)."""
     store = sem.store
     root = Config((sem.model.main, None), {}, initial_situation(sem.model))
     stack = [(_frame(iter([(root, (), None)]), 0, follow), store.level)]
@@ -54,6 +59,9 @@ def explore(sem: Semantics, deadline: float | None = None, record: list[int] | N
             if record is not None:
                 record[:] = [frame.taken for frame, _ in stack]
             yield cfg.sit
+            continue
+        if hints is not None and follow is None:
+            stack.append((hints.frame(sem.successors(cfg), cfg), store.level))
             continue
         stack.append((_frame(sem.successors(cfg), len(stack), follow), store.level))
     store.pop_to(0)
@@ -94,6 +102,81 @@ class _Only(_Counted):
         raise StopIteration
 
 
+class _Hinted(_Counted):
+    """Only the alternatives that bind no variable to an object other than the hinted one (the others
+    are generated, counted and passed over, so the recorded indices are those of the whole search)."""
+
+    __slots__ = ("base", "hints", "length")
+
+    def __init__(self, it: Iterator, base: dict, hints: Hints, length: int) -> None:
+        super().__init__(it)
+        self.base, self.hints, self.length = base, hints, length
+
+    def __next__(self):
+        while True:
+            item = next(self.it)
+            self.taken += 1
+            env, base = item[0].env, self.base
+            if env is base or all(base.get(v) is x or self.hints.agrees(v, x, self.length) for v, x in env.items()):
+                return item
+
+
+class _Prebound(_Hinted):
+    """A `pi`'s hinted alternatives with its test-bound variables bound to the hinted objects beforehand,
+    so that the test binding them matches those objects only (as if its other answers were passed over)."""
+
+    __slots__ = ("bind",)
+
+    def __init__(self, it: Iterator, base: dict, hints: Hints, length: int, bind: dict) -> None:
+        super().__init__(it, base, hints, length)
+        self.bind = bind
+
+    def __next__(self):
+        cfg, cs, why = super().__next__()
+        return Config(cfg.stack, {**cfg.env, **self.bind}, cfg.sit, cfg.unfold), cs, why
+
+
+class Hints:
+    """The objects a compiler's answer binds the pi and test variables to: per action of the sequence,
+    the (pi_site(variable), object text) pairs in scope where it is performed (automaton.Decoded.scopes).
+    A variable bound after k actions agrees with the hints when it takes the object it has at the first
+    action from the k-th on where it is in scope, or when no such action names it."""
+
+    def __init__(self, scopes, objects: dict[str, ir.Obj]) -> None:
+        self.at: dict[tuple, list[tuple[int, str]]] = {}
+        for k, scope in enumerate(scopes):
+            for site, obj in scope:
+                self.at.setdefault(site, []).append((k, obj))
+        self.objects = objects  # object text -> the model's object
+        self.sites: dict = {}  # variable -> its entry of `at` (None: not hinted)
+
+    def hinted(self, var, length: int) -> str | None:
+        """The object the hints give the variable when it is bound after `length` actions (None: any)."""
+        found = self.sites.get(var, False)
+        if found is False:
+            found = self.sites[var] = self.at.get(pi_site(var)) if isinstance(var, ir.Var) else None
+        if not found:
+            return None
+        k = bisect_left(found, (length, ""))
+        return found[k][1] if k < len(found) else None
+
+    def agrees(self, var, value, length: int) -> bool:
+        if not isinstance(value, ir.Obj):
+            return True
+        obj = self.hinted(var, length)
+        return obj is None or obj == str(value)
+
+    def frame(self, it: Iterator, cfg: Config) -> _Counted:
+        """The frame of cfg's alternatives under the hints."""
+        prog, length = cfg.stack[0], cfg.sit.length
+        if type(prog) is ir.Pi:
+            bind = {v: self.objects[obj] for v in prog.vars if v.role == "bound"
+                    and (obj := self.hinted(v, length)) is not None and obj in self.objects}
+            if bind:
+                return _Prebound(it, cfg.env, self, length, bind)
+        return _Hinted(it, cfg.env, self, length)
+
+
 def _frame(it: Iterator, depth: int, follow: tuple[int, ...] | None) -> _Counted:
     if follow is None:
         return _Counted(it)
@@ -110,4 +193,4 @@ def _finished_early(name, args, t):
     return Why("finished-early", f"the program has finished, but the schedule goes on with {shown}", None)
 
 
-__all__ = ["explore", "TimeUp", "ir"]
+__all__ = ["explore", "Hints", "TimeUp", "ir"]

@@ -16,7 +16,7 @@ one value per step could not serve both) and after MAX_CHAIN edges.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import (
@@ -72,6 +72,7 @@ class _Walk:
     bound: set
     read: set
     local: bool = True  # registers the chain defines become its own copies (`Local`); off for action-free paths
+    scopes: list = field(default_factory=list)  # per action of `chain`, its edge's ActEdge.scopes entry
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,7 @@ class _Compressor:
         w.num.update(new_num)
         w.now = time
         w.chain.append(e.action)
+        w.scopes.append(e.scopes[0] if e.scopes else ())
         return True
 
     def note_reads(self, r, w: _Walk) -> None:
@@ -206,4 +208,4 @@ class _Compressor:
         numeric = [(f, key, val) for (f, key), val in w.num.items()]
         outs = tuple((r, Lin.var(Local(r))) for r in sorted(w.bound, key=str))
         nodes[src].acts.append(ActEdge(src, dst, w.chain[0], w.now, guard, None, tuple(w.chain),
-                                       Effects(adds, dels, numeric), tuple(w.binds), outs))
+                                       Effects(adds, dels, numeric), tuple(w.binds), outs, scopes=tuple(w.scopes)))

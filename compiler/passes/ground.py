@@ -60,6 +60,7 @@ from tgolc.compiler.semantics.automaton import (
     ROr,
     TimeSymbol,
     edge_constants,
+    pi_site,
     r_and,
     r_constraint,
     r_not,
@@ -246,7 +247,7 @@ class _Grounder(Evaluator):
         dst = self.node(m.config)
         if m.act is not None:
             ga, time = m.act
-            edge = ActEdge(src, dst, ga, time, m.guard, m.span, effects=m.effects)
+            edge = ActEdge(src, dst, ga, time, m.guard, m.span, effects=m.effects, scopes=(self.scope(src),))
             self.nodes[src].acts.append(edge)
         elif m.guard != FALSE:
             edge = Eps(src, dst, m.guard, m.binds, m.span, m.fresh, m.where)
@@ -256,6 +257,12 @@ class _Grounder(Evaluator):
             if m.unless:
                 self.deferred[id(edge)] = (edge, m.unless)
         return dst
+
+    def scope(self, n: int) -> tuple:
+        """The pi and test variables bound to objects in node n's configuration (ActEdge.scopes)."""
+        env = self.configs[n][1]
+        return tuple((pi_site(v), str(x)) for v, x in env.items()
+                     if isinstance(v, ir.Var) and v.role in ("enum", "bound") and isinstance(x, ir.Obj))
 
     def moves(self, config, finals: bool = False) -> list[_Move]:
         """The moves from a configuration (not final): each an edge of the automaton. With `finals`,

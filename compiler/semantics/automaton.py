@@ -257,10 +257,30 @@ class ActEdge:
     binds: tuple = ()  # register bindings made along the chain (compressed edges), to the chain's own copies
     outs: tuple = ()  # (register, value): what the registers the chain defines hold at its end (compressed edges)
     eid: int = -1  # the edge's id in its automaton (given by Automaton)
+    # per action of `actions`, the objects the typed pi variables in scope there are bound to: ((pi_site(v),
+    # object text), ...); plain data for the re-timing's hints (runtime/search.py), empty when not recorded
+    scopes: tuple = ()
 
     @property
     def actions(self) -> tuple:
         return self.chain or (self.action,)
+
+
+def pi_site(var: ir.Var) -> tuple:
+    """A typed pi variable as plain data, the same in every pass and in the runtime: (name, line, column)."""
+    span = var.span
+    return (var.name, span.line, span.column) if span is not None else (var.name, 0, 0)
+
+
+class Decoded(list):
+    """The ground actions of a decoded solver answer, in order, with `scopes`: per action, the objects
+    of the typed pi variables in scope on the edge that performs it (ActEdge.scopes; () when unknown)."""
+
+    def __init__(self, edges=()) -> None:
+        edges = list(edges)
+        super().__init__(a for e in edges for a in e.actions)
+        self.scopes = tuple(s for e in edges for s in (e.scopes if len(e.scopes) == len(e.actions)
+                                                        else ((),) * len(e.actions)))
 
 
 Edge = Eps | ActEdge

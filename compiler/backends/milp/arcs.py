@@ -57,6 +57,7 @@ from tgolc.compiler.semantics.automaton import (
     TIME,
     ActEdge,
     Automaton,
+    Decoded,
     FluentSymbol,
     RAnd,
     RLin,
@@ -231,9 +232,9 @@ class ArcModel(MilpModel):
                 break
             e, _ = taken[0]
             if isinstance(e, ActEdge):
-                out.extend(e.actions)
+                out.append(e)
             n = e.dst
-        return out
+        return Decoded(out)  # the actions, with the pi bindings of their edges
 
 
 class ArcEncoder:

@@ -35,6 +35,7 @@ from tgolc.compiler.semantics.automaton import (
     TIME,
     ActEdge,
     Automaton,
+    Decoded,
     FluentSymbol,
     RAnd,
     RLin,
@@ -134,7 +135,7 @@ class MilpModel:
 
     def decode(self, values: np.ndarray):
         chosen = sorted(((k, col, e) for col, k, e in self.x_cols if values[col] > 0.5), key=lambda t: t[:2])
-        return [a for _, _, e in chosen for a in e.actions]
+        return Decoded(e for _, _, e in chosen)  # the actions, with the pi bindings of their edges
 
     def selectors(self) -> list[int]:
         """The columns whose values `decode` reads: a no-good cut on them excludes one decoded answer."""
