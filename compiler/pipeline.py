@@ -695,6 +695,7 @@ def times(result: CompileResult, options: Options) -> bool:
         new, result.notes = retimed(result.model, result.schedule, result.goal, options.times, branches=branches)
         new.status = result.schedule.status
         new.derivation = result.schedule.derivation  # the same actions, so the same derivation: the checker's hint
+        new.hints = result.schedule.hints
         result.schedule = new
     if options.slack:
         result.slack = slack(result.model, result.schedule, result.goal, branches=branches)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from tgolc.compiler.errors import ExecutionError
 from tgolc.compiler.semantics import ir
-from tgolc.runtime.search import explore
+from tgolc.runtime.search import Hints, explore
 from tgolc.runtime.semantics import Limits, Semantics, Why
 from tgolc.runtime.store import Store
 from tgolc.runtime.trace import Schedule, TimedAction, parse_number
@@ -48,7 +48,7 @@ def check_schedule(model: ir.Model, schedule: Schedule, limits: Limits | None = 
 def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: float | None = None) -> CheckResult:
     trace = [(a.name, a.args, a.time) for a in schedule.actions]
     limits = limits or Limits(max_steps=len(trace) + 1)
-    if schedule.derivation is not None and _follows(model, trace, limits, schedule.derivation, deadline):
+    if schedule.derivation is not None and _follows(model, trace, limits, schedule.derivation, deadline, schedule.hints):
         return CheckResult(True)
     sem = Semantics(model, Store(), limits, trace)
     for _ in explore(sem, deadline):
@@ -64,15 +64,17 @@ def _run(model: ir.Model, schedule: Schedule, limits: Limits | None, deadline: f
     return CheckResult(False, why.message, why.kind, index, action, why.span)
 
 
-def _follows(model: ir.Model, trace: list, limits: Limits, derivation: tuple[int, ...], deadline: float | None) -> bool:
+def _follows(model: ir.Model, trace: list, limits: Limits, derivation: tuple[int, ...], deadline: float | None,
+             hints: tuple | None = None) -> bool:
     """Does the given derivation perform the schedule? The same semantics and the same exact constraints
     as the search, along one path: a path that reaches the end is an execution of the schedule whoever
     proposed it; one that does not proves nothing (the search decides). An error of the semantics on the
     way (an effect condition it cannot decide, ...) proves nothing either: the search, which may never
-    take that path, decides."""
+    take that path, decides. `hints`: the bindings the derivation was recorded under (Schedule.hints)."""
     sem = Semantics(model, Store(), limits, trace)
     try:
-        return next(explore(sem, deadline, follow=derivation), None) is not None
+        along = Hints(hints, model) if hints is not None else None
+        return next(explore(sem, deadline, follow=derivation, hints=along), None) is not None
     except ExecutionError:
         return False
 

@@ -48,11 +48,11 @@ def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objectiv
     `Retimed.hinted`); else, or with no hints, every branch that performs the sequence."""
     trace = [(name, args, None) for name, args in actions]
     if hints is not None and any(hints):
-        found = _best(model, trace, objective, deadline, Hints(hints, {str(o): o for o in model.objects}))
+        found = _best(model, trace, objective, deadline, Hints(hints, model))
         if found is not None and found[0][0].attained:
-            return _retimed(model, objective, program, *found, hinted=True)
+            return _retimed(model, objective, program, *found, hints=tuple(hints))
     found = _best(model, trace, objective, deadline, None)
-    return None if found is None else _retimed(model, objective, program, *found, hinted=False)
+    return None if found is None else _retimed(model, objective, program, *found, hints=None)
 
 
 def _best(model: ir.Model, trace: list, objective, deadline: float | None, hints: Hints | None) -> tuple | None:
@@ -74,7 +74,7 @@ def _best(model: ir.Model, trace: list, objective, deadline: float | None, hints
 
 
 def _retimed(model: ir.Model, objective, program: str, best: tuple, store: Store, sem: Semantics, *,
-             hinted: bool) -> Retimed:
+             hints: tuple | None) -> Retimed:
     opt, times, sit, numbers, derivation = best
     values = iter(numbers)
     timed = [TimedAction(a.name, schedule_args(a, values), t.value) for a, t in zip(sit.actions(), times)]
@@ -86,8 +86,8 @@ def _retimed(model: ir.Model, objective, program: str, best: tuple, store: Store
         value = Fraction(len(timed))
     if objective[0] == "expr" and value is None:  # unbounded: the value chooseTimes' times give it
         value = value_at(store, sem.value(objective[1].expr, {}, sit), sit, times, numbers)
-    return Retimed(Schedule(timed, program, "", (name, value), derivation=derivation), value, opt.attained, opt.bound,
-                   hinted)
+    schedule = Schedule(timed, program, "", (name, value), derivation=derivation, hints=hints)
+    return Retimed(schedule, value, opt.attained, opt.bound, hints is not None)
 
 
 def _maximize(objective) -> bool:

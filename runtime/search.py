@@ -27,8 +27,8 @@ def explore(sem: Semantics, deadline: float | None = None, record: list[int] | N
     transitions there was taken (0 = the first). `record`: set to the derivation of each situation
     as it is yielded; `follow`: only that derivation is tried (nothing is yielded if it fails here).
     `hints` (Hints): only the alternatives that bind pi and test variables to the hinted objects are
-    tried (a restriction of the search: what it yields are executions; the recorded indices are those
-    of the whole search, so `follow` replays them without hints)."""
+    tried (a restriction of the search: what it yields are executions). A derivation recorded under
+    hints is followed under the same hints."""
     store = sem.store
     root = Config((sem.model.main, None), {}, initial_situation(sem.model))
     stack = [(_frame(iter([(root, (), None)]), 0, follow), store.level)]
@@ -60,8 +60,9 @@ def explore(sem: Semantics, deadline: float | None = None, record: list[int] | N
                 record[:] = [frame.taken for frame, _ in stack]
             yield cfg.sit
             continue
-        if hints is not None and follow is None:
-            stack.append((hints.frame(sem.successors(cfg), cfg), store.level))
+        if hints is not None:
+            frame = hints.frame(sem.successors(cfg), cfg)
+            stack.append((frame if follow is None else _Along(frame, _at(follow, len(stack))), store.level))
             continue
         stack.append((_frame(sem.successors(cfg), len(stack), follow), store.level))
     store.pop_to(0)
@@ -142,12 +143,12 @@ class Hints:
     A variable bound after k actions agrees with the hints when it takes the object it has at the first
     action from the k-th on where it is in scope, or when no such action names it."""
 
-    def __init__(self, scopes, objects: dict[str, ir.Obj]) -> None:
+    def __init__(self, scopes, model: ir.Model) -> None:
         self.at: dict[tuple, list[tuple[int, str]]] = {}
         for k, scope in enumerate(scopes):
             for site, obj in scope:
                 self.at.setdefault(site, []).append((k, obj))
-        self.objects = objects  # object text -> the model's object
+        self.objects = {str(o): o for o in model.objects}  # object text -> the model's object
         self.sites: dict = {}  # variable -> its entry of `at` (None: not hinted)
 
     def hinted(self, var, length: int) -> str | None:
@@ -177,10 +178,32 @@ class Hints:
         return _Hinted(it, cfg.env, self, length)
 
 
+class _Along(_Counted):
+    """Only alternative `index` of a hinted frame, by the frame's own count (as `record` saw it)."""
+
+    __slots__ = ("index",)
+
+    def __init__(self, frame: _Counted, index: int) -> None:
+        super().__init__(frame)
+        self.index = index
+
+    def __next__(self):
+        while self.it.taken < self.index:
+            item = next(self.it)
+            if self.it.taken == self.index:
+                self.taken = self.index
+                return item
+        raise StopIteration
+
+
+def _at(follow: tuple[int, ...], depth: int) -> int:
+    return follow[depth] if depth < len(follow) else -1
+
+
 def _frame(it: Iterator, depth: int, follow: tuple[int, ...] | None) -> _Counted:
     if follow is None:
         return _Counted(it)
-    return _Only(it, follow[depth] if depth < len(follow) else -1)
+    return _Only(it, _at(follow, depth))
 
 
 def _finished_early(name, args, t):

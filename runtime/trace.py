@@ -34,6 +34,9 @@ class Schedule:
     # it did (the exact re-timing): a hint that lets the checker try that derivation before searching.
     # Not part of the schedule: not compared, not written to JSON.
     derivation: tuple[int, ...] | None = field(default=None, compare=False, repr=False)
+    # the bindings (runtime.search.Hints' scopes) the re-timing's search was restricted to when it recorded
+    # `derivation`, which is followed under the same bindings (None: recorded by the whole search)
+    hints: tuple | None = field(default=None, compare=False, repr=False)
 
     def to_json(self) -> dict:
         doc = {"format": FORMAT, "program": self.program, "status": self.status}

@@ -476,3 +476,86 @@ def test_an_execution_behind_the_margin_with_no_objective_is_optimal():
                               encoding=encoding)
         assert result.status == "optimal", result.message
         assert result.check.valid
+
+
+# ---------------------------------------------------------------------------------------------- re-timing hints
+# The solver's answer names the objects its pi and test variables take (automaton.Decoded.scopes); the exact
+# re-timing follows those bindings (runtime.search.Hints) and searches every branch only if they fail.
+def _recorded_retimes(monkeypatch, path, **options):
+    """Compile `path`, recording every exact re-timing the compile asks for: (its arguments, its result)."""
+    import tgolc.runtime.retime as retime_module
+
+    calls, plain = [], retime_module.retime
+
+    def recording(*args, **kwargs):
+        found = plain(*args, **kwargs)
+        calls.append((args, kwargs, found))
+        return found
+
+    monkeypatch.setattr(retime_module, "retime", recording)
+    result = compile_file(path, **options)
+    monkeypatch.setattr(retime_module, "retime", plain)
+    return result, calls
+
+
+def _hinted_cases():
+    from tests.cases import COMPILED_CASES
+    return [c for c in COMPILED_CASES if c.status == "execution"]
+
+
+@pytest.mark.parametrize("case", _hinted_cases(), ids=str)
+def test_a_hinted_retiming_has_the_optimum_of_every_branch(monkeypatch, case):
+    """On every corpus program with an execution, each re-timing along the solver's bindings gives the value,
+    the attainment and the open bound that the search over every branch of the sequence gives."""
+    result, calls = _recorded_retimes(monkeypatch, case.program, horizon=case.horizon)
+    assert result.schedule is not None and result.check.valid
+    for args, kwargs, found in calls:
+        if found is None or not found.hinted:
+            continue
+        full = retime(*args, **{**kwargs, "hints": None})
+        assert full is not None and not full.hinted
+        assert (found.objective, found.attained, found.bound) == (full.objective, full.attained, full.bound)
+
+
+def test_the_coffee_answer_is_retimed_along_its_bindings_and_checked_along_that_derivation(monkeypatch):
+    from tgolc.runtime.checker import _follows
+
+    from tests.cases import BY_ID
+
+    result, calls = _recorded_retimes(monkeypatch, BY_ID["coffee"].program)
+    hinted = [found for _, kwargs, found in calls if kwargs.get("hints")]
+    assert hinted and all(found.hinted for found in hinted), "the solver's bindings are followed"
+    assert (result.status, result.objective) == ("optimal", 155)
+    trace = [(a.name, a.args, a.time) for a in result.schedule.actions]
+    limits = Limits(max_steps=len(trace) + 1)
+    sched = result.schedule
+    assert sched.hints is not None and _follows(result.model, trace, limits, sched.derivation, None, sched.hints)
+    assert result.check.valid
+
+
+def _wrong_hints(scopes, model) -> list[tuple]:
+    """Hints that are not the solver's: every object moved to the next one of the program, every object an
+    unknown name, and one action's bindings given to every action."""
+    objects = [str(o) for o in model.objects]
+    nxt = {o: objects[(i + 1) % len(objects)] for i, o in enumerate(objects)}
+    first = next((s for s in scopes if s), ())
+    return [tuple(tuple((site, nxt[obj]) for site, obj in s) for s in scopes),
+            tuple(tuple((site, "no_such_object") for site, _ in s) for s in scopes),
+            tuple(first for _ in scopes)]
+
+
+@pytest.mark.parametrize("case_id", ["coffee", "pi_relation", "pi_sort"])
+def test_a_wrong_hint_falls_back_to_every_branch_and_gives_the_same_schedule(monkeypatch, case_id):
+    from tests.cases import BY_ID
+
+    result, calls = _recorded_retimes(monkeypatch, BY_ID[case_id].program, horizon=BY_ID[case_id].horizon)
+    args, kwargs, found = next(c for c in calls if c[1].get("hints"))
+    full = retime(*args, **{**kwargs, "hints": None})
+    assert found.hinted
+    for k, wrong in enumerate(_wrong_hints(kwargs["hints"], result.model)):
+        again = retime(*args, **{**kwargs, "hints": wrong})
+        assert again is not None and check_schedule(result.model, again.schedule).valid
+        if k == 1:  # no object has that name: no branch agrees, so every branch is searched
+            assert not again.hinted
+        if not again.hinted:  # a wrong hint that still performs the sequence times its own branches
+            assert (again.schedule, again.objective, again.attained) == (full.schedule, full.objective, full.attained)
