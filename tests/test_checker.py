@@ -504,8 +504,8 @@ def _follows(model, schedule, derivation) -> bool:
     from tgolc.runtime.checker import _follows as follows
     from tgolc.runtime.semantics import Limits
 
-    trace = [(a.name, a.args, a.time) for a in schedule.actions]
-    return follows(model, trace, Limits(max_steps=len(trace) + 1), derivation, None)
+    trace = [(a.name, a.args, a.time) for a in schedule.actions]  # under the bindings it was recorded under
+    return follows(model, trace, Limits(max_steps=len(trace) + 1), derivation, None, schedule.hints)
 
 
 def _wrong(derivation: tuple[int, ...]) -> list[tuple[int, ...]]:
@@ -567,10 +567,10 @@ def test_an_error_on_the_hinted_path_changes_no_verdict(monkeypatch):
     from tgolc.compiler.errors import ExecutionError
     from tgolc.runtime import checker
 
-    def explore(sem, deadline=None, record=None, follow=None):
+    def explore(sem, deadline=None, record=None, follow=None, hints=None):
         if follow is not None:
             raise ExecutionError("a construct the semantics refuses on this path", None)
-        yield from search_explore(sem, deadline, record, follow)
+        yield from search_explore(sem, deadline, record, follow, hints)
 
     search_explore = checker.explore
     monkeypatch.setattr(checker, "explore", explore)
