@@ -15,7 +15,9 @@
                  executions cannot win
   9. map back    SolveResult                     -> the action sequence (through 7's and 4's back-maps)
  10. re-time     action sequence                 -> exact Schedule (runtime/retime.py), its objective value
-                 and whether the optimum is attained; the same re-timing judges every solver answer
+                 and whether the optimum is attained; the same re-timing judges every solver answer,
+                 following the objects the answer binds pi and test variables to (the decoded edges'
+                 scopes) and searching every branch when those fail or give another value
  11. times       Schedule, --times, --slack      -> the same sequence timed by policy, per-action slack
                  (runtime/slack.py: one timeline of the sequence for both)
  12. check       the schedule shown              -> CheckResult (runtime/checker.py)
