@@ -177,6 +177,80 @@ def test_a_priority_that_depends_on_unknown_times_is_not_proven():
     assert check_schedule(load_model_text(text), schedule).valid
 
 
+COUNTERS = (ACTIONS + "fluent n: number { initially 0; = n + 1 after a(t); }\n"
+            "fluent m: number { initially 0; = m + 1 after b(t); }\n")
+
+
+# regression: each step of a `||*` copy nested a new frame inside the last one, so the search
+# recursed once per copy started: `{a(now); b(now)} ||*` raised RecursionError after a few hundred
+# steps in-process (and took time cubic in the steps, over 300 s for 400). The copies are now the
+# threads of one frame. The other long runs (interleaved loops, priorities, interrupts, a while
+# loop) must not nest either: each is run on Python's default recursion limit.
+@pytest.mark.parametrize("body, actions", [
+    ("{ a(now); b(now) } ||*; ?(n >= 300)", 600),
+    ("{ a(now); ?(n >= 200); b(now) } ||*; ?(m >= 200)", 400),  # 200 copies running at once
+    ("{ while n < 600 do a(now) endwhile } || { while m < 600 do b(now) endwhile }", 1200),
+    ("{ while n < 600 do a(now) endwhile } >> { while m < 600 do b(now) endwhile }", 1200),
+    ("prioritized_interrupts { <m < 600 and n > m -> b(now)>; <n < 600 -> a(now)>; }", 1200),
+    ("while n < 1200 do a(now) endwhile", 1200),
+])
+def test_long_runs_do_not_nest_a_frame_per_step(body, actions):
+    import sys
+    model = load_model_text(COUNTERS + f"main {{ {body} }}")
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(1000)  # Python's default: the CLI's deep stack must not be what saves it
+    try:
+        result = interpret(model)
+    finally:
+        sys.setrecursionlimit(limit)
+    assert result.status == "execution" and len(result.executions[0].actions) == actions
+
+
+# regression: a procedure that recurses through `||` nested a frame per call, and raised
+# RecursionError after a couple of hundred calls; a branch that is a running `||` with nothing
+# after it is now spliced into the frame around it (the same steps in the same order)
+@pytest.mark.parametrize("body", ["b(now) || p", "p || b(now)"])
+def test_a_procedure_recursing_through_interleaving_does_not_nest(body):
+    import sys
+    model = load_model_text(COUNTERS + f"proc p a(now); if n < 250 then {{ {body} }} endif endproc\nmain {{ p }}")
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(1000)
+    try:
+        result = interpret(model)
+    finally:
+        sys.setrecursionlimit(limit)
+    assert result.status == "execution" and len(result.executions[0].actions) == 499
+    small = load_model_text(COUNTERS + f"proc p a(now); if n < 3 then {{ {body} }} endif endproc\nmain {{ p }}")
+    orders = [[a.name for a in e.actions] for e in interpret(small, all=True).executions]
+    assert len(orders) == len({tuple(o) for o in orders}) and all(o.count("a") == 3 and o.count("b") == 2 for o in orders)
+
+
+# regression: with no execution within --max-steps, the search went through every interleaving of
+# the copies' actions (exponentially many; `--max-steps 100` ran over 300 s). Configurations whose
+# subtree had no execution are now remembered where no unknown is involved, and the many
+# interleavings that reach the same copies and the same n are explored once: the number of moves
+# grows with the square of the bound, and the answer is still the honest "cut, not proven"
+def test_a_search_without_execution_does_not_revisit_interleavings():
+    from tgolc.runtime.interpreter import executions
+
+    model = load_model_text(COUNTERS + "main { { a(now); b(now) } ||*; ?(n >= 400) }")
+    holder: list = []
+    assert list(executions(model, Limits(max_steps=40), sem_out=holder)) == []
+    sem = holder[0]
+    assert sem.cut and sem.deepest.why.kind == "limit" and sem.deepest.depth == 40
+    assert sem.moves_made < 10_000, sem.moves_made  # 2983 moves; every interleaving: well over a million
+    result = interpret(model, limits=Limits(max_steps=40))
+    assert result.status == "unknown" and result.cut and not result.timed_out
+
+
+# regression: the time limit was looked at only between the search's choice points, so a thread's
+# step that takes long to find (here: a million loop iterations without an action) ran past it
+def test_the_time_limit_holds_inside_a_threads_step():
+    model = load_model_text(COUNTERS + "main { { while true do ?(true) endwhile } || a(1) }")
+    result = interpret(model, limits=Limits(max_unfold=10**6), time_limit=0.5)
+    assert result.timed_out and result.status == "unknown" and not result.executions
+
+
 # ---------------------------------------------------------------------------------------------- checker
 def test_the_checker_judges_priority_without_the_schedule():
     # the schedule goes on with b, but the program can do a(2) there: b must wait, whatever comes next
@@ -206,6 +280,31 @@ def test_interpret_all_lists_exactly_the_interleavings():
     got = [[(s["name"], s["time"]) for s in json.loads(line)["actions"]] for line in run.out.splitlines()]
     assert got == [[("a", "1"), ("b", "3"), ("c", "3")], [("a", "1"), ("c", "2"), ("b", "3")],
                    [("c", "2"), ("a", "2"), ("b", "3")]]
+
+
+# regression: --all listed one execution per derivation, so an action sequence came once per place a
+# branch's test of `now` can take among the other branch's actions (examples/coffee_concurrent.gol:
+# 1828 "executions" of 6 action sequences). Each sequence is now listed once, at its first
+# derivation, with the best optimum over all of them: here a b is derived first with b's test after
+# a (t <= 1: at best 1), then with the test before a (t <= 10: at best 10)
+def test_interpret_all_lists_each_action_sequence_once_with_its_best_derivation():
+    text = ACTIONS + "main { pi t { ?(t <= 10); a(t) } || { ?(now <= 1); b(now) } }\nmaximize now;\n"
+    result = interpret(load_model_text(text), all=True)
+    assert [[a.name for a in e.actions] for e in result.executions] == [["a", "b"], ["b", "a"]]
+    assert [e.derivations for e in result.executions] == [2, 1] and result.derivations == 3
+    assert [(e.best.bound, e.best.attained) for e in result.executions] == [(10, True), (10, True)]
+    assert [e.schedule.objective[1] for e in result.executions] == [0, 0]  # chooseTimes' of the first derivation
+    assert result.best()[0] == 1 and result.best()[1].bound == 10
+    first = interpret(load_model_text(text))  # the first answer is the paper's, as before
+    assert [(a.name, str(a.time)) for a in first.executions[0].schedule.actions] == [("a", "0"), ("b", "0")]
+
+
+def test_interpret_all_says_how_many_derivations_it_merged(tmp_path):
+    program = tmp_path / "twice.gol"
+    program.write_text(ACTIONS + "main { pi t { ?(t <= 10); a(t) } || { ?(now <= 1); b(now) } }\nmaximize now;\n")
+    run = run_cli("interpret", str(program), "--all")
+    assert run.status == 0, run.err
+    assert run.out.splitlines()[-2:] == ["best: maximize = 10 (execution 1)", "2 execution(s) (3 derivations)"]
 
 
 # the compiler against the interpreter on hand-worked programs of each construct: (body, horizon, the
@@ -317,3 +416,26 @@ def test_the_length_bound_of_a_product_holds_every_execution(case):
     executions = interpret(model, all=True, limits=Limits(max_steps=case.horizon + 4)).executions
     assert executions and most is not None
     assert max(len(e.actions) for e in executions) <= most
+
+
+
+def test_the_counted_walk_gives_up_before_it_starts_on_a_tour(tmp_path):
+    """A tour over n places has 2^n count vectors: _longest_counted must not explore them (on TSPTW n40
+    it spent 46 s reaching its state limit) but give up at once, leaving the plain bound; the
+    concurrent example's product (4 instances) is explored."""
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import _once_edges, action_bounds, counted_walk_fits
+
+    places = [f"p{i}" for i in range(8)]
+    (tmp_path / "tour.gol").write_text(
+        f"sort P = {{{', '.join(places)}}};\nfluent seen(p: P) {{ true after visit(p, t); }}\n"
+        "action visit(p: P, t) poss not seen(p);\n"
+        "main { while some p (not seen(p)) do pi p: P [ visit(p, now + 1) ] endwhile }\n")
+    aut = compress(ground(load_model(tmp_path / "tour.gol")))
+    limits = [(ids, 1 if after is None else 2, g) for ids, after, g in _once_edges(aut)[2]]
+    assert len(limits) == len(places)
+    assert not counted_walk_fits(len(aut.nodes), limits * 3)  # 2^24 vectors
+    assert counted_walk_fits(1432, limits[:4] * 1)
+    _, most = action_bounds(aut, "actions")
+    assert most is not None and most >= len(places)
