@@ -634,3 +634,28 @@ def test_a_wrong_hint_falls_back_to_every_branch_and_gives_the_same_schedule(mon
             assert not again.hinted
         if not again.hinted:  # a wrong hint that still performs the sequence times its own branches
             assert (again.schedule, again.objective, again.attained) == (full.schedule, full.objective, full.attained)
+
+
+def test_a_failed_bounding_lp_prunes_nothing(monkeypatch):
+    """When HiGHS gives no answer to the time-bound LPs (numerical trouble), no edge may be taken for
+    infeasible: once such an answer gave a TypeError, and `[None] * n` (every edge infeasible) was
+    the fallback when the feasible blocks did not solve together."""
+    from tgolc.compiler.passes import timebounds
+
+    monkeypatch.setattr(timebounds, "_run", lambda h: None)
+    result = compile_file(ROOT / "tests" / "cases" / "programs" / "windows.gol")
+    assert result.status != "infeasible", result.message
+    assert result.schedule is not None and result.check is not None and result.check.valid
+
+
+def test_numbers_out_of_highs_range_are_a_clear_error(tmp_path):
+    """Times that triple at every level of a deep recursion pass 1e19: HiGHS refuses the model (and
+    then says it is empty); that is a solver error with its reason, not an internal error."""
+    from tgolc.compiler.errors import SolverError
+
+    path = tmp_path / "grow.gol"
+    path.write_text("action lift(t);\naction move(t);\n"
+                    "proc p(n) ?(n = 0) | { lift(now); p(n - 1); move(3 * now + 3) } endproc\n"
+                    "main { p(70) }\n")
+    with pytest.raises(SolverError, match="refused the model"):
+        compile_file(path, horizon=141)

@@ -25,7 +25,7 @@ import pytest
 from hypothesis import assume, given, note
 from hypothesis import strategies as st
 from tgolc.compiler.api import compile_file, compile_model, load_model_text
-from tgolc.compiler.errors import CompileError
+from tgolc.compiler.errors import CompileError, SolverError
 from tgolc.compiler.result import Objective
 from tgolc.runtime.checker import check_schedule
 from tgolc.runtime.interpreter import interpret
@@ -57,7 +57,7 @@ def _compile(model, case, tally: Counter, solver: str = "HIGHS"):
     """The compiled result, or None when the compiler refuses the program (counted)."""
     try:
         return compile_model(model, horizon=case.horizon, objective=case.objective, solver=solver, time_limit=120)
-    except CompileError as e:
+    except (CompileError, SolverError) as e:  # SolverError: HiGHS refuses numbers out of its range
         tally["refused"] += 1
         note(f"refused: {e.render()}")
         return None
@@ -130,6 +130,10 @@ def test_deep_non_tail_recursion_compiles_to_the_interpreters_best_within_the_ho
         assume(truth.complete)
         result = _compile(model, case, tally)
         if result is None:
+            return
+        if not result.bound_proven:  # times that grow geometrically (`3 * now`): proves nothing, claims nothing
+            assert result.status in ("feasible", "unknown"), result.message
+            tally["assumed bound"] += 1
             return
         if truth.value is None:  # (`infeasible` may be proven: a first action that is never possible)
             assert result.status in ("infeasible", "unknown"), result.message

@@ -102,6 +102,8 @@ def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
         return None
     hi = blocks.optimise({c: -1.0 for c in time})
     wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
+    if hi is None or wait is None:  # feasible (lo solved) and inside the box: no answer is HiGHS' trouble
+        raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
     return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
 
 
@@ -128,6 +130,8 @@ def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE, times: dict | Non
         if low is None:
             return None
         high = blocks.optimise({c: -1.0 for c in cols.values()})
+        if high is None:
+            raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
         for b, c in cols.items():
             out[b][regs[b][j]] = (float(low[c]), float(high[c]))
     return out
@@ -140,13 +144,29 @@ def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline
         return []
     deadline.check("bounding times")
     blocks = _Blocks(edges, start, bound)
-    together = solve(blocks)
-    if together is not None:
-        return together
-    bad = blocks.infeasible()
-    blocks.drop(bad)
-    found = solve(blocks) or [None] * len(edges)
+    try:
+        together = solve(blocks)
+        if together is not None:
+            return together
+        bad = blocks.infeasible()
+        blocks.drop(bad)
+        found = solve(blocks)
+    except _LPFailed:  # HiGHS gave no answer (numerical trouble): nothing is known, so nothing is pruned
+        return [_unbounded(e, start, bound) for e in edges]
+    if found is None:  # the feasible blocks did not solve together: no bounds for them, but none dropped
+        return [None if i in bad else _unbounded(e, start, bound) for i, e in enumerate(edges)]
     return [None if i in bad else found[i] for i in range(len(edges))]
+
+
+def _unbounded(e, start: float, bound: float) -> tuple[EdgeTimes | None, dict]:
+    """What an edge's bounds are when no LP gave them: its time anywhere in [start, bound], no wait
+    known, its registers in the whole box (the encoders' default for a register without a range)."""
+    return (EdgeTimes(start, bound, 0.0) if isinstance(e, ActEdge) else None), {}
+
+
+class _LPFailed(Exception):
+    """A bounding LP ended neither optimal nor infeasible (HiGHS' numerical trouble, a limit): an
+    edge must not be taken for infeasible on such an answer."""
 
 
 class _Blocks:
@@ -204,6 +224,8 @@ class _Blocks:
         c = np.concatenate([np.zeros(n), np.ones(nb)])
         x = _lp(c, Rows.stack(parts, n + nb), np.concatenate(rhs), None, None,
                 np.concatenate([self.lower, np.zeros(nb)]), np.concatenate([self.upper, np.full(nb, np.inf)]))
+        if x is None:  # the elastic LP is always feasible and bounded below: no answer is HiGHS' trouble
+            raise _LPFailed("the elastic block LP has no optimal answer")
         return {i for i in range(nb) if x[n + i] > 1e-7}
 
 

@@ -276,7 +276,14 @@ def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANC
         h.setOptionValue(name, value)
     start = time.monotonic()
     with quiet_stdout():
-        h.passModel(lp)
+        passed = h.passModel(lp)
+    if passed == highspy.HighsStatus.kError:  # HiGHS refuses the model (then reports it empty, not solved)
+        raise SolverError("HiGHS refused the model: some of its numbers are out of the range it takes "
+                          f"(the largest coefficient or bound is {_largest_number(lp):.3g})",
+                          hint="numbers this large come from times or values that grow along the program (such as `3 * now` "
+                               "at every step); "
+                               "a smaller --horizon keeps them in range")
+    with quiet_stdout():
         hint = getattr(m, "start", None)  # a MIP start (arcs.py, start.py): HiGHS checks it against the rows
         if hint:
             h.setSolution(len(hint), np.fromiter(hint.keys(), dtype=np.int32, count=len(hint)),
@@ -296,6 +303,14 @@ def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANC
 
 HIGHS_LIMITS = frozenset({"kTimeLimit", "kIterationLimit", "kSolutionLimit", "kObjectiveBound", "kObjectiveTarget",
                           "kInterrupt", "kHighsInterrupt", "kMemoryLimit"})
+
+
+def _largest_number(lp) -> float:
+    import numpy as np
+    finite = [abs(a[np.isfinite(a)]) for a in (np.asarray(lp.a_matrix_.value_), np.asarray(lp.col_cost_),
+                                               np.asarray(lp.col_lower_), np.asarray(lp.col_upper_),
+                                               np.asarray(lp.row_lower_), np.asarray(lp.row_upper_))]
+    return max((float(a.max()) for a in finite if a.size), default=0.0)
 
 
 def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bool, bounded: bool,
