@@ -439,3 +439,25 @@ def test_the_counted_walk_gives_up_before_it_starts_on_a_tour(tmp_path):
     assert counted_walk_fits(1432, limits[:4] * 1)
     _, most = action_bounds(aut, "actions")
     assert most is not None and most >= len(places)
+
+
+@pytest.mark.parametrize("program", ["coffee_concurrent.gol", "coffee.gol", "../tests/cases/programs/pconc.gol"])
+def test_strongly_connected_components_are_mutual_reachability(program):
+    """horizon._components (which replaced one search per once-edge candidate: a 16-place tour's
+    analysis took 12 s) against reachability: two nodes share a component iff each reaches the other,
+    here without the edges that make some instance true (as _once_edges asks)."""
+    from tgolc.compiler.api import load_model
+    from tgolc.compiler.passes.chains import compress
+    from tgolc.compiler.passes.horizon import _components, _reached
+
+    from tests.cases import EXAMPLES
+
+    aut = compress(ground(load_model(EXAMPLES / program)))
+    adds = sorted({e.eid for n in aut.nodes for e in n.acts if (e.effects or aut.effects[e.action]).adds})
+    for blocked in (set(), set(adds[::2]), set(adds)):
+        comp = _components(aut, blocked)
+        nodes = range(0, len(aut.nodes), max(1, len(aut.nodes) // 60))  # a sample of the pairs
+        reach = {a: _reached(aut, {a}, blocked) for a in nodes}
+        for a in nodes:
+            for b in nodes:
+                assert (comp[a] == comp[b]) == (b in reach[a] and a in reach[b]), (a, b)

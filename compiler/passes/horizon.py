@@ -248,14 +248,19 @@ def _once_edges(aut: Automaton) -> tuple[set[int], list[set[int]], list[tuple]]:
             continue
         # not as a group: each edge on its own; then those as a group (a product of concurrent branches
         # has one copy of such an edge per position of the other branches)
-        alone = [e for e in edges if e.eid in adders[g] or not _reaches(aut, {e.dst}, {e.src}, adders[g])]
+        # (e's destination reaches its source without g's adders iff both are in one strongly connected
+        # component of the automaton without them, e itself being in it: one pass for all of g's edges)
+        component = _components(aut, adders[g])
+        alone = [e for e in edges if e.eid in adders[g] or component[e.dst] != component[e.src]]
         if not alone:
             continue
         by_src: dict[int, list[int]] = {}
         for e in alone:
             by_src.setdefault(e.src, []).append(e.eid)
+        reached: dict[int, set] = {}  # destination -> the nodes it reaches without g's adders
         after = {e.eid: ([] if e.eid in adders[g] else
-                         [j for n in _reached(aut, {e.dst}, adders[g]) for j in by_src.get(n, ())]) for e in alone}
+                         [j for n in reached.setdefault(e.dst, _reached(aut, {e.dst}, adders[g]))
+                          for j in by_src.get(n, ())]) for e in alone}
         shapes.append(({e.eid for e in alone}, after, g))
         for e in alone:
             if e.eid not in once:
@@ -274,6 +279,52 @@ def _reached(aut: Automaton, starts: set, blocked: set) -> set:
                 seen.add(e.dst)
                 stack.append(e.dst)
     return seen
+
+
+def _components(aut: Automaton, blocked: set) -> list[int]:
+    """Each node's strongly connected component (a number) in the automaton without the action edges
+    `blocked`: Tarjan's algorithm, iterative (automata have thousands of nodes)."""
+    n = len(aut.nodes)
+    index, low, comp = [-1] * n, [0] * n, [-1] * n
+    on_stack, stack, counter, comps = [False] * n, [], 0, 0
+    for root in range(n):
+        if index[root] >= 0:
+            continue
+        work = [(root, iter(_successors(aut, root, blocked)))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if index[w] < 0:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work.append((w, iter(_successors(aut, w, blocked))))
+                elif on_stack[w]:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                while True:
+                    w = stack.pop()
+                    on_stack[w] = False
+                    comp[w] = comps
+                    if w == v:
+                        break
+                comps += 1
+    return comp
+
+
+def _successors(aut: Automaton, n: int, blocked: set):
+    node = aut.nodes[n]
+    return [e.dst for e in node.eps] + [e.dst for e in node.acts if e.eid not in blocked]
 
 
 def _reaches(aut: Automaton, starts: set, goals: set, blocked: set) -> bool:
