@@ -786,11 +786,7 @@ def cases(draw, max_horizon: int = 4, depth: int = 3) -> Case:
     body = draw(mains(dom, procs, depth))
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, body)]
     objective = pick(draw, [o for o in OBJECTIVES if _objective_ok(o, dom)])
-    if objective.startswith(("minimize", "maximize")):
-        sense, *expr = objective.split()
-        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
-        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
-        objective = None
+    objective = declared(decls, objective)
     text = program_text(decls)
     return Case(decls, text, draw(st.integers(1, max_horizon)), objective, features(decls))
 
@@ -819,11 +815,7 @@ def numeric_cases(draw, max_horizon: int = 3, depth: int = 2) -> Case:
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
     objective = pick(draw, ["makespan", "minimize spent", "maximize spent", "actions"]
                      + [o for o in OBJECTIVES[3:] if _objective_ok(o, dom)])
-    if objective.startswith(("minimize", "maximize")):
-        sense, *expr = objective.split()
-        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
-        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
-        objective = None
+    objective = declared(decls, objective)
     return Case(decls, program_text(decls), draw(st.integers(1, max_horizon)), objective, features(decls))
 
 
@@ -844,11 +836,7 @@ def deepening_cases(draw, depth: int = 2) -> Case:
     body = ast.Choice(SPAN, (slow, fast) if draw(st.booleans()) else (fast, slow))
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, body)]
     objective = pick(draw, ["makespan"] + [o for o in OBJECTIVES[1:] if _objective_ok(o, dom)])
-    if objective.startswith(("minimize", "maximize")):
-        sense, *expr = objective.split()
-        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
-        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
-        objective = None
+    objective = declared(decls, objective)
     return Case(decls, program_text(decls), 2, objective, features(decls) | {"deepening"})
 
 
@@ -885,11 +873,7 @@ def object_state_cases(draw, max_horizon: int = 5) -> Case:
     parts.append(test(pick(draw, about)))  # a test on what the effects made
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
     objective = pick(draw, ["maximize score", "minimize score"] + [o for o in OBJECTIVES if _objective_ok(o, dom)])
-    if objective.startswith(("minimize", "maximize")):
-        sense, *expr = objective.split()
-        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
-        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
-        objective = None
+    objective = declared(decls, objective)
     return Case(decls, program_text(decls), draw(st.integers(3, max_horizon)), objective, features(decls))
 
 
@@ -924,6 +908,17 @@ def deep_cases(draw) -> Case:
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(draw(actions(dom, Scope())), call("p", num(levels))))]
     horizon = (2 if one == "both" else 1) * levels + 1 + draw(st.integers(0, 2))
     return Case(decls, program_text(decls), horizon, "makespan", features(decls) | {"deep-stack"})
+
+
+def declared(decls: list, objective: str) -> str | None:
+    """`minimize E` / `maximize E` go into the program as its objective declaration (appended to
+    `decls`; the Case's objective is then None, the file's own); others (`makespan`, ...) stay options."""
+    if not objective.startswith(("minimize", "maximize")):
+        return objective
+    sense, *expr = objective.split()
+    value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
+    decls.append(ast.ObjectiveDecl(SPAN, sense, value))
+    return None
 
 
 def _objective_ok(objective: str, dom: Domain) -> bool:
@@ -996,9 +991,5 @@ def concurrent_cases(draw, max_horizon: int = 4, depth: int = 2) -> Case:
         parts.insert(draw(st.integers(0, 1)), draw(programs(dom, procs, Scope(), 1, False)))
     decls = dom.decls + procs.decls + [ast.MainDecl(SPAN, seq(*parts))]
     objective = pick(draw, [o for o in OBJECTIVES if _objective_ok(o, dom)])
-    if objective.startswith(("minimize", "maximize")):
-        sense, *expr = objective.split()
-        value = name(expr[0]) if len(expr) == 1 else ast.Arith(SPAN, expr[1], name(expr[0]), name(expr[2]))
-        decls.append(ast.ObjectiveDecl(SPAN, sense, value))
-        objective = None
+    objective = declared(decls, objective)
     return Case(decls, program_text(decls), draw(st.integers(1, max_horizon)), objective, features(decls))
