@@ -241,6 +241,21 @@ def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, 
     return _deepen(run, max(bounds.shortest, 1), most_actions)
 
 
+AFTER_SOLVE_SHARE = 0.1  # of --time-limit, kept from the solver for re-timing and checking its schedule (10, 12)
+AFTER_SOLVE_LEAST = 1.0  # seconds: that reserve at least (re-timing a 60-customer tour takes ~0.6 s CPU at load 1)
+
+
+def solver_seconds(deadline: Deadline, phase: str) -> float | None:
+    """The solver's time limit: what is left of the command's, less a reserve for timing its answer exactly
+    and checking it. A solver given all of it stops at the deadline with an incumbent that then cannot be
+    re-timed, and a schedule it found is reported `unknown` instead of `feasible` with its value. The
+    reserve is AFTER_SOLVE_SHARE of the limit (AFTER_SOLVE_LEAST at least), never more than half the rest."""
+    left = deadline.rest(phase)
+    if left is None:
+        return None
+    return left - min(max(AFTER_SOLVE_SHARE * (deadline.seconds or left), AFTER_SOLVE_LEAST), left / 2)
+
+
 @dataclass
 class _Run:
     """What every solve of one compile shares."""
@@ -269,7 +284,7 @@ class _Run:
         if milp.stats.get("active_states", 1) == 0:  # no control state can finish within h steps: nothing to solve
             return backend.SolveResult(Status.INFEASIBLE, None, None, None, None, 0.0, self.options.solver)
         o = self.options
-        solved = backend.solve(milp, o.solver, self.deadline.rest("encoding"), o.gap, o.threads,
+        solved = backend.solve(milp, o.solver, solver_seconds(self.deadline, "encoding"), o.gap, o.threads,
                                o.emit_model if emit else None, self.executable if emit else judge)
         self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
         return solved

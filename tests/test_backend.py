@@ -186,6 +186,28 @@ def test_out_of_time_while_re_timing_shows_no_schedule(monkeypatch):
     assert "ran out while timing exactly the schedule the solver found" in r.message
 
 
+def test_the_solver_leaves_time_for_re_timing_and_checking_its_answer(monkeypatch):
+    """n60w40.003 at --time-limit 60: HiGHS was given all that was left, stopped at the deadline with a
+    schedule, and the re-timing had no time left: `unknown` for a found schedule. The solver's limit now
+    keeps a reserve (pipeline.solver_seconds) so that a time-limited answer is re-timed: `feasible`."""
+    import time
+
+    from tgolc.compiler import pipeline
+
+    given = []
+    solve = backend.solve
+
+    def recording(m, solver, time_limit, *args, **kwargs):
+        given.append(time_limit)
+        return solve(m, solver, time_limit, *args, **kwargs)
+    monkeypatch.setattr(backend, "solve", recording)
+    r = compile_model(load_model(COFFEE), path=COFFEE, time_limit=50)
+    assert r.status == "optimal" and given and all(0 < t <= 50 - 50 * pipeline.AFTER_SOLVE_SHARE for t in given)
+    nearly = Deadline(50.0, time.monotonic() + 0.5)  # less left than the reserve: the solver gets half of it
+    assert 0 < pipeline.solver_seconds(nearly, "encoding") <= 0.25
+    assert pipeline.solver_seconds(Deadline.after(None), "encoding") is None
+
+
 def test_out_of_time_while_checking_keeps_the_schedule_marked_unchecked(monkeypatch):
     import tgolc.runtime.checker as checker
     from tgolc.runtime.search import TimeUp
