@@ -151,6 +151,18 @@ def test_repeated_runs_report_the_run_of_median_seconds():
     assert tsptw._median_run([tsptw._killed(), *killed]).status == "timeout"
 
 
+def test_named_samples_are_instances_of_the_data():
+    """--sample issue12: ten instances with a makespan row in best_known.csv, across Dumas n20-n60,
+    Solomon-Potvin-Bengio rc2 and Gendreau; --instances and --sample exclude each other."""
+    data = tsptw.data_dir(None)
+    files = tsptw.select(data, tsptw.instances(tsptw.parser().parse_args(["--sample", "issue12"])))
+    assert len(files) == 10 and {f.parent.name for f in files} == {"dumas", "solomon_potvin_bengio", "gendreau"}
+    assert {tsptw.parse(f).customers for f in files if f.parent.name == "dumas"} == {20, 40, 60}
+    assert tsptw.instances(tsptw.parser().parse_args([])) == tsptw.DEFAULT_INSTANCES
+    with pytest.raises(SystemExit):
+        tsptw.parser().parse_args(["--sample", "issue12", "--instances", "dumas/n20w20.001.txt"])
+
+
 def test_tsptw_data_must_be_found(tmp_path):
     with pytest.raises(UsageError, match="no best_known.csv"):
         tsptw.data_dir(str(tmp_path))

@@ -1,6 +1,6 @@
 """tgolc against the CP-SAT TSPTW model (cpsat_tsptw.py), whole runs, on the same instances.
 
-    python -m tgolc.benchmarks.peers.tsptw [--data DIR] [--instances dumas/n20w20.001.txt ...]
+    python -m tgolc.benchmarks.peers.tsptw [--data DIR] [--instances dumas/n20w20.001.txt ... | --sample issue12]
         [--time-limit 60] [--ortools-python PYTHON] [--repeat K] [--out FILE.md]
 
 Per instance, one after the other, each as processes of their own with a hard timeout of the time
@@ -42,6 +42,14 @@ HERE = Path(__file__).resolve().parent
 PACKAGE_DATA = HERE.parent / "data" / "tsptw"
 CPSAT = HERE / "cpsat_tsptw.py"
 DEFAULT_INSTANCES = [f"dumas/n{n}w{w}.001.txt" for n in (20, 40, 60) for w in (20, 40, 60)]
+# named samples (--sample NAME). issue12: issue 12's stretch goal, "prove every instance of the 10-instance
+# sample that CP-SAT proves, at 30 s": Dumas n20-n60 across window widths (n60w40.003 is one the MILP
+# struggles with), Solomon-Potvin-Bengio rc2 of 19-36 customers, Gendreau's wide windows at n20 and n40
+SAMPLES = {
+    "issue12": ["dumas/n20w40.001.txt", "dumas/n40w20.001.txt", "dumas/n40w60.001.txt", "dumas/n60w20.001.txt",
+                "dumas/n60w40.003.txt", "solomon_potvin_bengio/rc_201.1.txt", "solomon_potvin_bengio/rc_205.2.txt",
+                "solomon_potvin_bengio/rc_203.3.txt", "gendreau/n20w120.001.txt", "gendreau/n40w160.001.txt"],
+}
 GRACE = 30.0  # seconds past the time limit before a process is killed (as benchmarks/run.py does)
 
 
@@ -64,6 +72,11 @@ def select(data: Path, patterns: list[str]) -> list[Path]:
             raise UsageError(f"{pat}: no instance with a makespan row in best_known.csv matches")
         out += [data / h for h in hits if data / h not in out]
     return out
+
+
+def instances(opts) -> list[str]:
+    """The instances asked for: --instances, else --sample's, else DEFAULT_INSTANCES."""
+    return opts.instances or (SAMPLES[opts.sample] if opts.sample else DEFAULT_INSTANCES)
 
 
 def ortools_python(option: str | None) -> str | None:
@@ -196,7 +209,10 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", help="TSPTW data directory (best_known.csv, one folder per set)")
-    p.add_argument("--instances", nargs="+", default=DEFAULT_INSTANCES, help="set/file, glob patterns allowed")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--instances", nargs="+", help="set/file, glob patterns allowed (default: Dumas n20-n60 "
+                       "x w20-w60, .001)")
+    which.add_argument("--sample", choices=sorted(SAMPLES), help="a named list of instances (SAMPLES)")
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds per tool and instance")
     p.add_argument("--ortools-python", help="a Python with OR-Tools for the CP-SAT peer")
     p.add_argument("--repeat", type=int, default=1, help="runs of each tool per instance (the median run is shown)")
@@ -217,7 +233,7 @@ def run(opts) -> int:
     warm_bytecode()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tgolc-peers-") as tmp:
-        for file in select(data, opts.instances):
+        for file in select(data, instances(opts)):
             n = parse(file).customers
             k = known.get((file.parent.name, file.name, "makespan"))
             tgs, cps = [], []
