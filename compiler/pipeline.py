@@ -242,18 +242,23 @@ def solve_automaton(aut, goal: Objective, options: Options, deadline: Deadline, 
 
 
 AFTER_SOLVE_SHARE = 0.1  # of --time-limit, kept from the solver for re-timing and checking its schedule (10, 12)
-AFTER_SOLVE_LEAST = 1.0  # seconds: that reserve at least (re-timing a 60-customer tour takes ~0.6 s CPU at load 1)
+AFTER_SOLVE_LEAST = 1.0  # seconds: that reserve at least
+# ... and at least this share of the seconds the command has spent before the solve: re-timing and checking
+# a TSPTW tour take ~10% of the compile before them (n40-n60, 1.7 s of 17 s at load 4), so twice that
+AFTER_SOLVE_PER_SPENT = 0.2
 
 
 def solver_seconds(deadline: Deadline, phase: str) -> float | None:
     """The solver's time limit: what is left of the command's, less a reserve for timing its answer exactly
     and checking it. A solver given all of it stops at the deadline with an incumbent that then cannot be
     re-timed, and a schedule it found is reported `unknown` instead of `feasible` with its value. The
-    reserve is AFTER_SOLVE_SHARE of the limit (AFTER_SOLVE_LEAST at least), never more than half the rest."""
+    reserve (the constants above) is never more than half the rest."""
     left = deadline.rest(phase)
     if left is None:
         return None
-    return left - min(max(AFTER_SOLVE_SHARE * (deadline.seconds or left), AFTER_SOLVE_LEAST), left / 2)
+    limit = deadline.seconds or left
+    reserve = max(AFTER_SOLVE_SHARE * limit, AFTER_SOLVE_LEAST, AFTER_SOLVE_PER_SPENT * (limit - left))
+    return left - min(reserve, left / 2)
 
 
 @dataclass

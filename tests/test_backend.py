@@ -206,6 +206,8 @@ def test_the_solver_leaves_time_for_re_timing_and_checking_its_answer(monkeypatc
     nearly = Deadline(50.0, time.monotonic() + 0.5)  # less left than the reserve: the solver gets half of it
     assert 0 < pipeline.solver_seconds(nearly, "encoding") <= 0.25
     assert pipeline.solver_seconds(Deadline.after(None), "encoding") is None
+    late = Deadline(25.0, time.monotonic() + 10.0)  # 15 s spent before the solve: 3 s kept for re-timing
+    assert 6.5 < pipeline.solver_seconds(late, "encoding") <= 10.0 - 15 * pipeline.AFTER_SOLVE_PER_SPENT
 
 
 def test_out_of_time_while_checking_keeps_the_schedule_marked_unchecked(monkeypatch):
