@@ -175,12 +175,19 @@ def _start_is_feasible(m) -> bool:
     return h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
-def test_the_mip_start_is_the_as_soon_as_possible_tour_and_completes_to_a_solution():
+def test_the_mip_start_is_the_as_soon_as_possible_tour_and_completes_to_a_solution(monkeypatch):
     """c2 is reachable first (at 3), but from there c1 (window closing at 4) is not, and after c3 (at 7)
     no edge that makes visited(c1) can still be taken: that path is cut, and the first path found
-    serves c1 at 4, c2 at 6, c3 at 10."""
+    serves c1 at 4, c2 at 6, c3 at 10, home at 19. The branch and bound that follows it for the makespan
+    (start.IMPROVE_STEPS) finds c1 at 4, c3 at 9, c2 at 13, home at 16: the optimum, the start given."""
+    from tgolc.compiler.backends.milp import start
+
     d = (("0", "4", "3", "9"), ("4", "0", "2", "5"), ("3", "2", "0", "4"), ("9", "5", "4", "0"))
     inst = Instance("starts", d, (("0", "100"), ("0", "4"), ("0", "30"), ("0", "30")))
+    m, tour = _start_of(inst)
+    assert tour == ["c1", "c3", "c2", "depot"] and brute_force(inst, "makespan") == 16
+    assert _start_is_feasible(m)
+    monkeypatch.setattr(start, "IMPROVE_STEPS", 0)
     m, tour = _start_of(inst)
     assert tour == ["c1", "c2", "c3", "depot"]
     assert _start_is_feasible(m)

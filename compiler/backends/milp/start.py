@@ -19,6 +19,13 @@ the TSPTW program's final test: `required`) can no longer be made: every edge th
 once-group already taken, or has a latest time (timebounds.edge_bounds) before `now`, and times never
 decrease along an execution.
 
+For the makespan objective the search then goes on as a branch and bound, for IMPROVE_STEPS times the
+steps the first path took: a move is not taken when no way on from it can end before the best path
+found (times never decrease, and each fluent still required is made no earlier than its edges' earliest
+time), and the path whose last action is earliest is the start. The solver's dual bound is often at the
+optimum from its root on (Dumas n60w40.003: 675 at the root, then 49 s without a better tour than the
+first path's 679); a start at the optimum ends such a solve at once.
+
 Programs whose guards need choices of their own (a disjunction, `!=`), or whose registers the rows
 leave undetermined, get no start (None).
 """
@@ -33,6 +40,14 @@ from tgolc.compiler.semantics.linear import Lin
 _TOL = 1e-9
 _STEPS = 2_000_000  # edges evaluated before the search gives up
 _SECONDS = 10.0  # CPU seconds before the search gives up (CPU, not wall: on a loaded machine it still gets them)
+# steps of the branch and bound after the first path, per step the first path took: counted, not timed, so
+# that the start (and the solver's run from it) is the same at any load; Dumas n40-n60 reach their optimum
+# within 3x (n40w20.001: 526 -> 523 in 2.6x; n60w40.003 679 -> 675, n60w60.003 640 -> 619 in 0.1x)
+IMPROVE_STEPS = 3
+
+
+class _Found(Exception):
+    """The first path is found and no better one is looked for."""
 
 
 class _Unsupported(Exception):
@@ -120,10 +135,12 @@ class StartSearch:
         self.positive = {e.eid: self._literals(e)[0] for e in edges}
         self.required = self._required()
         self.makers: dict[tuple, list[tuple[object, float]]] = {}
+        self.earliest: dict[tuple, float] = {}  # fluent -> the earliest time (timebounds) of an edge that makes it
         for e in edges:
             if isinstance(e, ActEdge):
                 for g in (e.effects or self.aut.effects[e.action]).adds:
                     self.makers.setdefault(g, []).append((enc.a.group_of.get(e.eid), enc.times[e.eid].hi))
+                    self.earliest[g] = min(self.earliest.get(g, float("inf")), enc.times[e.eid].lo)
         for found in self.makers.values():
             found.sort(key=lambda m: -m[1])
         self.steps = 0  # edges evaluated (search)
@@ -347,19 +364,37 @@ class StartSearch:
                 return True
         return False
 
+    def _least_end(self, state: int, now: float, made: frozenset) -> float:
+        """A lower bound on the time of the last action of every way on from `state` at `now`: times never
+        decrease, and each fluent still required is made by an edge no earlier than its earliest time."""
+        need = self.required[state] or frozenset()
+        return max([now, *(self.earliest.get(g, now) for g in need - made)])
+
     def search(self, root: int, start: float, max_actions: int | None, cpu: float = _SECONDS,
-               wall: float | None = None) -> list | None:
-        """`cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the command's time limit)."""
-        self.steps = 0
+               wall: float | None = None, improve: int = 0) -> tuple[list, int] | None:
+        """The first path found, or with `improve` > 0 the path of the earliest last action found within
+        `improve` times as many steps more as the first took (a branch and bound over the same search, for
+        the makespan objective: a move whose least end (_least_end) is not earlier than the best path's is
+        not taken). `cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the command's time limit)."""
+        self.steps, self.stop_steps = 0, _STEPS
         self.stop_at = (_time.process_time() + cpu, _time.monotonic() + (wall if wall is not None else float("inf")))
         group_of = self.enc.a.group_of
+        trail: list = []  # the edges of the path to the current state
+        best: list = []  # [end time, edges, final state] of the best path found
 
         def dfs(state, env, now, made, taken, seen, count):
-            if self.steps > _STEPS or _time.process_time() > self.stop_at[0] or _time.monotonic() > self.stop_at[1]:
+            if self.steps > self.stop_steps or _time.process_time() > self.stop_at[0] or _time.monotonic() > self.stop_at[1]:
                 raise TimeoutError
             for t, path, after, dst in self._moves(state, env, now, made, taken, seen):
-                if after is None:
-                    return list(path), dst
+                if best and t >= best[0] - _TOL:  # moves come earliest first: none of the rest ends earlier
+                    return
+                if after is None:  # a final state at `now`: no way on from here ends earlier
+                    if not best:
+                        self.stop_steps = self.steps * (1 + improve)
+                    best[:] = [t, trail + list(path), dst]
+                    if improve <= 0:
+                        raise _Found
+                    return
                 e = path[-1]
                 n_count = count + len(e.actions)
                 if max_actions is not None and n_count > max_actions:
@@ -368,25 +403,29 @@ class StartSearch:
                 n_taken = taken | {group_of[x.eid] for x in path if x.eid in group_of}
                 if self._dead(dst, t, n_made, n_taken):
                     continue
-                found = dfs(dst, after, t, n_made, n_taken, seen | {x.dst for x in path}, n_count)
-                if found is not None:
-                    return list(path) + found[0], found[1]
-            return None
+                if best and self._least_end(dst, t, n_made) >= best[0] - _TOL:
+                    continue
+                trail.extend(path)
+                dfs(dst, after, t, n_made, n_taken, seen | {x.dst for x in path}, n_count)
+                del trail[len(trail) - len(path):]
 
         try:
-            found = dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0)
-        except (TimeoutError, RecursionError):
-            return None
-        return found
+            dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0)
+        except (_Found, TimeoutError, RecursionError):
+            pass
+        return (best[1], best[2]) if best else None
 
 
 def first_path(enc, edges: list, root: int, start: float, max_actions: int | None, seconds: float | None = None):
     """(edges of the path, its final state) of the first as-soon-as-possible path found, or None;
-    `seconds`: wall-clock seconds at most (and _SECONDS of CPU)."""
+    `seconds`: wall-clock seconds at most (and _SECONDS of CPU). For the makespan objective the search
+    then goes on for IMPROVE_STEPS times the steps the first path took, keeping the path that ends
+    earliest: the solver proves an optimum faster from a start at it (module docstring)."""
     if seconds is not None and seconds <= 0:
         return None
     try:
         search = StartSearch(enc, edges)
     except _Unsupported:
         return None
-    return search.search(root, start, max_actions, _SECONDS, seconds)
+    improve = IMPROVE_STEPS if enc.objective[0] == "makespan" else 0
+    return search.search(root, start, max_actions, _SECONDS, seconds, improve)
