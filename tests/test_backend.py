@@ -43,6 +43,17 @@ def test_optimal_with_the_gap_closed_is_optimal():
     assert _highs("kOptimal", objective=12.0, mip_gap=0.0, bound=12.0).status == "optimal"
 
 
+def test_a_gap_within_the_tolerance_highs_keeps_under_its_bound_is_closed():
+    """Dumas n40w60.001: HiGHS's bound sat at 534.999999 under the incumbent 535 from the root on (its
+    integrality tolerance, 1e-6, below the relaxation); asked for an absolute gap of 1e-9 it searched 29 s
+    for an incumbent using that tolerance. The gap asked for and accepted is twice the tolerance."""
+    assert backend.highs_options(0.0, None, None)["mip_abs_gap"] == 2 * backend.DEFAULT_TOLERANCES.integrality
+    tight = backend.highs_options(0.0, None, None, backend.TIGHT_TOLERANCES)
+    assert tight["mip_abs_gap"] == 2 * backend.TIGHT_TOLERANCES.integrality
+    assert _highs("kOptimal", objective=535.0, mip_gap=1.87e-9, bound=534.999999).status == "optimal"
+    assert _highs("kOptimal", objective=535.0, mip_gap=5.6e-9, bound=534.999997).status == "feasible"
+
+
 def test_an_lp_optimum_is_optimal_whatever_its_mip_gap_says():
     assert _highs("kOptimal", mip_gap=float("inf"), bound=0.0, is_mip=False).status == "optimal"
 

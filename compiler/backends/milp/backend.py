@@ -246,9 +246,18 @@ def _restart_highs_pool() -> None:
 
 # ---------------------------------------------------------------------------------------------
 # HiGHS, directly
+def closed_gap(tol: Tolerances) -> float:
+    """The absolute gap at which a gap of 0 counts as closed. HiGHS's dual bound stays its integrality
+    tolerance below the relaxations' objective (Dumas n40w60.001: incumbent 535, bound 534.999999 from the
+    root on; 534.9999999 at a tolerance of 1e-7), so a smaller gap is closed only by an incumbent that
+    uses the tolerance itself: asked for 1e-9, HiGHS searched 29 s for one, where the bound it had at the
+    root already showed the incumbent optimal to within the tolerances every answer is found at."""
+    return 2 * tol.integrality
+
+
 def highs_options(gap: float, time_limit: float | None, threads: int | None,
                   tol: Tolerances = DEFAULT_TOLERANCES) -> dict:
-    opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": 1e-9 if gap == 0 else 1e-6,
+    opts: dict = {"mip_rel_gap": gap, "mip_abs_gap": closed_gap(tol) if gap == 0 else 1e-6,
                   "mip_feasibility_tolerance": tol.integrality,
                   "primal_feasibility_tolerance": min(tol.feasibility, 1e-7)}  # HiGHS's LP default is 1e-7
     if time_limit:
@@ -298,7 +307,8 @@ def _solve_highs(m, time_limit, gap, threads, tol: Tolerances = DEFAULT_TOLERANC
     objective = sign * info.objective_function_value if feasible else None
     bound = sign * info.mip_dual_bound if is_mip else objective
     bounded = bool(np.all(np.isfinite(m.lower)) and np.all(np.isfinite(m.upper)))
-    return highs_answer(h.getModelStatus().name, values, objective, bound, info.mip_gap, gap, is_mip, bounded, seconds)
+    return highs_answer(h.getModelStatus().name, values, objective, bound, info.mip_gap, gap, is_mip, bounded, seconds,
+                        closed_gap(tol))
 
 
 HIGHS_LIMITS = frozenset({"kTimeLimit", "kIterationLimit", "kSolutionLimit", "kObjectiveBound", "kObjectiveTarget",
@@ -314,10 +324,11 @@ def _largest_number(lp) -> float:
 
 
 def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bool, bounded: bool,
-                 seconds: float) -> SolveResult:
+                 seconds: float, closed: float = closed_gap(DEFAULT_TOLERANCES)) -> SolveResult:
     """HiGHS's model status (its enum name) and answer as a SolveResult. `values` is None unless HiGHS
     has a feasible primal solution; `bounded`: every column has finite bounds (so the MILP cannot be
-    unbounded, and `kUnboundedOrInfeasible` means infeasible)."""
+    unbounded, and `kUnboundedOrInfeasible` means infeasible); `closed`: the absolute gap that counts as
+    none (closed_gap)."""
     def result(kind, vals=values, obj=objective, bnd=bound, g=mip_gap):
         return SolveResult(kind, vals, obj, bnd, g, seconds, "HIGHS")
 
@@ -326,8 +337,8 @@ def highs_answer(status: str, values, objective, bound, mip_gap, gap, is_mip: bo
     if status == "kModelEmpty":  # no column and no row: the empty schedule, cost 0
         return result("optimal", values if values is not None else (), 0.0, 0.0, 0.0)
     if status == "kOptimal" and values is not None:
-        closed = not is_mip or mip_gap <= 1e-9 or abs(objective - bound) <= 1e-6
-        return result("optimal", g=0.0, bnd=objective) if closed else result("feasible")
+        proven = not is_mip or mip_gap <= 1e-9 or abs(objective - bound) <= max(closed, 1e-6)
+        return result("optimal", g=0.0, bnd=objective) if proven else result("feasible")
     if status in HIGHS_LIMITS:
         return result("feasible") if values is not None else result("unknown", None, None, bound, None)
     raise SolverError(f"HIGHS returned status {status}")
