@@ -20,7 +20,7 @@ once-group already taken, or has a latest time (timebounds.edge_bounds) before `
 decrease along an execution.
 
 For the makespan objective the search then goes on as a branch and bound, for IMPROVE_STEPS times the
-steps the first path took: a move is not taken when no way on from it can end before the best path
+steps the first path took (IMPROVE_MOST at most): a move is not taken when no way on from it can end before the best path
 found (times never decrease, and each fluent still required is made no earlier than its edges' earliest
 time), and the path whose last action is earliest is the start. The solver's dual bound is often at the
 optimum from its root on (Dumas n60w40.003: 675 at the root, then 49 s without a better tour than the
@@ -44,6 +44,7 @@ _SECONDS = 10.0  # CPU seconds before the search gives up (CPU, not wall: on a l
 # that the start (and the solver's run from it) is the same at any load; Dumas n40-n60 reach their optimum
 # within 3x (n40w20.001: 526 -> 523 in 2.6x; n60w40.003 679 -> 675, n60w60.003 640 -> 619 in 0.1x)
 IMPROVE_STEPS = 3
+IMPROVE_MOST = 20_000  # steps after the first path at most (~0.8 s CPU; rc_205.2's first path took 57816)
 
 
 class _Found(Exception):
@@ -373,9 +374,10 @@ class StartSearch:
     def search(self, root: int, start: float, max_actions: int | None, cpu: float = _SECONDS,
                wall: float | None = None, improve: int = 0) -> tuple[list, int] | None:
         """The first path found, or with `improve` > 0 the path of the earliest last action found within
-        `improve` times as many steps more as the first took (a branch and bound over the same search, for
-        the makespan objective: a move whose least end (_least_end) is not earlier than the best path's is
-        not taken). `cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the command's time limit)."""
+        `improve` times as many steps more as the first took, IMPROVE_MOST at most (a branch and bound over
+        the same search, for the makespan objective: a move whose least end (_least_end) is not earlier than
+        the best path's is not taken). `cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the
+        command's time limit)."""
         self.steps, self.stop_steps = 0, _STEPS
         self.stop_at = (_time.process_time() + cpu, _time.monotonic() + (wall if wall is not None else float("inf")))
         group_of = self.enc.a.group_of
@@ -390,7 +392,7 @@ class StartSearch:
                     return
                 if after is None:  # a final state at `now`: no way on from here ends earlier
                     if not best:
-                        self.stop_steps = self.steps * (1 + improve)
+                        self.stop_steps = self.steps + min(improve * self.steps, IMPROVE_MOST)
                     best[:] = [t, trail + list(path), dst]
                     if improve <= 0:
                         raise _Found
@@ -419,8 +421,8 @@ class StartSearch:
 def first_path(enc, edges: list, root: int, start: float, max_actions: int | None, seconds: float | None = None):
     """(edges of the path, its final state) of the first as-soon-as-possible path found, or None;
     `seconds`: wall-clock seconds at most (and _SECONDS of CPU). For the makespan objective the search
-    then goes on for IMPROVE_STEPS times the steps the first path took, keeping the path that ends
-    earliest: the solver proves an optimum faster from a start at it (module docstring)."""
+    then goes on for IMPROVE_STEPS times the steps the first path took (IMPROVE_MOST at most), keeping
+    the path that ends earliest: the solver proves an optimum faster from a start at it (module docstring)."""
     if seconds is not None and seconds <= 0:
         return None
     try:
