@@ -40,11 +40,13 @@ from tgolc.compiler.semantics.linear import Lin
 _TOL = 1e-9
 _STEPS = 2_000_000  # edges evaluated before the search gives up
 _SECONDS = 10.0  # CPU seconds before the search gives up (CPU, not wall: on a loaded machine it still gets them)
-# steps of the branch and bound after the first path, per step the first path took: counted, not timed, so
-# that the start (and the solver's run from it) is the same at any load; Dumas n40-n60 reach their optimum
-# within 3x (n40w20.001: 526 -> 523 in 2.6x; n60w40.003 679 -> 675, n60w60.003 640 -> 619 in 0.1x)
+# steps of the branch and bound after the first path, per step the first path took, and at most: counted,
+# not timed, so that the start (and the solver's run from it) is the same at any load. The improvements
+# found on Dumas came within 2500 steps (n40w20.001 526 -> 523 after 2421, n60w40.003 679 -> 675 after 948,
+# n60w40.005 611 -> 608 after 197, n60w60.003 640 -> 619 after 34; Gendreau n20w120.001 345 -> 338 within
+# 1017); a step costs 40-70 us, and rc_205.2's first path alone took 57816
 IMPROVE_STEPS = 3
-IMPROVE_MOST = 20_000  # steps after the first path at most (~0.8 s CPU; rc_205.2's first path took 57816)
+IMPROVE_MOST = 5_000
 
 
 class _Found(Exception):
