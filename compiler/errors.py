@@ -42,6 +42,13 @@ class ParseError(TgolcError):
     kind = "syntax error"
 
 
+class SourceFileError(TgolcError):
+    """A program file that cannot be read: missing, a directory, not a regular file, too large. Not a
+    syntax error (nothing was parsed); at the `include` that names it, if one does."""
+
+    kind = "file error"
+
+
 class ResolveError(TgolcError):
     """Names, arities, sorts and linearity: the program does not mean anything."""
 

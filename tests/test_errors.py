@@ -100,9 +100,9 @@ BAD = [
         {"p.gol": "sort S = {x, y};\nfunction f(S, S): number;\nf(x, y) = 1;\nf(y, x) = 2;\nf(l, l') = f(l', l);\n"
                   "action a(t);\nmain { a(1) }\n"}, 5, 1, r"error: f\(.*\) is [12] already; this gives [12]"),
     Bad("include-missing-file", {"p.gol": 'include "missing.gol";\naction a(t);\nmain { a(1) }\n'}, 1, 1,
-        r"syntax error: no such file: .*missing\.gol"),
+        r"file error: no such file: .*missing\.gol"),
     Bad("include-directory", {"p.gol": 'include "sub";\naction a(t);\nmain { a(1) }\n', "sub/x.gol": "action b(t);\n"},
-        1, 1, r"syntax error: .*sub is a directory"),
+        1, 1, r"file error: .*sub is a directory"),
     Bad("include-self", {"p.gol": 'include "p.gol";\naction a(t);\nmain { a(1) }\n'}, 1, 1, r"syntax error: include cycle"),
     Bad("include-cycle", {"p.gol": 'include "q.gol";\naction a(t);\nmain { a(1) }\n', "q.gol": 'include "p.gol";\n'},
         1, 1, r"syntax error: include cycle", where="q.gol"),
@@ -312,10 +312,13 @@ def test_at_least_fifteen_kinds_of_bad_input():
     assert len({b.id for b in BAD}) == len(BAD) >= 15
 
 
-def test_missing_program_file(tmp_path):
-    run = run_cli("interpret", tmp_path / "absent.gol")
+@pytest.mark.parametrize("command", ["interpret", "compile"])
+def test_missing_program_file(tmp_path, command):
+    run = run_cli(command, tmp_path / "absent.gol")
     assert run.status == 2
-    assert "no such file" in run.err and "Traceback" not in run.err
+    # regression: it was reported as a "syntax error", though nothing was parsed
+    assert run.err.startswith(f"tgolc: file error: no such file: {tmp_path / 'absent.gol'}"), run.err
+    assert "Traceback" not in run.err
 
 
 def test_deeply_nested_program_does_not_crash(tmp_path):
@@ -377,8 +380,9 @@ def test_only_regular_files_are_read(tmp_path, kind):
     what = {"fifo": "a FIFO (named pipe), not a regular file", "device": "a device, not a regular file",
             "directory": "is a directory"}[kind]
     included = _subprocess("interpret", _program(tmp_path, "special.gol"))
-    assert included.returncode == 2 and included.stderr.startswith(f"{tmp_path / 'p.gol'}:1:1: syntax error: ")
     refusal = "takes .gol programs only" if kind == "device" else what  # behind the link: /dev/zero, not a .gol
+    error = "syntax error" if kind == "device" else "file error"  # the include's rule; the file itself unreadable
+    assert included.returncode == 2 and included.stderr.startswith(f"{tmp_path / 'p.gol'}:1:1: {error}: ")
     assert refusal in included.stderr.splitlines()[0], included.stderr
     direct = _subprocess("interpret", special)
     assert direct.returncode == 2 and what in direct.stderr and "Traceback" not in direct.stderr, direct.stderr

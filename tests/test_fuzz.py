@@ -34,7 +34,7 @@ from tests.support import TGOLC
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = sorted((ROOT / "tests" / "cases" / "programs").glob("*.gol"))
-LOCATED = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<kind>syntax error|error|unsupported|usage): \S")
+LOCATED = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<kind>syntax error|file error|error|unsupported|usage): \S")
 INTERPRET = ("interpret", "--max-steps", "6", "--max-unfold", "200", "--time-limit", "10")
 COMPILE = ("compile", "--horizon", "3", "--time-limit", "20")
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import lark
 from lark import Lark, Transformer, v_args
-from tgolc.compiler.errors import LimitError, ParseError
+from tgolc.compiler.errors import LimitError, ParseError, SourceFileError
 from tgolc.compiler.frontend import ast
 from tgolc.compiler.frontend.keywords import KEYWORDS
 from tgolc.compiler.semantics.limits import MAX_NESTING, MAX_PROGRAM_BYTES
@@ -491,12 +491,12 @@ def read_source(path: str | Path, span: Span | None = None) -> SourceFile:
     try:
         data = read_file(path, MAX_PROGRAM_BYTES)
     except FileNotFoundError:
-        raise ParseError(f"no such file: {shown(str(path))}", span) from None
+        raise SourceFileError(f"no such file: {shown(str(path))}", span) from None
     except IsADirectoryError:
-        raise ParseError(f"{shown(str(path))} is a directory, not a .gol file", span) from None
+        raise SourceFileError(f"{shown(str(path))} is a directory, not a .gol file", span) from None
     except OSError as e:
-        raise ParseError(f"cannot read {shown(str(path))}: {e.strerror}", span,
-                         hint=_SIZE_HINT if e.errno == errno.EFBIG else None) from None
+        raise SourceFileError(f"cannot read {shown(str(path))}: {e.strerror}", span,
+                              hint=_SIZE_HINT if e.errno == errno.EFBIG else None) from None
     try:
         text = data.decode("utf-8", errors="strict")
     except UnicodeDecodeError as e:
