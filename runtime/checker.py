@@ -71,7 +71,7 @@ def _follows(model: ir.Model, trace: list, limits: Limits, derivation: tuple[int
     proposed it; one that does not proves nothing (the search decides). An error of the semantics on the
     way (an effect condition it cannot decide, ...) proves nothing either: the search, which may never
     take that path, decides. `hints`: the bindings the derivation was recorded under (Schedule.hints)."""
-    sem = Semantics(model, Store(), limits, trace)
+    sem = Semantics(model, Store(), limits, trace, guided=True)  # as the re-timing recorded it
     try:
         along = Hints(hints, model) if hints is not None else None
         return next(explore(sem, deadline, follow=derivation, hints=along), None) is not None

@@ -40,28 +40,31 @@ class Optimum:
 
 
 def retime(model: ir.Model, actions: list[tuple[str, tuple[str, ...]]], objective: tuple[str, ir.Objective | None],
-           program: str, deadline: float | None = None, hints=None) -> Retimed | None:
+           program: str, deadline: float | None = None, hints=None, guided: bool = True) -> Retimed | None:
     """None when no branch of the program performs this sequence (then the compiler is wrong).
     `deadline` (on time.monotonic()'s clock): past it, runtime.search.TimeUp is raised. `hints`: the
     objects the compiler's answer binds typed `pi` variables to (per action, runtime.search.Hints): only
     the branches with those bindings are timed, the best of them if one attains its optimum (then
-    `Retimed.hinted`); else, or with no hints, every branch that performs the sequence."""
+    `Retimed.hinted`); else, or with no hints, every branch that performs the sequence. `guided`: the
+    search prunes the branches whose next action cannot be the sequence's (runtime/semantics.py,
+    `Semantics.next_given`; the same branches, found sooner: False only to compare)."""
     trace = [(name, args, None) for name, args in actions]
     if hints is not None and any(hints):
-        found = _best(model, trace, objective, deadline, Hints(hints, model))
+        found = _best(model, trace, objective, deadline, Hints(hints, model), guided)
         if found is not None and found[0][0].attained:
             return _retimed(model, objective, program, *found, hints=tuple(hints))
-    found = _best(model, trace, objective, deadline, None)
+    found = _best(model, trace, objective, deadline, None, guided)
     return None if found is None else _retimed(model, objective, program, *found, hints=None)
 
 
-def _best(model: ir.Model, trace: list, objective, deadline: float | None, hints: Hints | None) -> tuple | None:
+def _best(model: ir.Model, trace: list, objective, deadline: float | None, hints: Hints | None,
+          guided: bool) -> tuple | None:
     """The best branch performing the trace (among those with the hinted bindings), or None: ((its
     Optimum, the chosen times, its final situation, the numeric arguments' values, its derivation),
     the store and the semantics that found it)."""
     best: tuple | None = None
     store = Store()
-    sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace)
+    sem = Semantics(model, store, Limits(max_steps=len(trace) + 1), trace, guided=guided)
     path: list[int] = []
     for sit in explore(sem, deadline, record=path, hints=hints):
         opt = optimum(store, sem, sit, objective)

@@ -22,7 +22,7 @@ from itertools import product
 
 from tgolc.compiler.errors import ExecutionError
 from tgolc.compiler.semantics import ir
-from tgolc.compiler.semantics.evaluate import Env, Evaluator
+from tgolc.compiler.semantics.evaluate import Env, Evaluator, free_vars, walk
 from tgolc.compiler.semantics.ir import GroundAction
 from tgolc.compiler.semantics.linear import Lin, constraint, ground_truth
 from tgolc.compiler.semantics.tables import Undefined  # a function outside its table: the atom is false
@@ -144,11 +144,16 @@ class Semantics(Evaluator):
     error_class = ExecutionError
     TRUE: tuple = ()
 
-    def __init__(self, model: ir.Model, store: Store, limits: Limits, trace: list | None = None):
+    def __init__(self, model: ir.Model, store: Store, limits: Limits, trace: list | None = None,
+                 guided: bool = False):
         super().__init__(model)
         self.store = store
         self.limits = limits
         self.trace = trace  # for checking: [(name, args, time Fraction)], else None
+        # the trace's next action prunes the branches that cannot perform it before they are tried (see
+        # `next_given`): the same executions, found sooner; the failures of the pruned branches are not
+        # recorded, so a search that explains a rejection (the checker's) runs unguided
+        self.guided = guided and trace is not None
         self.cut = False  # a limit cut some branch: "no more executions" would be a lie
         self.failures: list[tuple[int, Why]] = []  # under a schedule: every failure (the checker picks)
         self.deepest: Failure | None = None  # otherwise: the one that got furthest (the interpreter reports it)
@@ -344,8 +349,10 @@ class Semantics(Evaluator):
                     stack = _push(item, stack)
                 yield Config(stack, env, sit, cfg.unfold), (), None
             case ir.Choice(items=items):
+                given = self.next_given(sit)
                 for item in items:
-                    yield Config(_push(item, rest), env, sit, cfg.unfold), (), None
+                    if given is None or self.may_lead(item, given, env, sit):
+                        yield Config(_push(item, rest), env, sit, cfg.unfold), (), None
             case ir.Test(cond=c):
                 found = False
                 for env2, cs in self.holds(c, env, sit):
@@ -369,8 +376,11 @@ class Semantics(Evaluator):
                     yield Config(_push(b, _push(prog, rest)), env, sit, cfg.unfold + 1), (), None
             case ir.Pi(vars=vs, body=b):
                 inner = self.bind_fresh(vs, env, prog)
+                given = self.next_given(sit)
+                fixed = self.fixed_by_trace(prog, given, inner, sit) if given is not None else {}
+                inner.update((v, x) for v, x in fixed.items() if v.role != "enum")  # the test matches these only
                 enum = [v for v in vs if v.role == "enum"]
-                for vals in product(*(self.model.domain(v.sort) for v in enum)):
+                for vals in product(*((fixed[v],) if v in fixed else self.model.domain(v.sort) for v in enum)):
                     yield Config(_push(b, rest), {**inner, **dict(zip(enum, vals))}, sit, cfg.unfold), (), None
             case ir.Call(proc=p, args=args):
                 if not self.unfold_ok(cfg):
@@ -390,6 +400,74 @@ class Semantics(Evaluator):
                     yield nxt, cs, why
             case _:
                 raise AssertionError(prog)  # pragma: no cover
+
+    # ----------------------------------------------------------------- a guided search: the trace's next action
+    # A program that makes no choice before its first action (a sequence of tests and calls ending in an
+    # action: its Lead) can perform the trace's next action only with that action's name and objects. A
+    # choice's alternative whose Lead cannot is pruned, and a pi variable that the Lead's arguments name
+    # is bound to the trace's object (every other value leads to a mismatch), so that its test matches
+    # that object only. Exact: what is pruned fails at the action; and no other action comes between
+    # (no exogenous one next in the trace, no concurrency in the model).
+    def next_given(self, sit: Situation) -> tuple[str, tuple] | None:
+        """The trace's next action as (name, given arguments) when the search is guided by it, else None."""
+        trace = self.trace  # None while `can_step` judges a branch without the schedule
+        if not self.guided or trace is None or sit.length >= len(trace) \
+                or not self.memo("sequential", self.model, self._sequential):
+            return None
+        name, args, _ = trace[sit.length]
+        act = self.model.actions.get(name)
+        if act is None or act.exogenous:
+            return None
+        given = _given_args(act, args)
+        return None if given is None else (name, given)
+
+    def _sequential(self) -> bool:
+        programs = [self.model.main, *(p.body for p in self.model.procs.values())]
+        return not any(isinstance(n, ir.CONCURRENT) for prog in programs for n in walk(prog))
+
+    def lead(self, prog) -> Lead | None:
+        return self.memo("lead", prog, lambda: _lead(prog, None, 0))
+
+    def may_lead(self, prog, given: tuple[str, tuple], env: Env, sit: Situation) -> bool:
+        """Can prog's first action be the trace's next one, as far as its Lead tells (True: not known)?"""
+        lead = self.lead(prog)
+        if not isinstance(lead, Lead):
+            return True
+        name, args = given
+        if lead.act.action.name != name:
+            return False
+        for term, text in zip(lead.args, args):
+            if term is not None and isinstance(text, str):
+                value = self.known_object(term, env, sit)
+                if value is not None and str(value) != text:
+                    return False
+        return True
+
+    def known_object(self, term, env: Env, sit: Situation) -> ir.Obj | None:
+        """The object a Lead's argument term takes, when the bindings and the situation here decide it."""
+        if not self.free_vars(term) <= env.keys():
+            return None
+        try:
+            value = self.value(term, env, sit)
+        except (Undefined, ExecutionError):  # the branch decides, when it gets there
+            return None
+        return value if isinstance(value, ir.Obj) else None
+
+    def fixed_by_trace(self, pi: ir.Pi, given: tuple[str, tuple], env: Env, sit: Situation) -> dict:
+        """The pi's object variables that its body's Lead passes to the trace's next action: each bound to
+        the object the trace gives there ({} when the Lead is not known or cannot match anyway)."""
+        lead = self.lead(pi.body)
+        if not isinstance(lead, Lead) or not self.may_lead(pi.body, given, env, sit):
+            return {}
+        objects = self.memo("objects", self.model, lambda: {str(o): o for o in self.model.objects})
+        fixed: dict = {}
+        for term, text in zip(lead.args, given[1]):
+            if type(term) is ir.VarRef and term.var in pi.vars and term.var.sort != ir.NUMBER and isinstance(text, str):
+                obj = objects.get(text)
+                if obj is None or obj not in self.model.domain(term.var.sort) or fixed.get(term.var, obj) is not obj:
+                    return {}  # no object of its sort, or two of them: the search finds the mismatch itself
+                fixed[term.var] = obj
+        return fixed
 
     # ----------------------------------------------------------------- concurrency (ConGolog)
     # A running `||`, `>>`, `||*` or `prioritized_interrupts` is a ConcFrame on the stack: each
@@ -881,6 +959,49 @@ def _given_args(act: ir.Action, args: tuple[str, ...]) -> tuple | None:
 
 
 # ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Lead:
+    """The first action of a program that makes no choice before it: the action, and per argument the
+    term it takes over the program's own bindings (through procedure calls), or None where not known."""
+
+    act: ir.Act
+    args: tuple
+
+
+_PASSES = "passes"  # `_lead` of a program that performs no action and makes no choice (a test, nil)
+_LEAD_CALLS = 8  # procedure calls followed into, at most, to find a Lead
+
+
+def _lead(prog, params: dict | None, calls: int) -> Lead | str | None:
+    """prog's Lead; _PASSES; or None (a choice, a loop, a pi, concurrency, calls deeper than _LEAD_CALLS).
+    `params`: inside a called procedure, its parameters' terms in the caller's scope (None: at the top)."""
+    match prog:
+        case ir.Act(args=args):
+            return Lead(prog, tuple(_in_scope(a, params) for a in args))
+        case ir.Test() | ir.Nil():
+            return _PASSES
+        case ir.Seq(items=items):
+            for item in items:
+                found = _lead(item, params, calls)
+                if found is not _PASSES:
+                    return found
+            return _PASSES
+        case ir.Call(proc=p, args=args) if calls < _LEAD_CALLS and p.body is not None:
+            found = _lead(p.body, {v: _in_scope(a, params) for v, a in zip(p.params, args)}, calls + 1)
+            return None if found is _PASSES else found  # the caller's next statement leads: not followed
+    return None
+
+
+def _in_scope(term, params: dict | None):
+    """A term of a procedure's body in the top program's scope: a parameter is the caller's term; a term
+    without variables is itself (no action comes before the Lead: the situation is the same); None: not known."""
+    if params is None:
+        return term
+    if type(term) is ir.VarRef:
+        return params.get(term.var)
+    return term if next(free_vars(term), None) is None else None
+
+
 def _reads_situation(node) -> bool:
     if isinstance(node, (ir.Now, ir.FluentVal)) or (isinstance(node, ir.Atom) and isinstance(node.symbol, ir.Fluent)):
         return True

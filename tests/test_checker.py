@@ -580,3 +580,96 @@ def test_an_error_on_the_hinted_path_changes_no_verdict(monkeypatch):
     bad = to_schedule(case.invalid[0].schedule)
     bad.derivation = schedule.derivation
     assert not check_schedule(model, bad).valid
+
+
+# ---------------------------------------------------------------------------------------------- a guided search
+# The re-timing's search is guided by the sequence (Semantics.next_given): a choice's alternative whose first
+# action cannot be the sequence's next one is not tried, and a pi variable passed to that action takes the
+# sequence's object only. Exact: the same executions, so the same times and objective, as the whole search.
+def _retimed_both_ways(model, actions):
+    from tgolc.compiler.result import Objective
+    from tgolc.runtime.retime import retime
+
+    goal = Objective.of_model(model)
+    guided, whole = (retime(model, actions, goal, "", guided=g) for g in (True, False))
+    _same_retiming(guided, whole, actions)
+    if guided is not None:
+        assert check_schedule(model, guided.schedule).valid
+    return guided
+
+
+def _same_retiming(guided, whole, actions) -> None:
+    assert (guided is None) == (whole is None), actions
+    if guided is not None:
+        assert guided.schedule.actions == whole.schedule.actions, actions
+        assert (guided.objective, guided.attained, guided.bound) == (whole.objective, whole.attained, whole.bound)
+
+
+SEQUENCES = VALID + INVALID
+
+
+@pytest.mark.parametrize("case, i", SEQUENCES, ids=[f"{c.id}-{'valid' if (c, i) in VALID else 'invalid'}-{i + 1}"
+                                                     for c, i in SEQUENCES])
+def test_the_guided_retiming_finds_what_the_whole_search_finds(case, i):
+    steps = case.valid[i] if (case, i) in VALID and i < len(case.valid) else case.invalid[i].schedule
+    model = load(case.program)
+    _retimed_both_ways(model, [(name, tuple(args)) for name, args, _ in steps])
+
+
+def _tour_model(n: int, program: str):
+    from tgolc.benchmarks.tsptw.convert import PROGRAMS, Instance, to_gol
+    from tgolc.compiler.api import load_model_text
+
+    dist = tuple(tuple(str(0 if i == j else 1 + (3 * i + 5 * j) % 7) for j in range(n + 1)) for i in range(n + 1))
+    windows = (("0", "300"), ("0", "10")) + (("0", "250"),) * (n - 1)  # c1 first, or late
+    return load_model_text(to_gol(Instance("tour", dist, windows), PROGRAMS[program]), "tour.gol")
+
+
+def _tour(order, program: str) -> list:
+    """The action sequence of a tour: benchmarks/tsptw's standard domain travels, serves and comes home; the
+    compact one visits."""
+    out, here = [], "depot"
+    for c in [*order, "depot"]:
+        if program == "compact":
+            out.append(("visit", (here, c)))
+        else:
+            out.extend([("travel", (here, c))] + ([("serve", (c,))] if c != "depot" else []))
+        here = c
+    return out if program == "compact" else out + [("home", ())]
+
+
+@pytest.mark.parametrize("program", ["standard", "compact"])
+def test_the_guided_retiming_of_a_tour_tries_only_the_tours_customers(program, monkeypatch):
+    """Regression (issue 12): re-timing a TSPTW tour tried, at every step, each customer whose window the test
+    admits, each failing one action later, and then the test `all customers visited`: quadratic in the
+    customers. Guided by the tour, every order (feasible or not) is timed as by the whole search, with
+    fewer transitions than it."""
+    from tgolc.compiler.result import Objective
+    from tgolc.runtime.retime import retime
+    from tgolc.runtime.semantics import Semantics
+
+    n = 10
+    model = _tour_model(n, program)
+    moves = {True: 0, False: 0}  # the transitions tried, by `guided`
+    successors = Semantics.successors
+    counting = [True]
+
+    def counted(self, cfg):
+        moves[counting[0]] += 1
+        return successors(self, cfg)
+
+    monkeypatch.setattr(Semantics, "successors", counted)
+    orders = [[f"c{k}" for k in range(1, n + 1)], [f"c{k}" for k in range(n, 0, -1)]]
+    timed = []
+    for order in orders:
+        actions = _tour(order, program)
+        found = {}
+        for guided in (True, False):
+            counting[0] = guided
+            found[guided] = retime(model, actions, Objective.of_model(model), "", guided=guided)
+        _same_retiming(found[True], found[False], actions)
+        timed.append(found[True])
+    assert 3 * moves[True] < 2 * moves[False], moves  # unguided, the same number
+    monkeypatch.undo()
+    assert timed[0] is not None and timed[1] is None  # c1 first, in time; c1 last, late
+    assert all(check_schedule(model, r.schedule).valid for r in timed if r is not None)
