@@ -689,7 +689,10 @@ class Semantics(Evaluator):
         pre = {v: a for v, a in zip(ga.action.params, ga.args)}
         pre[ga.action.time] = ga.time
         temporal = constraint(sit.start, "<=", ga.time)
-        if ground_truth(temporal) is False or (self.trace is not None and not self.store.feasible_with(cs + (temporal,))):
+        # under a schedule, a branch whose given time is not possible here is told apart (the message says which
+        # failure it is) before the precondition; a guided search records no failure: its push decides alone
+        explained = self.trace is not None and not self.guided
+        if ground_truth(temporal) is False or (explained and not self.store.feasible_with(cs + (temporal,))):
             if self.trace is not None and self.store.feasible_with(cs):
                 self.fail(sit, Why("time", f"time goes backwards: {self.given(ga, sit)} starts before now = {self.show_now(sit)}", prog.span))
                 return

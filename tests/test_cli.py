@@ -503,3 +503,24 @@ def test_a_compile_parses_and_resolves_the_program_once(monkeypatch):
     assert r.status == 0 and "optimal: minimize = 155" in r.out and "slack" in r.out, r
     assert parsed.count(str(COFFEE)) == 1, parsed
     assert len(resolved) == 1, resolved
+
+
+def test_a_command_runs_with_the_collectors_thresholds_raised_and_restores_them(monkeypatch):
+    """Regression (issue 12): with the collector's default thresholds a large compile spent a tenth of its
+    CPU time traversing the objects grounding keeps alive. The command raises them for its run, and leaves
+    an in-process caller's as they were."""
+    import gc
+
+    import tgolc.compiler.api as api
+    from tgolc.compiler.cli import GC_THRESHOLDS
+
+    seen = []
+
+    def compile_model(*args, **kwargs):
+        seen.append(gc.get_threshold())
+        raise AssertionError("stop here")
+    monkeypatch.setattr(api, "compile_model", compile_model)
+    before = gc.get_threshold()
+    run_cli("compile", BY_ID["coffee"].program)
+    assert seen == [GC_THRESHOLDS] and GC_THRESHOLDS[0] > before[0]
+    assert gc.get_threshold() == before
