@@ -253,6 +253,10 @@ class _Resolver:
                 raise ResolveError(f"unknown relation or function `{f.name}`", f.span,
                                    hint=self.suggest(f.name, {**self.relations, **self.functions}))
             self.check_arity(f.name, sym.arg_sorts, f.args, f.span)
+            row = self.data_row(f, sym)
+            if row is not None:
+                self.add_row(sym, *row, f)
+                continue
             auto: dict[str, ir.Var] = {}
             scope = _AutoScope(auto)
             args = tuple(self.typed_term(a, s, scope) for a, s in zip(f.args, sym.arg_sorts))
@@ -271,6 +275,29 @@ class _Resolver:
             else:
                 rules.append((sym, args, value, cond, list(auto.values()), f))
         self.run_rules(rules)
+
+    def data_row(self, f: ast.Fact, sym) -> tuple[tuple, object] | None:
+        """The row of a fact of objects and numbers only, each of the sort its column wants (`dist(c1, c2) = 17;`,
+        most facts of a large instance): its key and value, as the general path below makes them from the
+        fact's terms. None for anything else (a rule variable, an expression, a sort mismatch): that path
+        decides, and words any error."""
+        if f.cond is not None or (f.value is not None) != isinstance(sym, ir.Function):
+            return None
+        key = tuple(self.data_value(a, s) for a, s in zip(f.args, sym.arg_sorts))
+        value = self.data_value(f.value, sym.result) if f.value is not None else None
+        if None in key or (f.value is not None and value is None):
+            return None
+        return key, value
+
+    def data_value(self, e: ast.Expr, sort: str):
+        """An object of `sort` named by itself, or a number where `sort` is a number; else None."""
+        if type(e) is ast.Num:
+            return e.value if sort == NUMBER else None
+        if type(e) is ast.App and e.args is None:
+            obj = self.constants.get(e.name)
+            if obj is not None and self.objects[obj] == sort:
+                return obj
+        return None
 
     def check_rule_variables(self, f: ast.Fact, auto: dict, sym) -> None:
         """A name that is not an object makes a fact a rule over the whole sort: refuse numbers, and
