@@ -435,6 +435,25 @@ def test_a_tsptw_table_takes_the_fast_path_and_means_the_same():
     assert sum(1 for t in tree.iter_subtrees() if t.data == "fact_row") == n * (n - 1) + (n - 1) + 1
 
 
+def test_the_tables_written_load_into_a_parser_that_parses_as_the_grammar_does():
+    """grammar_tables.py holds the tables pickled (a bytes constant: a few milliseconds at start-up, where
+    the same data written as Python literals took a tenth of a second): what `tables_source` writes must
+    load into the parser the grammar builds."""
+    from pathlib import Path
+
+    import lark
+    from tgolc.compiler.frontend import parser
+
+    namespace: dict = {}
+    exec(compile(parser.tables_source(), "grammar_tables.py", "exec"), namespace)
+    loaded = lark.Lark._load_from_dict(namespace["DATA"], namespace["MEMO"], propagate_positions=True,
+                                       lexer_callbacks={"NAME": parser._check_name})
+    built = lark.Lark(parser.GRAMMAR.read_text(encoding="utf-8"), **parser._OPTIONS,
+                      lexer_callbacks={"NAME": parser._check_name})
+    text = (Path(__file__).resolve().parent.parent / "examples" / "coffee.gol").read_text(encoding="utf-8")
+    assert loaded.parse(text) == built.parse(text)
+
+
 def test_with_stale_tables_the_parser_is_built_from_the_grammar(monkeypatch):
     from pathlib import Path
 
