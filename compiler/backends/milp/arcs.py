@@ -111,11 +111,26 @@ def _analyse(aut: Automaton) -> _Analysis | str:
 
 
 def _arc_analysis(aut: Automaton) -> _Analysis | str:
-    nodes = aut.nodes
     if action_bounds(aut)[1] is None:
         return "some cycle of the program passes no once-edge: a state may be visited more than once"
     groups = once_groups(aut)
     group_of = {i: g for g, ids in enumerate(groups) for i in ids}
+    found = _time_sources(aut, group_of)
+    if isinstance(found, str):
+        return found
+    source, sinks = found
+    effects = _effects(aut)
+    if isinstance(effects, str):
+        return effects
+    makers, breakers, increments = effects
+    why = _undecidable_test(aut, groups, group_of, makers, breakers)
+    return why if why is not None else _Analysis(group_of, source, increments, sinks)
+
+
+def _time_sources(aut: Automaton, group_of: dict[int, int]) -> tuple[dict, set[int]] | str:
+    """Each state's time source (the start, the once-group or the single other action edge that leads
+    there), and the ends reached through several; or why some other state has several."""
+    nodes = aut.nodes
 
     def key(e) -> object:
         return ("group", group_of[e.eid]) if e.eid in group_of else ("edge", e.eid)
@@ -141,11 +156,16 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
             sinks.add(n.index)  # an end with several ways in: entered once, as nothing leaves it
         elif sources[n.index]:
             source[n.index] = next(iter(sources[n.index]))
+    return source, sinks
 
+
+def _effects(aut: Automaton) -> tuple[dict, dict, dict] | str:
+    """The action edges that make each fluent instance true (makers) and false (breakers), and the
+    constant each adds to each numeric fluent instance it changes; or why a change is not a constant."""
     makers: dict[tuple, set[int]] = {}
     breakers: dict[tuple, set[int]] = {}
     increments: dict[int, dict] = {}
-    for n in nodes:
+    for n in aut.nodes:
         for e in n.acts:
             eff = e.effects or aut.effects[e.action]
             for g in eff.adds:
@@ -154,36 +174,59 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
                 breakers.setdefault(g, set()).add(e.eid)
             inc = {}
             for f, k, val in eff.numeric:
-                step = val - Lin.var(FluentSymbol(f, k))
-                if not step.is_const:
+                if not _plus_constant(val, f, k):
                     return f"the numeric fluent {f} changes by more than a constant"
-                inc[(f, k)] = step.const
+                inc[(f, k)] = val.const
             increments[e.eid] = inc
-    after: dict[int, set[int]] = {}
+    return makers, breakers, increments
+
+
+def _plus_constant(val: Lin, f: str, k: tuple) -> bool:
+    """Is val the fluent instance f(k) plus a constant (val - f(k) a constant)? Read off val's one
+    coefficient, without building the difference (or the symbol: this runs once per action edge)."""
+    if len(val.coeffs) != 1:
+        return False
+    (s, c), = val.coeffs.items()
+    return c == 1 and type(s) is FluentSymbol and s.fluent == f and s.key == k and not s.after
+
+
+def _undecidable_test(aut: Automaton, groups: list[set[int]], group_of: dict[int, int], makers: dict,
+                      breakers: dict) -> str | None:
+    """Why some guard's fluent literal is not decided by which edges are taken, or why a test or time
+    reads a numeric fluent; None if neither."""
+    nodes, after, facts = aut.nodes, {}, {}
     for n in nodes:
         for e in (*n.eps, *n.acts):
-            for lit in _literals(e.guard):
+            lits, lins = _guard_parts(e.guard)
+            for lit in lits:
                 if lit is None:
                     return "a guard mixes fluent literals into a disjunction"
                 g = (lit.fluent, lit.key)
-                made = makers.get(g, set())
-                if _initially(aut, g):  # true from the start: the literal is constant unless something makes g false
-                    if breakers.get(g):
+                known = facts.get(g)  # (one look-up per literal: hashing g is most of the work here)
+                if known is None:
+                    known = facts[g] = (_initially(aut, g), makers.get(g, set()), bool(breakers.get(g)))
+                initially, made, broken = known
+                if initially:  # true from the start: the literal is constant unless something makes g false
+                    if broken:
                         return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
                 if not lit.positive:
-                    if not (e.eid in group_of and made <= set(groups[group_of[e.eid]])):
+                    if not (e.eid in group_of and made <= groups[group_of[e.eid]]):
                         return f"the test `not {lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
-                if breakers.get(g) or e.eid in made:
+                if broken or e.eid in made:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-                reach = after.setdefault(e.dst, _reachable_edges(nodes, e.dst))
-                if made & reach:
+                if e.dst not in after:
+                    after[e.dst] = _reachable_edges(nodes, e.dst)
+                if made & after[e.dst]:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-            for c in _linear(e.guard) + ([e.time] if isinstance(e, ActEdge) else []):
-                if any(isinstance(s, FluentSymbol) for s in c.coeffs):
-                    return "a test or time reads a numeric fluent"
-    return _Analysis(group_of, source, increments, sinks)
+            if isinstance(e, ActEdge):
+                lins.append(e.time)
+            for c in lins:
+                for s in c.coeffs:
+                    if isinstance(s, FluentSymbol):
+                        return "a test or time reads a numeric fluent"
+    return None
 
 
 def _initially(aut: Automaton, g) -> bool:
@@ -193,23 +236,24 @@ def _initially(aut: Automaton, g) -> bool:
 
 def _literals(guard) -> list:
     """The fluent literals of a guard that every way through it requires; None marks one inside a disjunction."""
-    match guard:
-        case RLit():
-            return [guard]
-        case RAnd(args=args):
-            return [x for a in args for x in _literals(a)]
-        case ROr(args=args):
-            return [None] if any(_literals(a) for a in args) else []
-    return []
+    return _guard_parts(guard)[0]
 
 
-def _linear(guard) -> list[Lin]:
-    match guard:
-        case RLin(lin=lin):
-            return [lin]
-        case RAnd(args=args) | ROr(args=args):
-            return [x for a in args for x in _linear(a)]
-    return []
+def _guard_parts(guard, lits: list | None = None, lins: list | None = None, inside: bool = False
+                 ) -> tuple[list, list[Lin]]:
+    """The guard's fluent literals in order (None for each inside a disjunction) and its linear
+    expressions, in one walk."""
+    lits = [] if lits is None else lits
+    lins = [] if lins is None else lins
+    if isinstance(guard, RLit):
+        lits.append(None if inside else guard)
+    elif isinstance(guard, RLin):
+        lins.append(guard.lin)
+    elif isinstance(guard, (RAnd, ROr)):
+        inside = inside or isinstance(guard, ROr)
+        for a in guard.args:
+            _guard_parts(a, lits, lins, inside)
+    return lits, lins
 
 
 def _reachable_edges(nodes, start: int) -> set[int]:
