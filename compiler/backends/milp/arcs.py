@@ -318,6 +318,8 @@ class ArcEncoder:
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
         self._bound: dict[int, dict] = {}
+        self._fresh: dict[int, frozenset] = {}
+        self._at_start: dict[tuple[int, int], tuple[Lin, Lin]] = {}  # (edge, id(lin)) -> (lin, lin bound)
         self.ways_in: dict[int, list] = {}
         for n in aut.nodes:
             for e in (*n.eps, *n.acts):
@@ -345,6 +347,19 @@ class ArcEncoder:
             self._bound[e.eid] = values
         return self._bound[e.eid]
 
+    def at_start(self, lin: Lin, e) -> Lin:
+        """lin over the symbols where the edge's chain starts (its bindings substituted), once per edge and
+        expression: the guard's rows (`lin`), `slack`, `scale` and `proven_wait` read the same ones. Keyed
+        by the expression's identity (hashing a Lin builds a frozenset); the entry keeps the expression,
+        so its id is not reused while the entry lives."""
+        if not isinstance(e, ActEdge):
+            return lin
+        key = (e.eid, id(lin))
+        found = self._at_start.get(key)
+        if found is None or found[0] is not lin:
+            found = self._at_start[key] = (lin, _substituted(lin, self.bindings(e)))
+        return found[1]
+
     def slack(self, e) -> dict:
         """A register of the edge's own (every way into its source gives it a fresh value, no later state
         reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
@@ -353,14 +368,14 @@ class ArcEncoder:
         if not isinstance(e, ActEdge) or e.eid in self._slack:
             return self._slack.get(e.eid, {})
         nodes, found = self.aut.nodes, {}
-        ways_in = self.ways_in.get(e.src, [])
-        time = substitute_values(e.time, self.bindings(e))
-        later = [substitute_values(v, self.bindings(e)) for r, v in e.outs if r in nodes[e.dst].registers]
+        fresh = self.fresh_on_entry(e.src)
+        time = self.at_start(e.time, e)
+        later = None
         for r, c in time.coeffs.items():
-            if not is_register(r) or r in nodes[e.dst].registers:
+            if r not in fresh or r in nodes[e.dst].registers:
                 continue
-            if not ways_in or not all(not isinstance(f, ActEdge) and r in f.fresh for f in ways_in):
-                continue
+            if later is None:
+                later = [self.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
             if any(r in v.coeffs for v in later):
                 continue
             rest = time - Lin({r: c})
@@ -369,9 +384,20 @@ class ArcEncoder:
         self._slack[e.eid] = found
         return found
 
+    def fresh_on_entry(self, n: int) -> frozenset:
+        """The registers that every way into state n gives a fresh value (none when a way in is an action
+        edge, or there is none), once per state: `slack` asks it of every edge that leaves n."""
+        if n not in self._fresh:
+            ways = self.ways_in.get(n, [])
+            if not ways or any(isinstance(f, ActEdge) for f in ways):
+                self._fresh[n] = frozenset()
+            else:
+                self._fresh[n] = frozenset(r for r in ways[0].fresh if is_register(r) and all(r in f.fresh for f in ways))
+        return self._fresh[n]
+
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
-        lin = substitute_values(substitute_values(lin, self.bindings(e)), self.slack(e))
+        lin = _substituted(self.at_start(lin, e), self.slack(e))
         exact = self.b.exact  # Fractions in exact mode, else floats
         coeffs: dict[int, float] = {}
         const = lin.const if exact else float(lin.const)
@@ -494,7 +520,8 @@ class ArcEncoder:
         after = {}
         for uses in needs.values():
             for e, _ in uses:
-                after.setdefault(e.dst, reachable(nodes, e.dst))
+                if e.dst not in after:
+                    after[e.dst] = reachable(nodes, e.dst)
         for g, uses in needs.items():  # g holds at such an edge iff one of its makers was taken (all before it),
             for group in exclusive_groups(uses, after):  # summed over edges of which no execution takes two
                 b.le({**{cols[0]: 1.0 for _, cols in group}, **{m: -1.0 for m in makers.get(g, [])}}, 0.0)
@@ -605,7 +632,7 @@ class ArcEncoder:
         time, the registers its time reads): a big-M of those rows is at most a few times this."""
         cols = [self.T[self.key(e)], self.time_of(self.a.source[e.src])]
         ends = [abs(float(x)) for c in cols if isinstance(c, int) for x in (self.b.lower[c], self.b.upper[c])]
-        time = substitute_values(e.time, self.bindings(e))
+        time = self.at_start(e.time, e)
         for sym, k in time.coeffs.items():
             if sym is not NOW and sym is not TIME:
                 lo, hi = self.ranges.get(sym, (-self.bound, self.bound))
@@ -616,30 +643,31 @@ class ArcEncoder:
         """An exact lower bound (0 if none is found) on time - now over the edge's executions: its time is
         `now + d` with d's symbols each bounded by a conjunct of the guard over that symbol alone (TSPTW's
         `now + dist + w` with `w >= 0`: dist), or a conjunct bounds `time - now` itself (`t >= now + 1`)."""
-        bound = self.bindings(e)
-        time = substitute_values(e.time, bound)
-
-        def over_time(lin: Lin) -> Lin:
-            return substitute_values(substitute_values(lin, bound), {TIME: time})
-
-        parts = [(over_time(c.lin), c.op) for c in conjuncts(e.guard)]
+        time = self.at_start(e.time, e)
+        parts = [(self.at_start(c.lin, e), c.op) for c in conjuncts(e.guard)]
         found = [Fraction(0)]
         d = time - Lin.var(NOW)
         if NOW not in d.coeffs:  # d's least value from single-symbol bounds (a relaxation of the guard)
+            alone: dict[object, list] = {}  # symbol -> the conjuncts a * sym + c op 0 over it alone, over `time`
+            at_time = {TIME: time}
+            for lin, op in parts:
+                lin = _substituted(lin, at_time)
+                if len(lin.coeffs) == 1:
+                    (sym, a), = lin.coeffs.items()
+                    alone.setdefault(sym, []).append((a, lin.const, op))
             least = d.const
             for sym, k in d.coeffs.items():
-                ends = [-lin.const / lin.coeffs[sym] for lin, op in parts if set(lin.coeffs) == {sym}
-                        and (op == "=" or (lin.coeffs[sym] < 0) == (k > 0))]  # a * sym + c <= 0: sym's end -c/a
+                up = k > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
+                ends = [-c / a for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
                 if not ends:
                     least = None
                     break
-                least += k * (max(ends) if k > 0 else min(ends))
+                least += k * (max(ends) if up else min(ends))
             if least is not None:
                 found.append(least)
-        for c in conjuncts(e.guard):  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
-            lin = substitute_values(c.lin, bound)
+        for lin, _ in parts:  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
             k = lin.coeffs.get(NOW)
-            if set(lin.coeffs) == {NOW, TIME} and k is not None and k > 0 and lin.coeffs[TIME] == -k:
+            if k is not None and len(lin.coeffs) == 2 and lin.coeffs.get(TIME) == -k and k > 0:
                 found.append(lin.const / k)
         return max(found)
 
@@ -697,6 +725,14 @@ class ArcEncoder:
 
     def _now_weight(self, obj) -> float:
         return float(objective_expression(self.aut, obj).coeffs.get(NOW, 0))
+
+
+def _substituted(lin: Lin, values: dict) -> Lin:
+    """substitute_values(lin, values), answering the common case (no symbol of lin among the values:
+    lin itself) without building anything."""
+    if not values or values.keys().isdisjoint(lin.coeffs):
+        return lin
+    return substitute_values(lin, values)
 
 
 def _shown(e) -> str:
