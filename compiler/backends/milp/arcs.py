@@ -378,8 +378,8 @@ class ArcEncoder:
                 later = [self.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
             if any(r in v.coeffs for v in later):
                 continue
-            rest = time - Lin({r: c})
-            found = {r: (Lin.var(TIME) - rest).scale(1 / Fraction(c))}
+            solved = Lin.var(TIME) - (time - Lin.var(r).scale(c))  # r = (time - the rest of e.time) / c
+            found = {r: solved if c == 1 else solved.scale(1 / c)}
             break
         self._slack[e.eid] = found
         return found
@@ -646,8 +646,8 @@ class ArcEncoder:
         time = self.at_start(e.time, e)
         parts = [(self.at_start(c.lin, e), c.op) for c in conjuncts(e.guard)]
         found = [Fraction(0)]
-        d = time - Lin.var(NOW)
-        if NOW not in d.coeffs:  # d's least value from single-symbol bounds (a relaxation of the guard)
+        if time.coeffs.get(NOW) == 1:  # time = now + d, d without now: d's least value from single-symbol
+            # bounds (a relaxation of the guard); d is time's other terms (read off, not built)
             alone: dict[object, list] = {}  # symbol -> the conjuncts a * sym + c op 0 over it alone, over `time`
             at_time = {TIME: time}
             for lin, op in parts:
@@ -655,8 +655,10 @@ class ArcEncoder:
                 if len(lin.coeffs) == 1:
                     (sym, a), = lin.coeffs.items()
                     alone.setdefault(sym, []).append((a, lin.const, op))
-            least = d.const
-            for sym, k in d.coeffs.items():
+            least = time.const
+            for sym, k in time.coeffs.items():
+                if sym is NOW:
+                    continue
                 up = k > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
                 ends = [-c / a for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
                 if not ends:
