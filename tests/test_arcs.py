@@ -91,6 +91,28 @@ def test_auto_uses_arcs_for_tsptw_and_steps_for_coffee():
         compile_model(coffee, encoding="arcs")
 
 
+_GO = "action go(t);\naction wait(t);\naction stop(t);\n"
+_COST = "fluent cost: number { initially 1; = %s after go(t); }\n"
+
+
+@pytest.mark.parametrize("text, why", [
+    (_COST % "cost + 3" + _GO + "main { go(1); go(now + 1) }", None),  # a constant step: the objective's sums
+    (_COST % "2 * cost" + _GO + "main { go(1); go(now + 1) }", "the numeric fluent cost changes by more than a constant"),
+    (_COST % "5" + _GO + "main { go(1); go(now + 1) }", "the numeric fluent cost changes by more than a constant"),
+    (_COST % "cost + 3" + _GO + "main { go(1); ?(cost <= 5); go(now + 1) }", "a test or time reads a numeric fluent"),
+    ("fluent done { true after go(t); }\n" + _GO + "main { { go(1) | wait(1) }; ?(not done); stop(now + 1) }",
+     "the test `not done` needs the order of the edges"),
+    ("fluent open { initially true; false after go(t); }\n" + _GO + "main { { go(1) | wait(1) }; ?(open); stop(now + 1) }",
+     None),  # simplified away: the test passes only after wait, which the choice decides
+    (_GO + "main { while true do go(now + 1) endwhile }", "some cycle of the program passes no once-edge"),
+])
+def test_the_arc_analysis_says_why_it_does_not_apply(text, why):
+    """Each reason the arc analysis (`arcs._arc_analysis`) gives, and two programs it accepts: a numeric
+    fluent stepped by a constant, and a literal decided by the choice before it."""
+    found = arc_form(compress(ground(load_model_text(text, "arcs_form.gol"))))
+    assert found == why if why is None else found is not None and found.startswith(why), found
+
+
 def test_a_cycle_of_zero_cost_arcs_is_not_a_tour():
     """c1 and c2 are at distance 0 from each other: without order rows they could form a subtour of
     their own while the robot serves only c3; their windows leave room for every order."""
