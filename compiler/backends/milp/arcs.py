@@ -111,11 +111,26 @@ def _analyse(aut: Automaton) -> _Analysis | str:
 
 
 def _arc_analysis(aut: Automaton) -> _Analysis | str:
-    nodes = aut.nodes
     if action_bounds(aut)[1] is None:
         return "some cycle of the program passes no once-edge: a state may be visited more than once"
     groups = once_groups(aut)
     group_of = {i: g for g, ids in enumerate(groups) for i in ids}
+    found = _time_sources(aut, group_of)
+    if isinstance(found, str):
+        return found
+    source, sinks = found
+    effects = _effects(aut)
+    if isinstance(effects, str):
+        return effects
+    makers, breakers, increments = effects
+    why = _undecidable_test(aut, groups, group_of, makers, breakers)
+    return why if why is not None else _Analysis(group_of, source, increments, sinks)
+
+
+def _time_sources(aut: Automaton, group_of: dict[int, int]) -> tuple[dict, set[int]] | str:
+    """Each state's time source (the start, the once-group or the single other action edge that leads
+    there), and the ends reached through several; or why some other state has several."""
+    nodes = aut.nodes
 
     def key(e) -> object:
         return ("group", group_of[e.eid]) if e.eid in group_of else ("edge", e.eid)
@@ -141,11 +156,16 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
             sinks.add(n.index)  # an end with several ways in: entered once, as nothing leaves it
         elif sources[n.index]:
             source[n.index] = next(iter(sources[n.index]))
+    return source, sinks
 
+
+def _effects(aut: Automaton) -> tuple[dict, dict, dict] | str:
+    """The action edges that make each fluent instance true (makers) and false (breakers), and the
+    constant each adds to each numeric fluent instance it changes; or why a change is not a constant."""
     makers: dict[tuple, set[int]] = {}
     breakers: dict[tuple, set[int]] = {}
     increments: dict[int, dict] = {}
-    for n in nodes:
+    for n in aut.nodes:
         for e in n.acts:
             eff = e.effects or aut.effects[e.action]
             for g in eff.adds:
@@ -154,36 +174,59 @@ def _arc_analysis(aut: Automaton) -> _Analysis | str:
                 breakers.setdefault(g, set()).add(e.eid)
             inc = {}
             for f, k, val in eff.numeric:
-                step = val - Lin.var(FluentSymbol(f, k))
-                if not step.is_const:
+                if not _plus_constant(val, f, k):
                     return f"the numeric fluent {f} changes by more than a constant"
-                inc[(f, k)] = step.const
+                inc[(f, k)] = val.const
             increments[e.eid] = inc
-    after: dict[int, set[int]] = {}
+    return makers, breakers, increments
+
+
+def _plus_constant(val: Lin, f: str, k: tuple) -> bool:
+    """Is val the fluent instance f(k) plus a constant (val - f(k) a constant)? Read off val's one
+    coefficient, without building the difference (or the symbol: this runs once per action edge)."""
+    if len(val.coeffs) != 1:
+        return False
+    (s, c), = val.coeffs.items()
+    return c == 1 and type(s) is FluentSymbol and s.fluent == f and s.key == k and not s.after
+
+
+def _undecidable_test(aut: Automaton, groups: list[set[int]], group_of: dict[int, int], makers: dict,
+                      breakers: dict) -> str | None:
+    """Why some guard's fluent literal is not decided by which edges are taken, or why a test or time
+    reads a numeric fluent; None if neither."""
+    nodes, after, facts = aut.nodes, {}, {}
     for n in nodes:
         for e in (*n.eps, *n.acts):
-            for lit in _literals(e.guard):
+            lits, lins = _guard_parts(e.guard)
+            for lit in lits:
                 if lit is None:
                     return "a guard mixes fluent literals into a disjunction"
                 g = (lit.fluent, lit.key)
-                made = makers.get(g, set())
-                if _initially(aut, g):  # true from the start: the literal is constant unless something makes g false
-                    if breakers.get(g):
+                known = facts.get(g)  # (one look-up per literal: hashing g is most of the work here)
+                if known is None:
+                    known = facts[g] = (_initially(aut, g), makers.get(g, set()), bool(breakers.get(g)))
+                initially, made, broken = known
+                if initially:  # true from the start: the literal is constant unless something makes g false
+                    if broken:
                         return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
                 if not lit.positive:
-                    if not (e.eid in group_of and made <= set(groups[group_of[e.eid]])):
+                    if not (e.eid in group_of and made <= groups[group_of[e.eid]]):
                         return f"the test `not {lit.fluent}` needs the order of the edges, not just which are taken"
                     continue
-                if breakers.get(g) or e.eid in made:
+                if broken or e.eid in made:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-                reach = after.setdefault(e.dst, _reachable_edges(nodes, e.dst))
-                if made & reach:
+                if e.dst not in after:
+                    after[e.dst] = _reachable_edges(nodes, e.dst)
+                if made & after[e.dst]:
                     return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-            for c in _linear(e.guard) + ([e.time] if isinstance(e, ActEdge) else []):
-                if any(isinstance(s, FluentSymbol) for s in c.coeffs):
-                    return "a test or time reads a numeric fluent"
-    return _Analysis(group_of, source, increments, sinks)
+            if isinstance(e, ActEdge):
+                lins.append(e.time)
+            for c in lins:
+                for s in c.coeffs:
+                    if isinstance(s, FluentSymbol):
+                        return "a test or time reads a numeric fluent"
+    return None
 
 
 def _initially(aut: Automaton, g) -> bool:
@@ -193,23 +236,24 @@ def _initially(aut: Automaton, g) -> bool:
 
 def _literals(guard) -> list:
     """The fluent literals of a guard that every way through it requires; None marks one inside a disjunction."""
-    match guard:
-        case RLit():
-            return [guard]
-        case RAnd(args=args):
-            return [x for a in args for x in _literals(a)]
-        case ROr(args=args):
-            return [None] if any(_literals(a) for a in args) else []
-    return []
+    return _guard_parts(guard)[0]
 
 
-def _linear(guard) -> list[Lin]:
-    match guard:
-        case RLin(lin=lin):
-            return [lin]
-        case RAnd(args=args) | ROr(args=args):
-            return [x for a in args for x in _linear(a)]
-    return []
+def _guard_parts(guard, lits: list | None = None, lins: list | None = None, inside: bool = False
+                 ) -> tuple[list, list[Lin]]:
+    """The guard's fluent literals in order (None for each inside a disjunction) and its linear
+    expressions, in one walk."""
+    lits = [] if lits is None else lits
+    lins = [] if lins is None else lins
+    if isinstance(guard, RLit):
+        lits.append(None if inside else guard)
+    elif isinstance(guard, RLin):
+        lins.append(guard.lin)
+    elif isinstance(guard, (RAnd, ROr)):
+        inside = inside or isinstance(guard, ROr)
+        for a in guard.args:
+            _guard_parts(a, lits, lins, inside)
+    return lits, lins
 
 
 def _reachable_edges(nodes, start: int) -> set[int]:
@@ -274,6 +318,8 @@ class ArcEncoder:
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
         self._bound: dict[int, dict] = {}
+        self._fresh: dict[int, frozenset] = {}
+        self._at_start: dict[tuple[int, int], tuple[Lin, Lin]] = {}  # (edge, id(lin)) -> (lin, lin bound)
         self.ways_in: dict[int, list] = {}
         for n in aut.nodes:
             for e in (*n.eps, *n.acts):
@@ -301,6 +347,19 @@ class ArcEncoder:
             self._bound[e.eid] = values
         return self._bound[e.eid]
 
+    def at_start(self, lin: Lin, e) -> Lin:
+        """lin over the symbols where the edge's chain starts (its bindings substituted), once per edge and
+        expression: the guard's rows (`lin`), `slack`, `scale` and `proven_wait` read the same ones. Keyed
+        by the expression's identity (hashing a Lin builds a frozenset); the entry keeps the expression,
+        so its id is not reused while the entry lives."""
+        if not isinstance(e, ActEdge):
+            return lin
+        key = (e.eid, id(lin))
+        found = self._at_start.get(key)
+        if found is None or found[0] is not lin:
+            found = self._at_start[key] = (lin, _substituted(lin, self.bindings(e)))
+        return found[1]
+
     def slack(self, e) -> dict:
         """A register of the edge's own (every way into its source gives it a fresh value, no later state
         reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
@@ -309,25 +368,36 @@ class ArcEncoder:
         if not isinstance(e, ActEdge) or e.eid in self._slack:
             return self._slack.get(e.eid, {})
         nodes, found = self.aut.nodes, {}
-        ways_in = self.ways_in.get(e.src, [])
-        time = substitute_values(e.time, self.bindings(e))
-        later = [substitute_values(v, self.bindings(e)) for r, v in e.outs if r in nodes[e.dst].registers]
+        fresh = self.fresh_on_entry(e.src)
+        time = self.at_start(e.time, e)
+        later = None
         for r, c in time.coeffs.items():
-            if not is_register(r) or r in nodes[e.dst].registers:
+            if r not in fresh or r in nodes[e.dst].registers:
                 continue
-            if not ways_in or not all(not isinstance(f, ActEdge) and r in f.fresh for f in ways_in):
-                continue
+            if later is None:
+                later = [self.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
             if any(r in v.coeffs for v in later):
                 continue
-            rest = time - Lin({r: c})
-            found = {r: (Lin.var(TIME) - rest).scale(1 / Fraction(c))}
+            solved = Lin.var(TIME) - (time - Lin.var(r).scale(c))  # r = (time - the rest of e.time) / c
+            found = {r: solved if c == 1 else solved.scale(1 / c)}
             break
         self._slack[e.eid] = found
         return found
 
+    def fresh_on_entry(self, n: int) -> frozenset:
+        """The registers that every way into state n gives a fresh value (none when a way in is an action
+        edge, or there is none), once per state: `slack` asks it of every edge that leaves n."""
+        if n not in self._fresh:
+            ways = self.ways_in.get(n, [])
+            if not ways or any(isinstance(f, ActEdge) for f in ways):
+                self._fresh[n] = frozenset()
+            else:
+                self._fresh[n] = frozenset(r for r in ways[0].fresh if is_register(r) and all(r in f.fresh for f in ways))
+        return self._fresh[n]
+
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
-        lin = substitute_values(substitute_values(lin, self.bindings(e)), self.slack(e))
+        lin = _substituted(self.at_start(lin, e), self.slack(e))
         exact = self.b.exact  # Fractions in exact mode, else floats
         coeffs: dict[int, float] = {}
         const = lin.const if exact else float(lin.const)
@@ -450,7 +520,8 @@ class ArcEncoder:
         after = {}
         for uses in needs.values():
             for e, _ in uses:
-                after.setdefault(e.dst, reachable(nodes, e.dst))
+                if e.dst not in after:
+                    after[e.dst] = reachable(nodes, e.dst)
         for g, uses in needs.items():  # g holds at such an edge iff one of its makers was taken (all before it),
             for group in exclusive_groups(uses, after):  # summed over edges of which no execution takes two
                 b.le({**{cols[0]: 1.0 for _, cols in group}, **{m: -1.0 for m in makers.get(g, [])}}, 0.0)
@@ -561,7 +632,7 @@ class ArcEncoder:
         time, the registers its time reads): a big-M of those rows is at most a few times this."""
         cols = [self.T[self.key(e)], self.time_of(self.a.source[e.src])]
         ends = [abs(float(x)) for c in cols if isinstance(c, int) for x in (self.b.lower[c], self.b.upper[c])]
-        time = substitute_values(e.time, self.bindings(e))
+        time = self.at_start(e.time, e)
         for sym, k in time.coeffs.items():
             if sym is not NOW and sym is not TIME:
                 lo, hi = self.ranges.get(sym, (-self.bound, self.bound))
@@ -572,30 +643,33 @@ class ArcEncoder:
         """An exact lower bound (0 if none is found) on time - now over the edge's executions: its time is
         `now + d` with d's symbols each bounded by a conjunct of the guard over that symbol alone (TSPTW's
         `now + dist + w` with `w >= 0`: dist), or a conjunct bounds `time - now` itself (`t >= now + 1`)."""
-        bound = self.bindings(e)
-        time = substitute_values(e.time, bound)
-
-        def over_time(lin: Lin) -> Lin:
-            return substitute_values(substitute_values(lin, bound), {TIME: time})
-
-        parts = [(over_time(c.lin), c.op) for c in conjuncts(e.guard)]
+        time = self.at_start(e.time, e)
+        parts = [(self.at_start(c.lin, e), c.op) for c in conjuncts(e.guard)]
         found = [Fraction(0)]
-        d = time - Lin.var(NOW)
-        if NOW not in d.coeffs:  # d's least value from single-symbol bounds (a relaxation of the guard)
-            least = d.const
-            for sym, k in d.coeffs.items():
-                ends = [-lin.const / lin.coeffs[sym] for lin, op in parts if set(lin.coeffs) == {sym}
-                        and (op == "=" or (lin.coeffs[sym] < 0) == (k > 0))]  # a * sym + c <= 0: sym's end -c/a
+        if time.coeffs.get(NOW) == 1:  # time = now + d, d without now: d's least value from single-symbol
+            # bounds (a relaxation of the guard); d is time's other terms (read off, not built)
+            alone: dict[object, list] = {}  # symbol -> the conjuncts a * sym + c op 0 over it alone, over `time`
+            at_time = {TIME: time}
+            for lin, op in parts:
+                lin = _substituted(lin, at_time)
+                if len(lin.coeffs) == 1:
+                    (sym, a), = lin.coeffs.items()
+                    alone.setdefault(sym, []).append((a, lin.const, op))
+            least = time.const
+            for sym, k in time.coeffs.items():
+                if sym is NOW:
+                    continue
+                up = k > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
+                ends = [-c / a for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
                 if not ends:
                     least = None
                     break
-                least += k * (max(ends) if k > 0 else min(ends))
+                least += k * (max(ends) if up else min(ends))
             if least is not None:
                 found.append(least)
-        for c in conjuncts(e.guard):  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
-            lin = substitute_values(c.lin, bound)
+        for lin, _ in parts:  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
             k = lin.coeffs.get(NOW)
-            if set(lin.coeffs) == {NOW, TIME} and k is not None and k > 0 and lin.coeffs[TIME] == -k:
+            if k is not None and len(lin.coeffs) == 2 and lin.coeffs.get(TIME) == -k and k > 0:
                 found.append(lin.const / k)
         return max(found)
 
@@ -653,6 +727,14 @@ class ArcEncoder:
 
     def _now_weight(self, obj) -> float:
         return float(objective_expression(self.aut, obj).coeffs.get(NOW, 0))
+
+
+def _substituted(lin: Lin, values: dict) -> Lin:
+    """substitute_values(lin, values), answering the common case (no symbol of lin among the values:
+    lin itself) without building anything."""
+    if not values or values.keys().isdisjoint(lin.coeffs):
+        return lin
+    return substitute_values(lin, values)
 
 
 def _shown(e) -> str:
