@@ -3,6 +3,7 @@ block-diagonal LP (one HiGHS object, objectives changed in place, infeasible blo
 what each edge's LP alone gives."""
 from __future__ import annotations
 
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -76,13 +77,13 @@ def test_register_ranges_are_the_hull_of_each_edge_alone(path):
 
 
 
-def _tsptw_automaton():
+def _tsptw_automaton(windows=(("0", "100"), ("1", "40"), ("5", "30"), ("0", "60"))):
     from tgolc.benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS
     from tgolc.benchmarks.tsptw.convert import Instance, to_gol
     from tgolc.compiler.api import load_model_text
 
     d = (("0", "4", "3", "9"), ("4", "0", "2", "5"), ("3", "2", "0", "4"), ("9", "5", "4", "0"))
-    inst = Instance("tied", d, (("0", "100"), ("1", "40"), ("5", "30"), ("0", "60")))
+    inst = Instance("tied", d, windows)
     return compress(ground(load_model_text(to_gol(inst, TSPTW_PROGRAMS["standard"]), "tied.gol")))
 
 
@@ -112,3 +113,36 @@ def test_ranges_read_off_the_time_equal_the_optimised_ones(which, bound):
         assert read[i].keys() == optimised[i].keys()
         for r, (lo, hi) in optimised[i].items():
             assert read[i][r] == pytest.approx((lo, hi), abs=1e-6), (i, r)
+
+
+# c3's window closes at 6 but it is 9 from the depot: the trip there is infeasible in every state
+EARLY_CLOSE = (("0", "100"), ("1", "40"), ("5", "30"), ("0", "6"))
+
+
+@pytest.mark.parametrize("bound", BOUNDS)
+@pytest.mark.parametrize("which", ["tsptw", "early", *PROGRAMS], ids=lambda p: getattr(p, "name", p))
+def test_propagation_drops_only_blocks_infeasible_alone(which, bound):
+    """_Blocks.plainly_infeasible (bound propagation, proven in exact numbers) finds blocks before any LP:
+    each one it finds has no solution by its own LP, and on TSPTW with a window that closes too early
+    it finds the trip that cannot reach it."""
+    aut = {"tsptw": _tsptw_automaton, "early": lambda: _tsptw_automaton(EARLY_CLOSE)}.get(which, lambda: _automaton(which))()
+    edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
+    found = timebounds._Blocks(edges, 0.0, bound).plainly_infeasible()
+    for i in found:
+        alone = timebounds._Blocks([edges[i]], 0.0, bound)
+        assert alone.optimise({alone.col(0, NOW): 1.0}) is None, i
+    if which == "early":
+        assert found
+
+
+def test_propagation_is_exact():
+    """x <= 1/3 and x >= 1/3 hold together (floats would see 1/3 - 1/3 as a violation of about 1e-17 if
+    they were trusted); x + y <= -1 with x, y >= 0 cannot, which takes one round to see."""
+    third = Fraction(1, 3)
+    lower, upper = [Fraction(-10)] * 2, [Fraction(10)] * 2
+    assert not timebounds._propagate_box([({0: Fraction(1)}, third, False), ({0: Fraction(-3)}, Fraction(-1), False)],
+                                         lower, upper)
+    rows = [({0: Fraction(-1)}, Fraction(0), False), ({1: Fraction(-1)}, Fraction(0), False),
+            ({0: Fraction(1), 1: Fraction(1)}, Fraction(-1), False)]
+    assert timebounds._propagate_box(rows, lower, upper)
+    assert not timebounds._propagate_box(rows[:2], lower, upper)

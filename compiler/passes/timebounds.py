@@ -144,15 +144,18 @@ def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline
         return []
     deadline.check("bounding times")
     blocks = _Blocks(edges, start, bound)
+    proven = blocks.plainly_infeasible()  # dropped before the first LP: then usually no elastic LP is needed
+    bad = set(proven)
     try:
-        together = solve(blocks)
-        if together is not None:
-            return together
-        bad = blocks.infeasible()
-        blocks.drop(bad)
+        if bad:
+            blocks.drop(bad)
         found = solve(blocks)
-    except _LPFailed:  # HiGHS gave no answer (numerical trouble): nothing is known, so nothing is pruned
-        return [_unbounded(e, start, bound) for e in edges]
+        if found is None:
+            bad |= blocks.infeasible()
+            blocks.drop(bad)
+            found = solve(blocks)
+    except _LPFailed:  # HiGHS gave no answer (numerical trouble): nothing is known but what propagation proved
+        return [None if i in proven else _unbounded(e, start, bound) for i, e in enumerate(edges)]
     if found is None:  # the feasible blocks did not solve together: no bounds for them, but none dropped
         return [None if i in bad else _unbounded(e, start, bound) for i, e in enumerate(edges)]
     return [None if i in bad else found[i] for i in range(len(edges))]
@@ -185,18 +188,10 @@ class _Blocks:
         self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
             self.col(i, NOW)
-            for c in conjuncts(e.guard):
-                row = {self.col(i, s): float(v) for s, v in c.lin.coeffs.items()}
-                (eq_rows if c.op == "=" else ub_rows).append(row)
-                (eq_rhs if c.op == "=" else ub_rhs).append(-float(c.lin.const))
-                (self.eq_block if c.op == "=" else self.ub_block).append(i)
-            defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
-            for target, value in defs:
-                row = {self.col(i, s): -float(v) for s, v in value.coeffs.items()}
-                row[self.col(i, target)] = row.get(self.col(i, target), 0.0) + 1.0
-                eq_rows.append(row)
-                eq_rhs.append(float(value.const))
-                self.eq_block.append(i)
+            for coeffs, rhs, eq in _block_rows(e):
+                (eq_rows if eq else ub_rows).append({self.col(i, s): float(v) for s, v in coeffs.items()})
+                (eq_rhs if eq else ub_rhs).append(float(rhs))
+                (self.eq_block if eq else self.ub_block).append(i)
         self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
@@ -210,6 +205,50 @@ class _Blocks:
             self.lower.append(self.start if sym in (NOW, TIME) else -self.bound)
             self.upper.append(self.bound)
         return c
+
+    def plainly_infeasible(self) -> set[int]:
+        """Blocks that bound propagation shows infeasible inside the box (TSPTW's trips that cannot reach
+        a window before it closes): found over all rows at once in floats, each then proven by the same
+        propagation in exact numbers (`_propagate_box`); a block not proven is left to the LPs."""
+        parts = [(A, b, blk) for A, b, blk in ((self.A_ub, self.b_ub, self.ub_block), (self.A_eq, self.b_eq, self.eq_block),
+                                               (None if self.A_eq is None else self.A_eq.scaled(-1.0),
+                                                None if self.b_eq is None else -self.b_eq, self.eq_block)) if A is not None]
+        if not parts:
+            return set()
+        A = Rows.stack([a for a, _, _ in parts], len(self.lower))
+        b = np.concatenate([b for _, b, _ in parts])
+        block = np.concatenate([np.asarray(blk, dtype=np.int64) for _, _, blk in parts])
+        row = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        col, c = np.asarray(A.indices), A.data
+        lower, upper = np.array(self.lower), np.array(self.upper)
+        positive = c > 0
+        for _ in range(PROPAGATION_ROUNDS):  # Jacobi rounds: never tighter than _propagate_box's, row after row
+            least = np.where(positive, c * lower[col], c * upper[col])
+            rest = b[row] - (np.bincount(row, least, A.shape[0])[row] - least)  # c x_j <= rest
+            with np.errstate(divide="ignore", invalid="ignore"):
+                limit = np.where(c != 0, rest / np.where(c != 0, c, 1.0), np.nan)
+            np.minimum.at(upper, col[positive], limit[positive])
+            negative = c < 0
+            np.maximum.at(lower, col[negative], limit[negative])
+        least = np.where(positive, c * lower[col], c * upper[col])
+        scale = 1.0 + np.abs(b) + np.bincount(row, np.abs(least), A.shape[0])
+        violated = np.bincount(row, least, A.shape[0]) - b > _SURELY * scale
+        crossed = lower - upper > _SURELY * (1.0 + np.abs(lower) + np.abs(upper))
+        owner = np.full(len(self.lower), -1, dtype=np.int64)
+        owner[[c for (_, _), c in self.cols.items()]] = [i for (i, _) in self.cols]
+        candidates = set(block[violated].tolist()) | set(owner[crossed].tolist())
+        exact_box = (Fraction(self.start), Fraction(self.bound))
+        return {i for i in sorted(candidates) if self._proven_infeasible(i, exact_box)}
+
+    def _proven_infeasible(self, i: int, box: tuple[Fraction, Fraction]) -> bool:
+        """`_propagate_box` over block i's exact rows, in its own columns."""
+        start, bound = box
+        rows = _block_rows(self.edges[i])
+        syms = list(dict.fromkeys([NOW, *(s for coeffs, _, _ in rows for s in coeffs)]))
+        at = {s: j for j, s in enumerate(syms)}
+        lower = [start if s in (NOW, TIME) else -bound for s in syms]
+        return _propagate_box([({at[s]: v for s, v in coeffs.items()}, rhs, eq) for coeffs, rhs, eq in rows],
+                              lower, [bound] * len(syms))
 
     def infeasible(self) -> set[int]:
         """The blocks whose constraints cannot hold: one LP with an elastic slack per block."""
@@ -248,6 +287,48 @@ class _Blocks:
         else:
             self._solver[1].changeColsCost(len(c), np.arange(len(c), dtype=np.int32), c)
         return _run(self._solver[1])
+
+
+def _block_rows(e) -> list[tuple[dict, Fraction, bool]]:
+    """An edge's block as exact rows (symbol -> coefficient, right-hand side, whether an equation):
+    `coeffs . x <= rhs` or `= rhs`. The conjunctive linear parts of its guard, then `time = e.time`,
+    the chain's outs and its register bindings (a coefficient that cancels stays, as 0)."""
+    rows = [(dict(c.lin.coeffs), -c.lin.const, c.op == "=") for c in conjuncts(e.guard)]
+    defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
+    for target, value in defs:
+        coeffs = {s: -v for s, v in value.coeffs.items()}
+        coeffs[target] = coeffs.get(target, 0) + 1
+        rows.append((coeffs, value.const, True))
+    return rows
+
+
+PROPAGATION_ROUNDS = 3  # of `_propagate_box`: TSPTW's windows need two (w >= 0, then now + w + c <= 0)
+_SURELY = 1e-6  # a violation the float propagation must show before the exact one is asked
+
+
+def _propagate_box(rows, lower: list, upper: list, rounds: int = PROPAGATION_ROUNDS) -> bool:
+    """Whether the rows (column -> coefficient, rhs, equation) cannot hold inside the box lower <= x <=
+    upper, shown by bound propagation in the numbers given (Fractions: a proof): each round tightens
+    every column's bounds by every row (c x_j <= rhs - the least the row's other terms can be), then a
+    row whose least value passes its rhs, or a column whose bounds cross, shows there is no solution."""
+    lower, upper = list(lower), list(upper)
+    sides = [(coeffs, rhs) for coeffs, rhs, eq in rows]
+    sides += [({j: -c for j, c in coeffs.items()}, -rhs) for coeffs, rhs, eq in rows if eq]
+
+    def least(coeffs) -> object:
+        return sum(c * (lower[j] if c > 0 else upper[j]) for j, c in coeffs.items())
+
+    for _ in range(rounds):
+        for coeffs, rhs in sides:
+            total = least(coeffs)
+            for j, c in coeffs.items():
+                if c > 0:
+                    upper[j] = min(upper[j], (rhs - (total - c * lower[j])) / c)
+                elif c < 0:
+                    lower[j] = max(lower[j], (rhs - (total - c * upper[j])) / c)
+            if any(lower[j] > upper[j] for j in coeffs):
+                return True
+    return any(least(coeffs) > rhs for coeffs, rhs in sides)
 
 
 def _tied_to_time(e) -> dict:
