@@ -96,15 +96,13 @@ def test_ranges_read_off_the_time_equal_the_optimised_ones(which, bound):
     edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
     acts = [i for i, e in enumerate(edges) if isinstance(e, timebounds.ActEdge)]
     blocks = timebounds._Blocks(edges, 0.0, bound)
-    times = timebounds._times(blocks, acts)
-    if times is None:  # some block infeasible: compare over the others
-        bad = blocks.infeasible()
+    bad = blocks.plainly_infeasible()
+    blocks.drop(bad)
+    if timebounds._bounds(blocks, acts) is None:  # some block infeasible: compare over the others
+        bad |= blocks.infeasible()
         blocks.drop(bad)
-        times = {i: t for i, t in timebounds._times(blocks, acts).items() if i not in bad}
-    else:
-        bad = set()
-    read = timebounds._ranges(blocks, times=times)
-    optimised = timebounds._ranges(blocks)
+    read = [r for _, r in timebounds._bounds(blocks, acts)]
+    optimised = [r for _, r in timebounds._bounds(blocks, acts, read_tied=False)]
     tied = sum(len(blocks.affine[i]) for i in acts if i not in bad)
     assert tied > 0 or which != "tsptw"
     for i in range(len(edges)):

@@ -69,12 +69,7 @@ def edge_bounds(aut: Automaton, start: float, bound: float, deadline: Deadline =
     edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
     acts = [i for i, e in enumerate(edges) if isinstance(e, ActEdge)]
 
-    def both(blocks: _Blocks) -> list | None:
-        times = _times(blocks, acts)
-        ranges = _ranges(blocks, deadline, times) if times is not None else None
-        return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
-
-    found = _per_edge(edges, start, bound, both, deadline)
+    found = _per_edge(edges, start, bound, lambda blocks: _bounds(blocks, acts, deadline), deadline)
     times = {edges[i].eid: found[i][0] if found[i] else None for i in acts}
     hull: dict[object, tuple[float, float]] = {}
     for per_edge in found:
@@ -93,48 +88,54 @@ def register_ranges(aut: Automaton, start: float, bound: float,
     return edge_bounds(aut, start, bound, deadline)[1]
 
 
-def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
-    """lo, hi and wait of the action edges (by block), or None if the LP is infeasible."""
+def _bounds(blocks: _Blocks, acts: list[int], deadline: Deadline = NO_DEADLINE, read_tied: bool = True) -> list | None:
+    """Per block: its EdgeTimes (action edges; None for the others) and its registers -> (least,
+    greatest) value; None if the LP is infeasible. A register that the block's equations make an affine
+    function a time + c of its action's time (the chain's copy t' of `serve(c, t)` and the register t
+    it leaves: `time = t'`, `t = t'`) ranges over the image of [lo, hi] of that time: read off the
+    times, not optimised (two LPs fewer per such register), unless not `read_tied`.
+
+    The objectives that minimise come first, then those that maximise: each starts from the previous
+    one's optimal basis, and an objective close to the last needs few pivots (TSPTW n40: lo then wait
+    658 pivots, wait then hi 4,500)."""
     time = [blocks.col(i, TIME) for i in acts]
     now = [blocks.col(i, NOW) for i in acts]
+    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers to optimise, in column order
+    tied: list[dict] = [{} for _ in blocks.edges]
+    is_act = set(acts)
+    for (b, s) in blocks.cols:
+        if is_register(s):
+            affine = blocks.affine[b].get(s) if read_tied and b in is_act else None
+            if affine is None:
+                regs[b].append(s)
+            else:
+                tied[b][s] = affine
+    columns = [{b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
+               for j in range(max(map(len, regs), default=0))]
     lo = blocks.optimise({c: 1.0 for c in time})
     if lo is None:
         return None
-    hi = blocks.optimise({c: -1.0 for c in time})
     wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
-    if hi is None or wait is None:  # feasible (lo solved) and inside the box: no answer is HiGHS' trouble
-        raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
-    return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
-
-
-def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE, times: dict | None = None) -> list[dict] | None:
-    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible. A register
-    that the block's equations make an affine function a time + c of its action's time (the chain's
-    copy t' of `serve(c, t)` and the register t it leaves: `time = t'`, `t = t'`) ranges over the image
-    of [lo, hi] of that time: read off `times`, not optimised (two LPs fewer per such register)."""
-    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+    lows = [_checked(deadline, blocks, {c: 1.0 for c in cols.values()}) for cols in columns]
+    hi = blocks.optimise({c: -1.0 for c in time})
+    highs = [_checked(deadline, blocks, {c: -1.0 for c in cols.values()}) for cols in columns]
+    if wait is None or hi is None or any(x is None for x in (*lows, *highs)):
+        raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")  # feasible, in the box: HiGHS' trouble
+    times = {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
     out: list[dict] = [{} for _ in blocks.edges]
-    for (b, s) in blocks.cols:
-        if is_register(s):
-            tied = blocks.affine[b].get(s) if times is not None and b in times else None
-            if tied is None:
-                regs[b].append(s)
-            else:
-                a, c = tied
-                ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
-                out[b][s] = (min(ends), max(ends))
-    for j in range(max(map(len, regs), default=0)):
-        deadline.check("bounding times")
-        cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
-        low = blocks.optimise({c: 1.0 for c in cols.values()})
-        if low is None:
-            return None
-        high = blocks.optimise({c: -1.0 for c in cols.values()})
-        if high is None:
-            raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
+    for b, found in enumerate(tied):
+        for s, (a, c) in found.items():
+            ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
+            out[b][s] = (min(ends), max(ends))
+    for j, (cols, low, high) in enumerate(zip(columns, lows, highs)):
         for b, c in cols.items():
             out[b][regs[b][j]] = (float(low[c]), float(high[c]))
-    return out
+    return [(times.get(i), r) for i, r in enumerate(out)]
+
+
+def _checked(deadline: Deadline, blocks: _Blocks, objective: dict[int, float]) -> np.ndarray | None:
+    deadline.check("bounding times")
+    return blocks.optimise(objective)
 
 
 def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline = NO_DEADLINE) -> list:
