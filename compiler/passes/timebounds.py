@@ -554,11 +554,10 @@ def _linear_rows(aut: Automaton, pairs: dict | None = None):
     values: list[Lin] = []
     for n in aut.nodes:
         for e in (*n.eps, *n.acts):
-            rows = _edge_rows(aut, e, facts=facts)
             if isinstance(e, ActEdge):
-                found = _eliminated(rows, e, slack[e.eid], values, facts)
+                found = _eliminated(aut, e, slack[e.eid], values, facts)
             else:
-                found = _slack_variants(aut, rows, e, slack, values, facts)
+                found = _slack_variants(aut, _edge_rows(aut, e, facts=facts), e, slack, values, facts)
             summed = _sums_at(aut, e, pairs) if pairs else {}
             for lin, op in found:
                 lin = substitute_values(lin, summed)
@@ -706,7 +705,9 @@ def _rebound_after(aut: Automaton, node: int) -> set:
     return out
 
 
-def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None) -> list:
+def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None, own: dict | None = None) -> list:
+    """The edge's linear rows, an action edge's over the symbols where its chain starts: its copies
+    replaced by `own` (unless given, the chain's values: _chain_values)."""
     later = aut.nodes[e.dst].registers
     rows = [(c.lin, f"{c.op} 0") for c in _guard_lins(e.guard)]
     if not isinstance(e, ActEdge):
@@ -714,7 +715,7 @@ def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = 
     rows += [(Lin.var(TIME) - e.time, "= 0")]
     rows += [(Lin.var(FluentSymbol(f, k, after=True)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
     facts = facts or _EdgeFacts()
-    own = facts.chain_values(e)
+    own = facts.chain_values(e) if own is None else own
     rows = [(substitute_values(lin, own), op) for lin, op in rows]
     if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)
         fresh = facts.fresh_outs(e)
@@ -815,14 +816,17 @@ def _slack_values(e, slack: set, facts: _EdgeFacts) -> dict:
     return {}
 
 
-def _eliminated(rows, e, slack: set, values: list, facts: _EdgeFacts):
+def _eliminated(aut: Automaton, e, slack: set, values: list, facts: _EdgeFacts) -> list:
+    """An action edge's rows with its slack register (if any) replaced by its value: one substitution per
+    row, of the chain's copies and the slack together (each copy's value with the slack's put in it). The
+    definition `time = e.time` becomes 0 = 0 there (the slack's value is `time` minus the rest, exactly)
+    and is left out, as is any row that does."""
     known = _slack_values(e, slack, facts)
+    if not known:
+        return _edge_rows(aut, e, facts=facts)
     values.extend(known.values())
-    definition = Lin.var(TIME) - facts.time(e)
-    for lin, op in rows:
-        if known and lin == definition:
-            continue  # the definition itself
-        yield substitute_values(lin, known), op
+    own = {r: substitute_values(v, known) for r, v in facts.chain_values(e).items()}
+    return [(lin, op) for lin, op in _edge_rows(aut, e, facts=facts, own={**own, **known}) if lin.coeffs or lin.const]
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
