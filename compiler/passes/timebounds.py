@@ -188,10 +188,16 @@ class _Blocks:
         self._solver = None  # (columns, highspy.Highs) once an objective is asked for
         self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
-            self.col(i, NOW)
+            here = {NOW: self.col(i, NOW)}  # this block's symbol -> column
+
+            def column(s, i=i, here=here) -> int:
+                c = here.get(s)
+                if c is None:
+                    c = here[s] = self.col(i, s)
+                return c
             for coeffs, rhs, eq in _block_rows(e):
-                (eq_rows if eq else ub_rows).append({self.col(i, s): float(v) for s, v in coeffs.items()})
-                (eq_rhs if eq else ub_rhs).append(float(rhs))
+                (eq_rows if eq else ub_rows).append({column(s): _float(v) for s, v in coeffs.items()})
+                (eq_rhs if eq else ub_rhs).append(_float(rhs))
                 (self.eq_block if eq else self.ub_block).append(i)
         self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
@@ -332,6 +338,12 @@ def _propagate_box(rows, lower: list, upper: list, rounds: int = PROPAGATION_ROU
     return any(least(coeffs) > rhs for coeffs, rhs in sides)
 
 
+def _float(x) -> float:
+    """float(x) of a Fraction or int: the same correctly rounded quotient, without numbers.Rational's
+    generic __float__ (the block LPs convert tens of thousands)."""
+    return x.numerator / x.denominator
+
+
 def _tied_to_time(e) -> dict:
     """The symbols that the edge's equations of two unknowns make affine functions of its time:
     symbol -> (a, c) with symbol = a time + c in every solution of the block (exact numbers)."""
@@ -342,23 +354,34 @@ def _tied_to_time(e) -> dict:
         if len(value.coeffs) == 1:
             (y, q), = value.coeffs.items()
             if y != target:
-                pairs.append((target, Fraction(1), y, -q, value.const))
+                pairs.append((target, _ONE, y, -q, value.const))
     for c in conjuncts(e.guard):
         if c.op == "=" and len(c.lin.coeffs) == 2:
             (x, p), (y, q) = c.lin.coeffs.items()
             pairs.append((x, p, y, q, -c.lin.const))
-    tied: dict = {TIME: (Fraction(1), Fraction(0))}
+    tied: dict = {TIME: (_ONE, Fraction(0))}
     changed = True
     while changed:
         changed = False
         for x, p, y, q, r in pairs:
             for (u, pu), (v, pv) in (((x, p), (y, q)), ((y, q), (x, p))):
                 if u in tied and v not in tied:  # pu u + pv v = r, u = a time + c
-                    a, c = tied[u]
-                    tied[v] = (-pu * a / pv, (r - pu * c) / pv)
+                    tied[v] = _other_unknown(pu, pv, r, *tied[u])
                     changed = True
     del tied[TIME]
     return tied
+
+
+_ONE = Fraction(1)
+
+
+def _other_unknown(pu: Fraction, pv: Fraction, r: Fraction, a: Fraction, c: Fraction) -> tuple[Fraction, Fraction]:
+    """v = a' time + c' from pu u + pv v = r and u = a time + c: (-pu a / pv, (r - pu c) / pv), with
+    no division when the coefficients are +-1 (the chains' copies: `t' = now + w + d`, `t = t'`)."""
+    if pu in (1, -1) and pv in (1, -1):
+        same = (pu == pv)  # v = -u + r / pv, else v = u + r / pv (1 / pv = pv)
+        return (-a if same else a), (r * pv - (c if same else -c))
+    return -pu * a / pv, (r - pu * c) / pv
 
 
 def _matrix(rows, ncols) -> Rows:
@@ -705,14 +728,17 @@ def _rebound_after(aut: Automaton, node: int) -> set:
     return out
 
 
-def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None, own: dict | None = None) -> list:
+def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None, own: dict | None = None,
+               definition: bool = True) -> list:
     """The edge's linear rows, an action edge's over the symbols where its chain starts: its copies
-    replaced by `own` (unless given, the chain's values: _chain_values)."""
+    replaced by `own` (unless given, the chain's values: _chain_values), and its time's definition
+    `time = e.time` unless not `definition`."""
     later = aut.nodes[e.dst].registers
     rows = [(c.lin, f"{c.op} 0") for c in _guard_lins(e.guard)]
     if not isinstance(e, ActEdge):
         return rows + [(Lin.var(r) - v, "= 0") for r, v in e.binds]
-    rows += [(Lin.var(TIME) - e.time, "= 0")]
+    if definition:
+        rows += [(Lin.var(TIME) - e.time, "= 0")]
     rows += [(Lin.var(FluentSymbol(f, k, after=True)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
     facts = facts or _EdgeFacts()
     own = facts.chain_values(e) if own is None else own
@@ -819,14 +845,15 @@ def _slack_values(e, slack: set, facts: _EdgeFacts) -> dict:
 def _eliminated(aut: Automaton, e, slack: set, values: list, facts: _EdgeFacts) -> list:
     """An action edge's rows with its slack register (if any) replaced by its value: one substitution per
     row, of the chain's copies and the slack together (each copy's value with the slack's put in it). The
-    definition `time = e.time` becomes 0 = 0 there (the slack's value is `time` minus the rest, exactly)
-    and is left out, as is any row that does."""
+    definition `time = e.time` would become 0 = 0 (the slack's value is `time` minus the rest, exactly):
+    it is not built, and a row that becomes 0 = 0 is left out (neither bounds anything)."""
     known = _slack_values(e, slack, facts)
     if not known:
         return _edge_rows(aut, e, facts=facts)
     values.extend(known.values())
     own = {r: substitute_values(v, known) for r, v in facts.chain_values(e).items()}
-    return [(lin, op) for lin, op in _edge_rows(aut, e, facts=facts, own={**own, **known}) if lin.coeffs or lin.const]
+    rows = _edge_rows(aut, e, facts=facts, own={**own, **known}, definition=False)
+    return [(lin, op) for lin, op in rows if lin.coeffs or lin.const]
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
