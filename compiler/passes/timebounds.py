@@ -96,8 +96,9 @@ def _bounds(blocks: _Blocks, acts: list[int], deadline: Deadline = NO_DEADLINE, 
     times, not optimised (two LPs fewer per such register), unless not `read_tied`.
 
     The objectives that minimise come first, then those that maximise: each starts from the previous
-    one's optimal basis, and an objective close to the last needs few pivots (TSPTW n40: lo then wait
-    658 pivots, wait then hi 4,500)."""
+    one's optimal basis, and an objective close to the last needs few pivots (TSPTW n40: lo cold 2,741
+    pivots, then wait 658, the register w's least 0, its greatest 4,393, hi 535; 14,700 in all when
+    minimising and maximising alternated)."""
     time = [blocks.col(i, TIME) for i in acts]
     now = [blocks.col(i, NOW) for i in acts]
     regs: list[list] = [[] for _ in blocks.edges]  # each block's registers to optimise, in column order
@@ -117,8 +118,8 @@ def _bounds(blocks: _Blocks, acts: list[int], deadline: Deadline = NO_DEADLINE, 
         return None
     wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
     lows = [_checked(deadline, blocks, {c: 1.0 for c in cols.values()}) for cols in columns]
-    hi = blocks.optimise({c: -1.0 for c in time})
     highs = [_checked(deadline, blocks, {c: -1.0 for c in cols.values()}) for cols in columns]
+    hi = blocks.optimise({c: -1.0 for c in time})
     if wait is None or hi is None or any(x is None for x in (*lows, *highs)):
         raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")  # feasible, in the box: HiGHS' trouble
     times = {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
