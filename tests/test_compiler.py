@@ -650,12 +650,21 @@ def test_a_failed_bounding_lp_prunes_nothing(monkeypatch):
 
 def test_numbers_out_of_highs_range_are_a_clear_error(tmp_path):
     """Times that triple at every level of a deep recursion pass 1e19: HiGHS refuses the model (and
-    then says it is empty); that is a solver error with its reason, not an internal error."""
+    then says it is empty); that is a solver error with its reason, not an internal error. With
+    `3 * now + 3` the deep chains' times start past the (assumed) time bound, so bound propagation
+    proves them impossible inside the model's box and drops them (timebounds.plainly_infeasible):
+    no number is out of range, and the answer is `unknown` (the bound is assumed, so nothing is
+    proven); with `3 * now - 3` they fit in the box and stay."""
     from tgolc.compiler.errors import SolverError
+    from tgolc.compiler.result import Status
 
+    program = ("action lift(t);\naction move(t);\n"
+               "proc p(n) ?(n = 0) | { lift(now); p(n - 1); move(MOVE) } endproc\n"
+               "main { p(70) }\n")
     path = tmp_path / "grow.gol"
-    path.write_text("action lift(t);\naction move(t);\n"
-                    "proc p(n) ?(n = 0) | { lift(now); p(n - 1); move(3 * now + 3) } endproc\n"
-                    "main { p(70) }\n")
+    path.write_text(program.replace("MOVE", "3 * now - 3"))
     with pytest.raises(SolverError, match="refused the model"):
         compile_file(path, horizon=141)
+    path.write_text(program.replace("MOVE", "3 * now + 3"))
+    r = compile_file(path, horizon=141)
+    assert r.status == Status.UNKNOWN and not r.bound_proven
