@@ -69,12 +69,7 @@ def edge_bounds(aut: Automaton, start: float, bound: float, deadline: Deadline =
     edges = [e for n in aut.nodes for e in (*n.eps, *n.acts)]
     acts = [i for i, e in enumerate(edges) if isinstance(e, ActEdge)]
 
-    def both(blocks: _Blocks) -> list | None:
-        times = _times(blocks, acts)
-        ranges = _ranges(blocks, deadline, times) if times is not None else None
-        return None if ranges is None else [(times.get(i), r) for i, r in enumerate(ranges)]
-
-    found = _per_edge(edges, start, bound, both, deadline)
+    found = _per_edge(edges, start, bound, lambda blocks: _bounds(blocks, acts, deadline), deadline)
     times = {edges[i].eid: found[i][0] if found[i] else None for i in acts}
     hull: dict[object, tuple[float, float]] = {}
     for per_edge in found:
@@ -93,48 +88,55 @@ def register_ranges(aut: Automaton, start: float, bound: float,
     return edge_bounds(aut, start, bound, deadline)[1]
 
 
-def _times(blocks: _Blocks, acts: list[int]) -> dict[int, EdgeTimes] | None:
-    """lo, hi and wait of the action edges (by block), or None if the LP is infeasible."""
+def _bounds(blocks: _Blocks, acts: list[int], deadline: Deadline = NO_DEADLINE, read_tied: bool = True) -> list | None:
+    """Per block: its EdgeTimes (action edges; None for the others) and its registers -> (least,
+    greatest) value; None if the LP is infeasible. A register that the block's equations make an affine
+    function a time + c of its action's time (the chain's copy t' of `serve(c, t)` and the register t
+    it leaves: `time = t'`, `t = t'`) ranges over the image of [lo, hi] of that time: read off the
+    times, not optimised (two LPs fewer per such register), unless not `read_tied`.
+
+    The objectives that minimise come first, then those that maximise: each starts from the previous
+    one's optimal basis, and an objective close to the last needs few pivots (TSPTW n40: lo cold 2,741
+    pivots, then wait 658, the register w's least 0, its greatest 4,393, hi 535; 14,700 in all when
+    minimising and maximising alternated)."""
     time = [blocks.col(i, TIME) for i in acts]
     now = [blocks.col(i, NOW) for i in acts]
+    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers to optimise, in column order
+    tied: list[dict] = [{} for _ in blocks.edges]
+    is_act = set(acts)
+    for (b, s) in blocks.cols:
+        if is_register(s):
+            affine = blocks.affine[b].get(s) if read_tied and b in is_act else None
+            if affine is None:
+                regs[b].append(s)
+            else:
+                tied[b][s] = affine
+    columns = [{b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
+               for j in range(max(map(len, regs), default=0))]
     lo = blocks.optimise({c: 1.0 for c in time})
     if lo is None:
         return None
-    hi = blocks.optimise({c: -1.0 for c in time})
     wait = blocks.optimise({**{c: 1.0 for c in time}, **{c: -1.0 for c in now}})
-    if hi is None or wait is None:  # feasible (lo solved) and inside the box: no answer is HiGHS' trouble
-        raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
-    return {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
-
-
-def _ranges(blocks: _Blocks, deadline: Deadline = NO_DEADLINE, times: dict | None = None) -> list[dict] | None:
-    """Each block's registers -> (least, greatest) value, or None if the LP is infeasible. A register
-    that the block's equations make an affine function a time + c of its action's time (the chain's
-    copy t' of `serve(c, t)` and the register t it leaves: `time = t'`, `t = t'`) ranges over the image
-    of [lo, hi] of that time: read off `times`, not optimised (two LPs fewer per such register)."""
-    regs: list[list] = [[] for _ in blocks.edges]  # each block's registers, in column order (one pass)
+    lows = [_checked(deadline, blocks, {c: 1.0 for c in cols.values()}) for cols in columns]
+    highs = [_checked(deadline, blocks, {c: -1.0 for c in cols.values()}) for cols in columns]
+    hi = blocks.optimise({c: -1.0 for c in time})
+    if wait is None or hi is None or any(x is None for x in (*lows, *highs)):
+        raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")  # feasible, in the box: HiGHS' trouble
+    times = {i: EdgeTimes(float(lo[t]), float(hi[t]), float(wait[t] - wait[n])) for i, t, n in zip(acts, time, now)}
     out: list[dict] = [{} for _ in blocks.edges]
-    for (b, s) in blocks.cols:
-        if is_register(s):
-            tied = blocks.affine[b].get(s) if times is not None and b in times else None
-            if tied is None:
-                regs[b].append(s)
-            else:
-                a, c = tied
-                ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
-                out[b][s] = (min(ends), max(ends))
-    for j in range(max(map(len, regs), default=0)):
-        deadline.check("bounding times")
-        cols = {b: blocks.col(b, rs[j]) for b, rs in enumerate(regs) if j < len(rs)}
-        low = blocks.optimise({c: 1.0 for c in cols.values()})
-        if low is None:
-            return None
-        high = blocks.optimise({c: -1.0 for c in cols.values()})
-        if high is None:
-            raise _LPFailed("a bounding LP of feasible blocks has no optimal answer")
+    for b, found in enumerate(tied):
+        for s, (a, c) in found.items():
+            ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
+            out[b][s] = (min(ends), max(ends))
+    for j, (cols, low, high) in enumerate(zip(columns, lows, highs)):
         for b, c in cols.items():
             out[b][regs[b][j]] = (float(low[c]), float(high[c]))
-    return out
+    return [(times.get(i), r) for i, r in enumerate(out)]
+
+
+def _checked(deadline: Deadline, blocks: _Blocks, objective: dict[int, float]) -> np.ndarray | None:
+    deadline.check("bounding times")
+    return blocks.optimise(objective)
 
 
 def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline = NO_DEADLINE) -> list:
@@ -144,15 +146,18 @@ def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline
         return []
     deadline.check("bounding times")
     blocks = _Blocks(edges, start, bound)
+    proven = blocks.plainly_infeasible()  # dropped before the first LP: then usually no elastic LP is needed
+    bad = set(proven)
     try:
-        together = solve(blocks)
-        if together is not None:
-            return together
-        bad = blocks.infeasible()
-        blocks.drop(bad)
+        if bad:
+            blocks.drop(bad)
         found = solve(blocks)
-    except _LPFailed:  # HiGHS gave no answer (numerical trouble): nothing is known, so nothing is pruned
-        return [_unbounded(e, start, bound) for e in edges]
+        if found is None:
+            bad |= blocks.infeasible()
+            blocks.drop(bad)
+            found = solve(blocks)
+    except _LPFailed:  # HiGHS gave no answer (numerical trouble): nothing is known but what propagation proved
+        return [None if i in proven else _unbounded(e, start, bound) for i, e in enumerate(edges)]
     if found is None:  # the feasible blocks did not solve together: no bounds for them, but none dropped
         return [None if i in bad else _unbounded(e, start, bound) for i, e in enumerate(edges)]
     return [None if i in bad else found[i] for i in range(len(edges))]
@@ -184,19 +189,17 @@ class _Blocks:
         self._solver = None  # (columns, highspy.Highs) once an objective is asked for
         self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
-            self.col(i, NOW)
-            for c in conjuncts(e.guard):
-                row = {self.col(i, s): float(v) for s, v in c.lin.coeffs.items()}
-                (eq_rows if c.op == "=" else ub_rows).append(row)
-                (eq_rhs if c.op == "=" else ub_rhs).append(-float(c.lin.const))
-                (self.eq_block if c.op == "=" else self.ub_block).append(i)
-            defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
-            for target, value in defs:
-                row = {self.col(i, s): -float(v) for s, v in value.coeffs.items()}
-                row[self.col(i, target)] = row.get(self.col(i, target), 0.0) + 1.0
-                eq_rows.append(row)
-                eq_rhs.append(float(value.const))
-                self.eq_block.append(i)
+            here = {NOW: self.col(i, NOW)}  # this block's symbol -> column
+
+            def column(s, i=i, here=here) -> int:
+                c = here.get(s)
+                if c is None:
+                    c = here[s] = self.col(i, s)
+                return c
+            for coeffs, rhs, eq in _block_rows(e):
+                (eq_rows if eq else ub_rows).append({column(s): _float(v) for s, v in coeffs.items()})
+                (eq_rhs if eq else ub_rhs).append(_float(rhs))
+                (self.eq_block if eq else self.ub_block).append(i)
         self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
@@ -210,6 +213,50 @@ class _Blocks:
             self.lower.append(self.start if sym in (NOW, TIME) else -self.bound)
             self.upper.append(self.bound)
         return c
+
+    def plainly_infeasible(self) -> set[int]:
+        """Blocks that bound propagation shows infeasible inside the box (TSPTW's trips that cannot reach
+        a window before it closes): found over all rows at once in floats, each then proven by the same
+        propagation in exact numbers (`_propagate_box`); a block not proven is left to the LPs."""
+        parts = [(A, b, blk) for A, b, blk in ((self.A_ub, self.b_ub, self.ub_block), (self.A_eq, self.b_eq, self.eq_block),
+                                               (None if self.A_eq is None else self.A_eq.scaled(-1.0),
+                                                None if self.b_eq is None else -self.b_eq, self.eq_block)) if A is not None]
+        if not parts:
+            return set()
+        A = Rows.stack([a for a, _, _ in parts], len(self.lower))
+        b = np.concatenate([b for _, b, _ in parts])
+        block = np.concatenate([np.asarray(blk, dtype=np.int64) for _, _, blk in parts])
+        row = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        col, c = np.asarray(A.indices), A.data
+        lower, upper = np.array(self.lower), np.array(self.upper)
+        positive = c > 0
+        for _ in range(PROPAGATION_ROUNDS):  # Jacobi rounds: never tighter than _propagate_box's, row after row
+            least = np.where(positive, c * lower[col], c * upper[col])
+            rest = b[row] - (np.bincount(row, least, A.shape[0])[row] - least)  # c x_j <= rest
+            with np.errstate(divide="ignore", invalid="ignore"):
+                limit = np.where(c != 0, rest / np.where(c != 0, c, 1.0), np.nan)
+            np.minimum.at(upper, col[positive], limit[positive])
+            negative = c < 0
+            np.maximum.at(lower, col[negative], limit[negative])
+        least = np.where(positive, c * lower[col], c * upper[col])
+        scale = 1.0 + np.abs(b) + np.bincount(row, np.abs(least), A.shape[0])
+        violated = np.bincount(row, least, A.shape[0]) - b > _SURELY * scale
+        crossed = lower - upper > _SURELY * (1.0 + np.abs(lower) + np.abs(upper))
+        owner = np.full(len(self.lower), -1, dtype=np.int64)
+        owner[[c for (_, _), c in self.cols.items()]] = [i for (i, _) in self.cols]
+        candidates = set(block[violated].tolist()) | set(owner[crossed].tolist())
+        exact_box = (Fraction(self.start), Fraction(self.bound))
+        return {i for i in sorted(candidates) if self._proven_infeasible(i, exact_box)}
+
+    def _proven_infeasible(self, i: int, box: tuple[Fraction, Fraction]) -> bool:
+        """`_propagate_box` over block i's exact rows, in its own columns."""
+        start, bound = box
+        rows = _block_rows(self.edges[i])
+        syms = list(dict.fromkeys([NOW, *(s for coeffs, _, _ in rows for s in coeffs)]))
+        at = {s: j for j, s in enumerate(syms)}
+        lower = [start if s in (NOW, TIME) else -bound for s in syms]
+        return _propagate_box([({at[s]: v for s, v in coeffs.items()}, rhs, eq) for coeffs, rhs, eq in rows],
+                              lower, [bound] * len(syms))
 
     def infeasible(self) -> set[int]:
         """The blocks whose constraints cannot hold: one LP with an elastic slack per block."""
@@ -250,6 +297,54 @@ class _Blocks:
         return _run(self._solver[1])
 
 
+def _block_rows(e) -> list[tuple[dict, Fraction, bool]]:
+    """An edge's block as exact rows (symbol -> coefficient, right-hand side, whether an equation):
+    `coeffs . x <= rhs` or `= rhs`. The conjunctive linear parts of its guard, then `time = e.time`,
+    the chain's outs and its register bindings (a coefficient that cancels stays, as 0)."""
+    rows = [(dict(c.lin.coeffs), -c.lin.const, c.op == "=") for c in conjuncts(e.guard)]
+    defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
+    for target, value in defs:
+        coeffs = {s: -v for s, v in value.coeffs.items()}
+        coeffs[target] = coeffs.get(target, 0) + 1
+        rows.append((coeffs, value.const, True))
+    return rows
+
+
+PROPAGATION_ROUNDS = 3  # of `_propagate_box`: TSPTW's windows need two (w >= 0, then now + w + c <= 0)
+_SURELY = 1e-6  # a violation the float propagation must show before the exact one is asked
+
+
+def _propagate_box(rows, lower: list, upper: list, rounds: int = PROPAGATION_ROUNDS) -> bool:
+    """Whether the rows (column -> coefficient, rhs, equation) cannot hold inside the box lower <= x <=
+    upper, shown by bound propagation in the numbers given (Fractions: a proof): each round tightens
+    every column's bounds by every row (c x_j <= rhs - the least the row's other terms can be), then a
+    row whose least value passes its rhs, or a column whose bounds cross, shows there is no solution."""
+    lower, upper = list(lower), list(upper)
+    sides = [(coeffs, rhs) for coeffs, rhs, eq in rows]
+    sides += [({j: -c for j, c in coeffs.items()}, -rhs) for coeffs, rhs, eq in rows if eq]
+
+    def least(coeffs) -> object:
+        return sum(c * (lower[j] if c > 0 else upper[j]) for j, c in coeffs.items())
+
+    for _ in range(rounds):
+        for coeffs, rhs in sides:
+            total = least(coeffs)
+            for j, c in coeffs.items():
+                if c > 0:
+                    upper[j] = min(upper[j], (rhs - (total - c * lower[j])) / c)
+                elif c < 0:
+                    lower[j] = max(lower[j], (rhs - (total - c * upper[j])) / c)
+            if any(lower[j] > upper[j] for j in coeffs):
+                return True
+    return any(least(coeffs) > rhs for coeffs, rhs in sides)
+
+
+def _float(x) -> float:
+    """float(x) of a Fraction or int: the same correctly rounded quotient, without numbers.Rational's
+    generic __float__ (the block LPs convert tens of thousands)."""
+    return x.numerator / x.denominator
+
+
 def _tied_to_time(e) -> dict:
     """The symbols that the edge's equations of two unknowns make affine functions of its time:
     symbol -> (a, c) with symbol = a time + c in every solution of the block (exact numbers)."""
@@ -260,23 +355,34 @@ def _tied_to_time(e) -> dict:
         if len(value.coeffs) == 1:
             (y, q), = value.coeffs.items()
             if y != target:
-                pairs.append((target, Fraction(1), y, -q, value.const))
+                pairs.append((target, _ONE, y, -q, value.const))
     for c in conjuncts(e.guard):
         if c.op == "=" and len(c.lin.coeffs) == 2:
             (x, p), (y, q) = c.lin.coeffs.items()
             pairs.append((x, p, y, q, -c.lin.const))
-    tied: dict = {TIME: (Fraction(1), Fraction(0))}
+    tied: dict = {TIME: (_ONE, Fraction(0))}
     changed = True
     while changed:
         changed = False
         for x, p, y, q, r in pairs:
             for (u, pu), (v, pv) in (((x, p), (y, q)), ((y, q), (x, p))):
                 if u in tied and v not in tied:  # pu u + pv v = r, u = a time + c
-                    a, c = tied[u]
-                    tied[v] = (-pu * a / pv, (r - pu * c) / pv)
+                    tied[v] = _other_unknown(pu, pv, r, *tied[u])
                     changed = True
     del tied[TIME]
     return tied
+
+
+_ONE = Fraction(1)
+
+
+def _other_unknown(pu: Fraction, pv: Fraction, r: Fraction, a: Fraction, c: Fraction) -> tuple[Fraction, Fraction]:
+    """v = a' time + c' from pu u + pv v = r and u = a time + c: (-pu a / pv, (r - pu c) / pv), with
+    no division when the coefficients are +-1 (the chains' copies: `t' = now + w + d`, `t = t'`)."""
+    if pu in (1, -1) and pv in (1, -1):
+        same = (pu == pv)  # v = -u + r / pv, else v = u + r / pv (1 / pv = pv)
+        return (-a if same else a), (r * pv - (c if same else -c))
+    return -pu * a / pv, (r - pu * c) / pv
 
 
 def _matrix(rows, ncols) -> Rows:
@@ -472,11 +578,10 @@ def _linear_rows(aut: Automaton, pairs: dict | None = None):
     values: list[Lin] = []
     for n in aut.nodes:
         for e in (*n.eps, *n.acts):
-            rows = _edge_rows(aut, e, facts=facts)
             if isinstance(e, ActEdge):
-                found = _eliminated(rows, e, slack[e.eid], values, facts)
+                found = _eliminated(aut, e, slack[e.eid], values, facts)
             else:
-                found = _slack_variants(aut, rows, e, slack, values, facts)
+                found = _slack_variants(aut, _edge_rows(aut, e, facts=facts), e, slack, values, facts)
             summed = _sums_at(aut, e, pairs) if pairs else {}
             for lin, op in found:
                 lin = substitute_values(lin, summed)
@@ -624,15 +729,20 @@ def _rebound_after(aut: Automaton, node: int) -> set:
     return out
 
 
-def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None) -> list:
+def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = None, own: dict | None = None,
+               definition: bool = True) -> list:
+    """The edge's linear rows, an action edge's over the symbols where its chain starts: its copies
+    replaced by `own` (unless given, the chain's values: _chain_values), and its time's definition
+    `time = e.time` unless not `definition`."""
     later = aut.nodes[e.dst].registers
     rows = [(c.lin, f"{c.op} 0") for c in _guard_lins(e.guard)]
     if not isinstance(e, ActEdge):
         return rows + [(Lin.var(r) - v, "= 0") for r, v in e.binds]
-    rows += [(Lin.var(TIME) - e.time, "= 0")]
+    if definition:
+        rows += [(Lin.var(TIME) - e.time, "= 0")]
     rows += [(Lin.var(FluentSymbol(f, k, after=True)) - val, "= 0") for f, k, val in (e.effects or aut.effects[e.action]).numeric]
     facts = facts or _EdgeFacts()
-    own = facts.chain_values(e)
+    own = facts.chain_values(e) if own is None else own
     rows = [(substitute_values(lin, own), op) for lin, op in rows]
     if outs:  # what the chain leaves in the registers of its end (a fresh value: no constraint)
         fresh = facts.fresh_outs(e)
@@ -733,14 +843,18 @@ def _slack_values(e, slack: set, facts: _EdgeFacts) -> dict:
     return {}
 
 
-def _eliminated(rows, e, slack: set, values: list, facts: _EdgeFacts):
+def _eliminated(aut: Automaton, e, slack: set, values: list, facts: _EdgeFacts) -> list:
+    """An action edge's rows with its slack register (if any) replaced by its value: one substitution per
+    row, of the chain's copies and the slack together (each copy's value with the slack's put in it). The
+    definition `time = e.time` would become 0 = 0 (the slack's value is `time` minus the rest, exactly):
+    it is not built, and a row that becomes 0 = 0 is left out (neither bounds anything)."""
     known = _slack_values(e, slack, facts)
+    if not known:
+        return _edge_rows(aut, e, facts=facts)
     values.extend(known.values())
-    definition = Lin.var(TIME) - facts.time(e)
-    for lin, op in rows:
-        if known and lin == definition:
-            continue  # the definition itself
-        yield substitute_values(lin, known), op
+    own = {r: substitute_values(v, known) for r, v in facts.chain_values(e).items()}
+    rows = _edge_rows(aut, e, facts=facts, own={**own, **known}, definition=False)
+    return [(lin, op) for lin, op in rows if lin.coeffs or lin.const]
 
 
 def _next_actions(aut: Automaton, node: int) -> tuple[list, bool]:
