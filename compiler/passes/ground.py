@@ -188,6 +188,7 @@ class _Grounder(Evaluator):
         self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
+        self.symbols: dict[object, Lin] = {}  # symbol -> its term (`symbol`)
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
                             if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
@@ -719,15 +720,23 @@ class _Grounder(Evaluator):
         if m is not None:
             yield from self.ground_vars(e.fluent.params, m[0])
 
+    def effects_of(self, act: ir.Action) -> dict[ir.Fluent, list[ir.Effect]]:
+        """The effects of an action, per fluent (in the model's order) that has any."""
+        return self.memo("effects of", act, lambda: {fl: mine for fl in self.model.fluents.values()
+                                                     if (mine := [e for e in fl.effects if e.action is act])})
+
     def apply_object_effects(self, ga, act, ostate) -> tuple:
         out = []
         state = GroundState(ostate)
-        for (name, table), fl in zip(ostate, self.object_fluents):
+        effects = self.effects_of(act)
+        for entry, fl in zip(ostate, self.object_fluents):
+            if fl not in effects:  # its table as it is (a table is kept sorted)
+                out.append(entry)
+                continue
+            name, table = entry
             table = dict(table)
             new = {}
-            for e in fl.effects:
-                if e.action is not act:
-                    continue
+            for e in effects[fl]:
                 for env in self.matches(e, ga, state):
                     decided = self.decided(e.when, env, ostate)
                     if decided is None:  # over a numeric argument that depends on unknowns (passes/numargs.py)
@@ -753,12 +762,10 @@ class _Grounder(Evaluator):
         eff = Effects([], [], [])
         conditional = []
         state = GroundState(ostate)
-        for fl in self.model.fluents.values():
+        for fl, effects in self.effects_of(act).items():
             if fl in self.object_fluents:
                 continue
-            for e in fl.effects:
-                if e.action is not act:
-                    continue
+            for e in effects:
                 for env in self.matches(e, ga, state):
                     # a condition over a numeric argument that depends on unknowns is decided per edge, as one over the state
                     decided = None if id(e) in self.conditional else self.decided(e.when, env, ostate)
@@ -780,12 +787,20 @@ class _Grounder(Evaluator):
         return eff, conditional
 
     # ------------------------------------------------------------------ the state (evaluator hooks)
+    def symbol(self, x) -> Lin:
+        """The term of a symbol (`now`, TIME, a register, a numeric fluent's instance), one per symbol:
+        terms are immutable, and a shared one keeps its hash."""
+        lin = self.symbols.get(x)
+        if lin is None:
+            lin = self.symbols[x] = Lin.var(x)
+        return lin
+
     def now(self, state: GroundState) -> Lin:
-        return Lin.var(NOW)
+        return self.symbol(NOW)
 
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
         if fluent.sort == ir.NUMBER:
-            return Lin.var(FluentSymbol(fluent.name, key))
+            return self.symbol(FluentSymbol(fluent.name, key))
         tables = self.object_tables.get(state.ostate)
         if tables is None:  # the object state as dictionaries, once per object state
             tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
@@ -806,10 +821,12 @@ class _Grounder(Evaluator):
         return self.register(var, site)
 
     def bound_value(self, val, state: GroundState):
+        if type(val) is ir.Obj:  # the common case first
+            return val
         if isinstance(val, Register):
-            return Lin.var(val)
+            return self.symbol(val)
         if isinstance(val, TimeSymbol):
-            return state.time if state.time is not None else Lin.var(TIME)
+            return state.time if state.time is not None else self.symbol(TIME)
         if isinstance(val, (Fraction, int)):
             return self.num(val)
         return val
@@ -830,6 +847,14 @@ class _Grounder(Evaluator):
     def both(self, a, b):
         return b if a == TRUE else a if b == TRUE else r_and((a, b))
 
+    def conjunction(self, acc, parts: list):
+        """`both` folded over the parts, in one r_and (it flattens and keeps the first of equal parts,
+        so the result is the fold's)."""
+        rest = [p for p in parts if p != TRUE]
+        if acc != TRUE:
+            rest.insert(0, acc)
+        return r_and(rest) if len(rest) > 1 else rest[0] if rest else TRUE
+
     def negation(self, alternatives: list, span):
         r = r_not(alternatives[0]) if len(alternatives) == 1 else r_and([r_not(g) for g in alternatives])
         return None if r == FALSE else r
@@ -838,6 +863,52 @@ class _Grounder(Evaluator):
         r = r_and([r_or([g for _, g in self._holds(f, c, state)]) for c in cases])
         if r != FALSE:
             yield env0, r
+
+    def conj(self, args, i: int, env, state: GroundState, acc):
+        """A conjunction whose first conjuncts read neither the object state nor a real-valued
+        quantifier's fresh register (`window(c, a, b) and not visited(c)` before a test on
+        `dist(loc, c)`): the answers of those are the same in every control state that binds their
+        variables alike, so they are enumerated once per binding (bindings and residual) and the
+        rest of the conjunction runs on each, in the order the evaluator's own conj gives."""
+        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args)) if i == 0 else 0
+        if not k:
+            yield from super().conj(args, i, env, state, acc)
+            return
+        free = self.memo("prefix vars", args, lambda: tuple(dict.fromkeys(v for a in args[:k] for v in self.free_vars(a))))
+        key = tuple((v, env[v]) for v in free if v in env)
+        cache = self.memo("prefix answers", args, dict)
+        hit = cache.get(key)
+        if hit is not None and hit[1].isdisjoint(env) and not any(isinstance(val, TimeSymbol) for _, val in key):
+            for delta, r in hit[0]:
+                yield from super().conj(args, k, {**env, **delta}, state, self.both(acc, r))
+            return
+        answers: list | None = []
+        bound: set = set()
+        n = len(env)
+        for env2, r in super().conj(args[:k], 0, env, state, self.TRUE):
+            if answers is not None:
+                if list(env2)[:n] == list(env) and all(env2[x] is env[x] for x in env):
+                    delta = {x: env2[x] for x in list(env2)[n:]}
+                    answers.append((delta, r))
+                    bound.update(delta)
+                else:  # a quantifier rebound a variable of env: not a plain extension, not kept
+                    answers = None
+            yield from super().conj(args, k, env2, state, self.both(acc, r))
+        if answers is not None:
+            cache[key] = (answers, frozenset(bound))
+
+    def state_free_prefix(self, args) -> int:
+        """How many conjuncts of `args`, from the first, read no object-valued fluent and bind no
+        real-valued variable (0 unless they enumerate a relation, or are two or more: caching less
+        costs more than it saves)."""
+        k = 0
+        for a in args:
+            if any((isinstance(x, ir.FluentVal) and x.fluent in self.object_fluents)
+                   or (isinstance(x, (ir.Exists, ir.Forall)) and any(v.role == "real" for v in x.vars))
+                   for x in walk(a)):
+                break
+            k += 1
+        return k if k >= 2 or (k == 1 and isinstance(args[0], ir.Atom) and isinstance(args[0].symbol, ir.Relation)) else 0
 
     def none_of(self, q: ir.Exists, env, state: GroundState):
         """Memoised per binding of q's free variables, and per object state only when q reads an
@@ -861,6 +932,8 @@ class _Grounder(Evaluator):
     def decided(self, f, env, ostate) -> bool | None:
         """A condition the tables and the object state decide (no fluent, `now` or time in it): True or
         False, or None when it reads a numeric argument over unknowns (a residual over its registers)."""
+        if isinstance(f, ir.TrueF):  # most effects have no condition
+            return True
         found = [g for _, g in self.holds(f, env, GroundState(ostate))]
         if any(g == TRUE for g in found):
             return True

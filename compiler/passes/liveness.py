@@ -27,17 +27,31 @@ def live_registers(aut: Automaton) -> Automaton:
                     read |= set(v.coeffs)
                 defs[e.eid] = {r for r, _ in e.binds} | set(e.fresh)
             uses[e.eid] = {s for s in read if is_register(s)}
+    # the least fixpoint of live(n) = union over n's edges e of uses(e) | (live(e.dst) - defs(e)), by a
+    # worklist: a node is recomputed only when a successor's set grew (a whole pass per change costs
+    # (nodes x passes) on a long loop such as a tour's)
     live: dict[int, set] = {n.index: set() for n in aut.nodes}
-    changed = True
-    while changed:
-        changed = False
-        for n in reversed(aut.nodes):
-            new = set()
-            for e in (*n.eps, *n.acts):
-                new |= uses[e.eid] | (live[e.dst] - defs[e.eid])
-            if new != live[n.index]:
-                live[n.index] = new
-                changed = True
+    preds: dict[int, list[int]] = {n.index: [] for n in aut.nodes}
+    out: dict[int, list] = {}  # node -> (what its edge reads, what it defines, its destination) per edge
+    for n in aut.nodes:
+        out[n.index] = [(uses[e.eid], defs[e.eid], e.dst) for e in (*n.eps, *n.acts)]
+        for e in (*n.eps, *n.acts):
+            preds[e.dst].append(n.index)
+    work = [n.index for n in aut.nodes]  # popped from the end: the last nodes first, as the passes went
+    queued = set(work)
+    while work:
+        i = work.pop()
+        queued.discard(i)
+        new = set()
+        for used, defined, dst in out[i]:
+            new.update(used)
+            new.update(live[dst] - defined if defined else live[dst])
+        if new != live[i]:
+            live[i] = new
+            for p in preds[i]:
+                if p not in queued:
+                    queued.add(p)
+                    work.append(p)
     nodes = [Node(n.index, register_order(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
 

@@ -39,6 +39,7 @@ class Evaluator(ABC):
         self.model = model
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
         self._numbers: dict = {}
+        self._values: dict[ir.Function, dict] = {}  # per function: its table's values as term values
 
     # ----------------------------------------------------------------- state (subclass)
     @abstractmethod
@@ -84,6 +85,12 @@ class Evaluator(ABC):
     def both(self, a, b) -> object:
         """The residual of a conjunction of two residuals."""
 
+    def conjunction(self, acc, parts: list) -> object:
+        """The residual of acc and the parts, in order (a subclass may build it at once)."""
+        for r in parts:
+            acc = self.both(acc, r)
+        return acc
+
     def is_true(self, r) -> bool:
         return r == self.TRUE
 
@@ -118,21 +125,30 @@ class Evaluator(ABC):
     def as_value(self, v):
         return v if isinstance(v, ir.Obj) else self.num(v)
 
+    def table(self, f: ir.Function) -> dict:
+        """A function's table with its values as term values, built once (tables are fixed once the
+        model is resolved): a lookup then hashes the arguments only, not the number found."""
+        values = self._values.get(f)
+        if values is None:
+            values = self._values[f] = {k: self.as_value(v) for k, v in f.table.items()}
+        return values
+
     def free_vars(self, node) -> frozenset:
         return self.memo("free", node, lambda: frozenset(free_vars(node)))
 
-    def ground(self, node, env: Env) -> Iterator[Env]:
+    def ground(self, node, env: Env) -> Iterable[Env]:
         """Env extended, in sort order, with values for the unbound object variables of `node`."""
-        return self.ground_vars(self.free_vars(node), env)
+        variables = self.memo("object vars", node, lambda: _by_name(v for v in self.free_vars(node) if v.sort != ir.NUMBER))
+        unbound = [v for v in variables if v not in env]
+        return self._assignments(unbound, env) if unbound else (env,)
 
-    def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterator[Env]:
+    def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterable[Env]:
         """Env extended with every value of the given variables that it does not bind (object sorts;
         variables by name, each over its sort in declaration order)."""
         unbound = [v for v in variables if v not in env and v.sort != ir.NUMBER]
-        if not unbound:
-            yield env
-            return
-        unbound.sort(key=lambda v: v.name)
+        return self._assignments(_by_name(unbound), env) if unbound else (env,)
+
+    def _assignments(self, unbound: list, env: Env) -> Iterator[Env]:
         for vals in product(*(self.model.domain(v.sort) for v in unbound)):
             yield {**env, **dict(zip(unbound, vals))}
 
@@ -147,19 +163,20 @@ class Evaluator(ABC):
     def value(self, t: ir.Term, env: Env, state):
         kind = type(t)  # the common terms first, by their class (no pattern matching); the rules as below
         if kind is ir.VarRef:
-            v = t.var
-            if v in env:
-                return self.bound_value(env[v], state)
+            val = env.get(t.var)
+            if type(val) is ir.Obj:  # an object is its own value
+                return val
+            if val is not None:
+                return self.bound_value(val, state)
         elif kind is ir.Num:
             return self.num(t.value)
         elif kind is ir.Add:
             return self.value(t.left, env, state) + self.value(t.right, env, state)
         elif kind is ir.FunApp:
-            f = t.function
-            key = tuple([self.value(a, env, state) for a in t.args])
-            if key not in f.table:
+            val = self.table(t.function).get(tuple([self.value(a, env, state) for a in t.args]))
+            if val is None:
                 raise Undefined()
-            return self.as_value(f.table[key])
+            return val
         elif kind is ir.Now:
             return self.now(state)
         return self._value(t, env, state)
@@ -180,10 +197,10 @@ class Evaluator(ABC):
             case ir.Ctor(name=n, args=args):
                 return ir.Obj(n, tuple(self.value(a, env, state) for a in args))
             case ir.FunApp(function=f, args=args):
-                key = tuple(self.value(a, env, state) for a in args)
-                if key not in f.table:
+                val = self.table(f).get(tuple(self.value(a, env, state) for a in args))
+                if val is None:
                     raise Undefined()
-                return self.as_value(f.table[key])
+                return val
             case ir.FluentVal(fluent=f, args=args):
                 return self.fluent_value(f, tuple(self.value(a, env, state) for a in args), state)
             case ir.Add(left=l, right=r):
@@ -306,11 +323,28 @@ class Evaluator(ABC):
                 yield env2, self.TRUE
 
     def conj(self, args, i: int, env: Env, state, acc) -> Iterator[tuple[Env, object]]:
-        if i == len(args):
+        """args[i:] in turn, depth first (each answer of a conjunct extends every answer before it):
+        one generator per conjunct on a stack rather than nested ones, the residuals of an answer
+        combined once at its end (`conjunction`)."""
+        n = len(args)
+        if i == n:
             yield env, acc
             return
-        for env2, r in self._holds(args[i], env, state):
-            yield from self.conj(args, i + 1, env2, state, self.both(acc, r))
+        parts: list = []  # the residual of the answer each running conjunct is at
+        running = [self._holds(args[i], env, state)]
+        while running:
+            k = len(running) - 1  # the conjunct args[i + k]
+            answer = next(running[k], None)
+            del parts[k:]
+            if answer is None:
+                running.pop()
+                continue
+            env2, r = answer
+            parts.append(r)
+            if i + k + 1 == n:
+                yield env2, self.conjunction(acc, parts)
+            else:
+                running.append(self._holds(args[i + k + 1], env2, state))
 
     def atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
         sym = a.symbol
@@ -403,6 +437,11 @@ class Evaluator(ABC):
                 f"`{numbers[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
                 "atom that binds it", span, hint="write `all x (r(x) implies ...)`")
         return all(self.model.domain(v.sort) for v in unbound)
+
+
+def _by_name(variables) -> list:
+    """Variables sorted by name (a stable sort: filtering before or after it gives the same order)."""
+    return sorted(variables, key=lambda v: v.name)
 
 
 def free_vars(node, bound=frozenset()):
