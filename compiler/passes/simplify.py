@@ -27,9 +27,9 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
                 fl = model.fluents[f]
                 out = TRUE if bool(fl.initial.get(key, fl.default)) == pos else FALSE
             case RAnd(args=args):
-                out = r_and([simplify(a) for a in args])
+                out = _rebuilt(r, args, [simplify(a) for a in args], r_and)
             case ROr(args=args):
-                out = r_or([simplify(a) for a in args])
+                out = _rebuilt(r, args, [simplify(a) for a in args], r_or)
             case _:
                 out = r
         memo[id(r)] = (r, out)
@@ -48,3 +48,12 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
         deadline.check("grounding")
         nodes.append(Node(n.index, n.registers, n.ostate, n.final, kept(n.eps), kept(n.acts), n.label))
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+
+
+def _rebuilt(r, args: tuple, new: list, build):
+    """r with its arguments simplified: r itself when none changed (building it again would give an
+    equal residual, except for one of a single argument, which r_and/r_or unwrap), so that its edges
+    are kept as they are rather than copied."""
+    if len(args) != 1 and all(a is b for a, b in zip(args, new)):
+        return r
+    return build(new)

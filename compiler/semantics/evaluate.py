@@ -40,6 +40,7 @@ class Evaluator(ABC):
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
         self._numbers: dict = {}
         self._values: dict[ir.Function, dict] = {}  # per function: its table's values as term values
+        self._last_term: tuple | None = None  # (term, bindings, state, value) of the last comparison side (`term`)
 
     # ----------------------------------------------------------------- state (subclass)
     @abstractmethod
@@ -179,6 +180,8 @@ class Evaluator(ABC):
             return val
         elif kind is ir.Now:
             return self.now(state)
+        elif kind is ir.FluentVal:
+            return self.fluent_value(t.fluent, tuple([self.value(a, env, state) for a in t.args]), state)
         return self._value(t, env, state)
 
     def _value(self, t: ir.Term, env: Env, state):
@@ -221,6 +224,17 @@ class Evaluator(ABC):
                 return a.scale(1 / b.const)
         raise AssertionError(t)  # pragma: no cover
 
+    def term(self, t: ir.Term, env: Env, state):
+        """A comparison's side: its value, the last one remembered (a chain `a <= x <= b` compares the
+        same term x, in the same bindings and state, twice). Bindings are never changed once made,
+        and the entry keeps the term, the bindings and the state alive, so identity is a sound key."""
+        last = self._last_term
+        if last is not None and last[0] is t and last[1] is env and last[2] is state:
+            return last[3]
+        val = self.value(t, env, state)
+        self._last_term = (t, env, state, val)
+        return val
+
     def match(self, t: ir.Term, val, env: Env, state) -> tuple[Env, tuple] | None:
         """Unify a term with a ground value: binds unbound variables; a number against an unknown
         gives an equality constraint. None: no match."""
@@ -257,10 +271,23 @@ class Evaluator(ABC):
     # ----------------------------------------------------------------- formulas
     def holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
         """Every way the formula holds: bindings and the residual that must hold with them."""
-        yield from self._holds(self.memo("nnf", f, lambda: nnf(f, True)), env, state)
+        return self._holds(self.memo("nnf", f, lambda: nnf(f, True)), env, state)
 
     def _holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
-        """f in negation normal form."""
+        """f in negation normal form. The common formulas by their class first (the rules' own
+        generators, without one more around them), the others as in `_holds_other`."""
+        kind = type(f)
+        if kind is ir.Cmp:
+            return self.compare(f, f.op, f.left, f.right, env, state, undefined=False)
+        if kind is ir.AndF:
+            return self.conj(f.args, 0, env, state, self.TRUE)
+        if kind is ir.Atom:
+            return self.atom(f, env, state)
+        if kind is ir.Eq:
+            return self.eq(f, env, state)
+        return self._holds_other(f, env, state)
+
+    def _holds_other(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
         match f:
             case ir.TrueF():
                 yield env, self.TRUE
@@ -311,7 +338,7 @@ class Evaluator(ABC):
         """l op r; `undefined` is the truth value when a function in it has no entry."""
         for env2 in self.ground(node, env):
             try:
-                c = constraint(self.value(l, env2, state), op, self.value(r, env2, state))
+                c = constraint(self.term(l, env2, state), op, self.term(r, env2, state))
             except Undefined:
                 if undefined:
                     yield env2, self.TRUE
