@@ -380,25 +380,47 @@ class _Grounder(Evaluator):
         out: list[_Move] = []
         eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(), atomic=False: out.append(
             _Move((st, e, ostate), guard, binds, span, where, atomic=atomic))
-        match prog:
-            case ("restore", saved):
-                eps(rest, saved)
-            case ir.Nil():
-                eps(rest, env)
+        match prog:  # the most frequent first (the cases are of distinct classes: their order is free)
+            case ir.Act():
+                if not finals:
+                    out.extend(self.act(prog, rest, env, ostate))
+            case ir.Call(proc=p, args=args):
+                tail = _is_tail(rest)
+                self.nontail_recursion |= not tail and prog in self.recursive_calls
+                for env2 in self.ground(prog, env):
+                    try:
+                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
+                    except Undefined:
+                        continue
+                    callee, binds = {}, []
+                    for param, val in zip(p.params, vals):
+                        if isinstance(val, Lin) and (not val.is_const or (tail and self.widen(prog, param, val))):
+                            reg = self.register(param, prog)
+                            if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
+                                reg = self.register(param, prog, alternate=not reg.alternate)
+                            callee[param] = reg
+                            binds.append((reg, val))
+                        else:
+                            callee[param] = val.const if isinstance(val, Lin) else val
+                    eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
             case ir.Seq(items=items):
                 st = rest
                 for item in reversed(items):
                     st = (item, st)
                 eps(st, env)
-            case ir.Choice(items=items):
-                for item in items:
-                    eps((item, rest), env)
             case ir.Test(cond=c):
                 atomic = isinstance(prog, _Firing) or (not isinstance(prog, _Condition) and self.reads_state(c))
                 if finals and atomic:
                     return out
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
                     eps(rest, env2, guard, span=prog.span, where=_bindings(self.test_vars(c), env2), atomic=atomic)
+            case ("restore", saved):
+                eps(rest, saved)
+            case ir.Nil():
+                eps(rest, env)
+            case ir.Choice(items=items):
+                for item in items:
+                    eps((item, rest), env)
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 eps((yes, (t, rest)), env)
@@ -420,28 +442,6 @@ class _Grounder(Evaluator):
                 for vals in product(*(self.model.domain(v.sort) for v in enum)):
                     out.append(_Move(((prog.body, rest), {**inner, **dict(zip(enum, vals))}, ostate),
                                      span=prog.span, fresh=fresh))
-            case ir.Call(proc=p, args=args):
-                tail = _is_tail(rest)
-                self.nontail_recursion |= not tail and prog in self.recursive_calls
-                for env2 in self.ground(prog, env):
-                    try:
-                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
-                    except Undefined:
-                        continue
-                    callee, binds = {}, []
-                    for param, val in zip(p.params, vals):
-                        if isinstance(val, Lin) and (not val.is_const or (tail and self.widen(prog, param, val))):
-                            reg = self.register(param, prog)
-                            if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
-                                reg = self.register(param, prog, alternate=not reg.alternate)
-                            callee[param] = reg
-                            binds.append((reg, val))
-                        else:
-                            callee[param] = val.const if isinstance(val, Lin) else val
-                    eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
-            case ir.Act():
-                if not finals:
-                    out.extend(self.act(prog, rest, env, ostate))
             case ir.Conc(items=items) | ir.PConc(items=items):
                 kind = ">>" if isinstance(prog, ir.PConc) else "||"
                 eps((_Frame(kind, prog, tuple(((i, None), env) for i in items), env), rest), env)
