@@ -40,6 +40,7 @@ class Evaluator(ABC):
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
         self._numbers: dict = {}
         self._values: dict[ir.Function, dict] = {}  # per function: its table's values as term values
+        self._variables: dict[int, tuple] = {}  # id(node) -> (node, `variables`), the node kept alive
         self._last_term: tuple | None = None  # (term, bindings, state, value) of the last comparison side (`term`)
 
     # ----------------------------------------------------------------- state (subclass)
@@ -135,12 +136,20 @@ class Evaluator(ABC):
         return values
 
     def free_vars(self, node) -> frozenset:
-        return self.memo("free", node, lambda: frozenset(free_vars(node)))
+        return self.variables(node)[0]
+
+    def variables(self, node) -> tuple[frozenset, list]:
+        """(node's free variables, those of object sorts by name), once per node: asked for at every
+        evaluation of the node, so kept in a table of their own (no key or closure made per call)."""
+        hit = self._variables.get(id(node))
+        if hit is None:
+            free = frozenset(free_vars(node))
+            hit = self._variables[id(node)] = (node, (free, _by_name(v for v in free if v.sort != ir.NUMBER)))
+        return hit[1]
 
     def ground(self, node, env: Env) -> Iterable[Env]:
         """Env extended, in sort order, with values for the unbound object variables of `node`."""
-        variables = self.memo("object vars", node, lambda: _by_name(v for v in self.free_vars(node) if v.sort != ir.NUMBER))
-        unbound = [v for v in variables if v not in env]
+        unbound = [v for v in self.variables(node)[1] if v not in env]
         return self._assignments(unbound, env) if unbound else (env,)
 
     def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterable[Env]:
