@@ -137,6 +137,9 @@ def world_actions(model: ir.Model, steps) -> dict | None:
     return out
 
 
+_PLAIN = (ir.Obj, Register, Fraction, int)  # bindings whose equal values evaluate alike in every state (GroundState)
+
+
 def _is_true(r) -> bool:
     """r == TRUE (RAnd(())), without the dataclass comparisons: the guards of every edge are tested."""
     return type(r) is RAnd and not r.args
@@ -879,16 +882,18 @@ class _Grounder(Evaluator):
         quantifier's fresh register (`window(c, a, b) and not visited(c)` before a test on
         `dist(loc, c)`): the answers of those are the same in every control state that binds their
         variables alike, so they are enumerated once per binding (bindings and residual) and the
-        rest of the conjunction runs on each, in the order the evaluator's own conj gives."""
-        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args)) if i == 0 else 0
-        if not k:
-            yield from super().conj(args, i, env, state, acc)
-            return
+        rest of the conjunction runs on each, in the order the evaluator's own conj gives. Only
+        bindings to objects, registers and numbers are a key (_PLAIN): the action's time (TIME) is the
+        state's, and an equal linear term may list its symbols in another order."""
+        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args))
         free = self.memo("prefix vars", args, lambda: tuple(dict.fromkeys(v for a in args[:k] for v in self.free_vars(a))))
         key = tuple((v, env[v]) for v in free if v in env)
+        if i != 0 or not k or not all(isinstance(val, _PLAIN) for _, val in key):
+            yield from super().conj(args, i, env, state, acc)
+            return
         cache = self.memo("prefix answers", args, dict)
         hit = cache.get(key)
-        if hit is not None and hit[1].isdisjoint(env) and not any(isinstance(val, TimeSymbol) for _, val in key):
+        if hit is not None and hit[1].isdisjoint(env):
             for delta, r in hit[0]:
                 yield from super().conj(args, k, {**env, **delta}, state, self.both(acc, r))
             return
