@@ -302,14 +302,10 @@ class Evaluator(ABC):
                 yield env, self.TRUE
             case ir.FalseF():
                 return
-            case ir.Atom():
-                yield from self.atom(f, env, state)
             case ir.NotF(arg=ir.Atom() as a):
                 yield from self.not_atom(a, env, state)
             case ir.NotF(arg=ir.Exists() as q):
                 yield from self.none_of(q, env, state)
-            case ir.Eq():
-                yield from self.eq(f, env, state)
             case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
                 for env2 in self.ground(e, env):
                     try:
@@ -321,10 +317,6 @@ class Evaluator(ABC):
                         yield env2, self.TRUE
             case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
                 yield from self.compare(c, COMPLEMENT[op], l, r, env, state, undefined=True)
-            case ir.Cmp(op=op, left=l, right=r):
-                yield from self.compare(f, op, l, r, env, state, undefined=False)
-            case ir.AndF(args=args):
-                yield from self.conj(args, 0, env, state, self.TRUE)
             case ir.OrF(args=args) if not self.merge_disjuncts:
                 for a in args:
                     yield from self._holds(a, env, state)
