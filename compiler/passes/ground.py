@@ -39,6 +39,7 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from functools import partial
 from itertools import count, product
+from typing import NamedTuple
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.errors import CompileError
@@ -49,7 +50,6 @@ from tgolc.compiler.passes.numargs import known_numeric_arguments, refuse_numeri
 from tgolc.compiler.passes.simplify import static_literals
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.automaton import (
-    FALSE,
     NOW,
     TIME,
     TRUE,
@@ -137,14 +137,27 @@ def world_actions(model: ir.Model, steps) -> dict | None:
     return out
 
 
+_PLAIN = (ir.Obj, Register, Fraction, int)  # bindings whose equal values evaluate alike in every state (GroundState)
+
+
+def _is_true(r) -> bool:
+    """r == TRUE (RAnd(())), without the dataclass comparisons: the guards of every edge are tested."""
+    return type(r) is RAnd and not r.args
+
+
+def _is_false(r) -> bool:
+    """r == FALSE (ROr(()))."""
+    return type(r) is ROr and not r.args
+
+
 def _reads_object_fluent(f: ir.Formula, g: _Grounder) -> bool:
     return any(isinstance(x, ir.FluentVal) and x.fluent in g.object_fluents for x in walk(f))
 
 
-@dataclass(frozen=True)
-class GroundState:
+class GroundState(NamedTuple):
     """What grounding knows of a state: the values of the finite-sorted functional fluents; and, inside
-    an action's precondition, its time (None: the symbol TIME)."""
+    an action's precondition, its time (None: the symbol TIME). (A named tuple: immutable, and made
+    for every test and action, cheaper to make than a frozen dataclass.)"""
 
     ostate: tuple
     time: Lin | None = None
@@ -188,6 +201,7 @@ class _Grounder(Evaluator):
         self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
         self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
+        self.symbols: dict[object, Lin] = {}  # symbol -> its term (`symbol`)
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
                             if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
@@ -346,7 +360,7 @@ class _Grounder(Evaluator):
             ga, time = m.act
             edge = ActEdge(src, dst, ga, time, m.guard, m.span, effects=m.effects, scopes=(self.scope(src),))
             self.nodes[src].acts.append(edge)
-        elif m.guard != FALSE:
+        elif not _is_false(m.guard):
             edge = Eps(src, dst, m.guard, m.binds, m.span, m.fresh, m.where)
             self.nodes[src].eps.append(edge)
             if m.atomic:
@@ -369,25 +383,47 @@ class _Grounder(Evaluator):
         out: list[_Move] = []
         eps = lambda st, e, guard=TRUE, binds=(), span=None, where=(), atomic=False: out.append(
             _Move((st, e, ostate), guard, binds, span, where, atomic=atomic))
-        match prog:
-            case ("restore", saved):
-                eps(rest, saved)
-            case ir.Nil():
-                eps(rest, env)
+        match prog:  # the most frequent first (the cases are of distinct classes: their order is free)
+            case ir.Act():
+                if not finals:
+                    out.extend(self.act(prog, rest, env, ostate))
+            case ir.Call(proc=p, args=args):
+                tail = _is_tail(rest)
+                self.nontail_recursion |= not tail and prog in self.recursive_calls
+                for env2 in self.ground(prog, env):
+                    try:
+                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
+                    except Undefined:
+                        continue
+                    callee, binds = {}, []
+                    for param, val in zip(p.params, vals):
+                        if isinstance(val, Lin) and (not val.is_const or (tail and self.widen(prog, param, val))):
+                            reg = self.register(param, prog)
+                            if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
+                                reg = self.register(param, prog, alternate=not reg.alternate)
+                            callee[param] = reg
+                            binds.append((reg, val))
+                        else:
+                            callee[param] = val.const if isinstance(val, Lin) else val
+                    eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
             case ir.Seq(items=items):
                 st = rest
                 for item in reversed(items):
                     st = (item, st)
                 eps(st, env)
-            case ir.Choice(items=items):
-                for item in items:
-                    eps((item, rest), env)
             case ir.Test(cond=c):
                 atomic = isinstance(prog, _Firing) or (not isinstance(prog, _Condition) and self.reads_state(c))
                 if finals and atomic:
                     return out
                 for env2, guard in self.holds(c, env, GroundState(ostate)):
                     eps(rest, env2, guard, span=prog.span, where=_bindings(self.test_vars(c), env2), atomic=atomic)
+            case ("restore", saved):
+                eps(rest, saved)
+            case ir.Nil():
+                eps(rest, env)
+            case ir.Choice(items=items):
+                for item in items:
+                    eps((item, rest), env)
             case ir.If(cond=c, then=t, orelse=e):
                 yes, no = self.tests(prog)
                 eps((yes, (t, rest)), env)
@@ -409,28 +445,6 @@ class _Grounder(Evaluator):
                 for vals in product(*(self.model.domain(v.sort) for v in enum)):
                     out.append(_Move(((prog.body, rest), {**inner, **dict(zip(enum, vals))}, ostate),
                                      span=prog.span, fresh=fresh))
-            case ir.Call(proc=p, args=args):
-                tail = _is_tail(rest)
-                self.nontail_recursion |= not tail and prog in self.recursive_calls
-                for env2 in self.ground(prog, env):
-                    try:
-                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
-                    except Undefined:
-                        continue
-                    callee, binds = {}, []
-                    for param, val in zip(p.params, vals):
-                        if isinstance(val, Lin) and (not val.is_const or (tail and self.widen(prog, param, val))):
-                            reg = self.register(param, prog)
-                            if reg in val.coeffs:  # count(n - 1) from count itself: use the other of two
-                                reg = self.register(param, prog, alternate=not reg.alternate)
-                            callee[param] = reg
-                            binds.append((reg, val))
-                        else:
-                            callee[param] = val.const if isinstance(val, Lin) else val
-                    eps((p.body, _restore(env2, rest)), callee, TRUE, tuple(binds), prog.span)
-            case ir.Act():
-                if not finals:
-                    out.extend(self.act(prog, rest, env, ostate))
             case ir.Conc(items=items) | ir.PConc(items=items):
                 kind = ">>" if isinstance(prog, ir.PConc) else "||"
                 eps((_Frame(kind, prog, tuple(((i, None), env) for i in items), env), rest), env)
@@ -587,7 +601,7 @@ class _Grounder(Evaluator):
         for edge, _ in list(self.deferred.values()):
             self.guard_now(edge, memo)
         for node in self.nodes:
-            node.eps = [e for e in node.eps if e.guard != FALSE]
+            node.eps = [e for e in node.eps if not _is_false(e.guard)]
 
     def guard_now(self, e, memo: dict):
         """An edge's guard with its priority condition, computed on first use (a nested `>>`)."""
@@ -606,7 +620,7 @@ class _Grounder(Evaluator):
         parts = [r_and([self.guard_now(e, memo), r_constraint(Lin.var(NOW) - e.time, "<=")]) for e in node.acts]
         for e in node.eps:
             guard = self.guard_now(e, memo)
-            if id(e) in self.atomic or guard == FALSE:
+            if id(e) in self.atomic or _is_false(guard):
                 parts.append(guard)
                 continue
             inner = self.can_step(e.dst, memo)
@@ -674,7 +688,7 @@ class _Grounder(Evaluator):
             ga = GroundAction(act, args)
             pre = {**dict(zip(act.params, args)), act.time: TIME}
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
-            if guard == FALSE:
+            if _is_false(guard):
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
             base, conditional = self.instantiate_effects(ga, act, ostate)
@@ -683,8 +697,8 @@ class _Grounder(Evaluator):
             # (Automaton.effects, the first state's) carries its own, so every edge's effects are its own
             own = None if self.effects.setdefault(ga, base) == base else base
             for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
-                edge_guard = guard if case == TRUE else r_and([guard, case])  # (r_and would copy a large guard)
-                if edge_guard != FALSE:
+                edge_guard = guard if _is_true(case) else r_and([guard, case])  # (r_and would copy a large guard)
+                if not _is_false(edge_guard):
                     out.append(_Move((rest, env2, new_ostate), edge_guard, span=prog.span, atomic=True,
                                      act=(ga, time), effects=own if effects is None else effects))
         return out
@@ -719,15 +733,23 @@ class _Grounder(Evaluator):
         if m is not None:
             yield from self.ground_vars(e.fluent.params, m[0])
 
+    def effects_of(self, act: ir.Action) -> dict[ir.Fluent, list[ir.Effect]]:
+        """The effects of an action, per fluent (in the model's order) that has any."""
+        return self.memo("effects of", act, lambda: {fl: mine for fl in self.model.fluents.values()
+                                                     if (mine := [e for e in fl.effects if e.action is act])})
+
     def apply_object_effects(self, ga, act, ostate) -> tuple:
         out = []
         state = GroundState(ostate)
-        for (name, table), fl in zip(ostate, self.object_fluents):
+        effects = self.effects_of(act)
+        for entry, fl in zip(ostate, self.object_fluents):
+            if fl not in effects:  # its table as it is (a table is kept sorted)
+                out.append(entry)
+                continue
+            name, table = entry
             table = dict(table)
             new = {}
-            for e in fl.effects:
-                if e.action is not act:
-                    continue
+            for e in effects[fl]:
                 for env in self.matches(e, ga, state):
                     decided = self.decided(e.when, env, ostate)
                     if decided is None:  # over a numeric argument that depends on unknowns (passes/numargs.py)
@@ -753,12 +775,10 @@ class _Grounder(Evaluator):
         eff = Effects([], [], [])
         conditional = []
         state = GroundState(ostate)
-        for fl in self.model.fluents.values():
+        for fl, effects in self.effects_of(act).items():
             if fl in self.object_fluents:
                 continue
-            for e in fl.effects:
-                if e.action is not act:
-                    continue
+            for e in effects:
                 for env in self.matches(e, ga, state):
                     # a condition over a numeric argument that depends on unknowns is decided per edge, as one over the state
                     decided = None if id(e) in self.conditional else self.decided(e.when, env, ostate)
@@ -780,12 +800,20 @@ class _Grounder(Evaluator):
         return eff, conditional
 
     # ------------------------------------------------------------------ the state (evaluator hooks)
+    def symbol(self, x) -> Lin:
+        """The term of a symbol (`now`, TIME, a register, a numeric fluent's instance), one per symbol:
+        terms are immutable, and a shared one keeps its hash."""
+        lin = self.symbols.get(x)
+        if lin is None:
+            lin = self.symbols[x] = Lin.var(x)
+        return lin
+
     def now(self, state: GroundState) -> Lin:
-        return Lin.var(NOW)
+        return self.symbol(NOW)
 
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
         if fluent.sort == ir.NUMBER:
-            return Lin.var(FluentSymbol(fluent.name, key))
+            return self.symbol(FluentSymbol(fluent.name, key))
         tables = self.object_tables.get(state.ostate)
         if tables is None:  # the object state as dictionaries, once per object state
             tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
@@ -806,10 +834,12 @@ class _Grounder(Evaluator):
         return self.register(var, site)
 
     def bound_value(self, val, state: GroundState):
+        if type(val) is ir.Obj:  # the common case first
+            return val
         if isinstance(val, Register):
-            return Lin.var(val)
+            return self.symbol(val)
         if isinstance(val, TimeSymbol):
-            return state.time if state.time is not None else Lin.var(TIME)
+            return state.time if state.time is not None else self.symbol(TIME)
         if isinstance(val, (Fraction, int)):
             return self.num(val)
         return val
@@ -828,16 +858,72 @@ class _Grounder(Evaluator):
         return r_and([RLin(*c) for c in cs])
 
     def both(self, a, b):
-        return b if a == TRUE else a if b == TRUE else r_and((a, b))
+        return b if _is_true(a) else a if _is_true(b) else r_and((a, b))
+
+    def conjunction(self, acc, parts: list):
+        """`both` folded over the parts, in one r_and (it flattens and keeps the first of equal parts,
+        so the result is the fold's)."""
+        rest = [p for p in parts if not _is_true(p)]
+        if not _is_true(acc):
+            rest.insert(0, acc)
+        return r_and(rest) if len(rest) > 1 else rest[0] if rest else TRUE
 
     def negation(self, alternatives: list, span):
         r = r_not(alternatives[0]) if len(alternatives) == 1 else r_and([r_not(g) for g in alternatives])
-        return None if r == FALSE else r
+        return None if _is_false(r) else r
 
     def every(self, cases, f, env0, state):
         r = r_and([r_or([g for _, g in self._holds(f, c, state)]) for c in cases])
-        if r != FALSE:
+        if not _is_false(r):
             yield env0, r
+
+    def conj(self, args, i: int, env, state: GroundState, acc):
+        """A conjunction whose first conjuncts read neither the object state nor a real-valued
+        quantifier's fresh register (`window(c, a, b) and not visited(c)` before a test on
+        `dist(loc, c)`): the answers of those are the same in every control state that binds their
+        variables alike, so they are enumerated once per binding (bindings and residual) and the
+        rest of the conjunction runs on each, in the order the evaluator's own conj gives. Only
+        bindings to objects, registers and numbers are a key (_PLAIN): the action's time (TIME) is the
+        state's, and an equal linear term may list its symbols in another order."""
+        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args))
+        free = self.memo("prefix vars", args, lambda: tuple(dict.fromkeys(v for a in args[:k] for v in self.free_vars(a))))
+        key = tuple((v, env[v]) for v in free if v in env)
+        if i != 0 or not k or not all(isinstance(val, _PLAIN) for _, val in key):
+            yield from super().conj(args, i, env, state, acc)
+            return
+        cache = self.memo("prefix answers", args, dict)
+        hit = cache.get(key)
+        if hit is not None and hit[1].isdisjoint(env):
+            for delta, r in hit[0]:
+                yield from super().conj(args, k, {**env, **delta}, state, self.both(acc, r))
+            return
+        answers: list | None = []
+        bound: set = set()
+        n = len(env)
+        for env2, r in super().conj(args[:k], 0, env, state, self.TRUE):
+            if answers is not None:
+                if list(env2)[:n] == list(env) and all(env2[x] is env[x] for x in env):
+                    delta = {x: env2[x] for x in list(env2)[n:]}
+                    answers.append((delta, r))
+                    bound.update(delta)
+                else:  # a quantifier rebound a variable of env: not a plain extension, not kept
+                    answers = None
+            yield from super().conj(args, k, env2, state, self.both(acc, r))
+        if answers is not None:
+            cache[key] = (answers, frozenset(bound))
+
+    def state_free_prefix(self, args) -> int:
+        """How many conjuncts of `args`, from the first, read no object-valued fluent and bind no
+        real-valued variable (0 unless they enumerate a relation, or are two or more: caching less
+        costs more than it saves)."""
+        k = 0
+        for a in args:
+            if any((isinstance(x, ir.FluentVal) and x.fluent in self.object_fluents)
+                   or (isinstance(x, (ir.Exists, ir.Forall)) and any(v.role == "real" for v in x.vars))
+                   for x in walk(a)):
+                break
+            k += 1
+        return k if k >= 2 or (k == 1 and isinstance(args[0], ir.Atom) and isinstance(args[0].symbol, ir.Relation)) else 0
 
     def none_of(self, q: ir.Exists, env, state: GroundState):
         """Memoised per binding of q's free variables, and per object state only when q reads an
@@ -856,15 +942,17 @@ class _Grounder(Evaluator):
             yield {**env, **delta}, g
 
     def static_true(self, f, env, ostate) -> bool:
-        return any(g == TRUE for _, g in self.holds(f, env, GroundState(ostate)))
+        return any(_is_true(g) for _, g in self.holds(f, env, GroundState(ostate)))
 
     def decided(self, f, env, ostate) -> bool | None:
         """A condition the tables and the object state decide (no fluent, `now` or time in it): True or
         False, or None when it reads a numeric argument over unknowns (a residual over its registers)."""
-        found = [g for _, g in self.holds(f, env, GroundState(ostate))]
-        if any(g == TRUE for g in found):
+        if isinstance(f, ir.TrueF):  # most effects have no condition
             return True
-        return False if all(g == FALSE for g in found) else None
+        found = [g for _, g in self.holds(f, env, GroundState(ostate))]
+        if any(_is_true(g) for g in found):
+            return True
+        return False if all(_is_false(g) for g in found) else None
 
     # ------------------------------------------------------------------ checks
     def check_eps_acyclic(self) -> None:
@@ -895,7 +983,7 @@ class _Grounder(Evaluator):
 MAX_THREADS = 64  # branches of one concurrent program running at once (`||*` starts one per step)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True, eq=False)  # never changed once made (`moved` makes another); not frozen: made per edge, cheaper
 class _Move:
     """A move of grounding: an edge (an action when `act` is (action, time)) to `config`. `atomic`:
     it completes a step of a concurrent branch; `unless`: the configurations of the higher-priority

@@ -39,6 +39,9 @@ class Evaluator(ABC):
         self.model = model
         self._memo: dict[tuple[str, int], tuple[object, object]] = {}
         self._numbers: dict = {}
+        self._values: dict[ir.Function, dict] = {}  # per function: its table's values as term values
+        self._variables: dict[int, tuple] = {}  # id(node) -> (node, `variables`), the node kept alive
+        self._last_term: tuple | None = None  # (term, bindings, state, value) of the last comparison side (`term`)
 
     # ----------------------------------------------------------------- state (subclass)
     @abstractmethod
@@ -84,6 +87,12 @@ class Evaluator(ABC):
     def both(self, a, b) -> object:
         """The residual of a conjunction of two residuals."""
 
+    def conjunction(self, acc, parts: list) -> object:
+        """The residual of acc and the parts, in order (a subclass may build it at once)."""
+        for r in parts:
+            acc = self.both(acc, r)
+        return acc
+
     def is_true(self, r) -> bool:
         return r == self.TRUE
 
@@ -118,21 +127,38 @@ class Evaluator(ABC):
     def as_value(self, v):
         return v if isinstance(v, ir.Obj) else self.num(v)
 
+    def table(self, f: ir.Function) -> dict:
+        """A function's table with its values as term values, built once (tables are fixed once the
+        model is resolved): a lookup then hashes the arguments only, not the number found."""
+        values = self._values.get(f)
+        if values is None:
+            values = self._values[f] = {k: self.as_value(v) for k, v in f.table.items()}
+        return values
+
     def free_vars(self, node) -> frozenset:
-        return self.memo("free", node, lambda: frozenset(free_vars(node)))
+        return self.variables(node)[0]
 
-    def ground(self, node, env: Env) -> Iterator[Env]:
+    def variables(self, node) -> tuple[frozenset, list]:
+        """(node's free variables, those of object sorts by name), once per node: asked for at every
+        evaluation of the node, so kept in a table of their own (no key or closure made per call)."""
+        hit = self._variables.get(id(node))
+        if hit is None:
+            free = frozenset(free_vars(node))
+            hit = self._variables[id(node)] = (node, (free, _by_name(v for v in free if v.sort != ir.NUMBER)))
+        return hit[1]
+
+    def ground(self, node, env: Env) -> Iterable[Env]:
         """Env extended, in sort order, with values for the unbound object variables of `node`."""
-        return self.ground_vars(self.free_vars(node), env)
+        unbound = [v for v in self.variables(node)[1] if v not in env]
+        return self._assignments(unbound, env) if unbound else (env,)
 
-    def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterator[Env]:
+    def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterable[Env]:
         """Env extended with every value of the given variables that it does not bind (object sorts;
         variables by name, each over its sort in declaration order)."""
         unbound = [v for v in variables if v not in env and v.sort != ir.NUMBER]
-        if not unbound:
-            yield env
-            return
-        unbound.sort(key=lambda v: v.name)
+        return self._assignments(_by_name(unbound), env) if unbound else (env,)
+
+    def _assignments(self, unbound: list, env: Env) -> Iterator[Env]:
         for vals in product(*(self.model.domain(v.sort) for v in unbound)):
             yield {**env, **dict(zip(unbound, vals))}
 
@@ -147,21 +173,24 @@ class Evaluator(ABC):
     def value(self, t: ir.Term, env: Env, state):
         kind = type(t)  # the common terms first, by their class (no pattern matching); the rules as below
         if kind is ir.VarRef:
-            v = t.var
-            if v in env:
-                return self.bound_value(env[v], state)
+            val = env.get(t.var)
+            if type(val) is ir.Obj:  # an object is its own value
+                return val
+            if val is not None:
+                return self.bound_value(val, state)
         elif kind is ir.Num:
             return self.num(t.value)
         elif kind is ir.Add:
             return self.value(t.left, env, state) + self.value(t.right, env, state)
         elif kind is ir.FunApp:
-            f = t.function
-            key = tuple([self.value(a, env, state) for a in t.args])
-            if key not in f.table:
+            val = self.table(t.function).get(tuple([self.value(a, env, state) for a in t.args]))
+            if val is None:
                 raise Undefined()
-            return self.as_value(f.table[key])
+            return val
         elif kind is ir.Now:
             return self.now(state)
+        elif kind is ir.FluentVal:
+            return self.fluent_value(t.fluent, tuple([self.value(a, env, state) for a in t.args]), state)
         return self._value(t, env, state)
 
     def _value(self, t: ir.Term, env: Env, state):
@@ -180,10 +209,10 @@ class Evaluator(ABC):
             case ir.Ctor(name=n, args=args):
                 return ir.Obj(n, tuple(self.value(a, env, state) for a in args))
             case ir.FunApp(function=f, args=args):
-                key = tuple(self.value(a, env, state) for a in args)
-                if key not in f.table:
+                val = self.table(f).get(tuple(self.value(a, env, state) for a in args))
+                if val is None:
                     raise Undefined()
-                return self.as_value(f.table[key])
+                return val
             case ir.FluentVal(fluent=f, args=args):
                 return self.fluent_value(f, tuple(self.value(a, env, state) for a in args), state)
             case ir.Add(left=l, right=r):
@@ -203,6 +232,17 @@ class Evaluator(ABC):
                     raise self.error("division by zero or by an unknown", t.span)
                 return a.scale(1 / b.const)
         raise AssertionError(t)  # pragma: no cover
+
+    def term(self, t: ir.Term, env: Env, state):
+        """A comparison's side: its value, the last one remembered (a chain `a <= x <= b` compares the
+        same term x, in the same bindings and state, twice). Bindings are never changed once made,
+        and the entry keeps the term, the bindings and the state alive, so identity is a sound key."""
+        last = self._last_term
+        if last is not None and last[0] is t and last[1] is env and last[2] is state:
+            return last[3]
+        val = self.value(t, env, state)
+        self._last_term = (t, env, state, val)
+        return val
 
     def match(self, t: ir.Term, val, env: Env, state) -> tuple[Env, tuple] | None:
         """Unify a term with a ground value: binds unbound variables; a number against an unknown
@@ -240,23 +280,32 @@ class Evaluator(ABC):
     # ----------------------------------------------------------------- formulas
     def holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
         """Every way the formula holds: bindings and the residual that must hold with them."""
-        yield from self._holds(self.memo("nnf", f, lambda: nnf(f, True)), env, state)
+        return self._holds(self.memo("nnf", f, lambda: nnf(f, True)), env, state)
 
     def _holds(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
-        """f in negation normal form."""
+        """f in negation normal form. The common formulas by their class first (the rules' own
+        generators, without one more around them), the others as in `_holds_other`."""
+        kind = type(f)
+        if kind is ir.Cmp:
+            return self.compare(f, f.op, f.left, f.right, env, state, undefined=False)
+        if kind is ir.AndF:
+            return self.conj(f.args, 0, env, state, self.TRUE)
+        if kind is ir.Atom:
+            return self.atom(f, env, state)
+        if kind is ir.Eq:
+            return self.eq(f, env, state)
+        return self._holds_other(f, env, state)
+
+    def _holds_other(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
         match f:
             case ir.TrueF():
                 yield env, self.TRUE
             case ir.FalseF():
                 return
-            case ir.Atom():
-                yield from self.atom(f, env, state)
             case ir.NotF(arg=ir.Atom() as a):
                 yield from self.not_atom(a, env, state)
             case ir.NotF(arg=ir.Exists() as q):
                 yield from self.none_of(q, env, state)
-            case ir.Eq():
-                yield from self.eq(f, env, state)
             case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
                 for env2 in self.ground(e, env):
                     try:
@@ -268,10 +317,6 @@ class Evaluator(ABC):
                         yield env2, self.TRUE
             case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
                 yield from self.compare(c, COMPLEMENT[op], l, r, env, state, undefined=True)
-            case ir.Cmp(op=op, left=l, right=r):
-                yield from self.compare(f, op, l, r, env, state, undefined=False)
-            case ir.AndF(args=args):
-                yield from self.conj(args, 0, env, state, self.TRUE)
             case ir.OrF(args=args) if not self.merge_disjuncts:
                 for a in args:
                     yield from self._holds(a, env, state)
@@ -294,7 +339,7 @@ class Evaluator(ABC):
         """l op r; `undefined` is the truth value when a function in it has no entry."""
         for env2 in self.ground(node, env):
             try:
-                c = constraint(self.value(l, env2, state), op, self.value(r, env2, state))
+                c = constraint(self.term(l, env2, state), op, self.term(r, env2, state))
             except Undefined:
                 if undefined:
                     yield env2, self.TRUE
@@ -306,11 +351,28 @@ class Evaluator(ABC):
                 yield env2, self.TRUE
 
     def conj(self, args, i: int, env: Env, state, acc) -> Iterator[tuple[Env, object]]:
-        if i == len(args):
+        """args[i:] in turn, depth first (each answer of a conjunct extends every answer before it):
+        one generator per conjunct on a stack rather than nested ones, the residuals of an answer
+        combined once at its end (`conjunction`)."""
+        n = len(args)
+        if i == n:
             yield env, acc
             return
-        for env2, r in self._holds(args[i], env, state):
-            yield from self.conj(args, i + 1, env2, state, self.both(acc, r))
+        parts: list = []  # the residual of the answer each running conjunct is at
+        running = [self._holds(args[i], env, state)]
+        while running:
+            k = len(running) - 1  # the conjunct args[i + k]
+            answer = next(running[k], None)
+            del parts[k:]
+            if answer is None:
+                running.pop()
+                continue
+            env2, r = answer
+            parts.append(r)
+            if i + k + 1 == n:
+                yield env2, self.conjunction(acc, parts)
+            else:
+                running.append(self._holds(args[i + k + 1], env2, state))
 
     def atom(self, a: ir.Atom, env: Env, state) -> Iterator[tuple[Env, object]]:
         sym = a.symbol
@@ -403,6 +465,11 @@ class Evaluator(ABC):
                 f"`{numbers[0].name}` ranges over numbers: a universal quantifier over it needs a relation "
                 "atom that binds it", span, hint="write `all x (r(x) implies ...)`")
         return all(self.model.domain(v.sort) for v in unbound)
+
+
+def _by_name(variables) -> list:
+    """Variables sorted by name (a stable sort: filtering before or after it gives the same order)."""
+    return sorted(variables, key=lambda v: v.name)
 
 
 def free_vars(node, bound=frozenset()):
