@@ -40,6 +40,7 @@ from tgolc.compiler.semantics.automaton import (
 from tgolc.compiler.semantics.linear import Lin, ground_truth
 
 MAX_CHAIN = 64
+_START_NOW = Lin.var(NOW)  # `now` where a chain starts: substituting it for itself changes nothing
 
 
 def compress(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
@@ -107,7 +108,7 @@ class _Compressor:
                          self.aut.constants, within=self.aut.within)
 
     def segment(self, start: int, first, local: bool = True):
-        walk = _Walk(Lin.var(NOW), {}, {}, [], [], [], set(), set(), local)
+        walk = _Walk(_START_NOW, {}, {}, [], [], [], set(), set(), local)
         edge, steps = first, 0
         while True:
             if not self.step(walk, edge):
@@ -144,12 +145,13 @@ class _Compressor:
             return True
         time = self.lin(e.time, w)
         self.note_lin(e.time, w)
-        monotone = RLin(w.now - time, "<=")  # start(s) <= time(a), for every action of the chain
-        c = ground_truth((monotone.lin, "<="))
-        if c is False:
-            return False
-        if c is None:
-            w.guards.append(monotone)
+        if time != w.now:  # start(s) <= time(a), for every action of the chain (true when they are equal)
+            monotone = RLin(w.now - time, "<=")
+            c = ground_truth((monotone.lin, "<="))
+            if c is False:
+                return False
+            if c is None:
+                w.guards.append(monotone)
         eff = e.effects or self.aut.effects[e.action]  # an edge's own: one case of conditional effects
         for _, _, val in eff.numeric:  # an effect reads registers too (`fuel - d`, d a numeric argument)
             self.note_lin(val, w)
@@ -183,7 +185,7 @@ class _Compressor:
     @staticmethod
     def lookup(sym, w: _Walk, time: Lin | None) -> Lin | None:
         if sym is NOW:
-            return w.now
+            return None if w.now is _START_NOW else w.now
         if sym is TIME:
             return time
         if isinstance(sym, FluentSymbol):

@@ -110,8 +110,8 @@ def substitute(lin: Lin, lookup: Callable[[object], Lin | None]) -> Lin:
 
 
 def substitute_values(lin: Lin, values: dict) -> Lin:
-    """lin with the symbols in `values` (symbol -> Lin) replaced."""
-    return replace(lin, values.get) if values else lin
+    """lin with the symbols in `values` (symbol -> Lin) replaced (lin itself when it has none of them)."""
+    return lin if values.keys().isdisjoint(lin.coeffs) else replace(lin, values.get)
 
 
 # ---- residual formulas
@@ -129,7 +129,10 @@ class RLin:
 
 
 class _Cached:
-    """A residual's hash, computed once (residuals are shared, deep, and used as dictionary keys)."""
+    """A residual's hash, computed once (residuals are shared, deep, and used as dictionary keys).
+    `_flat` (set by r_and and r_or on what they build): the conjunction or disjunction is its own
+    normal form (no part of its own kind, no TRUE/FALSE part, no part twice, not one part), so
+    rebuilding it from the same parts would give it back (substitute_residual keeps it)."""
 
     def __hash__(self) -> int:
         h = self.__dict__.get("_hash")
@@ -161,19 +164,32 @@ FALSE = ROr(())
 def r_and(parts) -> Residual:
     flat = []
     for p in parts:
-        if p == FALSE:
+        if type(p) is RAnd:  # TRUE among them: no part
+            flat.extend(p.args)
+        elif type(p) is ROr and not p.args:  # FALSE
             return FALSE
-        flat.extend(p.args if isinstance(p, RAnd) else (p,))
-    return flat[0] if len(flat) == 1 else RAnd(tuple(dict.fromkeys(flat)))
+        else:
+            flat.append(p)
+    return flat[0] if len(flat) == 1 else _flat(RAnd(tuple(dict.fromkeys(flat))))
 
 
 def r_or(parts) -> Residual:
     flat = []
     for p in parts:
-        if p == TRUE:
+        if type(p) is ROr:  # FALSE among them: no part
+            flat.extend(p.args)
+        elif type(p) is RAnd and not p.args:  # TRUE
             return TRUE
-        flat.extend(p.args if isinstance(p, ROr) else (p,))
-    return flat[0] if len(flat) == 1 else ROr(tuple(dict.fromkeys(flat)))
+        else:
+            flat.append(p)
+    return flat[0] if len(flat) == 1 else _flat(ROr(tuple(dict.fromkeys(flat))))
+
+
+def _flat(r: RAnd | ROr) -> RAnd | ROr:
+    """r, marked as its own normal form (_Cached) unless duplicates left it one part."""
+    if len(r.args) != 1:
+        object.__setattr__(r, "_flat", True)
+    return r
 
 
 def r_not(g: Residual) -> Residual:
@@ -203,16 +219,20 @@ def substitute_residual(r: Residual, lookup: Callable[[object], Lin | None],
                         literal: Callable[[str, tuple], bool | None] | None = None) -> Residual:
     """The residual with the symbols substituted (`substitute`), the constraints that became ground
     decided, and the literals whose instance `literal` knows (True/False) decided."""
-    match r:
-        case RLit(fluent=f, key=key, positive=pos):
-            known = literal(f, key) if literal is not None else None
-            return r if known is None else (TRUE if known == pos else FALSE)
-        case RLin(lin=lin, op=op):
-            return r_constraint(substitute(lin, lookup), op)
-        case RAnd(args=args):
-            return r_and([substitute_residual(a, lookup, literal) for a in args])
-        case ROr(args=args):
-            return r_or([substitute_residual(a, lookup, literal) for a in args])
+    kind = type(r)
+    if kind is RLit:
+        known = literal(r.fluent, r.key) if literal is not None else None
+        return r if known is None else (TRUE if known == r.positive else FALSE)
+    if kind is RLin:
+        lin = replace(r.lin, lookup)
+        return r if lin is r.lin and lin.coeffs else r_constraint(lin, r.op)
+    if kind is RAnd or kind is ROr:
+        if not r.args:  # TRUE, FALSE
+            return r
+        parts = [substitute_residual(a, lookup, literal) for a in r.args]
+        if r.__dict__.get("_flat") and all(p is a for p, a in zip(parts, r.args)):
+            return r  # nothing changed: r_and/r_or would rebuild r itself
+        return r_and(parts) if kind is RAnd else r_or(parts)
     raise AssertionError(r)  # pragma: no cover
 
 

@@ -6,25 +6,58 @@ from fractions import Fraction
 
 _ZERO = Fraction(0)
 _ONE = Fraction(1)
+_MINUS_ONE = Fraction(-1)
 
 
 def _fraction(x) -> Fraction:
-    return x if type(x) is Fraction else Fraction(x)
+    if type(x) is Fraction:
+        return x
+    if type(x) is int:
+        return _whole(x)
+    return Fraction(x)
 
 
-# Whole numbers are the common case (TSPTW's distances, coffee's times): their sum and product built
-# directly, without Fraction's generic operator dispatch and gcd (about twice as fast; the results
-# are the same Fractions).
+# Whole numbers are the common case (TSPTW's distances, coffee's times, coefficients +-1): their sum,
+# difference, product and negation built directly, without Fraction's generic operator dispatch and
+# gcd, and 1 and -1 (most coefficients) as the shared _ONE and _MINUS_ONE, whose negations are
+# recognised by identity (a Fraction operation costs microseconds; the results are the same
+# Fractions, equal and of the same type, whichever path made them).
+def _whole(n: int) -> Fraction:
+    if n == 1:
+        return _ONE
+    if n == -1:
+        return _MINUS_ONE
+    return Fraction(n)
+
+
 def _plus(a: Fraction, b: Fraction) -> Fraction:
     if a.denominator == 1 and b.denominator == 1:
-        return Fraction(a.numerator + b.numerator)
+        return _whole(a.numerator + b.numerator)
     return a + b
 
 
-def _times(a: Fraction, b: Fraction) -> Fraction:
+def _minus(a: Fraction, b: Fraction) -> Fraction:
     if a.denominator == 1 and b.denominator == 1:
-        return Fraction(a.numerator * b.numerator)
+        return _whole(a.numerator - b.numerator)
+    return a - b
+
+
+def _times(a: Fraction, b: Fraction) -> Fraction:
+    if b is _ONE:
+        return a
+    if a is _ONE:
+        return b
+    if a.denominator == 1 and b.denominator == 1:
+        return _whole(a.numerator * b.numerator)
     return a * b
+
+
+def _neg(a: Fraction) -> Fraction:
+    if a is _ONE:
+        return _MINUS_ONE
+    if a is _MINUS_ONE:
+        return _ONE
+    return -a
 
 
 class Lin:
@@ -32,8 +65,9 @@ class Lin:
 
     `coeffs` has no zero coefficient and is never changed after construction (so Lins built from
     others may share it); the constructor makes every coefficient a Fraction (`Lin({x: 1})` has the
-    coefficient Fraction(1), so that dividing by it stays exact). The operations below build their result directly (`_make`) instead of
-    through the checking constructor: grounding and chain compression build hundreds of thousands."""
+    coefficient Fraction(1), so that dividing by it stays exact). The operations below build their
+    result directly (`_make`) instead of through the checking constructor, and return an operand
+    itself when the result equals it: grounding and chain compression build hundreds of thousands."""
 
     __slots__ = ("coeffs", "const", "_hash")
 
@@ -63,22 +97,22 @@ class Lin:
 
     def __add__(self, other: Lin) -> Lin:
         if not other.coeffs:
-            return Lin._make(self.coeffs, self.const + other.const) if other.const else self
+            return Lin._make(self.coeffs, _plus(self.const, other.const)) if other.const else self
         if not self.coeffs and not self.const:
             return other
         coeffs = dict(self.coeffs)
-        _accumulate(coeffs, other.coeffs, None)
-        return Lin._make(coeffs, self.const + other.const)
+        _accumulate(coeffs, other.coeffs)
+        return Lin._make(coeffs, _plus(self.const, other.const))
 
     def __neg__(self) -> Lin:
-        return Lin._make({k: -v for k, v in self.coeffs.items()}, -self.const)
+        return Lin._make({k: _neg(v) for k, v in self.coeffs.items()}, _neg(self.const))
 
     def __sub__(self, other: Lin) -> Lin:
         if not other.coeffs:
-            return Lin._make(self.coeffs, self.const - other.const) if other.const else self
+            return Lin._make(self.coeffs, _minus(self.const, other.const)) if other.const else self
         coeffs = dict(self.coeffs)
-        _accumulate(coeffs, other.coeffs, -1)
-        return Lin._make(coeffs, self.const - other.const)
+        _accumulate(coeffs, other.coeffs, negate=True)
+        return Lin._make(coeffs, _minus(self.const, other.const))
 
     def scale(self, c: Fraction) -> Lin:
         if c == 1:
@@ -97,7 +131,9 @@ class Lin:
         return Lin._make(coeffs, const)
 
     def __eq__(self, other) -> bool:
-        return isinstance(other, Lin) and self.const == other.const and self.coeffs == other.coeffs
+        if self is other:
+            return True
+        return isinstance(other, Lin) and self.coeffs == other.coeffs and self.const == other.const
 
     def __hash__(self) -> int:
         if self._hash is None:
@@ -111,20 +147,19 @@ class Lin:
         return " + ".join(terms) + (f" + {self.const}" if self.const else "")
 
 
-def _accumulate(coeffs: dict, more: dict, sign) -> None:
-    """coeffs += sign * more in place (sign None: +1), dropping the keys whose sum is zero."""
+def _accumulate(coeffs: dict, more: dict, negate: bool = False) -> None:
+    """coeffs += more (negate: -= more) in place, dropping the keys whose sum is zero."""
+    get = coeffs.get
     for k, v in more.items():
-        if sign is not None:
-            v = -v
-        old = coeffs.get(k)
+        old = get(k)
         if old is None:
-            coeffs[k] = v
+            coeffs[k] = _neg(v) if negate else v
+            continue
+        total = _minus(old, v) if negate else _plus(old, v)
+        if total:
+            coeffs[k] = total
         else:
-            total = _plus(old, v)
-            if total:
-                coeffs[k] = total
-            else:
-                del coeffs[k]
+            del coeffs[k]
 
 
 def combine(const, terms) -> Lin:
@@ -141,26 +176,30 @@ def combine(const, terms) -> Lin:
 
 def _add_scaled(coeffs: dict, lin: Lin, c) -> None:
     """coeffs += c * lin.coeffs in place."""
-    if c == 1:
-        _accumulate(coeffs, lin.coeffs, None)
-    elif c == -1:
-        _accumulate(coeffs, lin.coeffs, -1)
+    if c is _ONE or c == 1:
+        _accumulate(coeffs, lin.coeffs)
+    elif c is _MINUS_ONE or c == -1:
+        _accumulate(coeffs, lin.coeffs, negate=True)
     elif c:
         c = _fraction(c)
-        _accumulate(coeffs, {k: _times(v, c) for k, v in lin.coeffs.items()}, None)
+        _accumulate(coeffs, {k: _times(v, c) for k, v in lin.coeffs.items()})
 
 
 def replace(lin: Lin, value_of) -> Lin:
     """lin with every unknown x for which value_of(x) is a Lin replaced by that Lin; lin itself when
     none is (the same Lin, coefficients in the same order, as `combine` over every term)."""
-    found = [(s, c, value_of(s)) for s, c in lin.coeffs.items()]
-    if all(v is None for _, _, v in found):
+    found = [value_of(s) for s in lin.coeffs]
+    if found.count(None) == len(found):
         return lin
     coeffs: dict = {}
     total = lin.const
-    for s, c, v in found:
+    for (s, c), v in zip(lin.coeffs.items(), found):
         if v is None:
-            _accumulate(coeffs, {s: c}, None)
+            old = coeffs.get(s)
+            if old is None:
+                coeffs[s] = c
+            else:
+                _accumulate(coeffs, {s: c})
             continue
         _add_scaled(coeffs, v, c)
         if v.const:
