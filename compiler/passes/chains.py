@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import (
-    FALSE,
     NOW,
     TIME,
     ActEdge,
@@ -29,10 +28,9 @@ from tgolc.compiler.semantics.automaton import (
     Eps,
     FluentSymbol,
     Node,
-    RAnd,
     RLin,
-    ROr,
-    is_register,
+    is_false,
+    is_true,
     r_and,
     substitute,
     substitute_residual,
@@ -74,6 +72,24 @@ class _Walk:
     read: set
     local: bool = True  # registers the chain defines become its own copies (`Local`); off for action-free paths
     scopes: list = field(default_factory=list)  # per action of `chain`, its edge's ActEdge.scopes entry
+    own: dict = field(default_factory=dict)  # register -> Lin.var(Local(register)), made once per chain
+
+    def value(self, sym) -> Lin | None:
+        """What sym (not TIME) stands for over the chain's starting boundary (None: itself). Every
+        expression of the chain is substituted through here, so this also notes the registers it reads."""
+        if sym is NOW:
+            return None if self.now is _START_NOW else self.now
+        if isinstance(sym, FluentSymbol):
+            return self.num.get(sym.instance)
+        if sym is TIME:
+            return None
+        self.read.add(sym)
+        if self.local and sym in self.bound:
+            own = self.own.get(sym)
+            if own is None:
+                own = self.own[sym] = Lin.var(Local(sym))
+            return own
+        return None
 
 
 @dataclass(frozen=True)
@@ -110,41 +126,42 @@ class _Compressor:
     def segment(self, start: int, first, local: bool = True):
         walk = _Walk(_START_NOW, {}, {}, [], [], [], set(), set(), local)
         edge, steps = first, 0
+        nodes, anchors = self.aut.nodes, self.anchors
         while True:
             if not self.step(walk, edge):
                 return None
             steps += 1
             node = edge.dst
-            if node in self.anchors:
+            if node in anchors:
                 if local and not walk.chain:  # an action-free path: its bindings are the boundary's own
                     return self.segment(start, first, local=False)
                 return node, walk
             if steps >= MAX_CHAIN:
                 raise _Split(node)
-            nxt = [*self.aut.nodes[node].eps, *self.aut.nodes[node].acts]
-            edge = nxt[0]
-            defs = [r for r, _ in getattr(edge, "binds", ())] + list(getattr(edge, "fresh", ()))
-            if any(r in walk.read or r in walk.bound for r in defs):
-                raise _Split(node)
+            here = nodes[node]
+            edge = here.eps[0] if here.eps else here.acts[0]
+            fresh = getattr(edge, "fresh", ())
+            if edge.binds or fresh:
+                defs = [r for r, _ in edge.binds] + list(fresh)
+                if any(r in walk.read or r in walk.bound for r in defs):
+                    raise _Split(node)
 
     # ----------------------------------------------------------------- one edge of the chain
     def step(self, w: _Walk, e) -> bool:
         """Add an edge to the walk; False if its guard is already known to be false."""
-        guard = self.residual(e.guard, w)
-        if guard == FALSE:
-            return False
-        w.guards.append(guard)
-        self.note_reads(e.guard, w)
+        if not is_true(e.guard):  # (most edges of a chain have none: nothing to substitute, nothing to add)
+            guard = substitute_residual(e.guard, w.value, lambda f, key: w.rel.get((f, key)))
+            if is_false(guard):
+                return False
+            w.guards.append(guard)
         if isinstance(e, Eps):
             w.bound.update(e.fresh)
             for r, val in e.binds:
-                self.note_lin(val, w)
-                value = self.lin(val, w)
+                value = substitute(val, w.value)
                 w.bound.add(r)
                 w.binds.append((Local(r) if w.local else r, value))
             return True
-        time = self.lin(e.time, w)
-        self.note_lin(e.time, w)
+        time = substitute(e.time, w.value)
         if time != w.now:  # start(s) <= time(a), for every action of the chain (true when they are equal)
             monotone = RLin(w.now - time, "<=")
             c = ground_truth((monotone.lin, "<="))
@@ -153,49 +170,17 @@ class _Compressor:
             if c is None:
                 w.guards.append(monotone)
         eff = e.effects or self.aut.effects[e.action]  # an edge's own: one case of conditional effects
-        for _, _, val in eff.numeric:  # an effect reads registers too (`fuel - d`, d a numeric argument)
-            self.note_lin(val, w)
-        new_num = {(f, key): self.lin(val, w, time) for f, key, val in eff.numeric}
+        if eff.numeric:  # an effect reads registers too (`fuel - d`, d a numeric argument)
+            at_time = lambda sym: time if sym is TIME else w.value(sym)  # noqa: E731
+            w.num.update({(f, key): substitute(val, at_time) for f, key, val in eff.numeric})
         for g in eff.dels:
             w.rel[g] = False
         for g in eff.adds:
             w.rel[g] = True
-        w.num.update(new_num)
         w.now = time
         w.chain.append(e.action)
         w.scopes.append(e.scopes[0] if e.scopes else ())
         return True
-
-    def note_reads(self, r, w: _Walk) -> None:
-        if isinstance(r, RLin):
-            self.note_lin(r.lin, w)
-        elif isinstance(r, (RAnd, ROr)):
-            for a in r.args:
-                self.note_reads(a, w)
-
-    def note_lin(self, lin: Lin, w: _Walk) -> None:
-        for sym in lin.coeffs:
-            if is_register(sym):
-                w.read.add(sym)
-
-    def lin(self, lin: Lin, w: _Walk, time: Lin | None = None) -> Lin:
-        """The expression over the chain's starting boundary."""
-        return substitute(lin, lambda sym: self.lookup(sym, w, time))
-
-    @staticmethod
-    def lookup(sym, w: _Walk, time: Lin | None) -> Lin | None:
-        if sym is NOW:
-            return None if w.now is _START_NOW else w.now
-        if sym is TIME:
-            return time
-        if isinstance(sym, FluentSymbol):
-            return w.num.get(sym.instance)
-        if w.local and sym in w.bound:
-            return Lin.var(Local(sym))
-        return None
-
-    def residual(self, r, w: _Walk):
-        return substitute_residual(r, lambda sym: self.lookup(sym, w, None), lambda f, key: w.rel.get((f, key)))
 
     # ----------------------------------------------------------------- the compressed edge
     def emit(self, nodes: list[Node], src: int, dst: int, w: _Walk) -> None:
@@ -208,6 +193,6 @@ class _Compressor:
         adds = [g for g, v in w.rel.items() if v]
         dels = [g for g, v in w.rel.items() if not v]
         numeric = [(f, key, val) for (f, key), val in w.num.items()]
-        outs = tuple((r, Lin.var(Local(r))) for r in sorted(w.bound, key=str))
+        outs = tuple((r, w.own.get(r) or Lin.var(Local(r))) for r in sorted(w.bound, key=str))
         nodes[src].acts.append(ActEdge(src, dst, w.chain[0], w.now, guard, None, tuple(w.chain),
                                        Effects(adds, dels, numeric), tuple(w.binds), outs, scopes=tuple(w.scopes)))

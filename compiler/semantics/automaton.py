@@ -192,6 +192,16 @@ def _flat(r: RAnd | ROr) -> RAnd | ROr:
     return r
 
 
+def is_true(r: Residual) -> bool:
+    """r == TRUE, without the dataclass comparison (chain compression asks it of every edge)."""
+    return type(r) is RAnd and not r.args
+
+
+def is_false(r: Residual) -> bool:
+    """r == FALSE, as is_true."""
+    return type(r) is ROr and not r.args
+
+
 def r_not(g: Residual) -> Residual:
     """The negation, pushed to the literals and constraints."""
     if g == TRUE:

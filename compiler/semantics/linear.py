@@ -4,9 +4,20 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-_ZERO = Fraction(0)
-_ONE = Fraction(1)
-_MINUS_ONE = Fraction(-1)
+# Whole numbers are the common case (TSPTW's distances, coffee's times, coefficients +-1): their sum,
+# difference, product and negation built directly, without Fraction's generic operator dispatch and
+# gcd, and the small ones taken from a table of shared Fractions instead of constructed (a Fraction
+# operation costs microseconds, a table look-up a tenth of that; Fractions are immutable, and the
+# results are the same Fractions, equal and of the same type, whichever path made them).
+_SMALL = 1024
+_WHOLE = tuple(map(Fraction, range(-_SMALL, _SMALL + 1)))  # _WHOLE[n + _SMALL] == Fraction(n)
+_ZERO = _WHOLE[_SMALL]
+_ONE = _WHOLE[_SMALL + 1]
+_MINUS_ONE = _WHOLE[_SMALL - 1]
+
+
+def _whole(n: int) -> Fraction:
+    return _WHOLE[n + _SMALL] if -_SMALL <= n <= _SMALL else Fraction(n)
 
 
 def _fraction(x) -> Fraction:
@@ -17,27 +28,14 @@ def _fraction(x) -> Fraction:
     return Fraction(x)
 
 
-# Whole numbers are the common case (TSPTW's distances, coffee's times, coefficients +-1): their sum,
-# difference, product and negation built directly, without Fraction's generic operator dispatch and
-# gcd, and 1 and -1 (most coefficients) as the shared _ONE and _MINUS_ONE, whose negations are
-# recognised by identity (a Fraction operation costs microseconds; the results are the same
-# Fractions, equal and of the same type, whichever path made them).
-def _whole(n: int) -> Fraction:
-    if n == 1:
-        return _ONE
-    if n == -1:
-        return _MINUS_ONE
-    return Fraction(n)
-
-
 def _plus(a: Fraction, b: Fraction) -> Fraction:
-    if a.denominator == 1 and b.denominator == 1:
+    if a.denominator == 1 == b.denominator:
         return _whole(a.numerator + b.numerator)
     return a + b
 
 
 def _minus(a: Fraction, b: Fraction) -> Fraction:
-    if a.denominator == 1 and b.denominator == 1:
+    if a.denominator == 1 == b.denominator:
         return _whole(a.numerator - b.numerator)
     return a - b
 
@@ -47,17 +45,13 @@ def _times(a: Fraction, b: Fraction) -> Fraction:
         return a
     if a is _ONE:
         return b
-    if a.denominator == 1 and b.denominator == 1:
+    if a.denominator == 1 == b.denominator:
         return _whole(a.numerator * b.numerator)
     return a * b
 
 
 def _neg(a: Fraction) -> Fraction:
-    if a is _ONE:
-        return _MINUS_ONE
-    if a is _MINUS_ONE:
-        return _ONE
-    return -a
+    return _whole(-a.numerator) if a.denominator == 1 else -a
 
 
 class Lin:
