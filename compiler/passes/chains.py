@@ -42,13 +42,13 @@ _START_NOW = Lin.var(NOW)  # `now` where a chain starts: substituting it for its
 
 
 def compress(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
-    anchors = _anchors(aut)
+    compressor = _Compressor(aut, _anchors(aut))
     while True:
         deadline.check("grounding")
         try:
-            return _Compressor(aut, anchors).run()
+            return compressor.run()
         except _Split as s:
-            anchors.add(s.node)
+            compressor.split(s.node)
 
 
 class _Split(Exception):
@@ -104,26 +104,41 @@ class Local:
 
 
 class _Compressor:
+    """Walks the ways on from every anchor, in order; a walk that must be cut (`_Split`) makes its node an
+    anchor and the run starts again. The ways from an anchor are kept across runs until a new anchor lies
+    on one of them (a walk depends only on the anchors it passes), so a deep stack cut every 64 actions
+    is walked about once, not once per cut, with the same result as walking everything again."""
+
     def __init__(self, aut: Automaton, anchors: set[int]):
         self.aut = aut
         self.anchors = anchors
+        self.ways: dict[int, tuple[list, set]] = {}  # anchor -> (per edge out: (end, walk) or None, nodes passed)
+
+    def split(self, node: int) -> None:
+        self.anchors.add(node)
+        for a in [a for a, (_, passed) in self.ways.items() if node in passed]:
+            del self.ways[a]
 
     def run(self) -> Automaton:
         old = self.aut.nodes
-        index = {n: i for i, n in enumerate(sorted(self.anchors))}
-        nodes = [Node(index[n], old[n].registers, old[n].ostate, old[n].final, label=old[n].label)
-                 for n in sorted(self.anchors)]
-        for a in sorted(self.anchors):
-            for first in [*old[a].eps, *old[a].acts]:
-                edge = self.segment(a, first)
-                if edge is None:
-                    continue
-                end, walk = edge
-                self.emit(nodes, index[a], index[end], walk)
+        order = sorted(self.anchors)
+        for a in order:
+            if a not in self.ways:
+                passed: set[int] = set()
+                self.ways[a] = ([self.segment(first, passed) for first in [*old[a].eps, *old[a].acts]], passed)
+        index = {n: i for i, n in enumerate(order)}
+        nodes = [Node(index[n], old[n].registers, old[n].ostate, old[n].final, label=old[n].label) for n in order]
+        for a in order:
+            for way in self.ways[a][0]:
+                if way is not None:
+                    end, walk = way
+                    self.emit(nodes, index[a], index[end], walk)
         return Automaton(self.aut.model, nodes, index[self.aut.root], self.aut.effects, self.aut.registers,
                          self.aut.constants, within=self.aut.within)
 
-    def segment(self, start: int, first, local: bool = True):
+    def segment(self, first, passed: set[int], local: bool = True):
+        """The walk from an anchor along `first` to the next anchor: (that anchor, the walk), None when a
+        guard on the way is false; adds the nodes it reaches to `passed`."""
         walk = _Walk(_START_NOW, {}, {}, [], [], [], set(), set(), local)
         edge, steps = first, 0
         nodes, anchors = self.aut.nodes, self.anchors
@@ -132,9 +147,10 @@ class _Compressor:
                 return None
             steps += 1
             node = edge.dst
+            passed.add(node)
             if node in anchors:
                 if local and not walk.chain:  # an action-free path: its bindings are the boundary's own
-                    return self.segment(start, first, local=False)
+                    return self.segment(first, passed, local=False)
                 return node, walk
             if steps >= MAX_CHAIN:
                 raise _Split(node)
