@@ -12,7 +12,9 @@ from hypothesis import strategies as st
 from tgolc.compiler.semantics.linear import Lin, combine, replace
 
 KEYS = st.sampled_from(["x", "y", "z", ("fl", "f", ()), 3])
-NUMS = st.one_of(st.integers(-5, 5), st.fractions(max_denominator=7).filter(lambda f: abs(f) < 10))
+# small whole numbers come from a table of shared Fractions (linear._WHOLE): its edges and beyond
+EDGES = st.sampled_from([1023, 1024, 1025, 2049, -1023, -1024, -1025, -2049, 10**12])
+NUMS = st.one_of(st.integers(-5, 5), st.fractions(max_denominator=7).filter(lambda f: abs(f) < 10), EDGES)
 COEFFS = st.dictionaries(KEYS, NUMS, max_size=4)
 LINS = st.builds(Lin, COEFFS, NUMS)
 
@@ -91,3 +93,11 @@ def test_integer_coefficients_are_fractions_so_that_division_stays_exact():
     _exact(lin)
     assert lin.scale(-1 / lin.coeffs["x"]).coeffs == {"x": -1, "y": 2}
     assert type(lin.scale(-1 / lin.coeffs["x"]).coeffs["y"]) is Fraction
+
+
+def test_whole_numbers_at_the_edges_of_the_table_are_exact():
+    for n in (-1026, -1025, -1024, -1, 0, 1, 1024, 1025, 1026):
+        for lin in (Lin.num(n), Lin.num(n - 1) + Lin.num(1), Lin.num(n + 1) - Lin.num(1), -Lin.num(-n),
+                    combine(0, [(Lin.num(1), n)]), Lin({"x": n}, n) - Lin({"x": n}, 0)):
+            _exact(lin)
+            assert lin.const == n
