@@ -3,27 +3,17 @@ from __future__ import annotations
 
 import argparse
 import errno
-import gc
 import os
 import sys
 
 from tgolc.compiler.arguments import check_output, output_args, positive, seconds, write_output
 from tgolc.compiler.errors import TgolcError
 
-# The cyclic garbage collector's thresholds for one command's process. With the defaults (700, 10, 10) the
-# collector traverses every object ever more often as a large compile builds its model (grounding keeps
-# millions alive, few in cycles): 0.6 of 7 CPU seconds on TSPTW n40. A collection every 100,000 allocations
-# still frees cyclic garbage; refcounting frees the rest at once, as before.
-GC_THRESHOLDS = (100_000, 20, 20)
-
 
 def main(argv: list[str] | None = None) -> int:
-    before = gc.get_threshold()
-    gc.set_threshold(*GC_THRESHOLDS)
-    try:
+    from tgolc.compiler.pipeline import few_collections
+    with few_collections():  # every command, as a compile through the API: the caller's collector as it was after
         return _main(sys.argv[1:] if argv is None else argv)
-    finally:
-        gc.set_threshold(*before)  # called in-process (tests, other programs): their collector as it was
 
 
 def _main(argv: list[str]) -> int:

@@ -30,7 +30,9 @@ program after an executed prefix (compiler/passes/prefix.py).
 """
 from __future__ import annotations
 
+import gc
 import time as _time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,6 +48,12 @@ ENCODINGS = ("auto", "steps", "arcs")
 AUTO_ORDER = ("arcs", "steps")  # `auto`: the first encoding that supports the program and its objective
 _ENCODING_NAMES = {"arcs": "arc", "steps": "step"}
 TIMES = ("earliest", "latest", "robust")  # --times: the policies of runtime/slack.py
+# The cyclic garbage collector's thresholds while a compile runs. With the defaults (700, 10, 10) the collector
+# traverses every live object ever more often as a large compile builds its model (grounding keeps millions
+# alive, few in cycles): a tenth of the CPU time of TSPTW n40. A collection every 100,000 allocations still
+# frees cyclic garbage; refcounting frees the rest at once, as before. (Freezing the automaton after grounding,
+# gc.freeze, gains nothing more: with these thresholds no full collection runs at n40 or n60.)
+COLLECTOR_THRESHOLDS = (100_000, 20, 20)
 
 
 @dataclass(frozen=True)
@@ -85,7 +93,8 @@ def resolve_program(decls, name: str, spec: str | None = None) -> tuple[ir.Model
 
 def load(path: str | Path, spec: str | None = None) -> tuple[ir.Model, Objective]:
     """Passes 1 and 2 for a .gol file (with its includes)."""
-    return resolve_program(parse(path), str(path), spec)
+    with few_collections():
+        return resolve_program(parse(path), str(path), spec)
 
 
 def objective_for(model: ir.Model, spec, path: str | Path | None = None,
@@ -118,10 +127,35 @@ def _objective_spec(spec: str | None):
     return None, parse_string(f"{sense} {expr};", "<--objective>")
 
 
+@contextmanager
+def few_collections():
+    """Run the enclosed work with the collector's thresholds at least COLLECTOR_THRESHOLDS, then put back
+    the caller's. Nested or concurrent uses (threads share the collector) change nothing more: only the
+    outermost raises them, and it restores them only if they are still what it set (a caller that changed
+    them meanwhile keeps its own). A disabled collector (threshold 0) stays disabled."""
+    before = gc.get_threshold()
+    raised = tuple(max(mine, theirs) for mine, theirs in zip(COLLECTOR_THRESHOLDS, before))
+    if before[0] == 0 or raised == before:
+        yield
+        return
+    gc.set_threshold(*raised)
+    try:
+        yield
+    finally:
+        if gc.get_threshold() == raised:
+            gc.set_threshold(*before)
+
+
 # ---------------------------------------------------------------------------------------------
 # the whole compile of a resolved model: passes 3 to 12
 def compile_resolved(model: ir.Model, goal: Objective, options: Options, deadline: Deadline,
                      program: str) -> CompileResult:
+    with few_collections():
+        return _compile_resolved(model, goal, options, deadline, program)
+
+
+def _compile_resolved(model: ir.Model, goal: Objective, options: Options, deadline: Deadline,
+                      program: str) -> CompileResult:
     seconds: dict[str, float] = {}
     t0 = _time.monotonic()
     exact = Executable(model, goal, program, deadline)

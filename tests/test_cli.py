@@ -512,7 +512,7 @@ def test_a_command_runs_with_the_collectors_thresholds_raised_and_restores_them(
     import gc
 
     import tgolc.compiler.api as api
-    from tgolc.compiler.cli import GC_THRESHOLDS
+    from tgolc.compiler.pipeline import COLLECTOR_THRESHOLDS as GC_THRESHOLDS
 
     seen = []
 

@@ -668,3 +668,54 @@ def test_numbers_out_of_highs_range_are_a_clear_error(tmp_path):
     path.write_text(program.replace("MOVE", "3 * now + 3"))
     r = compile_file(path, horizon=141)
     assert r.status == Status.UNKNOWN and not r.bound_proven
+
+
+def test_a_compile_through_the_api_raises_the_collectors_thresholds_and_restores_them(monkeypatch):
+    """Regression (issue 12): with the collector's default thresholds a large compile spent a tenth of its
+    CPU time traversing the objects grounding keeps alive; only the command line raised them. Now the
+    pipeline does, for every caller, and puts the caller's back afterwards."""
+    import gc
+
+    from tgolc.compiler import pipeline
+    seen = []
+    ground = pipeline.automaton
+
+    def automaton(*args, **kwargs):
+        seen.append(gc.get_threshold())
+        return ground(*args, **kwargs)
+    monkeypatch.setattr(pipeline, "automaton", automaton)
+    before = gc.get_threshold()
+    try:
+        gc.set_threshold(700, 10, 10)
+        r = compile_file(ROOT / "examples" / "coffee.gol")
+        assert r.status.value == "optimal" and seen == [pipeline.COLLECTOR_THRESHOLDS]
+        assert gc.get_threshold() == (700, 10, 10)
+    finally:
+        gc.set_threshold(*before)
+
+
+def test_the_collector_is_left_as_the_caller_set_it():
+    """A disabled collector (threshold 0) stays disabled; thresholds higher than the pipeline's stay; a
+    caller (another thread) that changes them during the work keeps its own; nested uses restore once."""
+    import gc
+
+    from tgolc.compiler.pipeline import COLLECTOR_THRESHOLDS, few_collections
+    before = gc.get_threshold()
+    try:
+        gc.set_threshold(0, 10, 10)
+        with few_collections():
+            assert gc.get_threshold() == (0, 10, 10)
+        higher = (COLLECTOR_THRESHOLDS[0] * 2, 10, 10)
+        gc.set_threshold(*higher)
+        with few_collections():
+            assert gc.get_threshold() == (higher[0], COLLECTOR_THRESHOLDS[1], COLLECTOR_THRESHOLDS[2])
+        assert gc.get_threshold() == higher
+        gc.set_threshold(700, 10, 10)
+        with few_collections():
+            with few_collections():
+                assert gc.get_threshold() == COLLECTOR_THRESHOLDS
+            assert gc.get_threshold() == COLLECTOR_THRESHOLDS
+            gc.set_threshold(5000, 10, 10)  # the caller's change, meanwhile
+        assert gc.get_threshold() == (5000, 10, 10)
+    finally:
+        gc.set_threshold(*before)
