@@ -121,6 +121,7 @@ class _Compiled:
     positive: list[tuple]  # fluent literals the guard tests true
     negative: list[tuple]  # ... and false
     adds: tuple  # what taking it makes true
+    checked: list[_Row]  # eps: the rows over known values only (those over reads_dst are the solver's)
 
 
 class StartSearch:
@@ -135,7 +136,8 @@ class StartSearch:
         for e in edges:
             _conjuncts(e.guard)  # raises _Unsupported before any search
         self.compiled: dict[int, _Compiled] = {}  # by edge id, as the search reaches the edges
-        self.positive = {e.eid: self._literals(e)[0] for e in edges}
+        self.literals = {e.eid: self._literals(e) for e in edges}  # (positive, negative)
+        self.positive = {eid: lits[0] for eid, lits in self.literals.items()}
         self.required = self._required()
         self.makers: dict[tuple, list[tuple[object, float]]] = {}
         self.earliest: dict[tuple, float] = {}  # fluent -> the earliest time (timebounds) of an edge that makes it
@@ -200,8 +202,9 @@ class StartSearch:
                 else:
                     writes.append((r, _row(bound.get(r, Lin.var(r)), "=")))
             adds = ()
-        positive, negative = self._literals(e)
-        return _Compiled(rows, writes, reads_dst, positive, negative, adds)
+        positive, negative = self.literals[e.eid]
+        checked = [r for r in rows if not any(s in reads_dst for s, _ in r.terms)]
+        return _Compiled(rows, writes, reads_dst, positive, negative, adds, checked)
 
     def _required(self) -> dict[int, frozenset | None]:
         """For every state, the fluents that every way from it to a final state tests as true (the
@@ -211,7 +214,7 @@ class StartSearch:
         changed = True
         while changed:
             changed = False
-            for n in self.nodes:
+            for n in reversed(self.nodes):  # the fixed point in any order; edges mostly lead to later states
                 if n.final:
                     continue
                 acc: frozenset | None = None
@@ -227,15 +230,16 @@ class StartSearch:
         return req
 
     # ------------------------------------------------------------------ evaluation
-    def _solve(self, rows: list[_Row], value) -> dict | None:
-        """Values for the unknown symbols of rows (value(sym) is a float or None: unknown) that satisfy
+    def _solve(self, rows: list[_Row], given: dict) -> dict | None:
+        """Values for the unknown symbols of rows (those not in `given`, symbol -> float) that satisfy
         them, each unknown as small as the rows allow (TIME first); None if none is found."""
+        eps = self.enc.eps
         known: dict = {}
         pending = []
         for r in rows:
             const, unknown = r.const, []
             for s, c in r.terms:
-                v = value(s)
+                v = given.get(s)
                 if v is None:
                     unknown.append((s, c))
                 else:
@@ -246,12 +250,18 @@ class StartSearch:
             lo: dict = {}
             hi: dict = {}
             for const, unknown, op in pending:
-                if unknown:
-                    rest = [(s, c) for s, c in unknown if s not in known]
-                    const += sum(c * known[s] for s, c in unknown if s in known)
+                if unknown and known:  # what the last round found, put in (summed first, as sum() would)
+                    rest, found = [], 0
+                    for s, c in unknown:
+                        v = known.get(s)
+                        if v is None:
+                            rest.append((s, c))
+                        else:
+                            found += c * v
+                    const += found
                     unknown = rest
                 if not unknown:
-                    margin = self.enc.eps if op == "<" else 0.0
+                    margin = eps if op == "<" else 0.0
                     if (op == "=" and abs(const) > 1e-7) or (op != "=" and const + margin > 1e-7):
                         return None
                     continue
@@ -261,7 +271,7 @@ class StartSearch:
                         known[s] = -const / c
                         progress = True
                         continue
-                    bound = -(const + (self.enc.eps if op == "<" else 0.0)) / c
+                    bound = -(const + (eps if op == "<" else 0.0)) / c
                     if c > 0:
                         hi[s] = min(hi.get(s, float("inf")), bound)
                     else:
@@ -290,6 +300,7 @@ class StartSearch:
         found, stack = [], [(state, env, (), seen)]
         while stack:
             s, regs, path, visited = stack.pop()
+            given = {**regs, NOW: now}  # what the edges' rows read (registers are never NOW or TIME)
             if self.nodes[s].final and self.required[s] is not None:
                 found.append((now, path, None, s))
             for e in self.out.get(s, []):
@@ -304,21 +315,20 @@ class StartSearch:
                 if self.required.get(e.dst) is None:
                     continue
                 if isinstance(e, ActEdge):
-                    move = self._act(e, c, regs, now)
+                    move = self._act(c, regs, given, now)
                     if move is not None:
                         found.append((move[0], (*path, e), move[1], e.dst))
                 else:
-                    after = self._eps(c, regs, now)
+                    after = self._eps(c, regs, given, now)
                     if after is not None:
                         stack.append((e.dst, after, (*path, e), visited | {e.dst}))
         found.sort(key=lambda m: (m[0], m[2] is not None))
         return found
 
-    def _act(self, e, c: _Compiled, regs: dict, now: float) -> tuple[float, dict] | None:
-        """An action edge taken as early as its rows allow: (its time, the destination's registers)."""
-        def before(sym):
-            return now if sym is NOW else None if sym is TIME else regs.get(sym)
-        solved = self._solve(c.rows, before)
+    def _act(self, c: _Compiled, regs: dict, given: dict, now: float) -> tuple[float, dict] | None:
+        """An action edge taken as early as its rows allow: (its time, the destination's registers);
+        `given`: regs and NOW's value."""
+        solved = self._solve(c.rows, given)
         t = None if solved is None else solved.get(TIME)
         if t is None or t < now - _TOL:
             return None
@@ -327,13 +337,14 @@ class StartSearch:
             return now if sym is NOW else t if sym is TIME else solved.get(sym, regs.get(sym))
         return t, self._writes(c, value)
 
-    def _eps(self, c: _Compiled, regs: dict, now: float) -> dict | None:
+    def _eps(self, c: _Compiled, regs: dict, given: dict, now: float) -> dict | None:
         """An action-free edge's destination registers, if its rows over known values hold (rows over what
         it binds or makes fresh are left to the solver)."""
+        if self._solve(c.checked, given) is None:
+            return None
+
         def value(sym):
             return now if sym is NOW else None if sym in c.reads_dst else regs.get(sym)
-        if self._solve([r for r in c.rows if not any(s in c.reads_dst for s, _ in r.terms)], value) is None:
-            return None
         return self._writes(c, value)
 
     @staticmethod
