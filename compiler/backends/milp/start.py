@@ -133,8 +133,7 @@ class StartSearch:
         self.out: dict[int, list] = {}
         for e in edges:
             self.out.setdefault(e.src, []).append(e)
-        for e in edges:
-            _conjuncts(e.guard)  # raises _Unsupported before any search
+        self.conjuncts = {e.eid: _conjuncts(e.guard) for e in edges}  # raises _Unsupported before any search
         self.compiled: dict[int, _Compiled] = {}  # by edge id, as the search reaches the edges
         self.literals = {e.eid: self._literals(e) for e in edges}  # (positive, negative)
         self.positive = {eid: lits[0] for eid, lits in self.literals.items()}
@@ -182,7 +181,7 @@ class StartSearch:
                     const, terms = _expanded(const, terms, values)
             return _Row(const, tuple(terms.items()), op)
 
-        rows = [sub(lin, op) for lin, op in _conjuncts(e.guard)]
+        rows = [sub(lin, op) for lin, op in self.conjuncts[e.eid]]
         writes: list = []
         if isinstance(e, ActEdge):
             if not enc.slack(e):
