@@ -42,9 +42,8 @@ _START_NOW = Lin.var(NOW)  # `now` where a chain starts: substituting it for its
 
 
 def compress(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
-    compressor = _Compressor(aut, _anchors(aut))
+    compressor = _Compressor(aut, _anchors(aut), deadline)
     while True:
-        deadline.check("grounding")
         try:
             return compressor.run()
         except _Split as s:
@@ -109,9 +108,10 @@ class _Compressor:
     on one of them (a walk depends only on the anchors it passes), so a deep stack cut every 64 actions
     is walked about once, not once per cut, with the same result as walking everything again."""
 
-    def __init__(self, aut: Automaton, anchors: set[int]):
+    def __init__(self, aut: Automaton, anchors: set[int], deadline: Deadline = NO_DEADLINE):
         self.aut = aut
         self.anchors = anchors
+        self.deadline = deadline
         self.ways: dict[int, tuple[list, set]] = {}  # anchor -> (per edge out: (end, walk) or None, nodes passed)
 
     def split(self, node: int) -> None:
@@ -124,11 +124,13 @@ class _Compressor:
         order = sorted(self.anchors)
         for a in order:
             if a not in self.ways:
+                self.deadline.check("grounding")  # per anchor walked: a time limit is kept within one walk's cost
                 passed: set[int] = set()
                 self.ways[a] = ([self.segment(first, passed) for first in [*old[a].eps, *old[a].acts]], passed)
         index = {n: i for i, n in enumerate(order)}
         nodes = [Node(index[n], old[n].registers, old[n].ostate, old[n].final, label=old[n].label) for n in order]
         for a in order:
+            self.deadline.check("grounding")
             for way in self.ways[a][0]:
                 if way is not None:
                     end, walk = way
