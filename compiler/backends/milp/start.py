@@ -118,8 +118,9 @@ class _Compiled:
     rows: list[_Row]  # the guard's (and, without a slack, the time equation's) rows
     writes: list[tuple[object, object]]  # (register of the destination, _Row of its value or None: fresh)
     reads_dst: frozenset  # eps: symbols of the rows that are the destination's (bound or fresh here)
-    positive: list[tuple]  # fluent literals the guard tests true
-    negative: list[tuple]  # ... and false
+    positive: frozenset  # fluent literals the guard tests true
+    negative: frozenset  # ... and false
+    never: bool  # the guard tests false a fluent that always holds
     adds: tuple  # what taking it makes true
     checked: list[_Row]  # eps: the rows over known values only (those over reads_dst are the solver's)
 
@@ -203,7 +204,8 @@ class StartSearch:
             adds = ()
         positive, negative = self.literals[e.eid]
         checked = [r for r in rows if not any(s in reads_dst for s, _ in r.terms)]
-        return _Compiled(rows, writes, reads_dst, positive, negative, adds, checked)
+        return _Compiled(rows, writes, reads_dst, frozenset(positive), frozenset(negative) - {None}, None in negative,
+                         adds, checked)
 
     def _required(self) -> dict[int, frozenset | None]:
         """For every state, the fluents that every way from it to a final state tests as true (the
@@ -281,7 +283,7 @@ class StartSearch:
                 continue
             if not left:
                 return known
-            single = {u[0][0] for _, u, _ in left if len(u) == 1}  # an unknown the rows bound on its own
+            single = lo.keys() | hi.keys()  # an unknown a row of `left` bounds on its own (no progress: no single `=`)
             if not single:
                 return None
             pick = TIME if TIME in single else min(single, key=str)  # TIME first, the rest in a fixed order
@@ -307,7 +309,7 @@ class StartSearch:
                 if e.dst in visited or e.dst == state:
                     continue
                 c = self._get(e)
-                if any(g is None or g in made for g in c.negative) or any(g not in made for g in c.positive):
+                if c.never or not c.negative.isdisjoint(made) or not c.positive <= made:
                     continue
                 if e.eid in self.enc.a.group_of and self.enc.a.group_of[e.eid] in taken:
                     continue
