@@ -5,9 +5,10 @@ import contextlib
 import io
 import shutil
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from tgolc.compiler.deadline import Deadline
 from tgolc.runtime.interpreter import InterpretResult, interpret
 from tgolc.runtime.semantics import Limits
 
@@ -55,3 +56,19 @@ def copy_examples(dest: Path) -> Path:
     target = dest / "examples"
     shutil.copytree(ROOT / "examples", target)
     return target
+
+
+@dataclass(frozen=True)
+class ExpiresAfter(Deadline):
+    """A deadline that runs out after `checks` readings by check(): where a pass asks it, not how fast."""
+
+    left_checks: list = field(default_factory=lambda: [0])
+
+    @classmethod
+    def checks(cls, n: int) -> ExpiresAfter:
+        return cls(seconds=1.0, left_checks=[n])
+
+    def check(self, phase: str) -> None:
+        self.left_checks[0] -= 1
+        if self.left_checks[0] < 0:
+            raise self.reached(phase)

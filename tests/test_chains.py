@@ -24,6 +24,7 @@ from tgolc.compiler.semantics.automaton import (
 from tgolc.compiler.semantics.linear import Lin
 
 from tests.cases import COMPILED_CASES
+from tests.support import ExpiresAfter
 
 
 def _walked_again(aut):
@@ -88,20 +89,6 @@ def test_a_constraint_made_ground_by_the_substitution_is_decided():
     assert substitute_residual(r, _nothing, lambda f, key: False) == FALSE
 
 
-class _ExpiresAfter:
-    """A deadline that runs out after `checks` readings of the clock: where a pass checks it, not how fast."""
-
-    def __init__(self, checks: int):
-        self.checks = checks
-
-    def expired(self) -> bool:
-        self.checks -= 1
-        return self.checks < 0
-
-    def check(self, phase: str) -> None:
-        if self.expired():
-            raise TimeLimitReached(f"ran out while {phase}", phase=phase, seconds=1.0)
-
 
 def test_compression_keeps_a_time_limit_inside_a_run_not_only_between_runs():
     """A run walks every anchor; a limit that runs out during it stops it (TSPTW n60: 0.7 s of walking
@@ -109,6 +96,6 @@ def test_compression_keeps_a_time_limit_inside_a_run_not_only_between_runs():
     case = next(c for c in COMPILED_CASES if c.id == "coffee")
     aut = ground(load_model(case.program), horizon=case.horizon)
     assert _cuts(aut) == 0 and len(_anchors(aut)) > 2  # one run, over several anchors
-    compress(aut, deadline=_ExpiresAfter(1_000_000))
+    compress(aut, deadline=ExpiresAfter.checks(1_000_000))
     with pytest.raises(TimeLimitReached):
-        compress(aut, deadline=_ExpiresAfter(1))
+        compress(aut, deadline=ExpiresAfter.checks(1))

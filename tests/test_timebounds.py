@@ -144,3 +144,17 @@ def test_propagation_is_exact():
             ({0: Fraction(1), 1: Fraction(1)}, Fraction(-1), False)]
     assert timebounds._propagate_box(rows, lower, upper)
     assert not timebounds._propagate_box(rows[:2], lower, upper)
+
+
+def test_the_time_bound_keeps_a_time_limit_while_it_gathers_the_rows():
+    """time_bound asks the deadline per control state (TSPTW n60: 1 s of gathering rows without a check
+    was part of a 30 s --time-limit overrun to 36.7 s at load 9)."""
+    from tgolc.compiler.errors import TimeLimitReached
+
+    from tests.cases import COMPILED_CASES
+    from tests.support import ExpiresAfter
+    case = next(c for c in COMPILED_CASES if c.id == "coffee")
+    aut = compress(ground(load_model(case.program), horizon=case.horizon))
+    assert timebounds.time_bound(aut, 9, ExpiresAfter.checks(1_000_000)) == timebounds.time_bound(aut, 9)
+    with pytest.raises(TimeLimitReached):
+        timebounds.time_bound(aut, 9, ExpiresAfter.checks(1))

@@ -145,7 +145,7 @@ def _per_edge(edges: list, start: float, bound: float, solve, deadline: Deadline
     if not edges:
         return []
     deadline.check("bounding times")
-    blocks = _Blocks(edges, start, bound)
+    blocks = _Blocks(edges, start, bound, deadline)
     proven = blocks.plainly_infeasible()  # dropped before the first LP: then usually no elastic LP is needed
     bad = set(proven)
     try:
@@ -177,7 +177,7 @@ class _LPFailed(Exception):
 class _Blocks:
     """The constraints of each edge over its own copy of the symbols, as one LP."""
 
-    def __init__(self, edges: list, start: float, bound: float):
+    def __init__(self, edges: list, start: float, bound: float, deadline: Deadline = NO_DEADLINE):
         self.edges = edges
         self.cols: dict[tuple[int, object], int] = {}
         self.start, self.bound = start, bound
@@ -189,6 +189,8 @@ class _Blocks:
         self._solver = None  # (columns, highspy.Highs) once an objective is asked for
         self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
         for i, e in enumerate(edges):
+            if i % 64 == 0:
+                deadline.check("bounding times")
             here = {NOW: self.col(i, NOW)}  # this block's symbol -> column
 
             def column(s, i=i, here=here) -> int:
@@ -485,12 +487,13 @@ class TimeBound:
         return self.reach * (2.0 + 2.0 * objective_weight * self.ray)
 
 
-def time_bound(aut: Automaton, steps: int) -> TimeBound:
-    """T for executions of at most `steps` steps (one per action edge taken)."""
+def time_bound(aut: Automaton, steps: int, deadline: Deadline = NO_DEADLINE) -> TimeBound:
+    """T for executions of at most `steps` steps (one per action edge taken). `deadline`: checked per
+    control state while the rows are gathered (about 1 s on a 60-customer tour)."""
     start = aut.model.start
     scale = max([Fraction(1)] + list(aut.constants))
     rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
-    found = list(_linear_rows(aut))
+    found = list(_linear_rows(aut, deadline=deadline))
     registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
     pairs, found = _register_sums(aut, found)  # registers w of pairs become their sums w + t (one for one)
     rows = [(lin, op) for lin, op in found if op != "value"]
@@ -565,7 +568,7 @@ def _bounded(reach, rule_of_thumb: float) -> TimeBound:
     return TimeBound(reach, True)
 
 
-def _linear_rows(aut: Automaton, pairs: dict | None = None):
+def _linear_rows(aut: Automaton, pairs: dict | None = None, deadline: Deadline = NO_DEADLINE):
     """Every linear constraint of the automaton as (lin, 'op 0'): a chain's own register copies and the
     slack registers substituted by their values (exact: each is a function of the others), `now` replaced
     by the start where no action can have happened yet, and the registers of `pairs` (`_register_sums`)
@@ -577,6 +580,7 @@ def _linear_rows(aut: Automaton, pairs: dict | None = None):
     start = {NOW: Lin.num(aut.model.start)}
     values: list[Lin] = []
     for n in aut.nodes:
+        deadline.check("bounding times")
         for e in (*n.eps, *n.acts):
             if isinstance(e, ActEdge):
                 found = _eliminated(aut, e, slack[e.eid], values, facts)

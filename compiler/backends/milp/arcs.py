@@ -307,7 +307,7 @@ class ArcEncoder:
         self.max_actions = max_actions
         self.b = Builder(exact)
         model = aut.model
-        self.time_bound, self.bound = proven_box(time_bound(aut, action_bounds(aut)[1] or 0), aut, objective)
+        self.time_bound, self.bound = proven_box(time_bound(aut, action_bounds(aut)[1] or 0, deadline), aut, objective)
         self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows

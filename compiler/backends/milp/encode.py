@@ -341,7 +341,7 @@ class Encoder:
         self.b = Builder(exact)
         model = aut.model
         from tgolc.compiler.passes.timebounds import time_bound
-        self.time_bound, self.bound = proven_box(time_bound(aut, horizon), aut, objective)
+        self.time_bound, self.bound = proven_box(time_bound(aut, horizon, deadline), aut, objective)
         self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         # the state between steps: only what a step (a chain's net effects) can change from its initial value
