@@ -109,3 +109,25 @@ def test_verdict_rules():
     assert verdict("feasible", "377", "378", True).startswith("BUG")
     assert verdict("feasible", "400", "378", True) == "worse than best known"
     assert verdict("unknown", None, "378", True) == "no result"
+
+
+def test_every_pass_the_pass_timer_names_exists():
+    """benchmarks/passes.py leaves out a name the code no longer has: a rename must update its list."""
+    import importlib
+
+    from tgolc.benchmarks.passes import PASSES
+    for module, name in PASSES:
+        owner = importlib.import_module(module)
+        for part in name.split("."):
+            owner = getattr(owner, part)
+        assert callable(owner), (module, name)
+
+
+def test_the_pass_timer_reports_the_passes_of_a_compile():
+    from tgolc.benchmarks.passes import table
+    lines = table(str(Path(__file__).resolve().parents[1] / "examples" / "coffee.gol"), 1)
+    assert lines[0] == "## coffee.gol: optimal 155", lines
+    shown = "\n".join(lines)
+    for name in ("pipeline.load", "ground.ground", "chains.compress", "encode.Encoder.build", "backend._solve_highs",
+                 "pipeline.check"):
+        assert f"`{name}`" in shown, shown
