@@ -215,6 +215,22 @@ def test_the_mip_start_is_the_as_soon_as_possible_tour_and_completes_to_a_soluti
     assert _start_is_feasible(m)
 
 
+def test_the_discrepancy_search_finds_a_start_where_the_depth_first_search_gave_up(monkeypatch):
+    """With no budget for the depth-first search (its share 0: it gives up at once), the limited
+    discrepancy search finds the start. c2 is the earliest move (at 3), but every way on from it is cut
+    (c1's window), so the path takes c1, the second move: one discrepancy, found with k = 1; without
+    improvement it is the depth-first search's own first path."""
+    from tgolc.compiler.backends.milp import start
+
+    d = (("0", "4", "3", "9"), ("4", "0", "2", "5"), ("3", "2", "0", "4"), ("9", "5", "4", "0"))
+    inst = Instance("starts", d, (("0", "100"), ("0", "4"), ("0", "30"), ("0", "30")))
+    monkeypatch.setattr(start, "IMPROVE_STEPS", 0)
+    monkeypatch.setattr(start, "DFS_SHARE", 0.0)
+    m, tour = _start_of(inst)
+    assert tour == ["c1", "c2", "c3", "depot"]
+    assert _start_is_feasible(m)
+
+
 @fixed(20)
 @given(instances(), st.sampled_from(["compact", "standard"]))
 def test_every_mip_start_is_a_tour_the_program_allows(inst, program):

@@ -47,6 +47,7 @@ _SECONDS = 10.0  # CPU seconds before the search gives up (CPU, not wall: on a l
 # 1017); a step costs 40-70 us, and rc_205.2's first path alone took 57816
 IMPROVE_STEPS = 3
 IMPROVE_MOST = 5_000
+DFS_SHARE = 0.5  # of the budgets, for the depth-first search before the limited discrepancy search (search)
 
 
 class _Found(Exception):
@@ -391,17 +392,27 @@ class StartSearch:
         `improve` times as many steps more as the first took, IMPROVE_MOST at most (a branch and bound over
         the same search, for the makespan objective: a move whose least end (_least_end) is not earlier than
         the best path's is not taken). `cpu`: CPU seconds at most; `wall`: wall-clock seconds at most (the
-        command's time limit)."""
-        self.steps, self.stop_steps = 0, _STEPS
-        self.stop_at = (_time.process_time() + cpu, _time.monotonic() + (wall if wall is not None else float("inf")))
+        command's time limit). The depth-first search gets DFS_SHARE of these budgets; if it finds no path
+        in them, a limited discrepancy search (Harvey and Ginsberg, IJCAI 1995) gets the rest: the paths
+        that leave the earliest-first order at most k times, for k = 0, 1, 2, ... (Dumas n40w60.002: the
+        depth-first search finds no path within 10 CPU seconds, that with 2 discrepancies one in 0.35 s)."""
+        wall_end = _time.monotonic() + (wall if wall is not None else float("inf"))
+        cpu_end = _time.process_time() + cpu
+        self.steps, self.stop_steps = 0, int(_STEPS * DFS_SHARE)
+        self.stop_at = (_time.process_time() + cpu * DFS_SHARE,
+                        _time.monotonic() + (wall * DFS_SHARE if wall is not None else float("inf")))
         group_of = self.enc.a.group_of
         trail: list = []  # the edges of the path to the current state
         best: list = []  # [end time, edges, final state] of the best path found
+        cut = [False]  # did the discrepancy limit pass over a move (else the search was complete)?
 
-        def dfs(state, env, now, made, taken, seen, count):
+        def dfs(state, env, now, made, taken, seen, count, left=None):
             if self.steps > self.stop_steps or _time.process_time() > self.stop_at[0] or _time.monotonic() > self.stop_at[1]:
                 raise TimeoutError
-            for t, path, after, dst in self._moves(state, env, now, made, taken, seen):
+            for i, (t, path, after, dst) in enumerate(self._moves(state, env, now, made, taken, seen)):
+                if left is not None and i > left:  # the i-th move in earliest-first order costs i discrepancies
+                    cut[0] = True
+                    return
                 if best and t >= best[0] - _TOL:  # moves come earliest first: none of the rest ends earlier
                     return
                 if after is None:  # a final state at `now`: no way on from here ends earlier
@@ -422,13 +433,27 @@ class StartSearch:
                 if best and self._least_end(dst, t, n_made) >= best[0] - _TOL:
                     continue
                 trail.extend(path)
-                dfs(dst, after, t, n_made, n_taken, seen | {x.dst for x in path}, n_count)
+                dfs(dst, after, t, n_made, n_taken, seen | {x.dst for x in path}, n_count,
+                    None if left is None else left - i)
                 del trail[len(trail) - len(path):]
 
         try:
             dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0)
-        except (_Found, TimeoutError, RecursionError):
+        except (_Found, RecursionError):
             pass
+        except TimeoutError:  # no path within the depth-first search's share: the discrepancy search
+            self.stop_steps, self.stop_at = self.steps + int(_STEPS * (1 - DFS_SHARE)), (cpu_end, wall_end)
+            try:
+                for k in range(len(self.nodes)):
+                    if best:
+                        break
+                    del trail[:]
+                    cut[0] = False
+                    dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0, k)
+                    if not cut[0]:  # nothing passed over: every path was searched
+                        break
+            except (_Found, TimeoutError, RecursionError):
+                pass
         return (best[1], best[2]) if best else None
 
 
