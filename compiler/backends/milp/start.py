@@ -437,23 +437,23 @@ class StartSearch:
                     None if left is None else left - i)
                 del trail[len(trail) - len(path):]
 
-        try:
-            dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0)
-        except (_Found, RecursionError):
-            pass
-        except TimeoutError:  # no path within the depth-first search's share: the discrepancy search
-            self.stop_steps, self.stop_at = self.steps + int(_STEPS * (1 - DFS_SHARE)), (cpu_end, wall_end)
+        def run(left: int | None = None) -> bool:
+            """The search from the root (with at most `left` discrepancies); False when a budget ran out."""
+            del trail[:]
+            cut[0] = False
             try:
-                for k in range(len(self.nodes)):
-                    if best:
-                        break
-                    del trail[:]
-                    cut[0] = False
-                    dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0, k)
-                    if not cut[0]:  # nothing passed over: every path was searched
-                        break
-            except (_Found, TimeoutError, RecursionError):
+                dfs(root, {}, start, frozenset(), frozenset(), frozenset({root}), 0, left)
+            except TimeoutError:
+                return False
+            except (_Found, RecursionError):
                 pass
+            return True
+
+        if not run() and not best:  # no path within the depth-first search's share: the discrepancy search
+            self.stop_steps, self.stop_at = self.steps + int(_STEPS * (1 - DFS_SHARE)), (cpu_end, wall_end)
+            for k in range(len(self.nodes)):
+                if not run(k) or best or not cut[0]:  # out of budget, found, or nothing passed over (all searched)
+                    break
         return (best[1], best[2]) if best else None
 
 
