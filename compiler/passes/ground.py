@@ -67,6 +67,8 @@ from tgolc.compiler.semantics.automaton import (
     ROr,
     TimeSymbol,
     edge_constants,
+    is_false,
+    is_true,
     pi_site,
     r_and,
     r_constraint,
@@ -138,16 +140,6 @@ def world_actions(model: ir.Model, steps) -> dict | None:
 
 
 _PLAIN = (ir.Obj, Register, Fraction, int)  # bindings whose equal values evaluate alike in every state (GroundState)
-
-
-def _is_true(r) -> bool:
-    """r == TRUE (RAnd(())), without the dataclass comparisons: the guards of every edge are tested."""
-    return type(r) is RAnd and not r.args
-
-
-def _is_false(r) -> bool:
-    """r == FALSE (ROr(()))."""
-    return type(r) is ROr and not r.args
 
 
 def _reads_object_fluent(f: ir.Formula, g: _Grounder) -> bool:
@@ -360,7 +352,7 @@ class _Grounder(Evaluator):
             ga, time = m.act
             edge = ActEdge(src, dst, ga, time, m.guard, m.span, effects=m.effects, scopes=(self.scope(src),))
             self.nodes[src].acts.append(edge)
-        elif not _is_false(m.guard):
+        elif not is_false(m.guard):
             edge = Eps(src, dst, m.guard, m.binds, m.span, m.fresh, m.where)
             self.nodes[src].eps.append(edge)
             if m.atomic:
@@ -601,7 +593,7 @@ class _Grounder(Evaluator):
         for edge, _ in list(self.deferred.values()):
             self.guard_now(edge, memo)
         for node in self.nodes:
-            node.eps = [e for e in node.eps if not _is_false(e.guard)]
+            node.eps = [e for e in node.eps if not is_false(e.guard)]
 
     def guard_now(self, e, memo: dict):
         """An edge's guard with its priority condition, computed on first use (a nested `>>`)."""
@@ -620,7 +612,7 @@ class _Grounder(Evaluator):
         parts = [r_and([self.guard_now(e, memo), r_constraint(Lin.var(NOW) - e.time, "<=")]) for e in node.acts]
         for e in node.eps:
             guard = self.guard_now(e, memo)
-            if id(e) in self.atomic or _is_false(guard):
+            if id(e) in self.atomic or is_false(guard):
                 parts.append(guard)
                 continue
             inner = self.can_step(e.dst, memo)
@@ -688,7 +680,7 @@ class _Grounder(Evaluator):
             ga = GroundAction(act, args)
             pre = {**dict(zip(act.params, args)), act.time: TIME}
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
-            if _is_false(guard):
+            if is_false(guard):
                 continue
             new_ostate = self.apply_object_effects(ga, act, ostate)
             base, conditional = self.instantiate_effects(ga, act, ostate)
@@ -697,8 +689,8 @@ class _Grounder(Evaluator):
             # (Automaton.effects, the first state's) carries its own, so every edge's effects are its own
             own = None if self.effects.setdefault(ga, base) == base else base
             for case, effects in self.effect_cases(base, conditional, ostate, time, prog.span):
-                edge_guard = guard if _is_true(case) else r_and([guard, case])  # (r_and would copy a large guard)
-                if not _is_false(edge_guard):
+                edge_guard = guard if is_true(case) else r_and([guard, case])  # (r_and would copy a large guard)
+                if not is_false(edge_guard):
                     out.append(_Move((rest, env2, new_ostate), edge_guard, span=prog.span, atomic=True,
                                      act=(ga, time), effects=own if effects is None else effects))
         return out
@@ -858,23 +850,23 @@ class _Grounder(Evaluator):
         return r_and([RLin(*c) for c in cs])
 
     def both(self, a, b):
-        return b if _is_true(a) else a if _is_true(b) else r_and((a, b))
+        return b if is_true(a) else a if is_true(b) else r_and((a, b))
 
     def conjunction(self, acc, parts: list):
         """`both` folded over the parts, in one r_and (it flattens and keeps the first of equal parts,
         so the result is the fold's)."""
-        rest = [p for p in parts if not _is_true(p)]
-        if not _is_true(acc):
+        rest = [p for p in parts if not is_true(p)]
+        if not is_true(acc):
             rest.insert(0, acc)
         return r_and(rest) if len(rest) > 1 else rest[0] if rest else TRUE
 
     def negation(self, alternatives: list, span):
         r = r_not(alternatives[0]) if len(alternatives) == 1 else r_and([r_not(g) for g in alternatives])
-        return None if _is_false(r) else r
+        return None if is_false(r) else r
 
     def every(self, cases, f, env0, state):
         r = r_and([r_or([g for _, g in self._holds(f, c, state)]) for c in cases])
-        if not _is_false(r):
+        if not is_false(r):
             yield env0, r
 
     def conj(self, args, i: int, env, state: GroundState, acc):
@@ -942,7 +934,7 @@ class _Grounder(Evaluator):
             yield {**env, **delta}, g
 
     def static_true(self, f, env, ostate) -> bool:
-        return any(_is_true(g) for _, g in self.holds(f, env, GroundState(ostate)))
+        return any(is_true(g) for _, g in self.holds(f, env, GroundState(ostate)))
 
     def decided(self, f, env, ostate) -> bool | None:
         """A condition the tables and the object state decide (no fluent, `now` or time in it): True or
@@ -950,9 +942,9 @@ class _Grounder(Evaluator):
         if isinstance(f, ir.TrueF):  # most effects have no condition
             return True
         found = [g for _, g in self.holds(f, env, GroundState(ostate))]
-        if any(_is_true(g) for g in found):
+        if any(is_true(g) for g in found):
             return True
-        return False if all(_is_false(g) for g in found) else None
+        return False if all(is_false(g) for g in found) else None
 
     # ------------------------------------------------------------------ checks
     def check_eps_acyclic(self) -> None:
