@@ -44,16 +44,18 @@ def compile_model(model: ir.Model, *, horizon: int | None = None, objective: str
                   solver: str = "HIGHS", time_limit: float | None = None, gap: float = 0.0,
                   threads: int | None = None, emit_model: str | None = None, check: bool = True,
                   path: str | Path | None = None, text: str | None = None, encoding: str = "auto",
-                  deadline: Deadline | None = None, times: str = "earliest", slack: bool = False) -> CompileResult:
+                  deadline: Deadline | None = None, times: str = "earliest", slack: bool = False,
+                  exact_search: bool = True) -> CompileResult:
     """`time_limit` (seconds) bounds every phase; `deadline` instead, when the caller's clock started
     earlier (the command line starts it before it reads the program). `objective`: an Objective (as
     load_program resolves it), or its text; an expression is resolved against the program's
     declarations, read again from `path` or `text` (a model does not keep them: load_program reads the
     file once). `times`, `slack`: the schedule re-timed by policy (runtime/slack.py) and each action's
-    range, in result.notes and result.slack."""
+    range, in result.notes and result.slack. `exact_search` False: the arc model's MILP answers even where the
+    exact search over it would prove the answer (compiler/backends/milp/labels.py; for comparing the two)."""
     deadline = deadline or Deadline.after(time_limit)
     model, goal = pipeline.objective_for(model, objective, path, text)
-    options = Options(horizon, solver, gap, threads, emit_model, check, encoding, times, slack)
+    options = Options(horizon, solver, gap, threads, emit_model, check, encoding, times, slack, exact_search)
     return pipeline.compile_resolved(model, goal, options, deadline, str(path or model.path))
 
 

@@ -69,6 +69,7 @@ class Options:
     encoding: str = "auto"
     times: str = "earliest"
     slack: bool = False
+    exact_search: bool = True  # False: the arc model's MILP answers even where the exact search proves (labels.py)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -345,14 +346,61 @@ class _Run:
     def arcs(self, bounds: Bounds):
         from tgolc.compiler.backends.milp.arcs import encode_arcs
         horizon = self.options.horizon
-        milp = self.encoded(encode_arcs, self.aut, self.goal, horizon)
         bounded = horizon is None or (bounds.most_actions is not None and horizon >= bounds.most_actions)
-        result, actions = self.answer(milp, horizon, bounded,
-                                      lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
-                                                          pruning=self.pruning))
+        outcome = self.exact_search() if self.options.exact_search else None
+        proven = self.proven_answer(outcome, horizon, bounded) if outcome is not None else None
+        if proven is not None:
+            result, actions = proven
+        else:
+            milp = self.encoded(encode_arcs, self.aut, self.goal, horizon, start_path=outcome)
+            result, actions = self.answer(milp, horizon, bounded,
+                                          lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
+                                                              pruning=self.pruning))
         if self.aut.within is not None:  # every path of the automaton: every execution of at most `within` actions
             result.horizon = horizon if horizon is not None else self.aut.within
         result.message = _message(result, [(result.horizon, result.horizon)] if result.horizon is not None else [])
+        if proven is not None:
+            result.message += f"; {result.stats['proof']}"
+        return result, actions
+
+    def exact_search(self):
+        """The exact search over the arc model (backends/milp/labels.py): its Outcome, or None where it
+        proves nothing (the program or objective is outside it: labels.refusal says why)."""
+        from tgolc.compiler.backends.milp import labels
+        from tgolc.compiler.backends.milp.arcs import ArcEncoder
+
+        t = _time.monotonic()
+        enc = ArcEncoder(self.aut, self.goal, self.options.horizon, deadline=self.deadline, times=False)
+        found = labels.search(enc, self.goal, self.options.horizon, self.deadline)
+        self.seconds["exact_search"] = _time.monotonic() - t
+        return None if isinstance(found, str) else found
+
+    def proven_answer(self, outcome, horizon: int | None, bounded: bool):
+        """(result, actions) when the exact search's outcome is a proof the answer can rest on, else None:
+        it ran out of budget; --emit-model asks for the model the answer comes from (then the search gives
+        only the start); or its schedule, timed exactly by the reference semantics, is not the value the
+        search found (a defect of the search: the MILP answers instead, and nothing rests on the search)."""
+        from tgolc.compiler.semantics.automaton import ActEdge, Decoded
+
+        if not outcome.proven or self.options.emit_model:
+            return None
+        status = Status.OPTIMAL if outcome.path is not None else Status.INFEASIBLE
+        stats = {"encoding": "arcs", "proof": f"proven by the exact search over the arc model, {outcome.labels} labels",
+                 "labels": outcome.labels}
+        result = CompileResult(status, horizon, self.goal.name, stats=stats, seconds=self.seconds,
+                               provably_bounded=bounded and self.aut.within is None)
+        if outcome.path is None:
+            return result, None
+        actions = Decoded(e for e in outcome.path if isinstance(e, ActEdge))  # as ArcModel.decode gives them
+        result.milp_objective = float(outcome.value)
+        if self.executable is not None and self.goal.kind == ObjectiveKind.MAKESPAN:
+            from tgolc.runtime.search import TimeUp
+            try:
+                retimed = self.executable.retime(actions, result.milp_objective)
+            except TimeUp:
+                retimed = None
+            if retimed is None or retimed.objective != outcome.value:
+                return None
         return result, actions
 
     def answer(self, milp, horizon: int | None, bounded: bool, closure):

@@ -293,8 +293,13 @@ class ArcModel(MilpModel):
 
 class ArcEncoder:
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
-                 deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True):
+                 deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True,
+                 start_path=None, times: bool = True):
+        """`start_path`: the exact search's outcome (labels.Outcome) when it ran, whose path (if any) is the
+        MIP start instead of the float search's; `times` False: no time bounds (bound_times), for the exact
+        search, which reads only the analysis and the substitutions."""
         self.args = (aut, objective, max_actions, margin, deadline)
+        self.start_path = start_path
         self.pruning = pruning  # False: the exact path's model, no arc dropped on a float bound (encode.exact_times)
         self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         self.deadline = deadline
@@ -307,13 +312,10 @@ class ArcEncoder:
         self.max_actions = max_actions
         self.b = Builder(exact)
         model = aut.model
-        self.time_bound, self.bound = proven_box(time_bound(aut, action_bounds(aut)[1] or 0, deadline), aut, objective)
-        self.b.box = (-Fraction(self.bound), Fraction(self.bound))
         self.start = float(model.start)
         self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows
-        self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
-        if not pruning:
-            self.times = exact_times(self.times, self.bound)
+        if times:
+            self.bound_times()
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
@@ -324,6 +326,15 @@ class ArcEncoder:
         for n in aut.nodes:
             for e in (*n.eps, *n.acts):
                 self.ways_in.setdefault(e.dst, []).append(e)
+
+    def bound_times(self) -> None:
+        """The time bound and each edge's time bounds (passes/timebounds.py), which the model's columns need."""
+        aut, objective, _, _, deadline = self.args
+        self.time_bound, self.bound = proven_box(time_bound(aut, action_bounds(aut)[1] or 0, deadline), aut, objective)
+        self.b.box = (-Fraction(self.bound), Fraction(self.bound))
+        self.times, self.ranges = edge_bounds(aut, self.start, self.bound, deadline)
+        if not self.pruning:
+            self.times = exact_times(self.times, self.bound)
 
     # ----------------------------------------------------------------- columns
     def time_of(self, source) -> int | float:
@@ -571,8 +582,12 @@ class ArcEncoder:
         selector and final at 0 (the solver completes the continuous columns); None when none is found."""
         from tgolc.compiler.backends.milp.start import first_path
 
-        left = self.deadline.left()  # a quarter of what is left of the command's time limit, at most
-        found = first_path(self, edges, self.aut.root, self.start, self.max_actions, None if left is None else left / 4)
+        if self.start_path is not None:  # the exact search ran (and ran out of budget): its best path, if any
+            found = None if self.start_path.path is None else (self.start_path.path, self.start_path.final)
+        else:
+            left = self.deadline.left()  # a quarter of what is left of the command's time limit, at most
+            found = first_path(self, edges, self.aut.root, self.start, self.max_actions,
+                               None if left is None else left / 4)
         if found is None:
             return None
         path, end = found
@@ -742,7 +757,8 @@ def _shown(e) -> str:
 
 
 def encode_arcs(aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
-                deadline: Deadline = NO_DEADLINE, pruning: bool = True) -> ArcModel:
+                deadline: Deadline = NO_DEADLINE, pruning: bool = True, start_path=None) -> ArcModel:
     """The arc MILP of the program's executions (supports(aut, objective) must be None); `margin` 0: strict
-    inequalities relaxed to <= (a relaxation: if it is infeasible, so is the program)."""
-    return ArcEncoder(aut, objective, max_actions, margin, deadline, pruning=pruning).build()
+    inequalities relaxed to <= (a relaxation: if it is infeasible, so is the program); `start_path`: the
+    exact search's outcome, whose best path is the MIP start (ArcEncoder)."""
+    return ArcEncoder(aut, objective, max_actions, margin, deadline, pruning=pruning, start_path=start_path).build()

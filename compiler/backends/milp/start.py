@@ -114,6 +114,31 @@ def _literals(guard) -> list[RLit]:
     return []
 
 
+def required(nodes, out: dict[int, list], positive: dict[int, list]) -> dict[int, frozenset | None]:
+    """For every state, the fluents that every way from it to a final state tests as true (the greatest
+    solution of req(s) = {} at a final state, else the intersection over its edges e (`out`) of e's
+    positive literals (`positive`, by edge id) and req(e.dst)); None: no way on reaches a final state.
+    Exact (no time is read): the exact search (labels.py) prunes by it too."""
+    req: dict[int, frozenset | None] = {n.index: (frozenset() if n.final else None) for n in nodes}
+    changed = True
+    while changed:
+        changed = False
+        for n in reversed(nodes):  # the fixed point in any order; edges mostly lead to later states
+            if n.final:
+                continue
+            acc: frozenset | None = None
+            for e in out.get(n.index, []):
+                below = req[e.dst]
+                if below is None:
+                    continue
+                mine = below | frozenset(positive[e.eid])
+                acc = mine if acc is None else acc & mine
+            if acc != req[n.index]:
+                req[n.index] = acc
+                changed = True
+    return req
+
+
 @dataclass
 class _Compiled:
     rows: list[_Row]  # the guard's (and, without a slack, the time equation's) rows
@@ -139,7 +164,7 @@ class StartSearch:
         self.compiled: dict[int, _Compiled] = {}  # by edge id, as the search reaches the edges
         self.literals = {e.eid: self._literals(e) for e in edges}  # (positive, negative)
         self.positive = {eid: lits[0] for eid, lits in self.literals.items()}
-        self.required = self._required()
+        self.required = required(self.nodes, self.out, self.positive)
         self.makers: dict[tuple, list[tuple[object, float]]] = {}
         self.earliest: dict[tuple, float] = {}  # fluent -> the earliest time (timebounds) of an edge that makes it
         for e in edges:
@@ -207,29 +232,6 @@ class StartSearch:
         checked = [r for r in rows if not any(s in reads_dst for s, _ in r.terms)]
         return _Compiled(rows, writes, reads_dst, frozenset(positive), frozenset(negative) - {None}, None in negative,
                          adds, checked)
-
-    def _required(self) -> dict[int, frozenset | None]:
-        """For every state, the fluents that every way from it to a final state tests as true (the
-        greatest solution of req(s) = {} at a final state, else the intersection over its edges e of
-        e's positive literals and req(e.dst)); None: no way on reaches a final state."""
-        req: dict[int, frozenset | None] = {n.index: (frozenset() if n.final else None) for n in self.nodes}
-        changed = True
-        while changed:
-            changed = False
-            for n in reversed(self.nodes):  # the fixed point in any order; edges mostly lead to later states
-                if n.final:
-                    continue
-                acc: frozenset | None = None
-                for e in self.out.get(n.index, []):
-                    below = req[e.dst]
-                    if below is None:
-                        continue
-                    mine = below | frozenset(self.positive[e.eid])
-                    acc = mine if acc is None else acc & mine
-                if acc != req[n.index]:
-                    req[n.index] = acc
-                    changed = True
-        return req
 
     # ------------------------------------------------------------------ evaluation
     def _solve(self, rows: list[_Row], given: dict) -> dict | None:

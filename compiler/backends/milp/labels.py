@@ -1,0 +1,468 @@
+"""The exact search over the arc model: a proof of the optimum (makespan) or of there being no execution,
+for the programs in arc form whose every edge's feasible times only shrink as `now` grows.
+
+In: an ArcEncoder (its analysis, once-groups and substitutions; its time bounds are not read) of a
+program in arc form, the objective `makespan` or `none`, and the most actions (the horizon) or None.
+Out: an `Outcome`: `proven` with the path that is the optimum (or any execution, for `none`), or with
+no path (no execution within the horizon); or not proven (a budget ran out), with the best path found,
+which the MILP then gets as its start (backend.py passes it to HiGHS).
+
+When it applies (`refusal` says why not). Every edge's rows, after ArcEncoder's substitutions (the
+chain's bindings, the slack solved from the time equation), are over TIME and NOW only; written as
+`a*TIME + b*NOW + c <= 0` (an equality is two such rows; a strict `<`, `!=` or a disjunction is refused):
+
+  - a < 0 (a lower bound on the time, `TIME >= r*NOW + l`) needs b >= 0: the bound rises with now;
+  - a = 0 (a test of now alone) needs b >= 0: `now <= q`;
+  - a > 0 (an upper bound, `TIME <= s*NOW + u`) either has b >= 0 (the bound falls with now), or rises
+    no faster than every lower bound of the edge, `TIME >= NOW` included (s <= r): `time = now + 45`.
+
+Then, for now1 <= now2 and a time T2 the edge allows at now2, the least time the edge allows at now1,
+T1 = max of its lower bounds at now1, exists and T1 <= T2: every lower bound is no higher at now1, so
+T1 <= T2 <= each falling upper bound at now2 <= at now1; a rising upper bound u_j and a lower bound l_i
+differ at now1 by (l_i - u_j)(now2) - (r_i - s_j)(now2 - now1) <= 0; `now <= q` holds at now1 too.
+Along any execution, taking every edge at the least time its rows allow given the last action's time
+(times never decrease: TIME >= NOW on every action) is therefore an execution too (induction over its
+edges; action-free edges do not change now and their tests only hold more at an earlier now), with
+the same edges, hence the same actions, fluents and once-groups, and every time no later. Registers
+are read by no row, so they do not matter; fluent literals are decided by the fluents made. So:
+
+  - the makespan (the last action's time, `now` at the final state) and `none` lose nothing when each
+    edge is taken at its least time;
+  - a label (state, fluents true, once-groups taken, time, actions) dominates another at the same
+    (state, fluents, groups) whose time and actions (with a horizon) are no smaller: each way on from
+    the other is a way on from it, as early or earlier, with no more actions.
+
+The search: depth first from the root, moves earliest first (the first path found is the as-soon-as-
+possible schedule of the nearest-in-time choices), a memo of the labels reached per (state, fluents,
+groups), and a branch and bound for the makespan. A label is cut only by exact arguments: dominance; a
+fluent that every way on tests true (start.required), false now, whose makers' latest times (their
+own rows' upper bounds at the start, exact) are all before now (times never decrease); a lower bound
+(now, and for each such fluent its makers' earliest time, their lower bounds at the start) no better
+than the best path found. When the search ends within its budget, its best path is optimal over every
+path of the automaton within the horizon, and no path means no execution within it.
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from tgolc.compiler.deadline import NO_DEADLINE, Deadline
+from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
+
+LABELS = 400_000  # label expansions before the search gives up (counted: the same answer at any load)
+TIME_SHARE = 0.25  # of what is left of --time-limit, at most, for the search
+CHECK_EVERY = 256  # label expansions between readings of the deadline
+OBJECTIVES = ("makespan", "none")
+
+
+class Refused(Exception):
+    """The program or objective is outside what the search proves (the message says why)."""
+
+
+@dataclass
+class Outcome:
+    """What the search found: `proven` (the path is optimal, or no path exists within the horizon) or a
+    budget ran out (`path`: the best found, or None); `value`: the path's makespan (exact)."""
+
+    proven: bool
+    path: list | None
+    final: int | None
+    value: Fraction | None
+    labels: int
+    why_stopped: str = ""
+
+
+def _exact(x) -> Fraction | int:
+    """An int for a whole number (int and Fraction compare and add exactly; ints are faster)."""
+    if type(x) is int:
+        return x
+    if type(x) is not Fraction:
+        x = Fraction(x)
+    return x.numerator if x.denominator == 1 else x
+
+
+def _quotient(x, y) -> Fraction | int:
+    """x / y exactly (ints when it is whole)."""
+    if y == 1:
+        return x
+    if y == -1:
+        return -x
+    return _exact(Fraction(x) / y)
+
+
+@dataclass
+class _Edge:
+    """An edge's rows as bounds on its time given now: TIME >= r*now + l for (r, l) in lower, TIME <= s*now + u
+    for (s, u) in upper, now <= q for q in tests; its literals, effects and once-group as bit masks."""
+
+    act: bool
+    lower: list = field(default_factory=list)
+    upper: list = field(default_factory=list)
+    tests: list = field(default_factory=list)
+    never: bool = False
+    positive: int = 0
+    negative: int = 0
+    adds: int = 0
+    dels: int = 0
+    group: int = 0  # the once-group's bit, 0 for none
+    actions: int = 0
+
+    def least(self, now):
+        """The least time the rows allow at `now` (None: none)."""
+        t = now
+        for r, c in self.lower:
+            v = r * now + c
+            if v > t:
+                t = v
+        for s, u in self.upper:
+            if t > s * now + u:
+                return None
+        return t
+
+    def passes(self, now) -> bool:
+        return all(now <= q for q in self.tests)
+
+    def earliest(self, start):
+        """A lower bound on its time in any execution (lower bounds rise with now, now >= start)."""
+        t = start
+        for r, c in self.lower:
+            t = max(t, r * start + c)
+        return t
+
+    def latest(self, start):
+        """An upper bound on its time in any execution (None: none): the falling upper bounds at the start."""
+        ends = [s * start + u for s, u in self.upper if s <= 0]
+        return min(ends) if ends else None
+
+
+def refusal(enc, objective, max_actions: int | None = None) -> str | None:
+    """None when the search proves its answers for this program and objective, else why not."""
+    try:
+        LabelSearch(enc, objective, max_actions)
+    except Refused as e:
+        return str(e)
+    return None
+
+
+class LabelSearch:
+    """The search over one ArcEncoder's automaton (module docstring); raises Refused."""
+
+    def __init__(self, enc, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
+        from tgolc.compiler.backends.milp.arcs import _initially
+        from tgolc.compiler.backends.milp.start import required
+
+        kind = str(objective[0])
+        if kind not in OBJECTIVES:
+            raise Refused(f"the objective {kind} is not one the exact search proves (only makespan and none)")
+        self.makespan = kind == "makespan"
+        self.enc, self.aut, self.max_actions, self.deadline = enc, enc.aut, max_actions, deadline
+        self.start = _exact(self.aut.model.start)
+        nodes = self.aut.nodes
+        edges = [e for n in nodes for e in (*n.eps, *n.acts)]
+        self.bit: dict[tuple, int] = {}
+        for e in edges:
+            for lit in _guard_literals(e.guard):
+                self.bit.setdefault((lit.fluent, lit.key), 1 << len(self.bit))
+        self.initial = sum(b for g, b in self.bit.items() if _initially(self.aut, g))
+        groups = {g for g in enc.a.group_of.values()}
+        self.group_bit = {g: 1 << i for i, g in enumerate(sorted(groups))}
+        self.edges = {e.eid: self._compile(e) for e in edges}
+        self.out: dict[int, list] = {}
+        for e in edges:
+            self.out.setdefault(e.src, []).append(e)
+        positive = {e.eid: [g for g in self._positive(e)] for e in edges}
+        self.required = required(nodes, self.out, positive)
+        self._bounds_of_fluents(edges)
+
+    # ------------------------------------------------------------------ the rows, compiled (or refused)
+    def _compile(self, e) -> _Edge:
+        enc, act = self.enc, isinstance(e, ActEdge)
+        c = _Edge(act)
+        rows = [(lin, op) for lin, op in _conjuncts(e.guard, e)]
+        slack = enc.slack(e) if act else {}
+        if act and not slack:  # with a slack, time = e.time is what defines it (ArcEncoder.slack)
+            rows.append((e.time - _var_time(), "="))
+        values = _substitutions(enc.bindings(e), slack)
+        allowed = (NOW, TIME) if act else (NOW,)
+        for lin, op in rows:
+            terms, const = _substituted(lin, values)
+            extra = [s for s in terms if s not in allowed]
+            if extra:
+                raise Refused(f"a row of edge {_shown(e)} reads {', '.join(sorted(map(str, extra)))} (after its "
+                              "substitutions): the search takes edges at their least time and keeps no register")
+            a, b = terms.get(TIME, 0), terms.get(NOW, 0)
+            self._row(c, e, a, b, const)
+            if op == "=":
+                self._row(c, e, -a, -b, -const)
+        if act:
+            c.lower.append((1, 0))  # TIME >= NOW: action times never decrease
+            least = min(r for r, _ in c.lower)
+            for s, _ in c.upper:
+                if s > least:
+                    raise Refused(f"edge {_shown(e)}'s latest time rises with now faster than its earliest time "
+                                  "(a no-wait equality `time = now + d` with a window): an earlier label may be unable "
+                                  "to take it")
+            eff = e.effects or self.aut.effects[e.action]
+            c.adds = sum(self.bit[g] for g in eff.adds if g in self.bit)
+            c.dels = sum(self.bit[g] for g in eff.dels if g in self.bit)
+            c.actions = len(e.actions)
+            grp = enc.a.group_of.get(e.eid)
+            c.group = 0 if grp is None else self.group_bit[grp]
+        for lit in _guard_literals(e.guard):
+            b = self.bit[(lit.fluent, lit.key)]
+            if lit.positive:
+                c.positive |= b
+            else:
+                c.negative |= b
+        return c
+
+    @staticmethod
+    def _row(c: _Edge, e, a, b, k) -> None:
+        """a*TIME + b*NOW + k <= 0 into c's bounds, or Refused."""
+        if a < 0:
+            if b < 0:
+                raise Refused(f"edge {_shown(e)}'s earliest time falls as now grows")
+            c.lower.append((_quotient(b, -a), _quotient(k, -a)))
+        elif a > 0:
+            c.upper.append((_quotient(-b, a), _quotient(-k, a)))
+        elif b > 0:
+            c.tests.append(_quotient(-k, b))
+        elif b < 0:
+            raise Refused(f"edge {_shown(e)} tests `now >= c`, which a later label passes and an earlier one may not")
+        elif k > 0:
+            c.never = True
+
+    def _positive(self, e) -> list:
+        """The fluents e's guard tests true that are not true from the start (start.required's `positive`)."""
+        from tgolc.compiler.backends.milp.arcs import _initially
+        return [(lit.fluent, lit.key) for lit in _guard_literals(e.guard)
+                if lit.positive and not _initially(self.aut, (lit.fluent, lit.key))]
+
+    def _bounds_of_fluents(self, edges: list) -> None:
+        """Per state, the fluents still required as (bit, latest time of a maker) by latest time, and as
+        (bit, earliest time of a maker) latest first: the dead test and the lower bound read the first
+        not made yet."""
+        latest: dict[tuple, object] = {}
+        earliest: dict[tuple, object] = {}
+        unbounded = object()
+        for e in edges:
+            c = self.edges[e.eid]
+            if not c.act or c.never:
+                continue
+            for g in (e.effects or self.aut.effects[e.action]).adds:
+                if g not in self.bit:
+                    continue
+                t = c.latest(self.start)
+                before = latest.get(g)
+                latest[g] = unbounded if t is None or before is unbounded else t if before is None else max(before, t)
+                s = c.earliest(self.start)
+                earliest[g] = s if g not in earliest else min(earliest[g], s)
+        self.dead_order: dict[int, list] = {}
+        self.bound_order: dict[int, list] = {}
+        for n, need in self.required.items():
+            if not need:
+                continue
+            # a fluent nothing makes can never be made: latest time -infinity (None sorts it first)
+            dead = [(self.bit[g], latest.get(g)) for g in need if latest.get(g) is not unbounded]
+            dead.sort(key=lambda x: (x[1] is not None, x[1] if x[1] is not None else 0))
+            self.dead_order[n] = dead
+            bound = [(self.bit[g], earliest[g]) for g in need if g in earliest]
+            bound.sort(key=lambda x: -x[1])
+            self.bound_order[n] = bound
+
+    # ------------------------------------------------------------------ the search
+    def _dead(self, state: int, now, made: int) -> bool:
+        if self.required.get(state) is None:
+            return True
+        for bit, latest in self.dead_order.get(state, ()):
+            if not made & bit:
+                return latest is None or latest < now
+        return False
+
+    def _least_end(self, state: int, now, made: int):
+        for bit, earliest in self.bound_order.get(state, ()):
+            if not made & bit:
+                return max(now, earliest)
+        return now
+
+    def _moves(self, state: int, now, made: int, taken: int) -> list:
+        """(time, edges, destination, False) for every action edge reachable from `state` through action-free
+        edges that can be taken (at its least time), and (now, edges, the state, True) for every final state
+        so reached; earliest first, a final state before an action at the same time."""
+        found, stack = [], [(state, (), {state})]
+        nodes, out, edges, required = self.aut.nodes, self.out, self.edges, self.required
+        while stack:
+            s, path, seen = stack.pop()
+            if nodes[s].final:
+                found.append((now, path, s, True))
+            for e in out.get(s, ()):
+                if e.dst in seen or required.get(e.dst) is None:
+                    continue
+                c = edges[e.eid]
+                if c.never or c.positive & ~made or c.negative & made or c.group & taken or not c.passes(now):
+                    continue
+                if c.act:
+                    t = c.least(now)
+                    if t is not None:
+                        found.append((t, (*path, e), e.dst, False))
+                else:
+                    stack.append((e.dst, (*path, e), seen | {e.dst}))
+        found.sort(key=lambda m: (m[0], not m[3]))
+        return found
+
+    def _dominated(self, memo: dict, key, t, count: int) -> bool:
+        """Is a label at `key` with time t and `count` actions dominated by one reached before? If not, it
+        is recorded (and those it dominates dropped)."""
+        if self.max_actions is None:
+            before = memo.get(key)
+            if before is not None and before <= t:
+                return True
+            memo[key] = t
+            return False
+        labels = memo.setdefault(key, [])
+        if any(t0 <= t and c0 <= count for t0, c0 in labels):
+            return True
+        labels[:] = [(t0, c0) for t0, c0 in labels if not (t <= t0 and count <= c0)] + [(t, count)]
+        return False
+
+    def run(self, labels: int = LABELS, seconds: float | None = None) -> Outcome:
+        """The search from the root, at most `labels` label expansions and `seconds` wall-clock seconds."""
+        stop = _time.monotonic() + seconds if seconds is not None else None
+        root = self.aut.root
+        memo: dict = {}
+        best: list = []  # [value, edges, final state]
+        trail: list = []
+        expanded = 0
+        # a frame: (its moves, the next one's index, made, taken, count, the trail's length at the frame)
+        frames = [(self._moves(root, self.start, self.initial, 0), 0, self.initial, 0, 0, 0)]
+        while frames:
+            moves, i, made, taken, count, depth = frames[-1]
+            if i >= len(moves):
+                frames.pop()
+                del trail[depth:]
+                continue
+            frames[-1] = (moves, i + 1, made, taken, count, depth)
+            t, path, dst, final = moves[i]
+            del trail[depth:]
+            if best and self.makespan and t >= best[0]:  # earliest first: no later move ends earlier
+                frames[-1] = (moves, len(moves), made, taken, count, depth)
+                continue
+            if final:  # a final state at now: no way on from here ends earlier
+                best[:] = [t, [*trail, *path], dst]
+                if not self.makespan:
+                    return Outcome(True, best[1], best[2], best[0], expanded)
+                frames[-1] = (moves, len(moves), made, taken, count, depth)
+                continue
+            e = path[-1]
+            c = self.edges[e.eid]
+            n_count = count + c.actions
+            if self.max_actions is not None and n_count > self.max_actions:
+                continue
+            n_made = (made & ~c.dels) | c.adds
+            n_taken = taken | c.group
+            if self._dead(dst, t, n_made):
+                continue
+            if best and self._least_end(dst, t, n_made) >= best[0]:
+                continue
+            if self._dominated(memo, (dst, n_made, n_taken), t, n_count):
+                continue
+            expanded += 1
+            if expanded % CHECK_EVERY == 0:
+                self.deadline.check("searching the arc model exactly")
+                if stop is not None and _time.monotonic() > stop:
+                    return self._out_of_budget(best, expanded, "time")
+            if expanded > labels:
+                return self._out_of_budget(best, expanded, "labels")
+            trail.extend(path)
+            frames.append((self._moves(dst, t, n_made, n_taken), 0, n_made, n_taken, n_count, len(trail)))
+        if best:
+            return Outcome(True, best[1], best[2], best[0], expanded)
+        return Outcome(True, None, None, None, expanded)
+
+    @staticmethod
+    def _out_of_budget(best: list, expanded: int, why: str) -> Outcome:
+        if best:
+            return Outcome(False, best[1], best[2], best[0], expanded, why)
+        return Outcome(False, None, None, None, expanded, why)
+
+
+def _var_time():
+    from tgolc.compiler.semantics.linear import Lin
+    return Lin.var(TIME)
+
+
+def _terms(lin) -> tuple[dict, object]:
+    return {s: _exact(c) for s, c in lin.coeffs.items()}, _exact(lin.const)
+
+
+def _substitutions(bindings: dict, slack: dict) -> dict:
+    """ArcEncoder.lin's substitutions composed (the chain's bindings, then the slack), as symbol -> (terms,
+    constant) in exact numbers: a row is then one pass over its terms (_substituted)."""
+    values = {r: _terms(v) for r, v in slack.items()}
+    for r, v in bindings.items():
+        values[r] = _substituted(v, values)
+    return values
+
+
+def _substituted(lin, values: dict) -> tuple[dict, object]:
+    """lin with `values` (symbol -> (terms, constant)) put in: (terms, constant), exact, no zero term."""
+    terms: dict = {}
+    const = _exact(lin.const)
+    for sym, c in lin.coeffs.items():
+        c = _exact(c)
+        found = values.get(sym)
+        if found is None:
+            terms[sym] = terms.get(sym, 0) + c
+            continue
+        const += c * found[1]
+        for s, k in found[0].items():
+            terms[s] = terms.get(s, 0) + c * k
+    return {s: k for s, k in terms.items() if k != 0}, const
+
+
+def _conjuncts(guard, e) -> list:
+    """The guard's linear rows (lin, op) with op `<=` or `=`; Refused for a strict `<`, `!=` or a disjunction."""
+    match guard:
+        case RLin(lin=lin, op=op):
+            if op not in ("<=", "="):
+                raise Refused(f"edge {_shown(e)}'s guard has `{op}`, which the search does not take at a least time")
+            return [(lin, op)]
+        case RAnd(args=args):
+            return [c for a in args for c in _conjuncts(a, e)]
+        case ROr(args=args):
+            if not args:
+                return [(_const(1), "<=")]  # FALSE: 1 <= 0
+            raise Refused(f"edge {_shown(e)}'s guard has a disjunction: a choice of its own")
+    return []
+
+
+def _const(k: int):
+    from tgolc.compiler.semantics.linear import Lin
+    return Lin.num(k)
+
+
+def _guard_literals(guard) -> list[RLit]:
+    match guard:
+        case RLit():
+            return [guard]
+        case RAnd(args=args):
+            return [x for a in args for x in _guard_literals(a)]
+    return []
+
+
+def _shown(e) -> str:
+    where = f" at {e.span}" if getattr(e, "span", None) is not None else ""
+    return (";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "(test)") + where
+
+
+def search(enc, objective, max_actions: int | None, deadline: Deadline = NO_DEADLINE,
+           labels: int = LABELS) -> Outcome | str:
+    """The search's outcome, or why it does not apply (a string); at most `labels` label expansions and
+    TIME_SHARE of what is left of the deadline."""
+    try:
+        s = LabelSearch(enc, objective, max_actions, deadline)
+    except Refused as e:
+        return str(e)
+    left = deadline.left()
+    return s.run(labels, None if left is None else max(0.0, left) * TIME_SHARE)
