@@ -43,6 +43,7 @@ path of the automaton within the horizon, and no path means no execution within 
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -91,10 +92,11 @@ def _quotient(x, y) -> Fraction | int:
     return _exact(Fraction(x) / y)
 
 
-@dataclass
+@dataclass(slots=True)
 class _Edge:
     """An edge's rows as bounds on its time given now: TIME >= r*now + l for (r, l) in lower, TIME <= s*now + u
-    for (s, u) in upper, now <= q for q in tests; its literals, effects and once-group as bit masks."""
+    for (s, u) in upper, now <= q for q in tests (`never`: a row that never holds); its literals, effects and
+    once-group as bit masks; `last_now`: the latest now at which the rows leave a time (None: no latest)."""
 
     act: bool
     lower: list = field(default_factory=list)
@@ -107,6 +109,7 @@ class _Edge:
     dels: int = 0
     group: int = 0  # the once-group's bit, 0 for none
     actions: int = 0
+    last_now: object = None
 
     def least(self, now):
         """The least time the rows allow at `now` (None: none)."""
@@ -120,9 +123,6 @@ class _Edge:
                 return None
         return t
 
-    def passes(self, now) -> bool:
-        return all(now <= q for q in self.tests)
-
     def earliest(self, start):
         """A lower bound on its time in any execution (lower bounds rise with now, now >= start)."""
         t = start
@@ -130,10 +130,28 @@ class _Edge:
             t = max(t, r * start + c)
         return t
 
-    def latest(self, start):
-        """An upper bound on its time in any execution (None: none): the falling upper bounds at the start."""
-        ends = [s * start + u for s, u in self.upper if s <= 0]
+    def latest_now(self):
+        """The latest now at which some time satisfies the rows, or None for none: the rows leave a time at
+        now iff every lower bound is below every upper bound and the tests hold; with the slopes refusal
+        admits (s <= r), l_i(now) <= u_j(now) is (r - s) now <= u - l, a latest now when r > s, else always or
+        never. By the lemma of the module docstring the set of such nows is closed downwards."""
+        ends = list(self.tests)
+        for r, c in self.lower:
+            for s, u in self.upper:
+                if r > s:
+                    ends.append(_quotient(u - c, r - s))
+                elif u < c:
+                    self.never = True
         return min(ends) if ends else None
+
+    def scaled(self, d: int) -> None:
+        """Times multiplied by d (slopes unchanged): whole numbers where d is their common denominator."""
+        self.lower = [(r, _exact(c * d)) for r, c in self.lower]
+        self.upper = [(s, _exact(u * d)) for s, u in self.upper]
+        self.tests = [_exact(q * d) for q in self.tests]
+
+    def denominators(self) -> list[int]:
+        return [Fraction(x).denominator for x in (*(c for _, c in self.lower), *(u for _, u in self.upper), *self.tests)]
 
 
 def refusal(enc, objective, max_actions: int | None = None) -> str | None:
@@ -149,7 +167,6 @@ class LabelSearch:
     """The search over one ArcEncoder's automaton (module docstring); raises Refused."""
 
     def __init__(self, enc, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
-        from tgolc.compiler.backends.milp.arcs import _initially
         from tgolc.compiler.backends.milp.start import required
 
         kind = str(objective[0])
@@ -157,26 +174,30 @@ class LabelSearch:
             raise Refused(f"the objective {kind} is not one the exact search proves (only makespan and none)")
         self.makespan = kind == "makespan"
         self.enc, self.aut, self.max_actions, self.deadline = enc, enc.aut, max_actions, deadline
-        self.start = _exact(self.aut.model.start)
         nodes = self.aut.nodes
         edges = [e for n in nodes for e in (*n.eps, *n.acts)]
-        self.bit: dict[tuple, int] = {}
+        self.edges = {e.eid: self._rows(e) for e in edges}  # raises Refused before any search
+        start = _exact(self.aut.model.start)
+        self.scale = math.lcm(Fraction(start).denominator, *(d for c in self.edges.values() for d in c.denominators()))
+        for c in self.edges.values():  # whole numbers: ints add and compare faster than Fractions
+            c.scaled(self.scale)
+            if c.act:
+                c.last_now = c.latest_now()
+        self.start = _exact(start * self.scale)
+        out: dict[int, list] = {}
         for e in edges:
-            for lit in _guard_literals(e.guard):
-                self.bit.setdefault((lit.fluent, lit.key), 1 << len(self.bit))
-        self.initial = sum(b for g, b in self.bit.items() if _initially(self.aut, g))
-        groups = {g for g in enc.a.group_of.values()}
-        self.group_bit = {g: 1 << i for i, g in enumerate(sorted(groups))}
-        self.edges = {e.eid: self._compile(e) for e in edges}
-        self.out: dict[int, list] = {}
+            out.setdefault(e.src, []).append(e)
+        self.required = required(nodes, out, {e.eid: self._positive(e) for e in edges})
+        self._fluent_bits(edges)
         for e in edges:
-            self.out.setdefault(e.src, []).append(e)
-        positive = {e.eid: [g for g in self._positive(e)] for e in edges}
-        self.required = required(nodes, self.out, positive)
-        self._bounds_of_fluents(edges)
+            self._masks(e, self.edges[e.eid])
+        self.final = [n.final for n in nodes]
+        self.succ = {s: [(e, self.edges[e.eid], e.dst) for e in es
+                         if self.required.get(e.dst) is not None and not self.edges[e.eid].never]
+                     for s, es in out.items()}
 
     # ------------------------------------------------------------------ the rows, compiled (or refused)
-    def _compile(self, e) -> _Edge:
+    def _rows(self, e) -> _Edge:
         enc, act = self.enc, isinstance(e, ActEdge)
         c = _Edge(act)
         rows = [(lin, op) for lin, op in _conjuncts(e.guard, e)]
@@ -203,18 +224,7 @@ class LabelSearch:
                     raise Refused(f"edge {_shown(e)}'s latest time rises with now faster than its earliest time "
                                   "(a no-wait equality `time = now + d` with a window): an earlier label may be unable "
                                   "to take it")
-            eff = e.effects or self.aut.effects[e.action]
-            c.adds = sum(self.bit[g] for g in eff.adds if g in self.bit)
-            c.dels = sum(self.bit[g] for g in eff.dels if g in self.bit)
             c.actions = len(e.actions)
-            grp = enc.a.group_of.get(e.eid)
-            c.group = 0 if grp is None else self.group_bit[grp]
-        for lit in _guard_literals(e.guard):
-            b = self.bit[(lit.fluent, lit.key)]
-            if lit.positive:
-                c.positive |= b
-            else:
-                c.negative |= b
         return c
 
     @staticmethod
@@ -239,46 +249,61 @@ class LabelSearch:
         return [(lit.fluent, lit.key) for lit in _guard_literals(e.guard)
                 if lit.positive and not _initially(self.aut, (lit.fluent, lit.key))]
 
-    def _bounds_of_fluents(self, edges: list) -> None:
-        """Per state, the fluents still required as (bit, latest time of a maker) by latest time, and as
-        (bit, earliest time of a maker) latest first: the dead test and the lower bound read the first
-        not made yet."""
-        latest: dict[tuple, object] = {}
+    def _fluent_bits(self, edges: list) -> None:
+        """A bit per fluent a guard tests, in the order of their makers' latest now (the dead test reads the
+        lowest bit not made: `_dead`), and what the dead test and the lower bound read per fluent."""
+        from tgolc.compiler.backends.milp.arcs import _initially
+        tested = {(lit.fluent, lit.key): None for e in edges for lit in _guard_literals(e.guard)}
+        last: dict[tuple, object] = {}  # fluent -> the latest now of a maker ("any": no latest)
         earliest: dict[tuple, object] = {}
-        unbounded = object()
         for e in edges:
             c = self.edges[e.eid]
             if not c.act or c.never:
                 continue
             for g in (e.effects or self.aut.effects[e.action]).adds:
-                if g not in self.bit:
-                    continue
-                t = c.latest(self.start)
-                before = latest.get(g)
-                latest[g] = unbounded if t is None or before is unbounded else t if before is None else max(before, t)
-                s = c.earliest(self.start)
-                earliest[g] = s if g not in earliest else min(earliest[g], s)
-        self.dead_order: dict[int, list] = {}
-        self.bound_order: dict[int, list] = {}
-        for n, need in self.required.items():
-            if not need:
-                continue
-            # a fluent nothing makes can never be made: latest time -infinity (None sorts it first)
-            dead = [(self.bit[g], latest.get(g)) for g in need if latest.get(g) is not unbounded]
-            dead.sort(key=lambda x: (x[1] is not None, x[1] if x[1] is not None else 0))
-            self.dead_order[n] = dead
-            bound = [(self.bit[g], earliest[g]) for g in need if g in earliest]
-            bound.sort(key=lambda x: -x[1])
-            self.bound_order[n] = bound
+                if g in tested:
+                    n = last.get(g)
+                    last[g] = "any" if c.last_now is None or n == "any" else c.last_now if n is None else max(n, c.last_now)
+                    s = c.earliest(self.start)
+                    earliest[g] = s if g not in earliest else min(earliest[g], s)
+        bounded = sorted((g for g in tested if last.get(g) not in (None, "any")), key=lambda g: last[g])
+        order = [g for g in tested if g not in last] + bounded + [g for g in tested if last.get(g) == "any"]
+        self.bit = {g: 1 << i for i, g in enumerate(order)}
+        self.initial = sum(self.bit[g] for g in order if _initially(self.aut, g))
+        self.no_maker = sum(self.bit[g] for g in order if g not in last)
+        self.bounded = sum(self.bit[g] for g in bounded)
+        self.last_now = {self.bit[g].bit_length() - 1: last[g] for g in bounded}
+        self.need = {n: sum(self.bit[g] for g in need) for n, need in self.required.items() if need}
+        self.bound_order = {n: sorted(((self.bit[g], earliest[g]) for g in need if g in earliest), key=lambda x: -x[1])
+                            for n, need in self.required.items() if need}
+
+    def _masks(self, e, c: _Edge) -> None:
+        for lit in _guard_literals(e.guard):
+            if lit.positive:
+                c.positive |= self.bit[(lit.fluent, lit.key)]
+            else:
+                c.negative |= self.bit[(lit.fluent, lit.key)]
+        if c.act:
+            eff = e.effects or self.aut.effects[e.action]
+            c.adds = sum(self.bit[g] for g in set(eff.adds) if g in self.bit)
+            c.dels = sum(self.bit[g] for g in set(eff.dels) if g in self.bit)
+            grp = self.enc.a.group_of.get(e.eid)
+            c.group = 0 if grp is None else 1 << grp
 
     # ------------------------------------------------------------------ the search
     def _dead(self, state: int, now, made: int) -> bool:
+        """Can no way on from the label be an execution? Some fluent every way on tests true (start.required),
+        false now, has no maker, or none that leaves a time at `now` or later (times never decrease; a maker
+        without a time at now has none at a later now: `_Edge.latest_now`)."""
         if self.required.get(state) is None:
             return True
-        for bit, latest in self.dead_order.get(state, ()):
-            if not made & bit:
-                return latest is None or latest < now
-        return False
+        unmade = self.need.get(state, 0) & ~made
+        if not unmade:
+            return False
+        if unmade & self.no_maker:
+            return True
+        first = unmade & self.bounded
+        return bool(first) and self.last_now[(first & -first).bit_length() - 1] < now
 
     def _least_end(self, state: int, now, made: int):
         for bit, earliest in self.bound_order.get(state, ()):
@@ -290,24 +315,23 @@ class LabelSearch:
         """(time, edges, destination, False) for every action edge reachable from `state` through action-free
         edges that can be taken (at its least time), and (now, edges, the state, True) for every final state
         so reached; earliest first, a final state before an action at the same time."""
-        found, stack = [], [(state, (), {state})]
-        nodes, out, edges, required = self.aut.nodes, self.out, self.edges, self.required
+        found, stack = [], [(state, (), (state,))]
+        final, succ = self.final, self.succ
         while stack:
             s, path, seen = stack.pop()
-            if nodes[s].final:
+            if final[s]:
                 found.append((now, path, s, True))
-            for e in out.get(s, ()):
-                if e.dst in seen or required.get(e.dst) is None:
+            for e, c, dst in succ.get(s, ()):
+                if dst in seen or c.positive & ~made or c.negative & made or c.group & taken:
                     continue
-                c = edges[e.eid]
-                if c.never or c.positive & ~made or c.negative & made or c.group & taken or not c.passes(now):
+                if c.tests and any(now > q for q in c.tests):
                     continue
                 if c.act:
                     t = c.least(now)
                     if t is not None:
-                        found.append((t, (*path, e), e.dst, False))
+                        found.append((t, (*path, e), dst, False))
                 else:
-                    stack.append((e.dst, (*path, e), seen | {e.dst}))
+                    stack.append((dst, (*path, e), (*seen, dst)))
         found.sort(key=lambda m: (m[0], not m[3]))
         return found
 
@@ -326,21 +350,20 @@ class LabelSearch:
         labels[:] = [(t0, c0) for t0, c0 in labels if not (t <= t0 and count <= c0)] + [(t, count)]
         return False
 
-    def run(self, labels: int = LABELS, seconds: float | None = None) -> Outcome:
-        """The search from the root, at most `labels` label expansions and `seconds` wall-clock seconds."""
+    def run(self, labels: int | None = None, seconds: float | None = None) -> Outcome:
+        """The search from the root, at most `labels` label expansions (LABELS) and `seconds` wall-clock seconds."""
+        labels = LABELS if labels is None else labels
         stop = _time.monotonic() + seconds if seconds is not None else None
-        root = self.aut.root
         memo: dict = {}
         best: list = []  # [value, edges, final state]
         trail: list = []
         expanded = 0
         # a frame: (its moves, the next one's index, made, taken, count, the trail's length at the frame)
-        frames = [(self._moves(root, self.start, self.initial, 0), 0, self.initial, 0, 0, 0)]
+        frames = [(self._moves(self.aut.root, self.start, self.initial, 0), 0, self.initial, 0, 0, 0)]
         while frames:
             moves, i, made, taken, count, depth = frames[-1]
             if i >= len(moves):
                 frames.pop()
-                del trail[depth:]
                 continue
             frames[-1] = (moves, i + 1, made, taken, count, depth)
             t, path, dst, final = moves[i]
@@ -351,11 +374,10 @@ class LabelSearch:
             if final:  # a final state at now: no way on from here ends earlier
                 best[:] = [t, [*trail, *path], dst]
                 if not self.makespan:
-                    return Outcome(True, best[1], best[2], best[0], expanded)
+                    break
                 frames[-1] = (moves, len(moves), made, taken, count, depth)
                 continue
-            e = path[-1]
-            c = self.edges[e.eid]
+            c = self.edges[path[-1].eid]
             n_count = count + c.actions
             if self.max_actions is not None and n_count > self.max_actions:
                 continue
@@ -371,20 +393,17 @@ class LabelSearch:
             if expanded % CHECK_EVERY == 0:
                 self.deadline.check("searching the arc model exactly")
                 if stop is not None and _time.monotonic() > stop:
-                    return self._out_of_budget(best, expanded, "time")
+                    return self._outcome(False, best, expanded, "time")
             if expanded > labels:
-                return self._out_of_budget(best, expanded, "labels")
+                return self._outcome(False, best, expanded, "labels")
             trail.extend(path)
             frames.append((self._moves(dst, t, n_made, n_taken), 0, n_made, n_taken, n_count, len(trail)))
-        if best:
-            return Outcome(True, best[1], best[2], best[0], expanded)
-        return Outcome(True, None, None, None, expanded)
+        return self._outcome(True, best, expanded)
 
-    @staticmethod
-    def _out_of_budget(best: list, expanded: int, why: str) -> Outcome:
-        if best:
-            return Outcome(False, best[1], best[2], best[0], expanded, why)
-        return Outcome(False, None, None, None, expanded, why)
+    def _outcome(self, proven: bool, best: list, expanded: int, why: str = "") -> Outcome:
+        if not best:
+            return Outcome(proven, None, None, None, expanded, why)
+        return Outcome(proven, best[1], best[2], Fraction(best[0]) / self.scale, expanded, why)
 
 
 def _var_time():
@@ -457,7 +476,7 @@ def _shown(e) -> str:
 
 
 def search(enc, objective, max_actions: int | None, deadline: Deadline = NO_DEADLINE,
-           labels: int = LABELS) -> Outcome | str:
+           labels: int | None = None) -> Outcome | str:
     """The search's outcome, or why it does not apply (a string); at most `labels` label expansions and
     TIME_SHARE of what is left of the deadline."""
     try:
