@@ -225,6 +225,8 @@ class LabelSearch:
                                   "(a no-wait equality `time = now + d` with a window): an earlier label may be unable "
                                   "to take it")
             c.actions = len(e.actions)
+        c.lower = _strongest(c.lower, max)
+        c.upper = _strongest(c.upper, min)
         return c
 
     @staticmethod
@@ -311,28 +313,32 @@ class LabelSearch:
                 return max(now, earliest)
         return now
 
-    def _moves(self, state: int, now, made: int, taken: int) -> list:
-        """(time, edges, destination, False) for every action edge reachable from `state` through action-free
-        edges that can be taken (at its least time), and (now, edges, the state, True) for every final state
-        so reached; earliest first, a final state before an action at the same time."""
+    def _moves(self, state: int, now, made: int, taken: int, count: int) -> list:
+        """(time, 0, k, edges, final state, ...) for every final state reachable from `state` through
+        action-free edges, and (time, 1, k, edges, destination, made, taken, count) for every action edge so
+        reachable that can be taken (at its least time) without a dead end (`_dead`) or passing the
+        horizon; earliest first, a final state before an action at the same time (k: the order found)."""
         found, stack = [], [(state, (), (state,))]
-        final, succ = self.final, self.succ
+        final, succ, most = self.final, self.succ, self.max_actions
         while stack:
             s, path, seen = stack.pop()
             if final[s]:
-                found.append((now, path, s, True))
+                found.append((now, 0, len(found), path, s))
             for e, c, dst in succ.get(s, ()):
                 if dst in seen or c.positive & ~made or c.negative & made or c.group & taken:
                     continue
                 if c.tests and any(now > q for q in c.tests):
                     continue
-                if c.act:
-                    t = c.least(now)
-                    if t is not None:
-                        found.append((t, (*path, e), dst, False))
-                else:
+                if not c.act:
                     stack.append((dst, (*path, e), (*seen, dst)))
-        found.sort(key=lambda m: (m[0], not m[3]))
+                    continue
+                t = c.least(now)
+                if t is None or (most is not None and count + c.actions > most):
+                    continue
+                n_made = (made & ~c.dels) | c.adds
+                if not self._dead(dst, t, n_made):
+                    found.append((t, 1, len(found), (*path, e), dst, n_made, taken | c.group, count + c.actions))
+        found.sort()
         return found
 
     def _dominated(self, memo: dict, key, t, count: int) -> bool:
@@ -358,36 +364,31 @@ class LabelSearch:
         best: list = []  # [value, edges, final state]
         trail: list = []
         expanded = 0
-        # a frame: (its moves, the next one's index, made, taken, count, the trail's length at the frame)
-        frames = [(self._moves(self.aut.root, self.start, self.initial, 0), 0, self.initial, 0, 0, 0)]
+        # a frame: [its moves, the next one's index, the trail's length at the frame]
+        frames = [[self._moves(self.aut.root, self.start, self.initial, 0, 0), 0, 0]]
         while frames:
-            moves, i, made, taken, count, depth = frames[-1]
+            frame = frames[-1]
+            moves, i, depth = frame
             if i >= len(moves):
                 frames.pop()
                 continue
-            frames[-1] = (moves, i + 1, made, taken, count, depth)
-            t, path, dst, final = moves[i]
+            frame[1] = i + 1
+            move = moves[i]
+            t, path = move[0], move[3]
             del trail[depth:]
             if best and self.makespan and t >= best[0]:  # earliest first: no later move ends earlier
-                frames[-1] = (moves, len(moves), made, taken, count, depth)
+                frame[1] = len(moves)
                 continue
-            if final:  # a final state at now: no way on from here ends earlier
-                best[:] = [t, [*trail, *path], dst]
+            if not move[1]:  # a final state at now: no way on from here ends earlier
+                best[:] = [t, [*trail, *path], move[4]]
                 if not self.makespan:
                     break
-                frames[-1] = (moves, len(moves), made, taken, count, depth)
+                frame[1] = len(moves)
                 continue
-            c = self.edges[path[-1].eid]
-            n_count = count + c.actions
-            if self.max_actions is not None and n_count > self.max_actions:
+            _, _, _, _, dst, made, taken, count = move
+            if best and self._least_end(dst, t, made) >= best[0]:
                 continue
-            n_made = (made & ~c.dels) | c.adds
-            n_taken = taken | c.group
-            if self._dead(dst, t, n_made):
-                continue
-            if best and self._least_end(dst, t, n_made) >= best[0]:
-                continue
-            if self._dominated(memo, (dst, n_made, n_taken), t, n_count):
+            if self._dominated(memo, (dst, made, taken), t, count):
                 continue
             expanded += 1
             if expanded % CHECK_EVERY == 0:
@@ -397,13 +398,21 @@ class LabelSearch:
             if expanded > labels:
                 return self._outcome(False, best, expanded, "labels")
             trail.extend(path)
-            frames.append((self._moves(dst, t, n_made, n_taken), 0, n_made, n_taken, n_count, len(trail)))
+            frames.append([self._moves(dst, t, made, taken, count), 0, len(trail)])
         return self._outcome(True, best, expanded)
 
     def _outcome(self, proven: bool, best: list, expanded: int, why: str = "") -> Outcome:
         if not best:
             return Outcome(proven, None, None, None, expanded, why)
         return Outcome(proven, best[1], best[2], Fraction(best[0]) / self.scale, expanded, why)
+
+
+def _strongest(bounds: list, pick) -> list:
+    """Of bounds with one slope only the strongest constant matters (max for lower bounds, min for upper)."""
+    by_slope: dict = {}
+    for r, c in bounds:
+        by_slope[r] = c if r not in by_slope else pick(by_slope[r], c)
+    return list(by_slope.items())
 
 
 def _var_time():
