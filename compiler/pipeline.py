@@ -393,13 +393,13 @@ class _Run:
             return result, None
         actions = Decoded(e for e in outcome.path if isinstance(e, ActEdge))  # as ArcModel.decode gives them
         result.milp_objective = float(outcome.value)
-        if self.executable is not None and self.goal.kind == ObjectiveKind.MAKESPAN:
+        if self.executable is not None:
             from tgolc.runtime.search import TimeUp
             try:
                 retimed = self.executable.retime(actions, result.milp_objective)
             except TimeUp:
                 retimed = None
-            if retimed is None or retimed.objective != outcome.value:
+            if retimed is None or (self.goal.kind == ObjectiveKind.MAKESPAN and retimed.objective != outcome.value):
                 return None
         return result, actions
 

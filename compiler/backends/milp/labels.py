@@ -51,8 +51,8 @@ from fractions import Fraction
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
 
-LABELS = 400_000  # label expansions before the search gives up (counted: the same answer at any load)
-TIME_SHARE = 0.25  # of what is left of --time-limit, at most, for the search
+LABELS = 1_000_000  # label expansions before the search gives up (counted: the same answer at any load)
+TIME_SHARE = 0.5  # of what is left of --time-limit, at most, for the search (the MILP gets the rest)
 CHECK_EVERY = 256  # label expansions between readings of the deadline
 OBJECTIVES = ("makespan", "none")
 
@@ -201,7 +201,7 @@ class LabelSearch:
         enc, act = self.enc, isinstance(e, ActEdge)
         c = _Edge(act)
         rows = [(lin, op) for lin, op in _conjuncts(e.guard, e)]
-        slack = enc.slack(e) if act else {}
+        slack = (enc.slack(e) or self._own_slack(e)) if act else {}
         if act and not slack:  # with a slack, time = e.time is what defines it (ArcEncoder.slack)
             rows.append((e.time - _var_time(), "="))
         values = _substitutions(enc.bindings(e), slack)
@@ -228,6 +228,22 @@ class LabelSearch:
         c.lower = _strongest(c.lower, max)
         c.upper = _strongest(c.upper, min)
         return c
+
+    def _own_slack(self, e) -> dict:
+        """ArcEncoder.slack for a register the edge's chain chooses itself (a `pi` inside the chain: in scope
+        neither at its source nor bound by the chain), which no register of the destination reads: solved
+        from the time equation the same way, {register: its value over TIME and the rest}; else {}."""
+        from tgolc.compiler.semantics.linear import Lin
+        enc, nodes = self.enc, self.aut.nodes
+        time = enc.at_start(e.time, e)
+        scope = set(nodes[e.src].registers)
+        kept = [enc.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
+        for r, c in time.coeffs.items():
+            if r is NOW or r is TIME or r in scope or any(r in v.coeffs for v in kept):
+                continue
+            solved = Lin.var(TIME) - (time - Lin.var(r).scale(c))
+            return {r: solved if c == 1 else solved.scale(1 / Fraction(c))}
+        return {}
 
     @staticmethod
     def _row(c: _Edge, e, a, b, k) -> None:
