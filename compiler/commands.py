@@ -176,6 +176,8 @@ def model_line(r, checking: bool) -> str:
         checked = "; checked: valid"
     elif checking and r.schedule is not None:
         checked = "; unchecked"
+    if "proof" in s:  # no MILP built: the exact search over the arc model answered (backends/milp/labels.py)
+        return f"model: {shape}, no MILP built: {s['proof']} in {r.seconds.get('exact_search', 0):.2f}s" + checked
     return (f"model: {shape}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
             f"solved in {r.seconds.get('solve', 0):.2f}s" + checked)
 
