@@ -40,6 +40,12 @@ own rows' upper bounds at the start, exact) are all before now (times never decr
 (now, and for each such fluent its makers' earliest time, their lower bounds at the start) no better
 than the best path found. When the search ends within its budget, its best path is optimal over every
 path of the automaton within the horizon, and no path means no execution within it.
+
+Had a condition been too weak (a row read looser than the semantics has it), the search would be a
+relaxation: its `infeasible` would still hold, and its `optimal` is taken (pipeline._Run.proven_answer)
+only once the reference semantics re-times its path to the search's value, which a relaxation's optimum
+then is the program's. Only a cut of a real execution could give a wrong answer, and every cut above
+is proven from the edges' own rows. docs/encoding.md section 5 has the argument in full.
 """
 from __future__ import annotations
 

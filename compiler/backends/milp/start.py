@@ -27,7 +27,8 @@ optimum from its root on (Dumas n60w40.003: 675 at the root, then 49 s without a
 first path's 679); a start at the optimum ends such a solve at once.
 
 Programs whose guards need choices of their own (a disjunction, `!=`), or whose registers the rows
-leave undetermined, get no start (None).
+leave undetermined, get no start (None). The programs the exact search serves (labels.py, whose
+`required` this module shares) get its best path as their start instead of this search's.
 """
 from __future__ import annotations
 
