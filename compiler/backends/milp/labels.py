@@ -57,7 +57,8 @@ from fractions import Fraction
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
 
-LABELS = 1_000_000  # label expansions before the search gives up (counted: the same answer at any load)
+LABELS = 500_000  # label expansions before the search gives up (counted: the same answer at any load; its memo
+# holds at most as many labels, about 100 MB)
 TIME_SHARE = 0.5  # of what is left of --time-limit, at most, for the search (the MILP gets the rest)
 CHECK_EVERY = 256  # label expansions between readings of the deadline
 OBJECTIVES = ("makespan", "none")
