@@ -35,17 +35,19 @@ are read by no row, so they do not matter; fluent literals are decided by the fl
 The search: depth first from the root, moves earliest first (the first path found is the as-soon-as-
 possible schedule of the nearest-in-time choices), a memo of the labels reached per (state, fluents,
 groups), and a branch and bound for the makespan. A label is cut only by exact arguments: dominance; a
-fluent that every way on tests true (start.required), false now, whose makers' latest times (their
-own rows' upper bounds at the start, exact) are all before now (times never decrease); a lower bound
-(now, and for each such fluent its makers' earliest time, their lower bounds at the start) no better
-than the best path found. When the search ends within its budget, its best path is optimal over every
+fluent that every way on tests true (start.required), false now, with no maker, or none whose rows leave
+a time at now or later (by the lemma above a maker without a time at now has none at a later now: its
+latest now, `_Edge.latest_now`, is exact; times never decrease); a lower bound (now, and for each such
+fluent its makers' earliest time, their lower bounds at the start) no better than the best path found.
+Times are scaled by their common denominator to whole numbers (ints compare and add faster than
+Fractions, and as exactly). When the search ends within its budget, its best path is optimal over every
 path of the automaton within the horizon, and no path means no execution within it.
 
-Had a condition been too weak (a row read looser than the semantics has it), the search would be a
-relaxation: its `infeasible` would still hold, and its `optimal` is taken (pipeline._Run.proven_answer)
-only once the reference semantics re-times its path to the search's value, which a relaxation's optimum
-then is the program's. Only a cut of a real execution could give a wrong answer, and every cut above
-is proven from the edges' own rows. docs/encoding.md section 5 has the argument in full.
+Had a row been read looser than the semantics has it, the search would be a relaxation: its
+`infeasible` would still hold, and its `optimal` is taken (pipeline._Run.proven_answer) only once the
+reference semantics re-times its path to the search's value, which a relaxation's optimum then is the
+program's. Only a cut of a real execution could give a wrong answer, and every cut above is proven
+from the edges' own rows. docs/encoding.md section 5 has the argument in full.
 """
 from __future__ import annotations
 
@@ -138,7 +140,7 @@ class _Edge:
         return t
 
     def latest_now(self):
-        """The latest now at which some time satisfies the rows, or None for none: the rows leave a time at
+        """The latest now at which some time satisfies the rows (None: no latest): the rows leave a time at
         now iff every lower bound is below every upper bound and the tests hold; with the slopes refusal
         admits (s <= r), l_i(now) <= u_j(now) is (r - s) now <= u - l, a latest now when r > s, else always or
         never. By the lemma of the module docstring the set of such nows is closed downwards."""
