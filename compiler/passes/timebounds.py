@@ -126,7 +126,8 @@ def _bounds(blocks: _Blocks, acts: list[int], deadline: Deadline = NO_DEADLINE, 
     out: list[dict] = [{} for _ in blocks.edges]
     for b, found in enumerate(tied):
         for s, (a, c) in found.items():
-            ends = (float(a) * times[b].lo + float(c), float(a) * times[b].hi + float(c))
+            fa, fc, t = _float(a), _float(c), times[b]
+            ends = (fa * t.lo + fc, fa * t.hi + fc)
             out[b][s] = (min(ends), max(ends))
     for j, (cols, low, high) in enumerate(zip(columns, lows, highs)):
         for b, c in cols.items():
@@ -192,16 +193,21 @@ class _Blocks:
             if i % 64 == 0:
                 deadline.check("bounding times")
             here = {NOW: self.col(i, NOW)}  # this block's symbol -> column
-
-            def column(s, i=i, here=here) -> int:
-                c = here.get(s)
-                if c is None:
-                    c = here[s] = self.col(i, s)
-                return c
             for coeffs, rhs, eq in _block_rows(e):
-                (eq_rows if eq else ub_rows).append({column(s): _float(v) for s, v in coeffs.items()})
-                (eq_rhs if eq else ub_rhs).append(_float(rhs))
-                (self.eq_block if eq else self.ub_block).append(i)
+                row = {}
+                for s, v in coeffs.items():
+                    c = here.get(s)
+                    if c is None:
+                        c = here[s] = self.col(i, s)
+                    row[c] = v.numerator / v.denominator  # float(v), as _float
+                if eq:
+                    eq_rows.append(row)
+                    eq_rhs.append(rhs.numerator / rhs.denominator)
+                    self.eq_block.append(i)
+                else:
+                    ub_rows.append(row)
+                    ub_rhs.append(rhs.numerator / rhs.denominator)
+                    self.ub_block.append(i)
         self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
@@ -212,7 +218,7 @@ class _Blocks:
         c = self.cols.get(key)
         if c is None:
             c = self.cols[key] = len(self.lower)
-            self.lower.append(self.start if sym in (NOW, TIME) else -self.bound)
+            self.lower.append(self.start if sym is NOW or sym is TIME else -self.bound)  # one object each
             self.upper.append(self.bound)
         return c
 
@@ -306,7 +312,7 @@ def _block_rows(e) -> list[tuple[dict, Fraction, bool]]:
     rows = [(dict(c.lin.coeffs), -c.lin.const, c.op == "=") for c in conjuncts(e.guard)]
     defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
     for target, value in defs:
-        coeffs = {s: -v for s, v in value.coeffs.items()}
+        coeffs = dict((-value).coeffs)  # Lin's negation: whole numbers from a table, not new Fractions
         coeffs[target] = coeffs.get(target, 0) + 1
         rows.append((coeffs, value.const, True))
     return rows
@@ -362,20 +368,27 @@ def _tied_to_time(e) -> dict:
         if c.op == "=" and len(c.lin.coeffs) == 2:
             (x, p), (y, q) = c.lin.coeffs.items()
             pairs.append((x, p, y, q, -c.lin.const))
-    tied: dict = {TIME: (_ONE, Fraction(0))}
-    changed = True
-    while changed:
-        changed = False
-        for x, p, y, q, r in pairs:
-            for (u, pu), (v, pv) in (((x, p), (y, q)), ((y, q), (x, p))):
-                if u in tied and v not in tied:  # pu u + pv v = r, u = a time + c
-                    tied[v] = _other_unknown(pu, pv, r, *tied[u])
-                    changed = True
+    tied: dict = {TIME: (_ONE, _ZERO)}
+    while pairs:  # rounds over the equations not yet used, in order, until a round ties nothing new
+        left = []
+        for pair in pairs:
+            x, p, y, q, r = pair
+            if x in tied:  # p x + q y = r, x = a time + c
+                if y not in tied:
+                    tied[y] = _other_unknown(p, q, r, *tied[x])
+            elif y in tied:
+                tied[x] = _other_unknown(q, p, r, *tied[y])
+            else:
+                left.append(pair)
+        if len(left) == len(pairs):
+            break
+        pairs = left
     del tied[TIME]
     return tied
 
 
 _ONE = Fraction(1)
+_ZERO = Fraction(0)
 
 
 def _other_unknown(pu: Fraction, pv: Fraction, r: Fraction, a: Fraction, c: Fraction) -> tuple[Fraction, Fraction]:
@@ -383,7 +396,10 @@ def _other_unknown(pu: Fraction, pv: Fraction, r: Fraction, a: Fraction, c: Frac
     no division when the coefficients are +-1 (the chains' copies: `t' = now + w + d`, `t = t'`)."""
     if pu in (1, -1) and pv in (1, -1):
         same = (pu == pv)  # v = -u + r / pv, else v = u + r / pv (1 / pv = pv)
-        return (-a if same else a), (r * pv - (c if same else -c))
+        shift = r if pv == 1 or not r else -r  # r / pv, without Fraction arithmetic for the common 0 and 1
+        if not c:
+            return (-a if same else a), shift
+        return (-a if same else a), (shift - c if same else shift + c)
     return -pu * a / pv, (r - pu * c) / pv
 
 
@@ -495,8 +511,13 @@ def time_bound(aut: Automaton, steps: int, deadline: Deadline = NO_DEADLINE) -> 
     rule_of_thumb = float(abs(start) + (steps + 2) * scale * 2)
     found = list(_linear_rows(aut, deadline=deadline))
     registers = {s for lin, _ in found for s in lin.coeffs if is_register(s)}
-    pairs, found = _register_sums(aut, found)  # registers w of pairs become their sums w + t (one for one)
     rows = [(lin, op) for lin, op in found if op != "value"]
+    bad = _first_non_difference(rows, {})
+    pairs: dict = {}
+    if bad is not None:  # registers w of pairs become their sums w + t (one for one)
+        pairs, found = _register_sums(aut, found)
+        rows = [(lin, op) for lin, op in found if op != "value"]
+        bad = _first_non_difference(rows, {})
     values = [lin for lin, op in found if op == "value"]
     fluents = {(f, k) for n in aut.nodes for e in n.acts for f, k, _ in (e.effects or aut.effects[e.action]).numeric}
     unknowns = (steps + 1) * (1 + len(registers) + len(fluents))
@@ -505,7 +526,6 @@ def time_bound(aut: Automaton, steps: int, deadline: Deadline = NO_DEADLINE) -> 
     # paired register is its sum minus its partner, so within twice the reach, and so are the values
     spread = max([1] + [sum(map(abs, v.coeffs.values())) for v in values]) * (2 if pairs else 1)
     offset = max([Fraction(0)] + [abs(v.const) for v in values])
-    bad = _first_non_difference(rows, {})
     if bad is None:
         found = _bounded(unknowns * _largest(rows, {}, base) * spread + offset, rule_of_thumb)
         return TimeBound(found.reach, found.proven, found.why, _margin(rows, start, unknowns))
@@ -557,7 +577,9 @@ def _subdeterminant_bound(rows, aut: Automaton, unknowns: int, spread, offset) -
 
 def _margin(rows, start: Fraction, unknowns: int) -> float:
     """1 / (D (N + 1)), D the common denominator of the rows' numbers (TimeBound.margin)."""
-    denominator = math.lcm(start.denominator, *[x.denominator for lin, _ in rows for x in (lin.const, *lin.coeffs.values())])
+    denominators = {lin.const.denominator for lin, _ in rows}
+    denominators.update(c.denominator for lin, _ in rows for c in lin.coeffs.values())
+    denominator = math.lcm(start.denominator, *denominators)
     return 1.0 / (denominator * (unknowns + 1))
 
 
@@ -757,10 +779,13 @@ def _edge_rows(aut: Automaton, e, outs: bool = True, facts: _EdgeFacts | None = 
 def _fresh_outs(e) -> set:
     """Registers a chain leaves with a new value that none of its rows constrains (a `pi` at its end)."""
     bound = {r for r, _ in e.binds}
+    unbound = [(r, sym) for r, v in e.outs if len(v.coeffs) == 1 and (sym := next(iter(v.coeffs))) not in bound]
+    if not unbound:  # every out a copy the chain binds (TSPTW's t = t'): no need to gather what its rows use
+        return set()
     used = {s for c in _guard_lins(e.guard) for s in c.lin.coeffs} | set(e.time.coeffs)
     used |= {s for _, v in e.binds for s in v.coeffs}
     used |= {s for eff in [e.effects] if eff for _, _, v in eff.numeric for s in v.coeffs}
-    return {r for r, v in e.outs if len(v.coeffs) == 1 and (sym := next(iter(v.coeffs))) not in bound and sym not in used}
+    return {r for r, sym in unbound if sym not in used}
 
 
 class _EdgeFacts:
@@ -807,8 +832,8 @@ def _slack_registers(aut: Automaton, facts: _EdgeFacts) -> dict[int, set]:
             kept = set(aut.nodes[e.dst].registers) - facts.fresh_outs(e)
             own = {r for r in time.coeffs if isinstance(r, Local)}  # a chain's own copy left unbound: a pi inside it
             out[e.eid] = {r for r, c in time.coeffs.items()
-                          if is_register(r) and abs(c) == 1 and (r in fresh[n.index] or r in own)
-                          and r not in kept}
+                          if is_register(r) and c.denominator == 1 and c.numerator in (1, -1)  # |c| = 1
+                          and (r in fresh[n.index] or r in own) and r not in kept}
     return out
 
 
@@ -841,10 +866,13 @@ def _slack_values(e, slack: set, facts: _EdgeFacts) -> dict:
     """slack register -> its value (time - rest) / c on the action edge e (one register: the time's
     other registers stay unknowns)."""
     time = facts.time(e)
-    for r in sorted(slack & {r for r, c in time.coeffs.items() if abs(c) == 1}, key=str):
-        c = time.coeffs[r]
-        return {r: (Lin.var(TIME) - (time - Lin({r: c}))).scale(1 / c)}
-    return {}
+    found = slack & {r for r, c in time.coeffs.items() if abs(c) == 1}
+    if not found:
+        return {}
+    r = next(iter(found)) if len(found) == 1 else sorted(found, key=str)[0]  # the name's order: the same in every run
+    c = time.coeffs[r]
+    rest = Lin.var(TIME) - (time - Lin({r: c}))
+    return {r: rest if c == 1 else rest.scale(1 / c)}
 
 
 def _eliminated(aut: Automaton, e, slack: set, values: list, facts: _EdgeFacts) -> list:
@@ -927,11 +955,9 @@ def _largest(rows, fixed: dict, base: Fraction) -> Fraction:
         else:
             coeffs = lin.coeffs
             rn, rd = abs(lin.const.numerator), lin.const.denominator
+        an, ad = 1, 1
         if coeffs:
-            a = min(abs(c) for c in coeffs.values())
-            an, ad = a.numerator, a.denominator
-        else:
-            an, ad = 1, 1
+            an, ad = _least_magnitude(coeffs.values())
         if rn * ad * bd > bn * rd * an:  # rest / a > best, without a Fraction for every row
             best = Fraction(rn * ad, rd * an)
             bn, bd = best.numerator, best.denominator
@@ -939,6 +965,16 @@ def _largest(rows, fixed: dict, base: Fraction) -> Fraction:
 
 
 _EPS = Fraction(1, 1000)
+
+
+def _least_magnitude(coeffs) -> tuple[int, int]:
+    """(numerator, denominator) of the least |c|: whole coefficients (the common case) compared as
+    integers, without a Fraction for each |c|."""
+    whole = [c.numerator for c in coeffs if c.denominator == 1]
+    if len(whole) == len(coeffs):
+        return min(map(abs, whole)), 1
+    a = min(abs(c) for c in coeffs)
+    return a.numerator, a.denominator
 
 
 def _propagate(aut: Automaton, steps: int, start: float) -> float | None:
