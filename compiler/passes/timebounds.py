@@ -192,22 +192,40 @@ class _Blocks:
         for i, e in enumerate(edges):
             if i % 64 == 0:
                 deadline.check("bounding times")
-            here = {NOW: self.col(i, NOW)}  # this block's symbol -> column
-            for coeffs, rhs, eq in _block_rows(e):
+            here = {NOW: self.col(i, NOW)}  # this block's symbol -> column, in the order _block_rows meets them
+            guard, defs = _block_parts(e)
+            for c in guard:  # `_block_rows` in floats: -float(x) is float(-x) exactly, so no Fraction is negated
                 row = {}
-                for s, v in coeffs.items():
-                    c = here.get(s)
-                    if c is None:
-                        c = here[s] = self.col(i, s)
-                    row[c] = v.numerator / v.denominator  # float(v), as _float
-                if eq:
+                for s, v in c.lin.coeffs.items():
+                    col = here.get(s)
+                    if col is None:
+                        col = here[s] = self.col(i, s)
+                    row[col] = v.numerator / v.denominator
+                const = c.lin.const
+                rhs = -(const.numerator / const.denominator) if const else 0.0
+                if c.op == "=":
                     eq_rows.append(row)
-                    eq_rhs.append(rhs.numerator / rhs.denominator)
+                    eq_rhs.append(rhs)
                     self.eq_block.append(i)
                 else:
                     ub_rows.append(row)
-                    ub_rhs.append(rhs.numerator / rhs.denominator)
+                    ub_rhs.append(rhs)
                     self.ub_block.append(i)
+            for target, value in defs:  # target - value = value's constant
+                row = {}
+                for s, v in value.coeffs.items():
+                    col = here.get(s)
+                    if col is None:
+                        col = here[s] = self.col(i, s)
+                    row[col] = -(v.numerator / v.denominator)
+                col = here.get(target)
+                if col is None:
+                    col = here[target] = self.col(i, target)
+                own = value.coeffs.get(target)
+                row[col] = 1.0 if own is None else _float(1 - own)
+                eq_rows.append(row)
+                eq_rhs.append(_float(value.const))
+                self.eq_block.append(i)
         self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
@@ -305,12 +323,20 @@ class _Blocks:
         return _run(self._solver[1])
 
 
+def _block_parts(e) -> tuple[list[RLin], list[tuple[object, Lin]]]:
+    """What an edge's block constrains: the conjunctive linear parts of its guard, and the definitions
+    target = value: `time = e.time`, the chain's outs and its register bindings."""
+    defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]
+    return conjuncts(e.guard), defs
+
+
 def _block_rows(e) -> list[tuple[dict, Fraction, bool]]:
     """An edge's block as exact rows (symbol -> coefficient, right-hand side, whether an equation):
     `coeffs . x <= rhs` or `= rhs`. The conjunctive linear parts of its guard, then `time = e.time`,
-    the chain's outs and its register bindings (a coefficient that cancels stays, as 0)."""
-    rows = [(dict(c.lin.coeffs), -c.lin.const, c.op == "=") for c in conjuncts(e.guard)]
-    defs = [*([(TIME, e.time), *e.outs] if isinstance(e, ActEdge) else []), *e.binds]  # time = e.time; register := value
+    the chain's outs and its register bindings (a coefficient that cancels stays, as 0). `_Blocks`
+    writes the same rows in floats."""
+    guard, defs = _block_parts(e)
+    rows = [(dict(c.lin.coeffs), -c.lin.const, c.op == "=") for c in guard]
     for target, value in defs:
         coeffs = dict((-value).coeffs)  # Lin's negation: whole numbers from a table, not new Fractions
         coeffs[target] = coeffs.get(target, 0) + 1
