@@ -158,3 +158,45 @@ def test_the_time_bound_keeps_a_time_limit_while_it_gathers_the_rows():
     assert timebounds.time_bound(aut, 9, ExpiresAfter.checks(1_000_000)) == timebounds.time_bound(aut, 9)
     with pytest.raises(TimeLimitReached):
         timebounds.time_bound(aut, 9, ExpiresAfter.checks(1))
+
+
+def _float_rows(blocks, i: int) -> list[tuple[dict, float, bool]]:
+    """Block i's rows as `_Blocks` holds them (column -> coefficient, rhs, equation), in their order."""
+    out = []
+    for A, b, owner, eq in ((blocks.A_ub, blocks.b_ub, blocks.ub_block, False), (blocks.A_eq, blocks.b_eq, blocks.eq_block, True)):
+        for r in (r for r, blk in enumerate(owner) if blk == i):
+            span = slice(A.indptr[r], A.indptr[r + 1])
+            out.append((dict(zip(A.indices[span].tolist(), A.data[span].tolist())), float(b[r]), eq))
+    return out
+
+
+def _synthetic_edges() -> list:
+    """Edges with what the corpus lacks: a register defined from itself (`r := 2 r + 1`: its row's own
+    coefficient 1 - 2 = -1), one whose coefficient cancels (`s := s + 3`: 0), and a guard row whose constant
+    is zero (its rhs must be 0.0, not -0.0)."""
+    from tgolc.compiler.semantics.automaton import Eps, RAnd, Register, RLin
+    from tgolc.compiler.semantics.ir import Var
+    from tgolc.compiler.semantics.linear import Lin
+    r, s = Register(Var("r", "number", "real"), 0), Register(Var("s", "number", "real"), 1)
+    guard = RAnd((RLin(Lin({r: 1, NOW: -1}), "<="), RLin(Lin({s: Fraction(1, 3)}, Fraction(-2, 7)), "=")))
+    return [Eps(0, 1, guard, ((r, Lin({r: 2}, 1)), (s, Lin({s: 1}, 3))), eid=0),
+            Eps(1, 2, RAnd((RLin(Lin({r: -1}, 5), "<="),)), ((s, Lin({r: Fraction(-1, 3), s: 1}, Fraction(1, 3))),), eid=1)]
+
+
+@pytest.mark.parametrize("which", ["tsptw", "synthetic", *PROGRAMS], ids=lambda p: getattr(p, "name", p))
+def test_the_lp_rows_are_the_exact_rows_in_floats(which):
+    """`_Blocks` writes each block's rows in floats straight from the edge (no Fraction negated): they must
+    be `_block_rows`' exact rows, each number converted once (the same floats, bit for bit, sign of zero
+    included), and every block's columns in the order its rows first mention its symbols."""
+    edges = (_synthetic_edges() if which == "synthetic" else
+             [e for n in (_tsptw_automaton() if which == "tsptw" else _automaton(which)).nodes for e in (*n.eps, *n.acts)])
+    blocks = timebounds._Blocks(edges, 0.0, 1000.0)
+    for i, e in enumerate(edges):
+        rows = timebounds._block_rows(e)
+        order = list(dict.fromkeys([NOW, *(s for coeffs, _, _ in rows for s in coeffs)]))
+        assert [blocks.cols[(i, s)] for s in order] == sorted(c for (b, _), c in blocks.cols.items() if b == i)
+        expected = [({blocks.cols[(i, s)]: float(v) for s, v in coeffs.items()}, float(rhs), eq) for coeffs, rhs, eq in rows]
+        expected = [x for x in expected if not x[2]] + [x for x in expected if x[2]]  # A_ub's rows, then A_eq's
+        got = _float_rows(blocks, i)
+        assert [(sorted(c.items()), repr(b), eq) for c, b, eq in got] == \
+               [(sorted(c.items()), repr(b), eq) for c, b, eq in expected], i
