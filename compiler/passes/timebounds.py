@@ -634,10 +634,12 @@ def _linear_rows(aut: Automaton, pairs: dict | None = None, deadline: Deadline =
                 found = _eliminated(aut, e, slack[e.eid], values, facts)
             else:
                 found = _slack_variants(aut, _edge_rows(aut, e, facts=facts), e, slack, values, facts)
-            summed = _sums_at(aut, e, pairs) if pairs else {}
-            for lin, op in found:
-                lin = substitute_values(lin, summed)
-                yield (substitute_values(lin, start) if n.index in first else lin), op
+            if pairs:
+                summed = _sums_at(aut, e, pairs)
+                found = [(substitute_values(lin, summed), op) for lin, op in found]
+            if n.index in first:
+                found = [(substitute_values(lin, start), op) for lin, op in found]
+            yield from found
     yield from ((v, "value") for v in values)
 
 
