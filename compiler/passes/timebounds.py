@@ -189,11 +189,13 @@ class _Blocks:
         self.eq_block: list[int] = []
         self._solver = None  # (columns, highspy.Highs) once an objective is asked for
         self._rows_free = None  # after `drop`: which rows (those of A_ub, then A_eq) no longer constrain
+        self.affine: list[dict] = []  # per block: its symbols tied to its time (_tied_to_time)
         for i, e in enumerate(edges):
             if i % 64 == 0:
                 deadline.check("bounding times")
             here = {NOW: self.col(i, NOW)}  # this block's symbol -> column, in the order _block_rows meets them
             guard, defs = _block_parts(e)
+            self.affine.append(_tied_to_time(e, guard))
             for c in guard:  # `_block_rows` in floats: -float(x) is float(-x) exactly, so no Fraction is negated
                 row = {}
                 for s, v in c.lin.coeffs.items():
@@ -226,7 +228,6 @@ class _Blocks:
                 eq_rows.append(row)
                 eq_rhs.append(_float(value.const))
                 self.eq_block.append(i)
-        self.affine = [_tied_to_time(e) for e in edges]
         n = len(self.lower)
         self.A_ub, self.b_ub = (_matrix(ub_rows, n), np.array(ub_rhs)) if ub_rows else (None, None)
         self.A_eq, self.b_eq = (_matrix(eq_rows, n), np.array(eq_rhs)) if eq_rows else (None, None)
@@ -379,9 +380,10 @@ def _float(x) -> float:
     return x.numerator / x.denominator
 
 
-def _tied_to_time(e) -> dict:
+def _tied_to_time(e, guard: list[RLin] | None = None) -> dict:
     """The symbols that the edge's equations of two unknowns make affine functions of its time:
-    symbol -> (a, c) with symbol = a time + c in every solution of the block (exact numbers)."""
+    symbol -> (a, c) with symbol = a time + c in every solution of the block (exact numbers). `guard`:
+    the guard's conjuncts, if the caller has them already."""
     if not isinstance(e, ActEdge):
         return {}
     pairs = []  # equations p x + q y = r of the block (the LP's rows): as _Blocks writes them
@@ -390,7 +392,7 @@ def _tied_to_time(e) -> dict:
             (y, q), = value.coeffs.items()
             if y != target:
                 pairs.append((target, _ONE, y, -q, value.const))
-    for c in conjuncts(e.guard):
+    for c in conjuncts(e.guard) if guard is None else guard:
         if c.op == "=" and len(c.lin.coeffs) == 2:
             (x, p), (y, q) = c.lin.coeffs.items()
             pairs.append((x, p, y, q, -c.lin.const))
