@@ -193,7 +193,7 @@ class _Blocks:
         for i, e in enumerate(edges):
             if i % 64 == 0:
                 deadline.check("bounding times")
-            here = {NOW: self.col(i, NOW)}  # this block's symbol -> column, in the order _block_rows meets them
+            here = {NOW: self._new_col(i, NOW)}  # this block's symbol -> column, in the order _block_rows meets them
             guard, defs = _block_parts(e)
             self.affine.append(_tied_to_time(e, guard))
             for c in guard:  # `_block_rows` in floats: -float(x) is float(-x) exactly, so no Fraction is negated
@@ -201,7 +201,7 @@ class _Blocks:
                 for s, v in c.lin.coeffs.items():
                     col = here.get(s)
                     if col is None:
-                        col = here[s] = self.col(i, s)
+                        col = here[s] = self._new_col(i, s)
                     row[col] = v.numerator / v.denominator
                 const = c.lin.const
                 rhs = -(const.numerator / const.denominator) if const else 0.0
@@ -218,11 +218,11 @@ class _Blocks:
                 for s, v in value.coeffs.items():
                     col = here.get(s)
                     if col is None:
-                        col = here[s] = self.col(i, s)
+                        col = here[s] = self._new_col(i, s)
                     row[col] = -(v.numerator / v.denominator)
                 col = here.get(target)
                 if col is None:
-                    col = here[target] = self.col(i, target)
+                    col = here[target] = self._new_col(i, target)
                 own = value.coeffs.get(target)
                 row[col] = 1.0 if own is None else _float(1 - own)
                 eq_rows.append(row)
@@ -233,12 +233,14 @@ class _Blocks:
         self.A_eq, self.b_eq = (_matrix(eq_rows, n), np.array(eq_rhs)) if eq_rows else (None, None)
 
     def col(self, i: int, sym) -> int:
-        key = (i, sym)
-        c = self.cols.get(key)
-        if c is None:
-            c = self.cols[key] = len(self.lower)
-            self.lower.append(self.start if sym is NOW or sym is TIME else -self.bound)  # one object each
-            self.upper.append(self.bound)
+        c = self.cols.get((i, sym))
+        return self._new_col(i, sym) if c is None else c
+
+    def _new_col(self, i: int, sym) -> int:
+        """A column for block i's symbol `sym`, which has none yet."""
+        c = self.cols[(i, sym)] = len(self.lower)
+        self.lower.append(self.start if sym is NOW or sym is TIME else -self.bound)  # one object each
+        self.upper.append(self.bound)
         return c
 
     def plainly_infeasible(self) -> set[int]:
