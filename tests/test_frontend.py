@@ -351,14 +351,14 @@ def test_the_stored_tables_parse_every_corpus_program_as_the_grammar_does():
         assert parser._lark().parse(text) == built.parse(text), f.name
 
 
-# ---- the FACT_ROW fast path (grammar.lark): a data row means what `fact` makes of the same text
+# ---- the FACT_ROWS fast path (grammar.lark): data rows mean what `fact` makes of the same text
 def _without_rows():
     import lark
     from tgolc.compiler.frontend import parser
 
     grammar = parser.GRAMMAR.read_text(encoding="utf-8")
-    assert "     | fact_row\n" in grammar
-    return lark.Lark(grammar.replace("     | fact_row\n", ""), **parser._OPTIONS,
+    assert "     | fact_rows\n" in grammar
+    return lark.Lark(grammar.replace("     | fact_rows\n", ""), **parser._OPTIONS,
                      lexer_callbacks={"NAME": parser._check_name})
 
 
@@ -432,7 +432,9 @@ def test_a_tsptw_table_takes_the_fast_path_and_means_the_same():
     fast, slow = _both(text)
     assert fast == slow
     tree = parser._lark().parse(SourceFile("t.gol", text).text)
-    assert sum(1 for t in tree.iter_subtrees() if t.data == "fact_row") == n * (n - 1) + (n - 1) + 1
+    runs = [t.children[0] for t in tree.iter_subtrees() if t.data == "fact_rows"]
+    assert len(runs) == 1  # `due`, the windows and the distances: one token
+    assert runs[0].count(";") == n * (n - 1) + (n - 1) + 1
 
 
 def test_the_tables_written_load_into_a_parser_that_parses_as_the_grammar_does():

@@ -36,7 +36,10 @@ GRAMMAR_KEYWORDS = frozenset(
     "when if then else endif while do endwhile pi nil prioritized_interrupts some all not and or implies iff".split())
 
 
-_ROW_PIECE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?")  # the names and numbers of a FACT_ROW
+_ROW_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*'*")  # the name a FACT_ROWS token starts with
+# the parts of a FACT_ROWS token that matter: a name or a number (group 1), a parenthesis (group 2),
+# the `;` that ends a row (group 3), a newline (no group); whitespace, `,` and `=` are skipped
+_ROWS_PIECE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*'*|\d+(?:\.\d+)?)|([()])|(;)|\n")
 
 
 class _KeywordAsName(Exception):
@@ -117,7 +120,7 @@ def _expected(names) -> str:
     names = set(names)
     if names == {"CMP"}:  # only after the body of an interrupt: the comparison terminal is its closing '>'
         names = {"'>'"}
-    shown = sorted({_readable(n) for n in names if not n.startswith("__") and n != "FACT_ROW"})  # a NAME's fast path
+    shown = sorted({_readable(n) for n in names if not n.startswith("__") and n != "FACT_ROWS"})  # a NAME's fast path
     return ", ".join(shown[:12]) + (", ..." if len(shown) > 12 else "")
 
 
@@ -140,7 +143,7 @@ class _ToAst(Transformer):
 
     # -- declarations
     def start(self, meta, *items):
-        return tuple(items)
+        return tuple(d for item in items for d in (item if isinstance(item, list) else (item,)))  # rows: lists
 
     def include(self, meta, path):
         return ast.Include(self._s(meta), str(path)[1:-1])
@@ -170,34 +173,39 @@ class _ToAst(Transformer):
         cond = next((r[1] for r in rest if isinstance(r, list) and r[0] == "cond"), None)
         return ast.Fact(self._s(meta), str(name), args, value, cond)
 
-    def fact_row(self, meta, tok):
-        """A FACT_ROW token (grammar.lark): the Fact that `fact` makes of the same text."""
-        text = str(tok)
-        pieces = _ROW_PIECE.finditer(text)
-        name = next(pieces).group()
-        close = text.find(")")  # -1: no argument list
-        args, value = [], None
-        for m in pieces:
-            if m.start() < close:
-                args.append(self._row_term(tok, m))
-            else:  # the one piece after `=`
-                value = self._row_term(tok, m)
-        return ast.Fact(self._s(meta), name, tuple(args), value, None)
-
-    def _row_term(self, tok, piece) -> ast.Expr:
-        """A name or a number inside a FACT_ROW token, with its own span."""
-        line, column = tok.line, tok.column + piece.start()
-        if "\n" in tok:  # a row written over several lines
-            before = str(tok)[: piece.start()]
-            if "\n" in before:
-                line, column = line + before.count("\n"), piece.start() - before.rfind("\n")
-        text = piece.group()
-        span = Span(self.file, line, column, line, column + len(text))
-        if not text[0].isdigit():
-            return ast.App(span, text, None)
-        if len(text) > 400:
-            raise ParseError(f"a number of {len(text)} digits is too long", span, hint="at most 400 digits")
-        return ast.Num(span, _number(text))
+    def fact_rows(self, meta, tok) -> list[ast.Fact]:
+        """A FACT_ROWS token (grammar.lark): the Facts that `fact` makes of the same rows, each with
+        its span and every name and number in it with its own (a row may be written over several lines)."""
+        file, facts = self.file, []
+        line, shift = tok.line, tok.column  # the column of the token's character i is i + shift on this line
+        name, start, args, value, in_args = None, (0, 0), [], None, False
+        for m in _ROWS_PIECE.finditer(tok):
+            word, paren, end = m.groups()
+            i = m.start()
+            if word is not None:
+                column = i + shift
+                if name is None:
+                    name, start = word, (line, column)
+                    continue
+                span = Span(file, line, column, line, column + len(word))
+                if word[0].isdigit():
+                    if len(word) > 400:
+                        raise ParseError(f"a number of {len(word)} digits is too long", span, hint="at most 400 digits")
+                    term: ast.Expr = ast.Num(span, _number(word))
+                else:
+                    term = ast.App(span, word, None)
+                if in_args:
+                    args.append(term)
+                else:  # the one term after `=`
+                    value = term
+            elif paren is not None:
+                in_args = paren == "("
+            elif end is not None:
+                facts.append(ast.Fact(Span(file, *start, line, i + shift + 1), name, tuple(args), value, None))
+                name, args, value = None, [], None
+            else:  # a newline: character i + 1 is in column 1 of the next line
+                line, shift = line + 1, -i
+        return facts
 
     def fact_value(self, meta, eq, expr):
         return ["value", expr]
@@ -413,7 +421,7 @@ def _parse_with(parser: Lark, file: SourceFile) -> tuple[ast.Decl, ...]:
     except lark.exceptions.UnexpectedEOF as e:
         raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
     except lark.exceptions.UnexpectedToken as e:
-        tok = _first_name(e.token) if e.token.type == "FACT_ROW" else e.token
+        tok = _first_name(e.token) if e.token.type == "FACT_ROWS" else e.token
         if tok.type == "$END":
             raise ParseError("unexpected end of file", file.end(), hint=f"expected {_expected(e.expected)}") from None
         span = Span(file, tok.line, tok.column, tok.end_line or tok.line, tok.end_column or tok.column + len(tok))
@@ -458,10 +466,10 @@ def _initially_connective(tok: lark.Token, span: Span) -> ParseError:
 
 
 def _first_name(tok: lark.Token) -> lark.Token:
-    """The leading name of a FACT_ROW token, as a NAME token. A row where no item may start is not
-    taken (its terminal is not expected there), except by the lexer lark runs on such an error to
+    """The leading name of a FACT_ROWS token, as a NAME token. Rows where no item may start are not
+    taken (their terminal is not expected there), except by the lexer lark runs on such an error to
     name the unexpected token: the error names what the lexer without the fast path would find."""
-    name = _ROW_PIECE.match(str(tok)).group()
+    name = _ROW_NAME.match(str(tok)).group()
     return lark.Token("NAME", name, tok.start_pos, tok.line, tok.column, tok.line, tok.column + len(name))
 
 
