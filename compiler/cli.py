@@ -3,11 +3,23 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import os
 import sys
 
 from tgolc.compiler.arguments import check_output, output_args, positive, seconds, write_output
 from tgolc.compiler.errors import TgolcError
+
+
+def run() -> None:
+    """The process's entry point (`tgolc`, `python -m tgolc`): main(), then exit with its status. The heap
+    the command built is frozen first (gc.freeze), so that the collections the interpreter runs while it
+    shuts down do not walk it once more just before the process gives it all back: about 0.06 s of the
+    exit of a TSPTW compile with 40 customers, more for larger ones. Exit handlers and the closing of
+    files run as always."""
+    status = main()
+    gc.freeze()
+    sys.exit(status)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -190,4 +202,4 @@ def _check(args) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -524,3 +524,22 @@ def test_a_command_runs_with_the_collectors_thresholds_raised_and_restores_them(
     run_cli("compile", BY_ID["coffee"].program)
     assert seen == [GC_THRESHOLDS] and GC_THRESHOLDS[0] > before[0]
     assert gc.get_threshold() == before
+
+
+def test_the_process_entry_freezes_the_heap_then_exits_with_mains_status(monkeypatch):
+    """`tgolc` and `python -m tgolc` run cli.run: main's status, after gc.freeze (the shut-down's
+    collections then skip the heap the command built); main itself, which tests call, freezes nothing."""
+    import gc
+    import tomllib
+
+    from tgolc.compiler import cli
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["scripts"]
+    assert scripts["tgolc"] == "tgolc.compiler.cli:run"
+    assert "from tgolc.compiler.cli import run\n\nrun()" in (ROOT / "tgolc" / "__main__.py").read_text(encoding="utf-8")
+    calls = []
+    monkeypatch.setattr(cli, "main", lambda: calls.append("main") or 3)
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append("freeze"))
+    with pytest.raises(SystemExit) as exit_:
+        cli.run()
+    assert exit_.value.code == 3 and calls == ["main", "freeze"]

@@ -1,6 +1,4 @@
 """`python -m tgolc`: the `tgolc` command line."""
-import sys
+from tgolc.compiler.cli import run
 
-from tgolc.compiler.cli import main
-
-sys.exit(main())
+run()
