@@ -12,11 +12,14 @@ from tgolc.compiler.errors import TgolcError
 
 
 def run() -> None:
-    """The process's entry point (`tgolc`, `python -m tgolc`): main(), then exit with its status. The heap
-    the command built is frozen first (gc.freeze), so that the collections the interpreter runs while it
-    shuts down do not walk it once more just before the process gives it all back: about 0.06 s of the
-    exit of a TSPTW compile with 40 customers, more for larger ones. Exit handlers and the closing of
-    files run as always."""
+    """The process's entry point (`tgolc`, `python -m tgolc`): main(), then exit with its status. The
+    collector keeps the thresholds a command runs with (pipeline.COLLECTOR_THRESHOLDS) to the end, and
+    the heap is frozen (gc.freeze) before the exit: put back at the end of main, the defaults made the
+    next allocation collect the young objects the command left (0.1 s after a TSPTW compile with 40
+    customers), and the interpreter's shut-down collections would walk the whole heap once more (0.06 s)
+    just before the process gives it all back. Exit handlers and the closing of files run as always."""
+    from tgolc.compiler.pipeline import COLLECTOR_THRESHOLDS
+    gc.set_threshold(*COLLECTOR_THRESHOLDS)  # main's few_collections then has nothing to raise or put back
     status = main()
     gc.freeze()
     sys.exit(status)

@@ -526,20 +526,27 @@ def test_a_command_runs_with_the_collectors_thresholds_raised_and_restores_them(
     assert gc.get_threshold() == before
 
 
-def test_the_process_entry_freezes_the_heap_then_exits_with_mains_status(monkeypatch):
-    """`tgolc` and `python -m tgolc` run cli.run: main's status, after gc.freeze (the shut-down's
-    collections then skip the heap the command built); main itself, which tests call, freezes nothing."""
+def test_the_process_entry_keeps_the_raised_thresholds_and_freezes_the_heap(monkeypatch):
+    """`tgolc` and `python -m tgolc` run cli.run: main's status, with the collector's thresholds raised
+    for the whole process (not put back at the end: that made the next allocation collect) and gc.freeze
+    before the exit; main itself, which tests call, puts the thresholds back and freezes nothing."""
     import gc
     import tomllib
 
     from tgolc.compiler import cli
+    from tgolc.compiler.pipeline import COLLECTOR_THRESHOLDS
 
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["scripts"]
     assert scripts["tgolc"] == "tgolc.compiler.cli:run"
     assert "from tgolc.compiler.cli import run\n\nrun()" in (ROOT / "tgolc" / "__main__.py").read_text(encoding="utf-8")
     calls = []
-    monkeypatch.setattr(cli, "main", lambda: calls.append("main") or 3)
-    monkeypatch.setattr(gc, "freeze", lambda: calls.append("freeze"))
-    with pytest.raises(SystemExit) as exit_:
-        cli.run()
-    assert exit_.value.code == 3 and calls == ["main", "freeze"]
+    monkeypatch.setattr(cli, "main", lambda: calls.append(("main", gc.get_threshold())) or 3)
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append(("freeze", gc.get_threshold())))
+    before = gc.get_threshold()
+    try:
+        with pytest.raises(SystemExit) as exit_:
+            cli.run()
+    finally:
+        gc.set_threshold(*before)
+    assert exit_.value.code == 3
+    assert calls == [("main", COLLECTOR_THRESHOLDS), ("freeze", COLLECTOR_THRESHOLDS)]
