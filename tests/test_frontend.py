@@ -149,6 +149,20 @@ def test_conditional_facts_and_rules():
     assert interpret(model).executions[0].schedule.actions[0].time == 2
 
 
+def test_a_relations_rows_are_told_apart_by_hash_not_by_a_scan(monkeypatch):
+    """Each row of a relation was looked for in the list of the rows before it: n^2 / 2 comparisons of
+    objects, 2.5 s for a table of 3,540 rows. The rows still come in source order, once each."""
+    names = [f"v{i}" for i in range(30)]
+    rows = [f"edge({a}, {b});" for a in names for b in names if a != b] + ["edge(v0, v1);"]
+    text = f"sort V = {{{', '.join(names)}}};\nrelation edge(V, V);\n" + "\n".join(rows) + "\naction a(t);\nmain { a(1) }\n"
+    compared = []
+    eq = ir.Obj.__eq__
+    monkeypatch.setattr(ir.Obj, "__eq__", lambda self, other: compared.append(1) or eq(self, other))
+    model = load_model_text(text)
+    assert [(str(a), str(b)) for a, b in model.relations["edge"].rows] == [(a, b) for a in names for b in names if a != b]
+    assert len(compared) < 3 * len(rows)  # 1,742 (two per row, elsewhere); a scan made 379,757
+
+
 def test_objective():
     model = load_model_text("action a(t);\nminimize now;\nmain { a(1) }\n")
     assert model.objective.sense == "minimize" and isinstance(model.objective.expr, ir.Now)

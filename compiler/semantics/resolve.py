@@ -57,6 +57,7 @@ class _Resolver:
         self.constants: dict[str, ir.Obj] = {}
         self.ctors: dict[str, tuple[tuple[str, ...], str]] = {}
         self.relations: dict[str, ir.Relation] = {}
+        self.row_keys: dict[ir.Relation, set[tuple]] = {}  # each relation's rows as a set (see add_row)
         self.functions: dict[str, ir.Function] = {}
         self.fluents: dict[str, ir.Fluent] = {}
         self.actions: dict[str, ir.Action] = {}
@@ -328,8 +329,12 @@ class _Resolver:
 
     def add_row(self, sym, key: tuple, value, fact) -> bool:
         if isinstance(sym, ir.Relation):
-            if key in sym.rows:
+            keys = self.row_keys.get(sym)
+            if keys is None:
+                keys = self.row_keys[sym] = set(sym.rows)
+            if key in keys:  # (not `in sym.rows`: a scan of the list for every row, 2.5 s for 3,540 rows)
                 return False
+            keys.add(key)
             sym.rows.append(key)
             return True
         if key in sym.table:
