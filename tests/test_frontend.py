@@ -163,6 +163,21 @@ def test_a_relations_rows_are_told_apart_by_hash_not_by_a_scan(monkeypatch):
     assert len(compared) < 3 * len(rows)  # 1,742 (two per row, elsewhere); a scan made 379,757
 
 
+def test_a_rule_over_a_relation_looks_its_rows_up_in_one_set(monkeypatch):
+    """A rule's atom over a relation looked its row up in a set built from all the rows, at every
+    assignment of the rule's variables (quadratic for a rule over a large relation)."""
+    names = [f"v{i}" for i in range(30)]
+    rows = [f"edge({a}, {b});" for a in names for b in names if a < b]
+    text = (f"sort V = {{{', '.join(names)}}};\nrelation edge(V, V);\nrelation link(V, V);\n" + "\n".join(rows)
+            + "\nlink(x, y) if edge(x, y) or edge(y, x);\naction a(t);\nmain { a(1) }\n")
+    hashed = []
+    hash_ = ir.Obj.__hash__
+    monkeypatch.setattr(ir.Obj, "__hash__", lambda self: hashed.append(1) or hash_(self))
+    model = load_model_text(text)
+    assert len(model.relations["link"].rows) == 2 * len(rows)
+    assert len(hashed) < 50 * 900  # 13,320; a set per atom hashed 2,388,420 objects
+
+
 def test_objective():
     model = load_model_text("action a(t);\nminimize now;\nmain { a(1) }\n")
     assert model.objective.sense == "minimize" and isinstance(model.objective.expr, ir.Now)

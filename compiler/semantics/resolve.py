@@ -329,9 +329,7 @@ class _Resolver:
 
     def add_row(self, sym, key: tuple, value, fact) -> bool:
         if isinstance(sym, ir.Relation):
-            keys = self.row_keys.get(sym)
-            if keys is None:
-                keys = self.row_keys[sym] = set(sym.rows)
+            keys = self.row_set(sym)
             if key in keys:  # (not `in sym.rows`: a scan of the list for every row, 2.5 s for 3,540 rows)
                 return False
             keys.add(key)
@@ -346,13 +344,20 @@ class _Resolver:
         sym.table[key] = value
         return True
 
+    def row_set(self, r: ir.Relation) -> set[tuple]:
+        """r's rows as a set, made once and kept up to date by add_row (rules ask it at every atom of r)."""
+        keys = self.row_keys.get(r)
+        if keys is None:
+            keys = self.row_keys[r] = set(r.rows)
+        return keys
+
     def run_rules(self, rules) -> None:
         changed = True
         while changed:
             changed = False
             for sym, args, value, cond, variables, fact in rules:
                 for env in tables.assignments(variables, self.domain):
-                    if not tables.holds(cond, env, self.domain):
+                    if not tables.holds(cond, env, self.domain, self.row_set):
                         continue
                     try:
                         key = tuple(tables.term_value(a, env, self.domain) for a in args)

@@ -5,6 +5,7 @@ Out: rows and function entries added to the symbols, to a fixpoint, in the order
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
 from itertools import product
 
@@ -47,34 +48,36 @@ _CMP = {"<=": lambda a, b: a <= b, "<": lambda a, b: a < b, ">=": lambda a, b: a
         ">": lambda a, b: a > b, "=": lambda a, b: a == b, "!=": lambda a, b: a != b}
 
 
-def holds(f: ir.Formula, env: dict, domain) -> bool:
+def holds(f: ir.Formula, env: dict, domain, rows: Callable[[ir.Relation], set]) -> bool:
+    """Whether f holds under env; rows(r) is the set of r's rows so far (kept by the caller as rows are
+    added: a set built from the list at every atom made a rule over a large relation quadratic)."""
     try:
-        return _holds(f, env, domain)
+        return _holds(f, env, domain, rows)
     except Undefined:
         return False
 
 
-def _holds(f: ir.Formula, env: dict, domain) -> bool:
+def _holds(f: ir.Formula, env: dict, domain, rows) -> bool:
     match f:
         case ir.TrueF():
             return True
         case ir.FalseF():
             return False
         case ir.Atom(symbol=ir.Relation() as r, args=args):
-            return tuple(term_value(a, env, domain) for a in args) in set(r.rows)
+            return tuple(term_value(a, env, domain) for a in args) in rows(r)
         case ir.Eq(left=l, right=r, negated=neg):
             return (term_value(l, env, domain) == term_value(r, env, domain)) != neg
         case ir.Cmp(op=op, left=l, right=r):
             return _CMP[op](term_value(l, env, domain), term_value(r, env, domain))
         case ir.NotF(arg=a):
-            return not holds(a, env, domain)
+            return not holds(a, env, domain, rows)
         case ir.AndF(args=args):
-            return all(_holds(a, env, domain) for a in args)
+            return all(_holds(a, env, domain, rows) for a in args)
         case ir.OrF(args=args):
-            return any(holds(a, env, domain) for a in args)
+            return any(holds(a, env, domain, rows) for a in args)
         case ir.Exists(vars=vs, body=b) | ir.Forall(vars=vs, body=b):
             test = any if isinstance(f, ir.Exists) else all
-            return test(holds(b, {**env, **dict(zip(vs, vals))}, domain)
+            return test(holds(b, {**env, **dict(zip(vs, vals))}, domain, rows)
                         for vals in product(*(domain(v.sort) for v in vs)))
     raise ResolveError("fluents and `now` cannot appear in a table rule", getattr(f, "span", None))
 
