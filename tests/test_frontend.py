@@ -419,7 +419,7 @@ def test_row_names_exclude_exactly_the_grammar_keywords():
     from tgolc.compiler.frontend import parser
 
     grammar = parser.GRAMMAR.read_text(encoding="utf-8")
-    words = re.search(r"ROW_NAME: /\(\?!\(\?:([a-z_|]+)\)", grammar).group(1).split("|")
+    words = re.search(r"ROW_FREE: /\(\?!\[\^;\]\*\?\(\?<!\[A-Za-z0-9_'\]\)\(\?:([a-z_|]+)\)", grammar).group(1).split("|")
     assert set(words) == parser.GRAMMAR_KEYWORDS and len(words) == len(parser.GRAMMAR_KEYWORDS)
 
 
