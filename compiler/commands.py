@@ -147,13 +147,13 @@ SHORT_EXPLANATION_SECONDS = 10.0  # the default explanation of "no execution" gi
 def _explanation(args, model, goal, r, deadline):
     """The explanation of no execution (compiler/explain.py): with --explain, or by default (short) when the
     answer is infeasible; None when there is nothing to explain."""
+    if r.schedule is not None or not (r.status == "infeasible" or args.explain and r.unproven_infeasible):
+        return None  # (before the imports: a compile with a schedule does not load the explainer)
     from tgolc.compiler.api import explain_model
     from tgolc.compiler.deadline import Deadline
     from tgolc.compiler.errors import TimeLimitReached
     from tgolc.compiler.explain import Explanation
 
-    if r.schedule is not None or not (r.status == "infeasible" or args.explain and r.unproven_infeasible):
-        return None
     if not args.explain:
         left = deadline.left()
         deadline = Deadline.after(SHORT_EXPLANATION_SECONDS if left is None else max(min(left, SHORT_EXPLANATION_SECONDS), 1e-3))

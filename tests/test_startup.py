@@ -77,3 +77,11 @@ def test_compile_with_scip_goes_through_cvxpy():
     status, roots = _imported("compile", COFFEE, "--solver", "SCIP")
     assert status == 0
     assert "cvxpy" in roots
+
+
+def test_a_compile_with_a_schedule_does_not_load_the_explainer():
+    code = ("import io, contextlib, sys\nfrom tgolc.compiler.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n    status = main(['compile', sys.argv[1]])\n"
+            "print(status, 'tgolc.compiler.explain' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code, str(COFFEE)], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.split() == ["0", "False"]
