@@ -176,7 +176,7 @@ class _ToAst(Transformer):
     def fact_rows(self, meta, tok) -> list[ast.Fact]:
         """A FACT_ROWS token (grammar.lark): the Facts that `fact` makes of the same rows, each with
         its span and every name and number in it with its own (a row may be written over several lines)."""
-        file, facts = self.file, []
+        file, facts, numbers = self.file, [], {}  # numbers: text -> Fraction (tables repeat their values)
         line, shift = tok.line, tok.column  # the column of the token's character i is i + shift on this line
         name, start, args, value, in_args = None, (0, 0), [], None, False
         for m in _ROWS_PIECE.finditer(tok):
@@ -191,7 +191,10 @@ class _ToAst(Transformer):
                 if word[0].isdigit():
                     if len(word) > 400:
                         raise ParseError(f"a number of {len(word)} digits is too long", span, hint="at most 400 digits")
-                    term: ast.Expr = ast.Num(span, _number(word))
+                    number = numbers.get(word)
+                    if number is None:
+                        number = numbers[word] = _number(word)
+                    term: ast.Expr = ast.Num(span, number)
                 else:
                     term = ast.App(span, word, None)
                 if in_args:
