@@ -72,7 +72,10 @@ class _Resolver:
 
     # ------------------------------------------------------------------ driver
     def run(self, decls: tuple[ast.Decl, ...]) -> ir.Model:
-        by_kind = lambda kind: [d for d in decls if isinstance(d, kind)]
+        groups: dict[type, list] = {}  # the declarations of each class, in order: one pass, not one per kind
+        for d in decls:
+            groups.setdefault(type(d), []).append(d)
+        by_kind = lambda kind: list(groups.get(kind, ()))  # (no declaration class derives from another: ast.py)
         for d in by_kind(ast.SortDecl):
             self.sort_decl(d)
         for d in by_kind(ast.RelationDecl):
