@@ -3,11 +3,26 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import os
 import sys
 
 from tgolc.compiler.arguments import check_output, output_args, positive, seconds, write_output
 from tgolc.compiler.errors import TgolcError
+
+
+def run() -> None:
+    """The process's entry point (`tgolc`, `python -m tgolc`): main(), then exit with its status. The
+    collector keeps the thresholds a command runs with (pipeline.COLLECTOR_THRESHOLDS) to the end, and
+    the heap is frozen (gc.freeze) before the exit: put back at the end of main, the defaults made the
+    next allocation collect the young objects the command left (0.1 s after a TSPTW compile with 40
+    customers), and the interpreter's shut-down collections would walk the whole heap once more (0.06 s)
+    just before the process gives it all back. Exit handlers and the closing of files run as always."""
+    from tgolc.compiler.pipeline import COLLECTOR_THRESHOLDS
+    gc.set_threshold(*COLLECTOR_THRESHOLDS)  # main's few_collections then has nothing to raise or put back
+    status = main()
+    gc.freeze()
+    sys.exit(status)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -190,4 +205,4 @@ def _check(args) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -149,6 +149,35 @@ def test_conditional_facts_and_rules():
     assert interpret(model).executions[0].schedule.actions[0].time == 2
 
 
+def test_a_relations_rows_are_told_apart_by_hash_not_by_a_scan(monkeypatch):
+    """Each row of a relation was looked for in the list of the rows before it: n^2 / 2 comparisons of
+    objects, 2.5 s for a table of 3,540 rows. The rows still come in source order, once each."""
+    names = [f"v{i}" for i in range(30)]
+    rows = [f"edge({a}, {b});" for a in names for b in names if a != b] + ["edge(v0, v1);"]
+    text = f"sort V = {{{', '.join(names)}}};\nrelation edge(V, V);\n" + "\n".join(rows) + "\naction a(t);\nmain { a(1) }\n"
+    compared = []
+    eq = ir.Obj.__eq__
+    monkeypatch.setattr(ir.Obj, "__eq__", lambda self, other: compared.append(1) or eq(self, other))
+    model = load_model_text(text)
+    assert [(str(a), str(b)) for a, b in model.relations["edge"].rows] == [(a, b) for a in names for b in names if a != b]
+    assert len(compared) < 3 * len(rows)  # 1,742 (two per row, elsewhere); a scan made 379,757
+
+
+def test_a_rule_over_a_relation_looks_its_rows_up_in_one_set(monkeypatch):
+    """A rule's atom over a relation looked its row up in a set built from all the rows, at every
+    assignment of the rule's variables (quadratic for a rule over a large relation)."""
+    names = [f"v{i}" for i in range(30)]
+    rows = [f"edge({a}, {b});" for a in names for b in names if a < b]
+    text = (f"sort V = {{{', '.join(names)}}};\nrelation edge(V, V);\nrelation link(V, V);\n" + "\n".join(rows)
+            + "\nlink(x, y) if edge(x, y) or edge(y, x);\naction a(t);\nmain { a(1) }\n")
+    hashed = []
+    hash_ = ir.Obj.__hash__
+    monkeypatch.setattr(ir.Obj, "__hash__", lambda self: hashed.append(1) or hash_(self))
+    model = load_model_text(text)
+    assert len(model.relations["link"].rows) == 2 * len(rows)
+    assert len(hashed) < 50 * 900  # 13,320; a set per atom hashed 2,388,420 objects
+
+
 def test_objective():
     model = load_model_text("action a(t);\nminimize now;\nmain { a(1) }\n")
     assert model.objective.sense == "minimize" and isinstance(model.objective.expr, ir.Now)
@@ -351,14 +380,14 @@ def test_the_stored_tables_parse_every_corpus_program_as_the_grammar_does():
         assert parser._lark().parse(text) == built.parse(text), f.name
 
 
-# ---- the FACT_ROW fast path (grammar.lark): a data row means what `fact` makes of the same text
+# ---- the FACT_ROWS fast path (grammar.lark): data rows mean what `fact` makes of the same text
 def _without_rows():
     import lark
     from tgolc.compiler.frontend import parser
 
     grammar = parser.GRAMMAR.read_text(encoding="utf-8")
-    assert "     | fact_row\n" in grammar
-    return lark.Lark(grammar.replace("     | fact_row\n", ""), **parser._OPTIONS,
+    assert "     | fact_rows\n" in grammar
+    return lark.Lark(grammar.replace("     | fact_rows\n", ""), **parser._OPTIONS,
                      lexer_callbacks={"NAME": parser._check_name})
 
 
@@ -390,7 +419,7 @@ def test_row_names_exclude_exactly_the_grammar_keywords():
     from tgolc.compiler.frontend import parser
 
     grammar = parser.GRAMMAR.read_text(encoding="utf-8")
-    words = re.search(r"ROW_NAME: /\(\?!\(\?:([a-z_|]+)\)", grammar).group(1).split("|")
+    words = re.search(r"ROW_FREE: /\(\?!\[\^;\]\*\?\(\?<!\[A-Za-z0-9_'\]\)\(\?:([a-z_|]+)\)", grammar).group(1).split("|")
     assert set(words) == parser.GRAMMAR_KEYWORDS and len(words) == len(parser.GRAMMAR_KEYWORDS)
 
 
@@ -432,7 +461,9 @@ def test_a_tsptw_table_takes_the_fast_path_and_means_the_same():
     fast, slow = _both(text)
     assert fast == slow
     tree = parser._lark().parse(SourceFile("t.gol", text).text)
-    assert sum(1 for t in tree.iter_subtrees() if t.data == "fact_row") == n * (n - 1) + (n - 1) + 1
+    runs = [t.children[0] for t in tree.iter_subtrees() if t.data == "fact_rows"]
+    assert len(runs) == 1  # `due`, the windows and the distances: one token
+    assert runs[0].count(";") == n * (n - 1) + (n - 1) + 1
 
 
 def test_the_tables_written_load_into_a_parser_that_parses_as_the_grammar_does():

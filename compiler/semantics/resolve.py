@@ -57,6 +57,7 @@ class _Resolver:
         self.constants: dict[str, ir.Obj] = {}
         self.ctors: dict[str, tuple[tuple[str, ...], str]] = {}
         self.relations: dict[str, ir.Relation] = {}
+        self.row_keys: dict[ir.Relation, set[tuple]] = {}  # each relation's rows as a set (see add_row)
         self.functions: dict[str, ir.Function] = {}
         self.fluents: dict[str, ir.Fluent] = {}
         self.actions: dict[str, ir.Action] = {}
@@ -71,7 +72,10 @@ class _Resolver:
 
     # ------------------------------------------------------------------ driver
     def run(self, decls: tuple[ast.Decl, ...]) -> ir.Model:
-        by_kind = lambda kind: [d for d in decls if isinstance(d, kind)]
+        groups: dict[type, list] = {}  # the declarations of each class, in order: one pass, not one per kind
+        for d in decls:
+            groups.setdefault(type(d), []).append(d)
+        by_kind = lambda kind: list(groups.get(kind, ()))  # (no declaration class derives from another: ast.py)
         for d in by_kind(ast.SortDecl):
             self.sort_decl(d)
         for d in by_kind(ast.RelationDecl):
@@ -328,8 +332,10 @@ class _Resolver:
 
     def add_row(self, sym, key: tuple, value, fact) -> bool:
         if isinstance(sym, ir.Relation):
-            if key in sym.rows:
+            keys = self.row_set(sym)
+            if key in keys:  # (not `in sym.rows`: a scan of the list for every row, 2.5 s for 3,540 rows)
                 return False
+            keys.add(key)
             sym.rows.append(key)
             return True
         if key in sym.table:
@@ -341,13 +347,20 @@ class _Resolver:
         sym.table[key] = value
         return True
 
+    def row_set(self, r: ir.Relation) -> set[tuple]:
+        """r's rows as a set, made once and kept up to date by add_row (rules ask it at every atom of r)."""
+        keys = self.row_keys.get(r)
+        if keys is None:
+            keys = self.row_keys[r] = set(r.rows)
+        return keys
+
     def run_rules(self, rules) -> None:
         changed = True
         while changed:
             changed = False
             for sym, args, value, cond, variables, fact in rules:
                 for env in tables.assignments(variables, self.domain):
-                    if not tables.holds(cond, env, self.domain):
+                    if not tables.holds(cond, env, self.domain, self.row_set):
                         continue
                     try:
                         key = tuple(tables.term_value(a, env, self.domain) for a in args)
