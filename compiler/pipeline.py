@@ -229,8 +229,11 @@ def analyse(aut) -> Bounds:
 # 6. choose the encoding
 def _supports(name: str):
     """The encoding's `supports(aut, objective) -> None | why not` (each encoder states what it serves)."""
-    from tgolc.compiler.backends.milp import arcs, encode
-    return {"arcs": arcs.supports, "steps": encode.supports}[name]
+    if name == "arcs":  # the arc form's module imports no numeric library (the exact search may need no MILP)
+        from tgolc.compiler.backends.milp.arcform import supports
+        return supports
+    from tgolc.compiler.backends.milp.encode import supports
+    return supports
 
 
 def choose_encoding(aut, goal: Objective, encoding: str) -> str:
@@ -367,11 +370,10 @@ class _Run:
         """The exact search over the arc model (backends/milp/labels.py): its Outcome, or None where it
         proves nothing (the program or objective is outside it: labels.refusal says why)."""
         from tgolc.compiler.backends.milp import labels
-        from tgolc.compiler.backends.milp.arcs import ArcEncoder
+        from tgolc.compiler.backends.milp.arcform import ArcForm  # no MILP, no numeric library, unless it is needed
 
         t = _time.monotonic()
-        enc = ArcEncoder(self.aut, self.goal, self.options.horizon, deadline=self.deadline, times=False)
-        found = labels.search(enc, self.goal, self.options.horizon, self.deadline)
+        found = labels.search(ArcForm(self.aut, self.goal), self.goal, self.options.horizon, self.deadline)
         self.seconds["exact_search"] = _time.monotonic() - t
         return None if isinstance(found, str) else found
 

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from tgolc.benchmarks.tsptw.convert import PROGRAMS as TSPTW_PROGRAMS
 from tgolc.benchmarks.tsptw.convert import Instance, to_gol
 from tgolc.compiler.api import compile_model, load_model, load_model_text
-from tgolc.compiler.backends.milp.arcs import arc_form
+from tgolc.compiler.backends.milp.arcform import arc_form
 from tgolc.compiler.errors import UsageError
 from tgolc.compiler.passes.chains import compress
 from tgolc.compiler.passes.ground import ground

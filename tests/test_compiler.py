@@ -424,11 +424,11 @@ def test_each_analysis_of_the_automaton_runs_once_per_compile(monkeypatch):
     recomputed by every reader (up to 7 times per compile): now they are kept on the automaton."""
     from collections import Counter
 
-    from tgolc.compiler.backends.milp import arcs
+    from tgolc.compiler.backends.milp import arcform
     from tgolc.compiler.passes import horizon
 
     calls: Counter = Counter()
-    for module, name in ((horizon, "_once_edges"), (horizon, "_action_bounds"), (arcs, "_arc_analysis")):
+    for module, name in ((horizon, "_once_edges"), (horizon, "_action_bounds"), (arcform, "_arc_analysis")):
         real = getattr(module, name)
 
         def counted(*args, _real=real, _name=name):

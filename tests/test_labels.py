@@ -16,7 +16,8 @@ from tgolc.benchmarks.tsptw.convert import parse, to_gol
 from tgolc.compiler import pipeline
 from tgolc.compiler.api import compile_file, compile_model, load_model_text
 from tgolc.compiler.backends.milp import labels
-from tgolc.compiler.backends.milp.arcs import ArcEncoder, encode_arcs, supports
+from tgolc.compiler.backends.milp.arcform import ArcForm, supports
+from tgolc.compiler.backends.milp.arcs import ArcEncoder, encode_arcs
 from tgolc.compiler.deadline import NO_DEADLINE
 from tgolc.compiler.errors import TimeLimitReached
 from tgolc.compiler.result import Objective
@@ -38,9 +39,8 @@ def _search(model, objective: str = "makespan", horizon: int | None = None):
     goal = Objective.word(objective)
     aut = _automaton(model, horizon)
     assert supports(aut, goal) is None
-    enc = ArcEncoder(aut, goal, horizon, times=False)
     try:
-        return labels.LabelSearch(enc, goal, horizon), aut
+        return labels.LabelSearch(ArcForm(aut, goal), goal, horizon), aut
     except labels.Refused as e:
         return str(e), aut
 
@@ -177,7 +177,7 @@ def test_out_of_budget_the_milp_answers_from_the_best_path_found(monkeypatch):
     search, aut = _search(model)
     full = search.run()
     assert full.proven and full.labels > 20
-    cut = labels.LabelSearch(search.enc, Objective.word("makespan")).run(labels=full.labels // 2)
+    cut = labels.LabelSearch(search.form, Objective.word("makespan")).run(labels=full.labels // 2)
     assert not cut.proven and cut.why_stopped == "labels" and cut.path is not None and cut.value >= full.value
     milp = encode_arcs(aut, Objective.word("makespan"), start_path=cut)
     chosen = {col for col, v in milp.start.items() if v == 1.0}

@@ -2,7 +2,8 @@
 at most once.
 
 In: a compressed Automaton and an objective. Out: a `MilpModel` whose decode follows the selected
-edges from the root. `arc_form(aut)` says whether the encoding applies (None) or why not.
+edges from the root. `arc_form(aut)` (arcform.py, with the analysis the encoding reads) says whether
+the encoding applies (None) or why not.
 
 When it applies. Every edge's source must have one *time source*: the once-group (horizon.py) or
 the single action edge whose taking leads there, or the start. A state whose every way in passes
@@ -32,10 +33,10 @@ from the program.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+from tgolc.compiler.backends.milp.arcform import ArcForm, _initially, _literals
 from tgolc.compiler.backends.milp.encode import (
     EPS,
     PRUNE_ALLOWANCE,
@@ -51,7 +52,7 @@ from tgolc.compiler.backends.milp.encode import (
     too_late,
 )
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
+from tgolc.compiler.passes.horizon import action_bounds, once_groups
 from tgolc.compiler.passes.timebounds import conjuncts, edge_bounds, time_bound
 from tgolc.compiler.semantics.automaton import (
     NOW,
@@ -59,12 +60,10 @@ from tgolc.compiler.semantics.automaton import (
     ActEdge,
     Automaton,
     Decoded,
-    FluentSymbol,
     RAnd,
     RLin,
     RLit,
     ROr,
-    is_register,
     substitute_values,
 )
 from tgolc.compiler.semantics.linear import Lin
@@ -74,198 +73,6 @@ from tgolc.compiler.semantics.linear import Lin
 # tolerances (1e-6 on a row, 1e-6 on a binary, which times such a big-M lets a time row slip by about
 # 1e-6 of the scale) cannot close a cycle of such edges, a hundred times over
 WAIT_MARGIN = 1e-4
-
-
-@dataclass
-class _Analysis:
-    group_of: dict[int, int]
-    source: dict[int, object]  # state -> its time source: "start", ("group", g) or ("edge", id)
-    increments: dict[int, dict]  # action edge id -> {(fluent, key): constant added}
-    sinks: set[int]  # states without a way on that are reached through several time sources
-
-
-def supports(aut: Automaton, objective) -> str | None:
-    """None when the arc encoding can serve the program and the objective, else why not (capabilities
-    as data: compiler/pipeline.py's choose_encoding asks every encoding before it picks one)."""
-    why = arc_form(aut)
-    if why is None and objective[0] == "expr" and _rewards_later_end(aut, objective[1]):
-        why = (f"the objective `{objective[1].sense} ...` rewards a later end, and the arc encoding's end time "
-               "is only bounded from below (by the last action)")
-    return why
-
-
-def _rewards_later_end(aut: Automaton, obj) -> bool:
-    w = float(objective_expression(aut, obj).coeffs.get(NOW, 0))
-    return (obj.sense == "minimize" and w < 0) or (obj.sense == "maximize" and w > 0)
-
-
-def arc_form(aut: Automaton) -> str | None:
-    """None when the arc encoding applies to the automaton, else the reason it does not."""
-    found = _analyse(aut)
-    return found if isinstance(found, str) else None
-
-
-def _analyse(aut: Automaton) -> _Analysis | str:
-    """The arc encoding's reading of the automaton (or why it does not apply), once per automaton."""
-    return analysis(aut, "arcs", lambda: _arc_analysis(aut))
-
-
-def _arc_analysis(aut: Automaton) -> _Analysis | str:
-    if action_bounds(aut)[1] is None:
-        return "some cycle of the program passes no once-edge: a state may be visited more than once"
-    groups = once_groups(aut)
-    group_of = {i: g for g, ids in enumerate(groups) for i in ids}
-    found = _time_sources(aut, group_of)
-    if isinstance(found, str):
-        return found
-    source, sinks = found
-    effects = _effects(aut)
-    if isinstance(effects, str):
-        return effects
-    makers, breakers, increments = effects
-    why = _undecidable_test(aut, groups, group_of, makers, breakers)
-    return why if why is not None else _Analysis(group_of, source, increments, sinks)
-
-
-def _time_sources(aut: Automaton, group_of: dict[int, int]) -> tuple[dict, set[int]] | str:
-    """Each state's time source (the start, the once-group or the single other action edge that leads
-    there), and the ends reached through several; or why some other state has several."""
-    nodes = aut.nodes
-
-    def key(e) -> object:
-        return ("group", group_of[e.eid]) if e.eid in group_of else ("edge", e.eid)
-
-    sources: dict[int, set] = {n.index: set() for n in nodes}
-    sources[aut.root].add("start")
-    for n in nodes:
-        for e in n.acts:
-            sources[e.dst].add(key(e))
-    changed = True
-    while changed:
-        changed = False
-        for n in nodes:
-            for e in n.eps:
-                if not sources[n.index] <= sources[e.dst]:
-                    sources[e.dst] |= sources[n.index]
-                    changed = True
-    source, sinks = {}, set()
-    for n in nodes:
-        if len(sources[n.index]) > 1:
-            if n.eps or n.acts:
-                return f"control state {n.label or n.index} is reached through several once-groups or edges"
-            sinks.add(n.index)  # an end with several ways in: entered once, as nothing leaves it
-        elif sources[n.index]:
-            source[n.index] = next(iter(sources[n.index]))
-    return source, sinks
-
-
-def _effects(aut: Automaton) -> tuple[dict, dict, dict] | str:
-    """The action edges that make each fluent instance true (makers) and false (breakers), and the
-    constant each adds to each numeric fluent instance it changes; or why a change is not a constant."""
-    makers: dict[tuple, set[int]] = {}
-    breakers: dict[tuple, set[int]] = {}
-    increments: dict[int, dict] = {}
-    for n in aut.nodes:
-        for e in n.acts:
-            eff = e.effects or aut.effects[e.action]
-            for g in eff.adds:
-                makers.setdefault(g, set()).add(e.eid)
-            for g in eff.dels:
-                breakers.setdefault(g, set()).add(e.eid)
-            inc = {}
-            for f, k, val in eff.numeric:
-                if not _plus_constant(val, f, k):
-                    return f"the numeric fluent {f} changes by more than a constant"
-                inc[(f, k)] = val.const
-            increments[e.eid] = inc
-    return makers, breakers, increments
-
-
-def _plus_constant(val: Lin, f: str, k: tuple) -> bool:
-    """Is val the fluent instance f(k) plus a constant (val - f(k) a constant)? Read off val's one
-    coefficient, without building the difference (or the symbol: this runs once per action edge)."""
-    if len(val.coeffs) != 1:
-        return False
-    (s, c), = val.coeffs.items()
-    return c == 1 and type(s) is FluentSymbol and s.fluent == f and s.key == k and not s.after
-
-
-def _undecidable_test(aut: Automaton, groups: list[set[int]], group_of: dict[int, int], makers: dict,
-                      breakers: dict) -> str | None:
-    """Why some guard's fluent literal is not decided by which edges are taken, or why a test or time
-    reads a numeric fluent; None if neither."""
-    nodes, after, facts = aut.nodes, {}, {}
-    for n in nodes:
-        for e in (*n.eps, *n.acts):
-            lits, lins = _guard_parts(e.guard)
-            for lit in lits:
-                if lit is None:
-                    return "a guard mixes fluent literals into a disjunction"
-                g = (lit.fluent, lit.key)
-                known = facts.get(g)  # (one look-up per literal: hashing g is most of the work here)
-                if known is None:
-                    known = facts[g] = (_initially(aut, g), makers.get(g, set()), bool(breakers.get(g)))
-                initially, made, broken = known
-                if initially:  # true from the start: the literal is constant unless something makes g false
-                    if broken:
-                        return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-                    continue
-                if not lit.positive:
-                    if not (e.eid in group_of and made <= groups[group_of[e.eid]]):
-                        return f"the test `not {lit.fluent}` needs the order of the edges, not just which are taken"
-                    continue
-                if broken or e.eid in made:
-                    return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-                if e.dst not in after:
-                    after[e.dst] = _reachable_edges(nodes, e.dst)
-                if made & after[e.dst]:
-                    return f"the test `{lit.fluent}` needs the order of the edges, not just which are taken"
-            if isinstance(e, ActEdge):
-                lins.append(e.time)
-            for c in lins:
-                for s in c.coeffs:
-                    if isinstance(s, FluentSymbol):
-                        return "a test or time reads a numeric fluent"
-    return None
-
-
-def _initially(aut: Automaton, g) -> bool:
-    fl = aut.model.fluents[g[0]]
-    return bool(fl.initial.get(g[1], fl.default))
-
-
-def _literals(guard) -> list:
-    """The fluent literals of a guard that every way through it requires; None marks one inside a disjunction."""
-    return _guard_parts(guard)[0]
-
-
-def _guard_parts(guard, lits: list | None = None, lins: list | None = None, inside: bool = False
-                 ) -> tuple[list, list[Lin]]:
-    """The guard's fluent literals in order (None for each inside a disjunction) and its linear
-    expressions, in one walk."""
-    lits = [] if lits is None else lits
-    lins = [] if lins is None else lins
-    if isinstance(guard, RLit):
-        lits.append(None if inside else guard)
-    elif isinstance(guard, RLin):
-        lins.append(guard.lin)
-    elif isinstance(guard, (RAnd, ROr)):
-        inside = inside or isinstance(guard, ROr)
-        for a in guard.args:
-            _guard_parts(a, lits, lins, inside)
-    return lits, lins
-
-
-def _reachable_edges(nodes, start: int) -> set[int]:
-    seen, stack, edges = {start}, [start], set()
-    while stack:
-        n = nodes[stack.pop()]
-        for e in (*n.eps, *n.acts):
-            edges.add(e.eid)
-            if e.dst not in seen:
-                seen.add(e.dst)
-                stack.append(e.dst)
-    return edges
 
 
 class ArcModel(MilpModel):
@@ -291,7 +98,9 @@ class ArcModel(MilpModel):
         return Decoded(out)  # the actions, with the pi bindings of their edges
 
 
-class ArcEncoder:
+class ArcEncoder(ArcForm):
+    """The arc MILP of one automaton (module docstring), built on its arc form."""
+
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
                  deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True,
                  start_path=None, times: bool = True):
@@ -303,12 +112,7 @@ class ArcEncoder:
         self.pruning = pruning  # False: the exact path's model, no arc dropped on a float bound (encode.exact_times)
         self.eps = margin  # of strict inequalities; 0: their relaxation to <=
         self.deadline = deadline
-        found = _analyse(aut)
-        if isinstance(found, str) or supports(aut, objective) is not None:
-            raise ValueError(supports(aut, objective))  # callers ask `supports` first
-        self.a = found
-        self.aut = aut
-        self.objective = objective
+        super().__init__(aut, objective)  # the analysis; ValueError where the encoding does not apply
         self.max_actions = max_actions
         self.b = Builder(exact)
         model = aut.model
@@ -320,12 +124,7 @@ class ArcEncoder:
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
         self._bound: dict[int, dict] = {}
-        self._fresh: dict[int, frozenset] = {}
         self._at_start: dict[tuple[int, int], tuple[Lin, Lin]] = {}  # (edge, id(lin)) -> (lin, lin bound)
-        self.ways_in: dict[int, list] = {}
-        for n in aut.nodes:
-            for e in (*n.eps, *n.acts):
-                self.ways_in.setdefault(e.dst, []).append(e)
 
     def bound_times(self) -> None:
         """The time bound and each edge's time bounds (passes/timebounds.py), which the model's columns need."""
@@ -373,38 +172,21 @@ class ArcEncoder:
 
     def slack(self, e) -> dict:
         """A register of the edge's own (every way into its source gives it a fresh value, no later state
-        reads it) that its time expression contains is the edge's slack, as the waiting time `w` in
-        `visit(loc, c, now + dist(loc, c) + w)`: solved from `time = e.time` and substituted, so that the
-        edge's rows read `time - now - dist >= 0` with the tight big-M of the hand-written model."""
+        reads it: ArcForm.slack_register) that its time expression contains is the edge's slack, as the
+        waiting time `w` in `visit(loc, c, now + dist(loc, c) + w)`: solved from `time = e.time` and
+        substituted, so that the edge's rows read `time - now - dist >= 0` with the tight big-M of the
+        hand-written model."""
         if not isinstance(e, ActEdge) or e.eid in self._slack:
             return self._slack.get(e.eid, {})
-        nodes, found = self.aut.nodes, {}
-        fresh = self.fresh_on_entry(e.src)
-        time = self.at_start(e.time, e)
-        later = None
-        for r, c in time.coeffs.items():
-            if r not in fresh or r in nodes[e.dst].registers:
-                continue
-            if later is None:
-                later = [self.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
-            if any(r in v.coeffs for v in later):
-                continue
+        time, found = self.at_start(e.time, e), {}
+        registers = self.aut.nodes[e.dst].registers
+        chosen = self.slack_register(e, time.coeffs, lambda: [self.at_start(v, e).coeffs for r, v in e.outs if r in registers])
+        if chosen is not None:
+            r, c = chosen
             solved = Lin.var(TIME) - (time - Lin.var(r).scale(c))  # r = (time - the rest of e.time) / c
             found = {r: solved if c == 1 else solved.scale(1 / c)}
-            break
         self._slack[e.eid] = found
         return found
-
-    def fresh_on_entry(self, n: int) -> frozenset:
-        """The registers that every way into state n gives a fresh value (none when a way in is an action
-        edge, or there is none), once per state: `slack` asks it of every edge that leaves n."""
-        if n not in self._fresh:
-            ways = self.ways_in.get(n, [])
-            if not ways or any(isinstance(f, ActEdge) for f in ways):
-                self._fresh[n] = frozenset()
-            else:
-                self._fresh[n] = frozenset(r for r in ways[0].fresh if is_register(r) and all(r in f.fresh for f in ways))
-        return self._fresh[n]
 
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
         """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
@@ -427,9 +209,6 @@ class ArcEncoder:
             else:
                 coeffs[t] = coeffs.get(t, 0) + c
         return coeffs, const
-
-    def key(self, e) -> object:
-        return ("group", self.a.group_of[e.eid]) if e.eid in self.a.group_of else ("edge", e.eid)
 
     # ----------------------------------------------------------------- rows (big-M from the builder: encode.Builder.implies_le)
     def equal_if(self, sel: int, left: dict[int, float], coeffs: dict[int, float], const: float) -> None:

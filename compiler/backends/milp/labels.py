@@ -1,14 +1,14 @@
 """The exact search over the arc model: a proof of the optimum (makespan) or of there being no execution,
 for the programs in arc form whose every edge's feasible times only shrink as `now` grows.
 
-In: an ArcEncoder (its analysis, once-groups and substitutions; its time bounds are not read) of a
+In: an ArcForm (arcform.py: its analysis, once-groups and slack registers; no MILP is built) of a
 program in arc form, the objective `makespan` or `none`, and the most actions (the horizon) or None.
 Out: an `Outcome`: `proven` with the path that is the optimum (or any execution, for `none`), or with
 no path (no execution within the horizon); or not proven (a budget ran out), with the best path found,
 which the MILP then gets as its start (backend.py passes it to HiGHS).
 
-When it applies (`refusal` says why not). Every edge's rows, after ArcEncoder's substitutions (the
-chain's bindings, the slack solved from the time equation), are over TIME and NOW only; written as
+When it applies (`refusal` says why not). Every edge's rows, after the arc encoding's substitutions (the
+chain's bindings, the slack solved from the time equation: ArcEncoder.slack), are over TIME and NOW only; written as
 `a*TIME + b*NOW + c <= 0` (an equality is two such rows; a strict `<`, `!=` or a disjunction is refused):
 
   - a < 0 (a lower bound on the time, `TIME >= r*NOW + l`) needs b >= 0: the bound rises with now;
@@ -56,6 +56,7 @@ import time as _time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from tgolc.compiler.backends.milp.arcform import _initially
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
 
@@ -160,46 +161,53 @@ class _Edge:
         self.tests = [_exact(q * d) for q in self.tests]
 
     def denominators(self) -> list[int]:
-        return [Fraction(x).denominator for x in (*(c for _, c in self.lower), *(u for _, u in self.upper), *self.tests)]
+        return [x.denominator for x in (*(c for _, c in self.lower), *(u for _, u in self.upper), *self.tests)]  # an int's is 1
 
 
-def refusal(enc, objective, max_actions: int | None = None) -> str | None:
-    """None when the search proves its answers for this program and objective, else why not."""
+def refusal(form, objective, max_actions: int | None = None) -> str | None:
+    """None when the search proves its answers for this program and objective (`form`: its arcform.ArcForm),
+    else why not."""
     try:
-        LabelSearch(enc, objective, max_actions)
+        LabelSearch(form, objective, max_actions)
     except Refused as e:
         return str(e)
     return None
 
 
 class LabelSearch:
-    """The search over one ArcEncoder's automaton (module docstring); raises Refused."""
+    """The search over one arc form's automaton (module docstring); raises Refused. `form`: an
+    arcform.ArcForm (an ArcEncoder is one), whose analysis and slack registers the rows are read with."""
 
-    def __init__(self, enc, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
+    def __init__(self, form, objective, max_actions: int | None = None, deadline: Deadline = NO_DEADLINE):
         from tgolc.compiler.backends.milp.start import required
 
         kind = str(objective[0])
         if kind not in OBJECTIVES:
             raise Refused(f"the objective {kind} is not one the exact search proves (only makespan and none)")
         self.makespan = kind == "makespan"
-        self.enc, self.aut, self.max_actions, self.deadline = enc, enc.aut, max_actions, deadline
+        self.form, self.aut, self.max_actions, self.deadline = form, form.aut, max_actions, deadline
         nodes = self.aut.nodes
         edges = [e for n in nodes for e in (*n.eps, *n.acts)]
+        self._chains: dict = {}  # _values, per distinct chain
         self.edges = {e.eid: self._rows(e) for e in edges}  # raises Refused before any search
         start = _exact(self.aut.model.start)
-        self.scale = math.lcm(Fraction(start).denominator, *(d for c in self.edges.values() for d in c.denominators()))
+        self.scale = math.lcm(_denominator(start), *(d for c in self.edges.values() for d in c.denominators()))
         for c in self.edges.values():  # whole numbers: ints add and compare faster than Fractions
-            c.scaled(self.scale)
+            if self.scale != 1:
+                c.scaled(self.scale)
             if c.act:
                 c.last_now = c.latest_now()
         self.start = _exact(start * self.scale)
         out: dict[int, list] = {}
         for e in edges:
             out.setdefault(e.src, []).append(e)
-        self.required = required(nodes, out, {e.eid: self._positive(e) for e in edges})
-        self._fluent_bits(edges)
+        literals = {e.eid: [(lit, (lit.fluent, lit.key)) for lit in _guard_literals(e.guard)] for e in edges}
+        initially = {g: _initially(self.aut, g) for lits in literals.values() for _, g in lits}
+        positive = {eid: frozenset(g for lit, g in lits if lit.positive and not initially[g]) for eid, lits in literals.items()}
+        self.required = required(nodes, out, positive)
+        self._fluent_bits(edges, literals, initially)
         for e in edges:
-            self._masks(e, self.edges[e.eid])
+            self._masks(e, self.edges[e.eid], literals[e.eid])
         self.final = [n.final for n in nodes]
         self.succ = {s: [(e, self.edges[e.eid], e.dst) for e in es
                          if self.required.get(e.dst) is not None and not self.edges[e.eid].never]
@@ -207,21 +215,28 @@ class LabelSearch:
 
     # ------------------------------------------------------------------ the rows, compiled (or refused)
     def _rows(self, e) -> _Edge:
-        enc, act = self.enc, isinstance(e, ActEdge)
+        """The edge's rows over TIME and NOW, in exact numbers: its chain's bindings (each over the symbols
+        where the chain starts, as ArcEncoder.bindings), then its slack register solved from the time
+        equation (`_slack`), put in; without a slack, `time = e.time` is a row of its own."""
+        act = isinstance(e, ActEdge)
         c = _Edge(act)
-        rows = [(lin, op) for lin, op in _conjuncts(e.guard, e)]
-        slack = (enc.slack(e) or self._own_slack(e)) if act else {}
-        if act and not slack:  # with a slack, time = e.time is what defines it (ArcEncoder.slack)
-            rows.append((e.time - _var_time(), "="))
-        values = _substitutions(enc.bindings(e), slack)
+        rows = _conjuncts(e.guard, e)
+        values, rates, time_row = self._values(e) if act else ({}, _NOW_RATES, None)
+        solved = [time_row] if time_row is not None else []
         allowed = (NOW, TIME) if act else (NOW,)
         for lin, op in rows:
-            terms, const = _substituted(lin, values)
-            extra = [s for s in terms if s not in allowed]
-            if extra:
-                raise Refused(f"a row of edge {_shown(e)} reads {', '.join(sorted(map(str, extra)))} (after its "
-                              "substitutions): the search takes edges at their least time and keeps no register")
-            a, b = terms.get(TIME, 0), terms.get(NOW, 0)
+            found = _at_rates(lin, rates)
+            solved.append((*found, op) if found is not None else (*_substituted(lin, values), op))
+        for row in solved:
+            if len(row) == 4:  # over TIME and NOW already (_at_rates)
+                a, b, const, op = row
+            else:
+                terms, const, op = row
+                extra = [s for s in terms if s not in allowed]
+                if extra:
+                    raise Refused(f"a row of edge {_shown(e)} reads {', '.join(sorted(map(str, extra)))} (after its "
+                                  "substitutions): the search takes edges at their least time and keeps no register")
+                a, b = terms.get(TIME, 0), terms.get(NOW, 0)
             self._row(c, e, a, b, const)
             if op == "=":
                 self._row(c, e, -a, -b, -const)
@@ -238,21 +253,59 @@ class LabelSearch:
         c.upper = _strongest(c.upper, min)
         return c
 
-    def _own_slack(self, e) -> dict:
-        """ArcEncoder.slack for a register the edge's chain chooses itself (a `pi` inside the chain: in scope
-        neither at its source nor bound by the chain), which no register of the destination reads: solved
-        from the time equation the same way, {register: its value over TIME and the rest}; else {}."""
-        from tgolc.compiler.semantics.linear import Lin
-        enc, nodes = self.enc, self.aut.nodes
-        time = enc.at_start(e.time, e)
-        scope = set(nodes[e.src].registers)
-        kept = [enc.at_start(v, e) for r, v in e.outs if r in nodes[e.dst].registers]
-        for r, c in time.coeffs.items():
-            if r is NOW or r is TIME or r in scope or any(r in v.coeffs for v in kept):
-                continue
-            solved = Lin.var(TIME) - (time - Lin.var(r).scale(c))
-            return {r: solved if c == 1 else solved.scale(1 / Fraction(c))}
-        return {}
+    def _values(self, e: ActEdge) -> tuple[dict, dict, tuple | None]:
+        """What the action edge's rows are read with: the values of its chain's copies and of its slack
+        (symbol -> (terms, constant)), those values over TIME and NOW as `_rates`, and the row `time = e.time`
+        when there is no slack (else None). Once per distinct chain: the TSPTW program's 1,640 edges at
+        n40 have 89 (one per distance), and everything here depends only on the key's parts."""
+        nodes = self.aut.nodes
+        key = (e.binds, e.time, e.outs, self.form.fresh_on_entry(e.src), nodes[e.src].registers, nodes[e.dst].registers)
+        found = self._chains.get(key)
+        if found is not None:
+            return found
+        values: dict = {}
+        for r, v in e.binds:
+            values[r] = _substituted(v, values)
+        time = _substituted(e.time, values)
+        slack = self._slack(e, time, values)
+        time_row = None
+        if slack is None:  # with a slack, time = e.time is what defines it (ArcEncoder.slack)
+            terms = dict(time[0])
+            terms[TIME] = terms.get(TIME, 0) - 1
+            time_row = ({s: k for s, k in terms.items() if k != 0}, time[1], "=")
+        else:
+            r, value = slack
+            values = {s: _put(*v, {r: value}) for s, v in values.items()}
+            values[r] = value
+        found = self._chains[key] = (values, _rates(values, (NOW, TIME)), time_row)
+        return found
+
+    def _slack(self, e, time: tuple, values: dict) -> tuple | None:
+        """The edge's slack register and its value (terms, constant) over TIME and the symbols where the chain
+        starts, solved from `TIME = time` (time: e.time with the bindings put in); None: no slack. The
+        register is ArcForm.slack_register's, else one the chain chooses itself (a `pi` inside the chain:
+        in scope neither at its source nor bound by the chain) that no register of the destination reads."""
+        terms, const = time
+        registers = self.aut.nodes[e.dst].registers
+        kept_values: list = []
+
+        def kept() -> list:
+            if not kept_values:
+                kept_values.append([_substituted(v, values)[0] for r, v in e.outs if r in registers])
+            return kept_values[0]
+        chosen = self.form.slack_register(e, terms, kept)
+        if chosen is None:
+            scope = set(self.aut.nodes[e.src].registers)
+            chosen = next(((r, k) for r, k in terms.items() if r is not NOW and r is not TIME and r not in scope
+                           and not any(r in v for v in kept())), None)
+        if chosen is None:
+            return None
+        r, k = chosen  # r = (TIME - the rest of the time) / k
+        value = {TIME: _quotient(1, k)}
+        for s, x in terms.items():
+            if s is not r:
+                value[s] = value.get(s, 0) - _quotient(x, k)
+        return r, ({s: x for s, x in value.items() if x != 0}, _quotient(-const, k))
 
     @staticmethod
     def _row(c: _Edge, e, a, b, k) -> None:
@@ -270,17 +323,10 @@ class LabelSearch:
         elif k > 0:
             c.never = True
 
-    def _positive(self, e) -> list:
-        """The fluents e's guard tests true that are not true from the start (start.required's `positive`)."""
-        from tgolc.compiler.backends.milp.arcs import _initially
-        return [(lit.fluent, lit.key) for lit in _guard_literals(e.guard)
-                if lit.positive and not _initially(self.aut, (lit.fluent, lit.key))]
-
-    def _fluent_bits(self, edges: list) -> None:
+    def _fluent_bits(self, edges: list, literals: dict, initially: dict) -> None:
         """A bit per fluent a guard tests, in the order of their makers' latest now (the dead test reads the
         lowest bit not made: `_dead`), and what the dead test and the lower bound read per fluent."""
-        from tgolc.compiler.backends.milp.arcs import _initially
-        tested = {(lit.fluent, lit.key): None for e in edges for lit in _guard_literals(e.guard)}
+        tested = {g: None for lits in literals.values() for _, g in lits}
         last: dict[tuple, object] = {}  # fluent -> the latest now of a maker ("any": no latest)
         earliest: dict[tuple, object] = {}
         for e in edges:
@@ -296,7 +342,7 @@ class LabelSearch:
         bounded = sorted((g for g in tested if last.get(g) not in (None, "any")), key=lambda g: last[g])
         order = [g for g in tested if g not in last] + bounded + [g for g in tested if last.get(g) == "any"]
         self.bit = {g: 1 << i for i, g in enumerate(order)}
-        self.initial = sum(self.bit[g] for g in order if _initially(self.aut, g))
+        self.initial = sum(self.bit[g] for g in order if initially[g])
         self.no_maker = sum(self.bit[g] for g in order if g not in last)
         self.bounded = sum(self.bit[g] for g in bounded)
         self.last_now = {self.bit[g].bit_length() - 1: last[g] for g in bounded}
@@ -304,17 +350,17 @@ class LabelSearch:
         self.bound_order = {n: sorted(((self.bit[g], earliest[g]) for g in need if g in earliest), key=lambda x: -x[1])
                             for n, need in self.required.items() if need}
 
-    def _masks(self, e, c: _Edge) -> None:
-        for lit in _guard_literals(e.guard):
+    def _masks(self, e, c: _Edge, literals: list) -> None:
+        for lit, g in literals:
             if lit.positive:
-                c.positive |= self.bit[(lit.fluent, lit.key)]
+                c.positive |= self.bit[g]
             else:
-                c.negative |= self.bit[(lit.fluent, lit.key)]
+                c.negative |= self.bit[g]
         if c.act:
             eff = e.effects or self.aut.effects[e.action]
             c.adds = sum(self.bit[g] for g in set(eff.adds) if g in self.bit)
             c.dels = sum(self.bit[g] for g in set(eff.dels) if g in self.bit)
-            grp = self.enc.a.group_of.get(e.eid)
+            grp = self.form.a.group_of.get(e.eid)
             c.group = 0 if grp is None else 1 << grp
 
     # ------------------------------------------------------------------ the search
@@ -440,35 +486,65 @@ def _strongest(bounds: list, pick) -> list:
     return list(by_slope.items())
 
 
-def _var_time():
-    from tgolc.compiler.semantics.linear import Lin
-    return Lin.var(TIME)
-
-
-def _terms(lin) -> tuple[dict, object]:
-    return {s: _exact(c) for s, c in lin.coeffs.items()}, _exact(lin.const)
-
-
-def _substitutions(bindings: dict, slack: dict) -> dict:
-    """ArcEncoder.lin's substitutions composed (the chain's bindings, then the slack), as symbol -> (terms,
-    constant) in exact numbers: a row is then one pass over its terms (_substituted)."""
-    values = {r: _terms(v) for r, v in slack.items()}
-    for r, v in bindings.items():
-        values[r] = _substituted(v, values)
-    return values
+def _denominator(x) -> int:
+    return x.denominator  # an int's is 1
 
 
 def _substituted(lin, values: dict) -> tuple[dict, object]:
     """lin with `values` (symbol -> (terms, constant)) put in: (terms, constant), exact, no zero term."""
-    terms: dict = {}
-    const = _exact(lin.const)
+    return _put(lin.coeffs, lin.const, values)
+
+
+def _rates(values: dict, allowed: tuple) -> dict:
+    """Each symbol with a value over `allowed` (TIME, NOW) only, and those symbols themselves, as
+    (TIME's coefficient, NOW's, constant): a row over them is then three sums (_at_rates), with no terms
+    built. An edge's rows are mostly over its own symbols (`w`, the chain's copy of `t`), whose values
+    every row of the edge shares."""
+    rates = {NOW: (0, 1, 0)}
+    if TIME in allowed:
+        rates[TIME] = (1, 0, 0)
+    for sym, (terms, const) in values.items():
+        if all(s in allowed for s in terms):
+            rates[sym] = (terms.get(TIME, 0), terms.get(NOW, 0), const)
+    return rates
+
+
+_NOW_RATES = {NOW: (0, 1, 0)}  # an action-free edge's rows: over now alone
+
+
+def _at_rates(lin, rates: dict) -> tuple | None:
+    """(a, b, k) of lin = a*TIME + b*NOW + k, exact, when every symbol of lin has rates; else None (then
+    the general substitution, _substituted, says what the row reads)."""
+    a = b = 0
+    k = _exact(lin.const)
     for sym, c in lin.coeffs.items():
+        found = rates.get(sym)
+        if found is None:
+            return None
+        c = _exact(c)
+        ta, tb, tk = found
+        if ta:
+            a += c * ta
+        if tb:
+            b += c * tb
+        if tk:
+            k += c * tk
+    return a, b, k
+
+
+def _put(coeffs: dict, const, values: dict) -> tuple[dict, object]:
+    """sum(c * symbol) + const with `values` (symbol -> (terms, constant)) put in, exact, no zero term:
+    one pass over the terms, in plain ints where the numbers are whole."""
+    terms: dict = {}
+    const = _exact(const)
+    for sym, c in coeffs.items():
         c = _exact(c)
         found = values.get(sym)
         if found is None:
             terms[sym] = terms.get(sym, 0) + c
             continue
-        const += c * found[1]
+        if found[1]:
+            const += c * found[1]
         for s, k in found[0].items():
             terms[s] = terms.get(s, 0) + c * k
     return {s: k for s, k in terms.items() if k != 0}, const
@@ -509,12 +585,12 @@ def _shown(e) -> str:
     return (";".join(map(str, e.actions)) if isinstance(e, ActEdge) else "(test)") + where
 
 
-def search(enc, objective, max_actions: int | None, deadline: Deadline = NO_DEADLINE,
+def search(form, objective, max_actions: int | None, deadline: Deadline = NO_DEADLINE,
            labels: int | None = None) -> Outcome | str:
     """The search's outcome, or why it does not apply (a string); at most `labels` label expansions and
     TIME_SHARE of what is left of the deadline."""
     try:
-        s = LabelSearch(enc, objective, max_actions, deadline)
+        s = LabelSearch(form, objective, max_actions, deadline)
     except Refused as e:
         return str(e)
     left = deadline.left()

@@ -186,7 +186,7 @@ class StartSearch:
 
     def _literals(self, e) -> tuple[list, list]:
         """The fluents the guard tests true and those it tests false (None: a test that never holds)."""
-        from tgolc.compiler.backends.milp.arcs import _initially
+        from tgolc.compiler.backends.milp.arcform import _initially
         positive, negative = [], []
         for lit in _literals(e.guard):
             g = (lit.fluent, lit.key)
