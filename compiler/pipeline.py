@@ -286,6 +286,21 @@ AFTER_SOLVE_LEAST = 1.0  # seconds: that reserve at least
 AFTER_SOLVE_PER_SPENT = 0.2
 
 
+def _reserve(deadline: Deadline, left: float) -> float:
+    """Seconds kept back, of `left`, for timing an answer exactly and checking it (the constants above)."""
+    limit = deadline.seconds or left
+    return min(max(AFTER_SOLVE_SHARE * limit, AFTER_SOLVE_LEAST, AFTER_SOLVE_PER_SPENT * (limit - left)), left / 2)
+
+
+def _reserving(deadline: Deadline) -> Deadline:
+    """The deadline less the reserve (_reserve) from now: what a phase may spend that must leave time for an
+    answer already found to be timed and checked."""
+    left = deadline.left()
+    if left is None or deadline.at is None or type(deadline) is not Deadline:  # no limit, or a test's own deadline
+        return deadline
+    return Deadline(deadline.seconds, deadline.at - _reserve(deadline, max(left, 0.0)))
+
+
 def solver_seconds(deadline: Deadline, phase: str) -> float | None:
     """The solver's time limit: what is left of the command's, less a reserve for timing its answer exactly
     and checking it. A solver given all of it stops at the deadline with an incumbent that then cannot be
@@ -294,9 +309,7 @@ def solver_seconds(deadline: Deadline, phase: str) -> float | None:
     left = deadline.rest(phase)
     if left is None:
         return None
-    limit = deadline.seconds or left
-    reserve = max(AFTER_SOLVE_SHARE * limit, AFTER_SOLVE_LEAST, AFTER_SOLVE_PER_SPENT * (limit - left))
-    return left - min(reserve, left / 2)
+    return left - _reserve(deadline, left)
 
 
 @dataclass
@@ -332,9 +345,9 @@ class _Run:
         self.seconds["solve"] = self.seconds.get("solve", 0) + solved.seconds
         return solved
 
-    def encoded(self, encode, *args, **kwargs):
+    def encoded(self, encode, *args, deadline: Deadline | None = None, **kwargs):
         t1 = _time.monotonic()
-        milp = encode(*args, deadline=self.deadline, pruning=self.pruning, **kwargs)
+        milp = encode(*args, deadline=deadline or self.deadline, pruning=self.pruning, **kwargs)
         self.seconds["encode"] = self.seconds.get("encode", 0) + _time.monotonic() - t1
         return milp
 
@@ -347,24 +360,43 @@ class _Run:
                                                                pruning=self.pruning))
 
     def arcs(self, bounds: Bounds):
-        from tgolc.compiler.backends.milp.arcs import encode_arcs
         horizon = self.options.horizon
         bounded = horizon is None or (bounds.most_actions is not None and horizon >= bounds.most_actions)
         outcome = self.exact_search() if self.options.exact_search else None
         proven = self.proven_answer(outcome, horizon, bounded) if outcome is not None else None
+        if proven is None and outcome is not None and outcome.why_stopped == "deadline":  # no time left for a MILP
+            from tgolc.compiler.backends.milp.labels import PHASE
+            proven = self.searched_answer(outcome, horizon, bounded, self.deadline.reached(PHASE).message)
         if proven is not None:
             result, actions = proven
         else:
-            milp = self.encoded(encode_arcs, self.aut, self.goal, horizon, start_path=outcome)
-            result, actions = self.answer(milp, horizon, bounded,
-                                          lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
-                                                              pruning=self.pruning))
+            result, actions = self.arc_milp(outcome, horizon, bounded)
         if self.aut.within is not None:  # every path of the automaton: every execution of at most `within` actions
             result.horizon = horizon if horizon is not None else self.aut.within
         result.message = _message(result, [(result.horizon, result.horizon)] if result.horizon is not None else [])
-        if proven is not None:
-            result.message += f"; {result.stats['proof']}"
+        if "proof" in result.stats or "searched" in result.stats:
+            result.message += f"; {result.stats.get('proof') or result.stats['searched']}"
         return result, actions
+
+    def arc_milp(self, outcome, horizon: int | None, bounded: bool):
+        """The arc MILP's answer, from the exact search's best path (if any) as its start. With such a path,
+        the MILP is built under a deadline that keeps the reserve for re-timing and checking an answer
+        (solver_seconds), and a MILP that runs out of time answers with the path (`feasible`), timed
+        exactly and checked as every answer: not `unknown`, when an execution was found."""
+        from tgolc.compiler.backends.milp.arcs import encode_arcs
+
+        path = outcome is not None and outcome.path is not None
+        try:
+            milp = self.encoded(encode_arcs, self.aut, self.goal, horizon, start_path=outcome,
+                                deadline=_reserving(self.deadline) if path else self.deadline)
+            return self.answer(milp, horizon, bounded,
+                               lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
+                                                   pruning=self.pruning))
+        except TimeLimitReached as e:
+            found = self.searched_answer(outcome, horizon, bounded, e.message) if path else None
+            if found is None:
+                raise
+            return found
 
     def exact_search(self):
         """The exact search over the arc model (backends/milp/labels.py): its Outcome, or None where it
@@ -403,6 +435,28 @@ class _Run:
                 retimed = None
             if retimed is None or (self.goal.kind == ObjectiveKind.MAKESPAN and retimed.objective != outcome.value):
                 return None
+        return result, actions
+
+    def searched_answer(self, outcome, horizon: int | None, bounded: bool, why: str):
+        """(result, actions): the exact search's best path as a `feasible` answer, when the time limit left
+        no way to prove more (`why`); its value and status are the re-timing's (pipeline step 10). None when
+        the reference semantics cannot execute the path (a defect of the search: nothing rests on it)."""
+        from tgolc.compiler.semantics.automaton import ActEdge, Decoded
+        from tgolc.runtime.search import TimeUp
+
+        note = (f"{why}: this is the best execution the exact search over the arc model found "
+                f"({outcome.labels} labels), not proven optimal")
+        stats = {"encoding": "arcs", "searched": note, "labels": outcome.labels}
+        result = CompileResult(Status.FEASIBLE, horizon, self.goal.name, stats=stats, seconds=self.seconds,
+                               provably_bounded=bounded and self.aut.within is None)
+        result.milp_objective = float(outcome.value)
+        actions = Decoded(e for e in outcome.path if isinstance(e, ActEdge))  # as ArcModel.decode gives them
+        if self.executable is not None:
+            try:
+                if self.executable.retime(actions, result.milp_objective) is None:  # kept for step 10
+                    return None
+            except TimeUp:  # no time left to time it: step 10 says so (`unknown`)
+                pass
         return result, actions
 
     def answer(self, milp, horizon: int | None, bounded: bool, closure):

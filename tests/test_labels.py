@@ -198,6 +198,55 @@ def test_the_search_keeps_the_time_limit(monkeypatch):
     assert r.status == "optimal"
 
 
+class _ExpiresInSearch(ExpiresAfter):
+    """Runs out after `checks` readings by the exact search (the other passes read it freely)."""
+
+    def check(self, phase: str) -> None:
+        if phase == labels.PHASE:
+            super().check(phase)
+
+
+class _ExpiresAfterSearch(ExpiresAfter):
+    """Runs out at the first reading after the exact search has read it (the MILP's encoding)."""
+
+    def check(self, phase: str) -> None:
+        if phase == labels.PHASE:
+            self.left_checks[0] = 0
+        elif self.left_checks[0] == 0:
+            raise self.reached(phase)
+
+
+def test_the_time_limit_inside_the_search_answers_its_best_path_as_feasible(monkeypatch):
+    """Out of time with a path found: that path, re-timed and checked, `feasible` (not `unknown`, not `optimal`)."""
+    model, text = _n20()
+    monkeypatch.setattr(labels, "CHECK_EVERY", 1)
+    full = _search(model)[0].run()
+    assert full.proven and full.labels > 40
+    search = _search(model)[0]
+    search.deadline = ExpiresAfter.checks(full.labels - 5)
+    cut = search.run()
+    assert not cut.proven and cut.why_stopped == "deadline" and cut.path is not None and cut.value >= full.value
+    r = compile_model(model, text=text, deadline=_ExpiresInSearch.checks(full.labels - 5))
+    assert r.status == "feasible" and "proof" not in r.stats, r.message
+    assert r.objective == cut.value and r.check.valid
+    assert "ran out while searching the arc model exactly" in r.message and "not proven optimal" in r.message
+    early = compile_model(model, text=text, deadline=_ExpiresInSearch.checks(0))  # before any path: nothing to answer
+    assert early.status == "unknown" and "searching the arc model exactly" in early.message
+
+
+def test_a_milp_out_of_time_answers_the_search_s_best_path_as_feasible(monkeypatch):
+    """The search out of labels with a path, then the time limit reached while the MILP is built: the path."""
+    model, text = _n20()
+    full = _search(model)[0].run()
+    monkeypatch.setattr(labels, "CHECK_EVERY", 1)  # the search reads the deadline (arming it) at once
+    monkeypatch.setattr(labels, "LABELS", full.labels // 2)
+    r = compile_model(model, text=text, deadline=_ExpiresAfterSearch.checks(1))
+    assert r.status == "feasible" and "proof" not in r.stats, r.message
+    assert r.objective >= full.value and r.check.valid and "not proven optimal" in r.message
+    monkeypatch.setattr(labels, "LABELS", 0)  # no path: the time limit's `unknown`, as before
+    assert compile_model(model, text=text, deadline=_ExpiresAfterSearch.checks(1)).status == "unknown"
+
+
 def test_a_disjunction_left_in_a_guard_is_refused():
     """Grounding splits the disjunctions of tests into edges; one left inside a guard is a choice of its own."""
     from tgolc.compiler.semantics.automaton import NOW, RLin, ROr

@@ -85,3 +85,26 @@ def test_a_compile_with_a_schedule_does_not_load_the_explainer():
             "print(status, 'tgolc.compiler.explain' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code, str(COFFEE)], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.split() == ["0", "False"]
+
+
+@pytest.fixture(scope="module")
+def tsptw(tmp_path_factory) -> Path:
+    from tgolc.benchmarks.suites import DATA
+    from tgolc.benchmarks.tsptw.convert import PROGRAMS, parse, to_gol
+    path = tmp_path_factory.mktemp("startup") / "n20w20_001.gol"
+    path.write_text(to_gol(parse(DATA / "dumas" / "n20w20.001.txt"), PROGRAMS["standard"]))
+    return path
+
+
+def test_a_compile_the_exact_search_proves_imports_no_numeric_library(tsptw):
+    """The exact search (backends/milp/labels.py) proves the TSPTW makespan with no MILP built: the arc
+    form's analysis (arcform.py) and the search import neither numpy nor a solver."""
+    status, roots = _imported("compile", tsptw)
+    assert status == 0
+    assert not roots & HEAVY
+
+
+def test_a_compile_the_exact_search_does_not_prove_builds_the_milp(tsptw):
+    status, roots = _imported("compile", tsptw, "--objective", "minimize cost")  # an objective it does not prove
+    assert status == 0
+    assert {"numpy", "highspy"} <= roots

@@ -58,6 +58,7 @@ from fractions import Fraction
 
 from tgolc.compiler.backends.milp.arcform import _initially
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
+from tgolc.compiler.errors import TimeLimitReached
 from tgolc.compiler.semantics.automaton import NOW, TIME, ActEdge, RAnd, RLin, RLit, ROr
 
 LABELS = 500_000  # label expansions before the search gives up (counted: the same answer at any load; its memo
@@ -65,6 +66,7 @@ LABELS = 500_000  # label expansions before the search gives up (counted: the sa
 TIME_SHARE = 0.5  # of what is left of --time-limit, at most, for the search (the MILP gets the rest)
 CHECK_EVERY = 256  # label expansions between readings of the deadline
 OBJECTIVES = ("makespan", "none")
+PHASE = "searching the arc model exactly"  # what the time limit interrupts, in its message
 
 
 class Refused(Exception):
@@ -74,7 +76,9 @@ class Refused(Exception):
 @dataclass
 class Outcome:
     """What the search found: `proven` (the path is optimal, or no path exists within the horizon) or a
-    budget ran out (`path`: the best found, or None); `value`: the path's makespan (exact)."""
+    budget ran out (`path`: the best found, or None; `why_stopped`: `labels`, `time` (its share of the
+    time limit: the MILP gets the rest) or `deadline` (the time limit itself: the path is the answer));
+    `value`: the path's makespan (exact)."""
 
     proven: bool
     path: list | None
@@ -428,7 +432,9 @@ class LabelSearch:
         return False
 
     def run(self, labels: int | None = None, seconds: float | None = None) -> Outcome:
-        """The search from the root, at most `labels` label expansions (LABELS) and `seconds` wall-clock seconds."""
+        """The search from the root, at most `labels` label expansions (LABELS) and `seconds` wall-clock seconds.
+        The time limit (`deadline`) running out ends it with its best path (`deadline`), or, with none yet,
+        raises TimeLimitReached."""
         labels = LABELS if labels is None else labels
         stop = _time.monotonic() + seconds if seconds is not None else None
         memo: dict = {}
@@ -463,7 +469,12 @@ class LabelSearch:
                 continue
             expanded += 1
             if expanded % CHECK_EVERY == 0:
-                self.deadline.check("searching the arc model exactly")
+                try:
+                    self.deadline.check(PHASE)
+                except TimeLimitReached:
+                    if not best:
+                        raise
+                    return self._outcome(False, best, expanded, "deadline")  # the path still answers (`feasible`)
                 if stop is not None and _time.monotonic() > stop:
                     return self._outcome(False, best, expanded, "time")
             if expanded > labels:
