@@ -161,6 +161,14 @@ def _table(header: list[str], lines: list[list]) -> list[str]:
     return out
 
 
+def _sizes(r) -> tuple:
+    """The (variables, rows) cells of a compile's row: the MILP's, or for an answer the exact search gave
+    with no MILP built (compiler/backends/milp/labels.py) `no MILP` and its labels."""
+    if r.get("variables") is None and r.get("labels") is not None:
+        return f"no MILP ({r['labels']} labels)", ""
+    return r.get("variables"), r.get("rows")
+
+
 def _med(xs) -> float | None:
     xs = [x for x in xs if x is not None]
     return statistics.median(xs) if xs else None
@@ -176,8 +184,14 @@ def paper_md(rows) -> list[str]:
             lines.append([r["program"], r["tool"], r.get("status"), what, value, _f(r.get("total_s")), ""])
         else:
             lines.append([r["program"], r["tool"], r.get("status"), f"horizon {r.get('horizon')}", _short(r.get("objective")),
-                          _f(r.get("total_s")), f"{r.get('variables')} vars, {r.get('rows')} rows, valid={r.get('valid')}"])
+                          _f(r.get("total_s")), _model(r)])
     return _table(["program", "tool", "status", "what", "makespan", "seconds", "model"], lines)
+
+
+def _model(r) -> str:
+    variables, rows = _sizes(r)
+    size = variables if r.get("variables") is None else f"{variables} vars, {rows} rows"
+    return f"{size}, valid={r.get('valid')}"
 
 
 def coffee_md(rows, limit: float) -> list[str]:
@@ -203,7 +217,7 @@ def tsptw_md(rows) -> list[str]:
     for r in rows:
         known = "" if r.get("best_known") is None else f"{r['best_known']}{'' if r.get('proven') else ' (unproven)'}"
         lines.append([f"{r['set']}/{r['instance']}", r["customers"], r["objective_kind"], r.get("status"),
-                      _short(r.get("objective")), known, r.get("verdict"), r.get("variables"), r.get("rows"),
+                      _short(r.get("objective")), known, r.get("verdict"), *_sizes(r),
                       _f(r.get("solve_s")), _f(r.get("total_s") or r.get("wall_s")), r.get("ref_status", ""),
                       _short(r.get("ref_value")), _f(r.get("ref_solve_s")), _f(r.get("ratio_solve")),
                       _f(r.get("ratio_total"))])

@@ -64,6 +64,7 @@ def run_compile(task: dict) -> dict:
             "valid": None if r.check is None else bool(r.check.valid), "bound_active": r.bound_active,
             "variables": r.stats.get("variables"), "binaries": r.stats.get("binaries"), "rows": r.stats.get("rows"),
             "nonzeros": r.stats.get("nonzeros"), "control_states": r.stats.get("control_states"),
+            "labels": r.stats.get("labels"),  # the exact search's (no MILP when it proved the answer)
             "ground_s": s.get("ground"), "encode_s": s.get("encode"), "solve_s": s.get("solve"),
             "check_s": (s.get("retime") or 0) + (s.get("check") or 0), "total_s": s.get("total"),
             "actions": None if r.schedule is None else [f"{a.name}({', '.join(a.args)})" for a in r.schedule.actions]}

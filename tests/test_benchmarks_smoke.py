@@ -131,3 +131,16 @@ def test_the_pass_timer_reports_the_passes_of_a_compile():
     for name in ("pipeline.load", "ground.ground", "chains.compress", "encode.Encoder.build", "backend._solve_highs",
                  "pipeline.check"):
         assert f"`{name}`" in shown, shown
+
+
+def test_the_tables_say_no_milp_for_an_answer_the_exact_search_gave(results):
+    """A TSPTW answer proven by the exact search (compiler/backends/milp/labels.py) has no MILP: its row
+    records the labels, and the tables say so instead of model sizes."""
+    from tgolc.benchmarks.report import paper_md, tsptw_md
+    rows = [r for r in results["tsptw"] if r["objective_kind"] == "makespan"]
+    assert rows and all(r["variables"] is None and r["labels"] is not None for r in rows)
+    table = "\n".join(tsptw_md(results["tsptw"]))
+    assert f"no MILP ({rows[0]['labels']} labels)" in table and "None" not in table
+    compiled = {"kind": "compile", "program": "p.gol", "tool": "compiler", "status": "optimal", "horizon": 3,
+                "objective": "7", "total_s": 0.1, "variables": None, "rows": None, "labels": 12, "valid": True}
+    assert "no MILP (12 labels), valid=True" in "\n".join(paper_md([compiled]))
