@@ -178,6 +178,9 @@ def model_line(r, checking: bool) -> str:
         checked = "; unchecked"
     if "proof" in s:  # no MILP built: the exact search over the arc model answered (backends/milp/labels.py)
         return f"model: {shape}, no MILP built: {s['proof']} in {r.seconds.get('exact_search', 0):.2f}s" + checked
+    if "variables" not in s and "labels" in s:  # the time limit ran out with the exact search's path (pipeline._Run.arcs)
+        return (f"model: {shape}, no MILP built: the exact search's best path, {s['labels']} labels, in "
+                f"{r.seconds.get('exact_search', 0):.2f}s" + checked)
     return (f"model: {shape}, {s['variables']} variables ({s['binaries']} binary), {s['rows']} rows; "
             f"solved in {r.seconds.get('solve', 0):.2f}s" + checked)
 

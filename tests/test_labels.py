@@ -230,6 +230,8 @@ def test_the_time_limit_inside_the_search_answers_its_best_path_as_feasible(monk
     assert r.status == "feasible" and "proof" not in r.stats, r.message
     assert r.objective == cut.value and r.check.valid
     assert "ran out while searching the arc model exactly" in r.message and "not proven optimal" in r.message
+    from tgolc.compiler.commands import model_line
+    assert "no MILP built: the exact search's best path" in model_line(r, True)  # the command line's model line
     early = compile_model(model, text=text, deadline=_ExpiresInSearch.checks(0))  # before any path: nothing to answer
     assert early.status == "unknown" and "searching the arc model exactly" in early.message
 
