@@ -255,4 +255,4 @@ def test_a_disjunction_left_in_a_guard_is_refused():
     from tgolc.compiler.semantics.linear import Lin
     now = Lin.var(NOW)
     with pytest.raises(labels.Refused, match="disjunction"):
-        labels._conjuncts(ROr((RLin(now - Lin.num(2), "<="), RLin(Lin.num(5) - now, "<="))), None)
+        labels._guard_parts(ROr((RLin(now - Lin.num(2), "<="), RLin(Lin.num(5) - now, "<="))), None)

@@ -164,8 +164,9 @@ class _Edge:
         self.upper = [(s, _exact(u * d)) for s, u in self.upper]
         self.tests = [_exact(q * d) for q in self.tests]
 
-    def denominators(self) -> list[int]:
-        return [x.denominator for x in (*(c for _, c in self.lower), *(u for _, u in self.upper), *self.tests)]  # an int's is 1
+    def numbers(self) -> list:
+        """The constants of its bounds and tests (their denominators set the search's scale)."""
+        return [*(c for _, c in self.lower), *(u for _, u in self.upper), *self.tests]
 
 
 def refusal(form, objective, max_actions: int | None = None) -> str | None:
@@ -193,9 +194,11 @@ class LabelSearch:
         nodes = self.aut.nodes
         edges = [e for n in nodes for e in (*n.eps, *n.acts)]
         self._chains: dict = {}  # _values, per distinct chain
-        self.edges = {e.eid: self._rows(e) for e in edges}  # raises Refused before any search
+        parts = {e.eid: _guard_parts(e.guard, e) for e in edges}  # raises Refused before any search
+        self.edges = {e.eid: self._rows(e, parts[e.eid][0]) for e in edges}  # ... as does this
         start = _exact(self.aut.model.start)
-        self.scale = math.lcm(_denominator(start), *(d for c in self.edges.values() for d in c.denominators()))
+        self.scale = math.lcm(_denominator(start), *(x.denominator for c in self.edges.values() for x in c.numbers()
+                                                     if type(x) is not int))
         for c in self.edges.values():  # whole numbers: ints add and compare faster than Fractions
             if self.scale != 1:
                 c.scaled(self.scale)
@@ -205,11 +208,15 @@ class LabelSearch:
         out: dict[int, list] = {}
         for e in edges:
             out.setdefault(e.src, []).append(e)
-        literals = {e.eid: [(lit, (lit.fluent, lit.key)) for lit in _guard_literals(e.guard)] for e in edges}
+        literals = {eid: lits for eid, (_, lits) in parts.items()}
         initially = {g: _initially(self.aut, g) for lits in literals.values() for _, g in lits}
-        positive = {eid: frozenset(g for lit, g in lits if lit.positive and not initially[g]) for eid, lits in literals.items()}
-        self.required = required(nodes, out, positive)
-        self._fluent_bits(edges, literals, initially)
+        earliest = self._fluent_bits(edges, literals, initially)
+        bit = self.bit  # start.required over bit masks: the fluents every way on tests true, per state
+        positive = {eid: _union(bit[g] for lit, g in lits if lit.positive and not initially[g]) for eid, lits in literals.items()}
+        self.required = required(nodes, out, positive, 0)
+        self.need = {n: need for n, need in self.required.items() if need}
+        self.bound_order = {n: sorted(((b, earliest[b]) for b in _bits(need) if b in earliest), key=lambda x: -x[1])
+                            for n, need in self.need.items()}
         for e in edges:
             self._masks(e, self.edges[e.eid], literals[e.eid])
         self.final = [n.final for n in nodes]
@@ -218,13 +225,12 @@ class LabelSearch:
                      for s, es in out.items()}
 
     # ------------------------------------------------------------------ the rows, compiled (or refused)
-    def _rows(self, e) -> _Edge:
-        """The edge's rows over TIME and NOW, in exact numbers: its chain's bindings (each over the symbols
-        where the chain starts, as ArcEncoder.bindings), then its slack register solved from the time
-        equation (`_slack`), put in; without a slack, `time = e.time` is a row of its own."""
+    def _rows(self, e, rows: list) -> _Edge:
+        """The edge's rows (its guard's, `rows`) over TIME and NOW, in exact numbers: its chain's bindings
+        (each over the symbols where the chain starts, as ArcEncoder.bindings), then its slack register
+        solved from the time equation (`_slack`), put in; without a slack, `time = e.time` is a row too."""
         act = isinstance(e, ActEdge)
         c = _Edge(act)
-        rows = _conjuncts(e.guard, e)
         values, rates, time_row = self._values(e) if act else ({}, _NOW_RATES, None)
         solved = [time_row] if time_row is not None else []
         allowed = (NOW, TIME) if act else (NOW,)
@@ -327,9 +333,10 @@ class LabelSearch:
         elif k > 0:
             c.never = True
 
-    def _fluent_bits(self, edges: list, literals: dict, initially: dict) -> None:
+    def _fluent_bits(self, edges: list, literals: dict, initially: dict) -> dict:
         """A bit per fluent a guard tests, in the order of their makers' latest now (the dead test reads the
-        lowest bit not made: `_dead`), and what the dead test and the lower bound read per fluent."""
+        lowest bit not made: `_dead`), and what the dead test reads per fluent; returns the lower bound's
+        (bit -> its makers' earliest time)."""
         tested = {g: None for lits in literals.values() for _, g in lits}
         last: dict[tuple, object] = {}  # fluent -> the latest now of a maker ("any": no latest)
         earliest: dict[tuple, object] = {}
@@ -350,9 +357,7 @@ class LabelSearch:
         self.no_maker = sum(self.bit[g] for g in order if g not in last)
         self.bounded = sum(self.bit[g] for g in bounded)
         self.last_now = {self.bit[g].bit_length() - 1: last[g] for g in bounded}
-        self.need = {n: sum(self.bit[g] for g in need) for n, need in self.required.items() if need}
-        self.bound_order = {n: sorted(((self.bit[g], earliest[g]) for g in need if g in earliest), key=lambda x: -x[1])
-                            for n, need in self.required.items() if need}
+        return {self.bit[g]: t for g, t in earliest.items()}
 
     def _masks(self, e, c: _Edge, literals: list) -> None:
         for lit, g in literals:
@@ -489,6 +494,21 @@ class LabelSearch:
         return Outcome(proven, best[1], best[2], Fraction(best[0]) / self.scale, expanded, why)
 
 
+def _union(bits) -> int:
+    mask = 0
+    for b in bits:
+        mask |= b
+    return mask
+
+
+def _bits(mask: int):
+    """The set bits of a mask, lowest first."""
+    while mask:
+        low = mask & -mask
+        yield low
+        mask ^= low
+
+
 def _strongest(bounds: list, pick) -> list:
     """Of bounds with one slope only the strongest constant matters (max for lower bounds, min for upper)."""
     by_slope: dict = {}
@@ -561,34 +581,31 @@ def _put(coeffs: dict, const, values: dict) -> tuple[dict, object]:
     return {s: k for s, k in terms.items() if k != 0}, const
 
 
-def _conjuncts(guard, e) -> list:
-    """The guard's linear rows (lin, op) with op `<=` or `=`; Refused for a strict `<`, `!=` or a disjunction."""
+def _guard_parts(guard, e, rows: list | None = None, literals: list | None = None) -> tuple[list, list]:
+    """The guard's linear rows (lin, op) with op `<=` or `=`, and its fluent literals as (literal, fluent),
+    in one walk; Refused for a strict `<`, `!=` or a disjunction."""
+    rows = [] if rows is None else rows
+    literals = [] if literals is None else literals
     match guard:
         case RLin(lin=lin, op=op):
             if op not in ("<=", "="):
                 raise Refused(f"edge {_shown(e)}'s guard has `{op}`, which the search does not take at a least time")
-            return [(lin, op)]
+            rows.append((lin, op))
+        case RLit():
+            literals.append((guard, (guard.fluent, guard.key)))
         case RAnd(args=args):
-            return [c for a in args for c in _conjuncts(a, e)]
+            for a in args:
+                _guard_parts(a, e, rows, literals)
         case ROr(args=args):
-            if not args:
-                return [(_const(1), "<=")]  # FALSE: 1 <= 0
-            raise Refused(f"edge {_shown(e)}'s guard has a disjunction: a choice of its own")
-    return []
+            if args:
+                raise Refused(f"edge {_shown(e)}'s guard has a disjunction: a choice of its own")
+            rows.append((_const(1), "<="))  # FALSE: 1 <= 0
+    return rows, literals
 
 
 def _const(k: int):
     from tgolc.compiler.semantics.linear import Lin
     return Lin.num(k)
-
-
-def _guard_literals(guard) -> list[RLit]:
-    match guard:
-        case RLit():
-            return [guard]
-        case RAnd(args=args):
-            return [x for a in args for x in _guard_literals(a)]
-    return []
 
 
 def _shown(e) -> str:

@@ -115,12 +115,13 @@ def _literals(guard) -> list[RLit]:
     return []
 
 
-def required(nodes, out: dict[int, list], positive: dict[int, list]) -> dict[int, frozenset | None]:
+def required(nodes, out: dict[int, list], positive: dict, empty=frozenset()) -> dict:
     """For every state, the fluents that every way from it to a final state tests as true (the greatest
     solution of req(s) = {} at a final state, else the intersection over its edges e (`out`) of e's
     positive literals (`positive`, by edge id) and req(e.dst)); None: no way on reaches a final state.
-    Exact (no time is read): the exact search (labels.py) prunes by it too."""
-    req: dict[int, frozenset | None] = {n.index: (frozenset() if n.final else None) for n in nodes}
+    Sets of fluents are frozensets, or (the exact search's, labels.py, with `empty` 0) bit masks: `|` and
+    `&` are their union and intersection. Exact (no time is read): the exact search prunes by it too."""
+    req: dict = {n.index: (empty if n.final else None) for n in nodes}
     changed = True
     while changed:
         changed = False
@@ -132,7 +133,7 @@ def required(nodes, out: dict[int, list], positive: dict[int, list]) -> dict[int
                 below = req[e.dst]
                 if below is None:
                     continue
-                mine = below | frozenset(positive[e.eid])
+                mine = below | positive[e.eid]
                 acc = mine if acc is None else acc & mine
             if acc != req[n.index]:
                 req[n.index] = acc
@@ -164,7 +165,7 @@ class StartSearch:
         self.conjuncts = {e.eid: _conjuncts(e.guard) for e in edges}  # raises _Unsupported before any search
         self.compiled: dict[int, _Compiled] = {}  # by edge id, as the search reaches the edges
         self.literals = {e.eid: self._literals(e) for e in edges}  # (positive, negative)
-        self.positive = {eid: lits[0] for eid, lits in self.literals.items()}
+        self.positive = {eid: frozenset(lits[0]) for eid, lits in self.literals.items()}
         self.required = required(self.nodes, self.out, self.positive)
         self.makers: dict[tuple, list[tuple[object, float]]] = {}
         self.earliest: dict[tuple, float] = {}  # fluent -> the earliest time (timebounds) of an edge that makes it
