@@ -99,7 +99,7 @@ def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DE
     for ga, (_, effects) in (world or {}).items():
         aut.effects.setdefault(ga, effects)
     aut = live_registers(without_dead_ends(static_literals(aut, deadline)))
-    constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
+    constants = sorted(_magnitudes(_numbers(model)) | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants,
                      within=horizon if grounder.cut else None)
 
@@ -176,6 +176,7 @@ class _Grounder(Evaluator):
         # per continuation (by id, the stack kept alive): (its number, its return frames); and what it needs
         self.stack_ids: dict[int, tuple] = {}
         self.interned: dict[tuple, int] = {}
+        self.frozen_envs: dict[int, tuple] = {}  # id(bindings) -> (bindings, frozen): `frozen`
         self.needs: dict[int, tuple] = {}
         self.deadline = deadline
         self.nodes: list[Node] = []
@@ -235,10 +236,12 @@ class _Grounder(Evaluator):
         """The node of a configuration; None when it is left out (its return stack needs more actions
         than the horizon)."""
         stack, env, ostate = config
-        key = self.config_key(config)
-        if key in self.index:
-            return self.index[key]
-        if self.depth(stack) > MAX_RETURN_FRAMES and self.beyond_horizon(stack):
+        sid, depth = (0, 0) if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)
+        key = (sid, self.frozen(env), ostate)
+        i = self.index.get(key)
+        if i is not None:
+            return i
+        if depth > MAX_RETURN_FRAMES and self.beyond_horizon(stack):
             return None
         if len(self.nodes) >= self.max_nodes:
             raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
@@ -298,7 +301,15 @@ class _Grounder(Evaluator):
 
     def config_key(self, config) -> tuple:
         stack, env, ostate = config
-        return (self.stack_id(stack), _freeze(env), ostate)
+        return (self.stack_id(stack), self.frozen(env), ostate)
+
+    def frozen(self, env: dict) -> frozenset:
+        """_freeze(env), once per bindings (by id, the bindings kept alive: never changed once made, and
+        a move without bindings of its own passes its source's on)."""
+        hit = self.frozen_envs.get(id(env))
+        if hit is None:
+            hit = self.frozen_envs[id(env)] = (env, _freeze(env))
+        return hit[1]
 
     def stack_id(self, stack) -> int:
         """A number per distinct continuation, hash-consed: the key of a stack is its top item's and the
@@ -312,7 +323,7 @@ class _Grounder(Evaluator):
     def push_id(self, stack, below: tuple[int, int]) -> tuple[int, int]:
         item = stack[0]
         if isinstance(item, tuple):
-            key = ("restore", _freeze(item[1]))
+            key = ("restore", self.frozen(item[1]))
         elif isinstance(item, _Frame):
             key = ("frame", item.kind, id(item.node), item.lock, _freeze(item.env),
                    tuple(None if t is None else (self.stack_id(t[0]), _freeze(t[1])) for t in item.threads))
@@ -382,9 +393,10 @@ class _Grounder(Evaluator):
             case ir.Call(proc=p, args=args):
                 tail = _is_tail(rest)
                 self.nontail_recursion |= not tail and prog in self.recursive_calls
+                state = GroundState(ostate)
                 for env2 in self.ground(prog, env):
                     try:
-                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
+                        vals = [self.value(a, env2, state) for a in args]
                     except Undefined:
                         continue
                     callee, binds = {}, []
@@ -589,6 +601,8 @@ class _Grounder(Evaluator):
 
     def resolve_priorities(self) -> None:
         """The guards of the edges that lock a lower-priority branch: no higher branch can step."""
+        if not self.deferred:  # no guard changes (`emit` keeps no edge without action whose guard is false)
+            return
         memo: dict[int, object] = {}
         for edge, _ in list(self.deferred.values()):
             self.guard_now(edge, memo)
@@ -757,8 +771,12 @@ class _Grounder(Evaluator):
                     if key in new and new[key] != val:
                         raise CompileError(f"two effects give {fl.name} different values after {ga}", e.span)
                     new[key] = val
-            table.update(new)
-            out.append((name, tuple(sorted(table.items(), key=str))))
+            if new.keys() <= table.keys():  # values changed in place: the table stays in its (sorted) order
+                table.update(new)
+                out.append((name, tuple(table.items())))
+            else:
+                table.update(new)
+                out.append((name, tuple(sorted(table.items(), key=str))))
         return tuple(out)
 
     def instantiate_effects(self, ga, act, ostate) -> tuple[Effects, list]:
@@ -804,8 +822,11 @@ class _Grounder(Evaluator):
         return self.symbol(NOW)
 
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
-        if fluent.sort == ir.NUMBER:
-            return self.symbol(FluentSymbol(fluent.name, key))
+        if fluent.sort == ir.NUMBER:  # its term by (name, key): a FluentSymbol made and hashed once per instance
+            lin = self.symbols.get((fluent.name, key))
+            if lin is None:
+                lin = self.symbols[(fluent.name, key)] = self.symbol(FluentSymbol(fluent.name, key))
+            return lin
         tables = self.object_tables.get(state.ostate)
         if tables is None:  # the object state as dictionaries, once per object state
             tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
@@ -877,12 +898,17 @@ class _Grounder(Evaluator):
         rest of the conjunction runs on each, in the order the evaluator's own conj gives. Only
         bindings to objects, registers and numbers are a key (_PLAIN): the action's time (TIME) is the
         state's, and an equal linear term may list its symbols in another order."""
-        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args))
+        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args)) if i == 0 else 0
+        if not k:  # (not a generator itself: the evaluator's conj is returned as it is)
+            return super().conj(args, i, env, state, acc)
         free = self.memo("prefix vars", args, lambda: tuple(dict.fromkeys(v for a in args[:k] for v in self.free_vars(a))))
         key = tuple((v, env[v]) for v in free if v in env)
-        if i != 0 or not k or not all(isinstance(val, _PLAIN) for _, val in key):
-            yield from super().conj(args, i, env, state, acc)
-            return
+        if not all(isinstance(val, _PLAIN) for _, val in key):
+            return super().conj(args, i, env, state, acc)
+        return self.prefix_conj(args, k, key, env, state, acc)
+
+    def prefix_conj(self, args, k: int, key: tuple, env, state: GroundState, acc):
+        """conj with the answers of args[:k] cached under `key` (the bindings of their variables)."""
         cache = self.memo("prefix answers", args, dict)
         hit = cache.get(key)
         if hit is not None and hit[1].isdisjoint(env):
@@ -1257,6 +1283,19 @@ def _bindings(variables, env) -> tuple:
         if isinstance(val, (ir.Obj, Fraction)):
             out.append((v.name, val))
     return tuple(out)
+
+
+def _magnitudes(numbers) -> set:
+    """{abs(x) for x in numbers}, the whole ones taken as ints (a distance table has thousands, and a
+    Fraction's abs and hash cost microseconds each)."""
+    whole: set[int] = set()
+    other = set()
+    for x in numbers:
+        if type(x) is Fraction and x.denominator == 1:
+            whole.add(abs(x.numerator))
+        else:
+            other.add(abs(x))
+    return other | {Fraction(n) for n in whole}
 
 
 def _numbers(model: ir.Model):

@@ -14,19 +14,28 @@ from tgolc.compiler.semantics.linear import Lin
 
 
 def live_registers(aut: Automaton) -> Automaton:
-    uses: dict[int, set] = {}  # edge id -> registers it reads
-    defs: dict[int, set] = {}  # edge id -> registers it (re)defines
+    uses: dict[int, frozenset] = {}  # edge id -> registers it reads
+    defs: dict[int, frozenset] = {}  # edge id -> registers it (re)defines
+    guarded: dict[int, tuple] = {}  # id(guard) -> (guard, the registers it reads): most edges share TRUE
+    none = frozenset()
+
+    def guard_registers(guard) -> frozenset:
+        hit = guarded.get(id(guard))
+        if hit is None:
+            hit = guarded[id(guard)] = (guard, frozenset(s for s in residual_symbols(guard) if is_register(s)))
+        return hit[1]
+
     for n in aut.nodes:
-        for e in (*n.eps, *n.acts):
-            read = residual_symbols(e.guard)
-            if isinstance(e, ActEdge):
-                read |= set(e.time.coeffs) | _action_reads(aut, e)
-                defs[e.eid] = set()
-            else:
-                for _, v in e.binds:
-                    read |= set(v.coeffs)
-                defs[e.eid] = {r for r, _ in e.binds} | set(e.fresh)
-            uses[e.eid] = {s for s in read if is_register(s)}
+        for e in n.eps:
+            read = guard_registers(e.guard)
+            if e.binds:
+                read = read.union(s for _, v in e.binds for s in v.coeffs if is_register(s))
+            uses[e.eid] = read
+            defs[e.eid] = frozenset((*(r for r, _ in e.binds), *e.fresh)) if e.binds or e.fresh else none
+        for e in n.acts:
+            more = {s for s in (*e.time.coeffs, *_action_reads(aut, e)) if is_register(s)}
+            uses[e.eid] = guard_registers(e.guard).union(more) if more else guard_registers(e.guard)
+            defs[e.eid] = none
     # the least fixpoint of live(n) = union over n's edges e of uses(e) | (live(e.dst) - defs(e)), by a
     # worklist: a node is recomputed only when a successor's set grew (a whole pass per change costs
     # (nodes x passes) on a long loop such as a tour's)
@@ -52,7 +61,16 @@ def live_registers(aut: Automaton) -> Automaton:
                 if p not in queued:
                     queued.add(p)
                     work.append(p)
-    nodes = [Node(n.index, register_order(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
+    orders: dict[frozenset, tuple] = {frozenset(): ()}  # a live set -> its register_order (many nodes share one)
+
+    def ordered(registers: set) -> tuple:
+        key = frozenset(registers)
+        hit = orders.get(key)
+        if hit is None:
+            hit = orders[key] = register_order(key)
+        return hit
+
+    nodes = [Node(n.index, ordered(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.semantics.automaton import FALSE, TRUE, Automaton, Node, RAnd, RLit, ROr, r_and, r_or
+from tgolc.compiler.semantics.automaton import FALSE, TRUE, Automaton, Node, RAnd, RLit, ROr, is_false, r_and, r_or
 
 
 def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
@@ -39,7 +39,7 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
         out = []
         for e in edges:
             guard = simplify(e.guard)
-            if guard != FALSE:
+            if not is_false(guard):
                 out.append(e if guard is e.guard else replace(e, guard=guard))
         return out
 

@@ -354,8 +354,11 @@ class Automaton:
     def __post_init__(self) -> None:
         """Give the edges without an id one: after the greatest id already given (edges a pass
         keeps from the automaton before keep theirs)."""
-        edges = [e for n in self.nodes for e in (*n.eps, *n.acts)]
-        nxt = max((e.eid for e in edges), default=-1) + 1
+        edges = [e for n in self.nodes for es in (n.eps, n.acts) for e in es]
+        ids = [e.eid for e in edges]
+        if min(ids, default=0) >= 0:  # every pass after grounding keeps the ids
+            return
+        nxt = max(ids) + 1
         for e in edges:
             if e.eid < 0:
                 e.eid = nxt
@@ -371,7 +374,8 @@ def edge_constants(nodes: list[Node]) -> set:
     """The sizes of the linear expressions the MILP will see (`a(1 + 1 + ... + 1)` has time 10, though
     its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
     covers every time a program can state."""
-    out = set()
+    whole: set[int] = set()  # the whole sizes as ints (Fraction arithmetic and hashing cost microseconds)
+    out: set[Fraction] = set()
     seen: set[int] = set()  # ids of the Lins and residuals done (edges share them; the nodes keep them alive)
 
     def add(lin: Lin) -> None:
@@ -379,8 +383,8 @@ def edge_constants(nodes: list[Node]) -> set:
             return
         seen.add(id(lin))
         const, coeffs = lin.const, lin.coeffs.values()
-        if const.denominator == 1 and all(c.denominator == 1 for c in coeffs):  # whole numbers: no Fraction arithmetic
-            out.add(Fraction(abs(const.numerator) + sum(abs(c.numerator) for c in coeffs)))
+        if const.denominator == 1 and all(c.denominator == 1 for c in coeffs):
+            whole.add(abs(const.numerator) + sum(abs(c.numerator) for c in coeffs))
         else:
             out.add(abs(const) + sum(abs(c) for c in coeffs))
 
@@ -399,4 +403,4 @@ def edge_constants(nodes: list[Node]) -> set:
                 add(v)
             if isinstance(e, ActEdge):
                 add(e.time)
-    return out
+    return out | {Fraction(n) for n in whole}
