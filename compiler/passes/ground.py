@@ -142,6 +142,13 @@ def world_actions(model: ir.Model, steps) -> dict | None:
 _PLAIN = (ir.Obj, Register, Fraction, int)  # bindings whose equal values evaluate alike in every state (GroundState)
 
 
+def _distinct_variables(pattern: tuple) -> tuple | None:
+    """The variables of a pattern that is distinct variables only, else None."""
+    if all(isinstance(t, ir.VarRef) for t in pattern) and len({t.var for t in pattern}) == len(pattern):
+        return tuple(t.var for t in pattern)
+    return None
+
+
 def _reads_object_fluent(f: ir.Formula, g: _Grounder) -> bool:
     return any(isinstance(x, ir.FluentVal) and x.fluent in g.object_fluents for x in walk(f))
 
@@ -193,7 +200,9 @@ class _Grounder(Evaluator):
         self.deferred: dict[int, tuple] = {}  # id(edge) -> (edge, configs of the higher branches' locks)
         self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
-        self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
+        self.object_tables: dict[int, tuple] = {}  # id(object state) -> (it, fluent name -> its values by key)
+        self.bound_terms: dict[int, tuple] = {}  # id(a register or number bound) -> (it, its term): `bound_value`
+        self.register_objects: dict[tuple, Register] = {}  # (variable, site, alternate) -> its one Register
         self.symbols: dict[object, Lin] = {}  # symbol -> its term (`symbol`)
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
@@ -674,25 +683,31 @@ class _Grounder(Evaluator):
     def register(self, var: ir.Var, site, alternate: bool = False) -> Register:
         """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
         in the order grounding first meets them, so names and their order are the same in every run."""
-        reg = Register(var, self.memo("site", site, lambda: next(self.sites)), alternate)
-        if reg not in self.registers:
-            self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
+        key = (var, self.memo("site", site, lambda: next(self.sites)), alternate)
+        reg = self.register_objects.get(key)
+        if reg is None:  # one object per register: bindings to it are then alike by identity (`bound_value`)
+            reg = self.register_objects[key] = Register(*key)
+            if reg not in self.registers:
+                self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
         return reg
 
     # ------------------------------------------------------------------ actions
     def act(self, prog: ir.Act, rest, env, ostate) -> list[_Move]:
         out = []
         state = GroundState(ostate)
+        act = prog.action
+        numeric = self.memo("numeric params", act, lambda: any(p.sort == ir.NUMBER for p in act.params))
         for env2 in self.ground(prog, env):
             try:
-                args = tuple(self.value(a, env2, state) for a in prog.args)
+                args = tuple([self.value(a, env2, state) for a in prog.args])
                 time = self.value(prog.time, env2, state)
             except Undefined:
                 continue
-            act = prog.action
-            args = known_numeric_arguments(act, args, prog.span)
+            if numeric:
+                args = known_numeric_arguments(act, args, prog.span)
             ga = GroundAction(act, args)
-            pre = {**dict(zip(act.params, args)), act.time: TIME}
+            pre = dict(zip(act.params, args))
+            pre[act.time] = TIME
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
             if is_false(guard):
                 continue
@@ -734,10 +749,15 @@ class _Grounder(Evaluator):
             yield r_and([case for case, _ in choice]), effects
 
     def matches(self, e: ir.Effect, ga: GroundAction, state: GroundState):
-        """The bindings of the fluent's parameters under which the effect applies to the ground action."""
+        """The bindings of the fluent's parameters under which the effect applies to the ground action.
+        A pattern of distinct variables (`after travel(i, j, t)`, the common case) binds them to the
+        arguments as match_row would, without matching term by term."""
+        plain = self.memo("plain pattern", e, lambda: _distinct_variables(e.pattern))
+        if plain is not None:
+            env = {v: a if type(a) is ir.Obj else self.binding(a) for v, a in zip(plain, ga.args)}
+            return self.ground_vars(e.fluent.params, env)
         m = self.match_row(e.pattern, ga.args, {}, state)
-        if m is not None:
-            yield from self.ground_vars(e.fluent.params, m[0])
+        return () if m is None else self.ground_vars(e.fluent.params, m[0])
 
     def effects_of(self, act: ir.Action) -> dict[ir.Fluent, list[ir.Effect]]:
         """The effects of an action, per fluent (in the model's order) that has any."""
@@ -827,10 +847,11 @@ class _Grounder(Evaluator):
             if lin is None:
                 lin = self.symbols[(fluent.name, key)] = self.symbol(FluentSymbol(fluent.name, key))
             return lin
-        tables = self.object_tables.get(state.ostate)
-        if tables is None:  # the object state as dictionaries, once per object state
-            tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
-        return tables[fluent.name][key]
+        ostate = state.ostate
+        hit = self.object_tables.get(id(ostate))  # by id (the tuple kept alive): hashing an object state costs more
+        if hit is None or hit[0] is not ostate:  # the object state as dictionaries, once per object state
+            hit = self.object_tables[id(ostate)] = (ostate, {name: dict(table) for name, table in ostate})
+        return hit[1][fluent.name][key]
 
     def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:
@@ -849,13 +870,21 @@ class _Grounder(Evaluator):
     def bound_value(self, val, state: GroundState):
         if type(val) is ir.Obj:  # the common case first
             return val
-        if isinstance(val, Register):
-            return self.symbol(val)
         if isinstance(val, TimeSymbol):
             return state.time if state.time is not None else self.symbol(TIME)
-        if isinstance(val, (Fraction, int)):
-            return self.num(val)
-        return val
+        # a register's or a number's term by the binding's id (kept alive with it): hashing a Register or a
+        # Fraction is a Python call, a Fraction's a modular inverse
+        hit = self.bound_terms.get(id(val))
+        if hit is not None and hit[0] is val:
+            return hit[1]
+        if isinstance(val, Register):
+            term = self.symbol(val)
+        elif isinstance(val, (Fraction, int)):
+            term = self.num(val)
+        else:
+            return val
+        self.bound_terms[id(val)] = (val, term)
+        return term
 
     def binding(self, val):
         return val.const if isinstance(val, Lin) and val.is_const else val

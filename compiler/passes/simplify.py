@@ -36,17 +36,22 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
         return out
 
     def kept(edges):
+        """The edges with their guards simplified, the false ones dropped; `edges` itself when none changes."""
         out = []
         for e in edges:
             guard = simplify(e.guard)
             if not is_false(guard):
                 out.append(e if guard is e.guard else replace(e, guard=guard))
-        return out
+        same = len(out) == len(edges) and all(a is b for a, b in zip(out, edges))
+        return edges if same else out
 
     nodes = []
     for n in aut.nodes:
         deadline.check("grounding")
-        nodes.append(Node(n.index, n.registers, n.ostate, n.final, kept(n.eps), kept(n.acts), n.label))
+        eps, acts = kept(n.eps), kept(n.acts)
+        # a node none of whose edges changes is kept as it is (no pass changes a node once built)
+        nodes.append(n if eps is n.eps and acts is n.acts else Node(n.index, n.registers, n.ostate, n.final, eps, acts,
+                                                                   n.label))
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
 
 

@@ -87,6 +87,17 @@ class Register:
     def __repr__(self) -> str:
         return f"{self.var.name}#{self.site}{'b' if self.alternate else ''}"
 
+    def __hash__(self) -> int:
+        """The dataclass's hash, computed once (a register keys the coefficients of every term over it)."""
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.var, self.site, self.alternate))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}  # a copy's variable hashes anew
+
 
 def register_order(registers) -> tuple:
     """Registers in an order that is the same in every run (sets of them are not: their hashes are

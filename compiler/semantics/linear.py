@@ -130,8 +130,8 @@ class Lin:
         return isinstance(other, Lin) and self.coeffs == other.coeffs and self.const == other.const
 
     def __hash__(self) -> int:
-        if self._hash is None:
-            self._hash = hash((self.const, frozenset(self.coeffs.items())))
+        if self._hash is None:  # hash((const, frozenset(coeffs.items()))), a whole number hashed as its int (equal)
+            self._hash = hash((_hashable(self.const), frozenset((k, _hashable(v)) for k, v in self.coeffs.items())))
         return self._hash
 
     def __repr__(self) -> str:
@@ -139,6 +139,11 @@ class Lin:
             return str(self.const)
         terms = [f"{v}*{k}" for k, v in self.coeffs.items()]
         return " + ".join(terms) + (f" + {self.const}" if self.const else "")
+
+
+def _hashable(a: Fraction):
+    """a, or its numerator when it is whole: the same hash (Python's numeric hash) without Fraction's modular inverse."""
+    return a.numerator if a.denominator == 1 else a
 
 
 def _accumulate(coeffs: dict, more: dict, negate: bool = False) -> None:
