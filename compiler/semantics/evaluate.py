@@ -294,6 +294,8 @@ class Evaluator(ABC):
             return self.atom(f, env, state)
         if kind is ir.Eq:
             return self.eq(f, env, state)
+        if kind is ir.NotF and isinstance(f.arg, ir.Eq):  # `i != j`
+            return self.not_eq(f.arg, env, state)
         return self._holds_other(f, env, state)
 
     def _holds_other(self, f: ir.Formula, env: Env, state) -> Iterator[tuple[Env, object]]:
@@ -306,15 +308,6 @@ class Evaluator(ABC):
                 yield from self.not_atom(a, env, state)
             case ir.NotF(arg=ir.Exists() as q):
                 yield from self.none_of(q, env, state)
-            case ir.NotF(arg=ir.Eq(left=l, right=r, negated=neg) as e):
-                for env2 in self.ground(e, env):
-                    try:
-                        same = self.value(l, env2, state) == self.value(r, env2, state)
-                    except Undefined:
-                        yield env2, self.TRUE  # the atom fails, so its negation holds
-                        continue
-                    if same == neg:
-                        yield env2, self.TRUE
             case ir.NotF(arg=ir.Cmp(op=op, left=l, right=r) as c):
                 yield from self.compare(c, COMPLEMENT[op], l, r, env, state, undefined=True)
             case ir.OrF(args=args) if not self.merge_disjuncts:
@@ -411,6 +404,14 @@ class Evaluator(ABC):
                 yield env2, r
 
     def eq(self, f: ir.Eq, env: Env, state) -> Iterator[tuple[Env, object]]:
+        if self.free_vars(f) <= env.keys():  # both sides known (a precondition's `loc = i`): compared at once
+            try:
+                same = self.value(f.left, env, state) == self.value(f.right, env, state)
+            except Undefined:
+                return
+            if same != f.negated:
+                yield env, self.TRUE
+            return
         l_free = not (self.free_vars(f.left) <= env.keys())
         r_free = not (self.free_vars(f.right) <= env.keys())
         try:
@@ -426,6 +427,17 @@ class Evaluator(ABC):
                     yield env2, self.TRUE
         except Undefined:
             return
+
+    def not_eq(self, e: ir.Eq, env: Env, state) -> Iterator[tuple[Env, object]]:
+        """not (e), in every grounding of its object variables."""
+        for env2 in self.ground(e, env):
+            try:
+                same = self.value(e.left, env2, state) == self.value(e.right, env2, state)
+            except Undefined:
+                yield env2, self.TRUE  # the atom fails, so its negation holds
+                continue
+            if same == e.negated:
+                yield env2, self.TRUE
 
     def none_of(self, q: ir.Exists, env: Env, state) -> Iterator[tuple[Env, object]]:
         """not (some vs (body)): for every binding of vs that the body's enumerating atoms allow, the
