@@ -22,7 +22,7 @@ from fractions import Fraction
 
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.ir import GroundAction
-from tgolc.compiler.semantics.linear import Lin, ground_truth, replace
+from tgolc.compiler.semantics.linear import Lin, ground_truth, replace, whole_int
 
 
 # ---- the symbols of linear expressions
@@ -259,11 +259,17 @@ def substitute_residual(r: Residual, lookup: Callable[[object], Lin | None],
 
 def residual_symbols(r: Residual) -> set:
     """The symbols a residual's constraints mention."""
-    if isinstance(r, RLin):
+    kind = type(r)
+    if kind is RLin:
         return set(r.lin.coeffs)
-    if isinstance(r, (RAnd, ROr)):
-        return set().union(*(residual_symbols(a) for a in r.args)) if r.args else set()
-    return set()
+    out: set = set()
+    if kind is RAnd or kind is ROr:
+        for a in r.args:  # mostly literals and constraints: those without a call
+            if type(a) is RLin:
+                out.update(a.lin.coeffs)
+            elif type(a) is not RLit:
+                out |= residual_symbols(a)
+    return out
 
 
 # ---- the automaton
@@ -393,11 +399,18 @@ def edge_constants(nodes: list[Node]) -> set:
         if id(lin) in seen:
             return
         seen.add(id(lin))
-        const, coeffs = lin.const, lin.coeffs.values()
-        if const.denominator == 1 and all(c.denominator == 1 for c in coeffs):
-            whole.add(abs(const.numerator) + sum(abs(c.numerator) for c in coeffs))
-        else:
-            out.add(abs(const) + sum(abs(c) for c in coeffs))
+        size = whole_int(lin.const)
+        if size is not None:
+            size = abs(size)
+            for c in lin.coeffs.values():
+                n = whole_int(c)
+                if n is None:
+                    break
+                size += abs(n)
+            else:
+                whole.add(size)
+                return
+        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
 
     def walk(r) -> None:
         if isinstance(r, RLin):

@@ -14,10 +14,21 @@ _WHOLE = tuple(map(Fraction, range(-_SMALL, _SMALL + 1)))  # _WHOLE[n + _SMALL] 
 _ZERO = _WHOLE[_SMALL]
 _ONE = _WHOLE[_SMALL + 1]
 _MINUS_ONE = _WHOLE[_SMALL - 1]
+# id of a shared Fraction -> its int: the value of a shared one by a look-up (numerator and denominator are
+# properties, Python calls); the table keeps them alive, so no other object has their ids
+_WHOLE_INT = {id(f): n for n, f in zip(range(-_SMALL, _SMALL + 1), _WHOLE)}
 
 
 def _whole(n: int) -> Fraction:
     return _WHOLE[n + _SMALL] if -_SMALL <= n <= _SMALL else Fraction(n)
+
+
+def whole_int(a: Fraction) -> int | None:
+    """a as an int when it is a whole number, else None."""
+    n = _WHOLE_INT.get(id(a))
+    if n is not None:
+        return n
+    return a.numerator if a.denominator == 1 else None
 
 
 def _fraction(x) -> Fraction:
@@ -29,12 +40,18 @@ def _fraction(x) -> Fraction:
 
 
 def _plus(a: Fraction, b: Fraction) -> Fraction:
+    x, y = _WHOLE_INT.get(id(a)), _WHOLE_INT.get(id(b))
+    if x is not None and y is not None:
+        return _whole(x + y)
     if a.denominator == 1 == b.denominator:
         return _whole(a.numerator + b.numerator)
     return a + b
 
 
 def _minus(a: Fraction, b: Fraction) -> Fraction:
+    x, y = _WHOLE_INT.get(id(a)), _WHOLE_INT.get(id(b))
+    if x is not None and y is not None:
+        return _whole(x - y)
     if a.denominator == 1 == b.denominator:
         return _whole(a.numerator - b.numerator)
     return a - b
@@ -51,6 +68,9 @@ def _times(a: Fraction, b: Fraction) -> Fraction:
 
 
 def _neg(a: Fraction) -> Fraction:
+    x = _WHOLE_INT.get(id(a))
+    if x is not None:
+        return _WHOLE[_SMALL - x]
     return _whole(-a.numerator) if a.denominator == 1 else -a
 
 
@@ -142,8 +162,9 @@ class Lin:
 
 
 def _hashable(a: Fraction):
-    """a, or its numerator when it is whole: the same hash (Python's numeric hash) without Fraction's modular inverse."""
-    return a.numerator if a.denominator == 1 else a
+    """a, or its int when it is whole: the same hash (Python's numeric hash) without Fraction's modular inverse."""
+    n = whole_int(a)
+    return a if n is None else n
 
 
 def _accumulate(coeffs: dict, more: dict, negate: bool = False) -> None:
