@@ -184,6 +184,9 @@ class _Grounder(Evaluator):
         self.stack_ids: dict[int, tuple] = {}
         self.interned: dict[tuple, int] = {}
         self.frozen_envs: dict[int, tuple] = {}  # id(bindings) -> (bindings, frozen): `frozen`
+        self.ostate_numbers: dict[tuple, int] = {}  # object state -> its number; and by id: `ostate_number`
+        self.ostate_ids: dict[int, tuple] = {}
+        self.ostates: dict[tuple, tuple] = {}  # object state -> the one tuple of it that actions give
         self.needs: dict[int, tuple] = {}
         self.deadline = deadline
         self.nodes: list[Node] = []
@@ -246,17 +249,20 @@ class _Grounder(Evaluator):
         than the horizon)."""
         stack, env, ostate = config
         sid, depth = (0, 0) if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)
-        key = (sid, self.frozen(env), ostate)
-        i = self.index.get(key)
-        if i is not None:
-            return i
-        if depth > MAX_RETURN_FRAMES and self.beyond_horizon(stack):
-            return None
-        if len(self.nodes) >= self.max_nodes:
+        key = (sid, self.frozen(env), self.ostate_number(ostate))
+        i = len(self.nodes)
+        if depth <= MAX_RETURN_FRAMES:  # the common case: a new configuration is a node (one look-up)
+            if self.index.setdefault(key, i) != i:
+                return self.index[key]
+        else:
+            if key in self.index:
+                return self.index[key]
+            if self.beyond_horizon(stack):
+                return None
+            self.index[key] = i
+        if i >= self.max_nodes:
             raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
                                hint=self.size_hint())
-        i = len(self.nodes)
-        self.index[key] = i
         self.nodes.append(Node(i, (), ostate, label=self.label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
@@ -310,7 +316,17 @@ class _Grounder(Evaluator):
 
     def config_key(self, config) -> tuple:
         stack, env, ostate = config
-        return (self.stack_id(stack), self.frozen(env), ostate)
+        return (self.stack_id(stack), self.frozen(env), self.ostate_number(ostate))
+
+    def ostate_number(self, ostate: tuple) -> int:
+        """A number per distinct object state, found by the tuple's id when it was seen (the tuple kept
+        alive): hashing an object state hashes every value in it."""
+        hit = self.ostate_ids.get(id(ostate))
+        if hit is not None and hit[0] is ostate:
+            return hit[1]
+        number = self.ostate_numbers.setdefault(ostate, len(self.ostate_numbers))
+        self.ostate_ids[id(ostate)] = (ostate, number)
+        return number
 
     def frozen(self, env: dict) -> frozenset:
         """_freeze(env), once per bindings (by id, the bindings kept alive: never changed once made, and
@@ -797,7 +813,8 @@ class _Grounder(Evaluator):
             else:
                 table.update(new)
                 out.append((name, tuple(sorted(table.items(), key=str))))
-        return tuple(out)
+        out = tuple(out)
+        return self.ostates.setdefault(out, out)  # one tuple per object state: found by id (`ostate_number`)
 
     def instantiate_effects(self, ga, act, ostate) -> tuple[Effects, list]:
         """The effects that always apply, and the instances of conditional ones (effect, bindings,
