@@ -10,7 +10,19 @@ from __future__ import annotations
 from dataclasses import replace
 
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
-from tgolc.compiler.semantics.automaton import FALSE, TRUE, Automaton, Node, RAnd, RLit, ROr, is_false, r_and, r_or
+from tgolc.compiler.semantics.automaton import (
+    FALSE,
+    TRUE,
+    Automaton,
+    Node,
+    RAnd,
+    RLin,
+    RLit,
+    ROr,
+    is_false,
+    r_and,
+    r_or,
+)
 
 
 def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automaton:
@@ -27,9 +39,9 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
                 fl = model.fluents[f]
                 out = TRUE if bool(fl.initial.get(key, fl.default)) == pos else FALSE
             case RAnd(args=args):
-                out = _rebuilt(r, args, [simplify(a) for a in args], r_and)
+                out = _rebuilt(r, args, _simplified(args, simplify), r_and)
             case ROr(args=args):
-                out = _rebuilt(r, args, [simplify(a) for a in args], r_or)
+                out = _rebuilt(r, args, _simplified(args, simplify), r_or)
             case _:
                 out = r
         memo[id(r)] = (r, out)
@@ -38,11 +50,16 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
     def kept(edges):
         """The edges with their guards simplified, the false ones dropped; `edges` itself when none changes."""
         out = []
+        same = True
         for e in edges:
             guard = simplify(e.guard)
-            if not is_false(guard):
-                out.append(e if guard is e.guard else replace(e, guard=guard))
-        same = len(out) == len(edges) and all(a is b for a, b in zip(out, edges))
+            if is_false(guard):
+                same = False
+            elif guard is e.guard:
+                out.append(e)
+            else:
+                same = False
+                out.append(replace(e, guard=guard))
         return edges if same else out
 
     nodes = []
@@ -53,6 +70,11 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
         nodes.append(n if eps is n.eps and acts is n.acts else Node(n.index, n.registers, n.ostate, n.final, eps, acts,
                                                                    n.label))
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+
+
+def _simplified(args: tuple, simplify) -> list:
+    """The arguments simplified; a constraint is its own (no call, no memo entry: a guard has many)."""
+    return [a if type(a) is RLin else simplify(a) for a in args]
 
 
 def _rebuilt(r, args: tuple, new: list, build):

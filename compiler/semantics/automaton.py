@@ -371,11 +371,17 @@ class Automaton:
     def __post_init__(self) -> None:
         """Give the edges without an id one: after the greatest id already given (edges a pass
         keeps from the automaton before keep theirs)."""
-        edges = [e for n in self.nodes for es in (n.eps, n.acts) for e in es]
-        ids = [e.eid for e in edges]
-        if min(ids, default=0) >= 0:  # every pass after grounding keeps the ids
-            return
-        nxt = max(ids) + 1
+        for n in self.nodes:  # (a plain loop: most automata are built by passes that keep every edge's id)
+            for e in n.eps:
+                if e.eid < 0:
+                    return self._number_edges()
+            for e in n.acts:
+                if e.eid < 0:
+                    return self._number_edges()
+
+    def _number_edges(self) -> None:
+        edges = [e for n in self.nodes for e in (*n.eps, *n.acts)]
+        nxt = max(e.eid for e in edges) + 1
         for e in edges:
             if e.eid < 0:
                 e.eid = nxt
