@@ -14,8 +14,6 @@ from tgolc.compiler.semantics.linear import Lin
 
 
 def live_registers(aut: Automaton) -> Automaton:
-    uses: dict[int, frozenset] = {}  # edge id -> registers it reads
-    defs: dict[int, frozenset] = {}  # edge id -> registers it (re)defines
     guarded: dict[int, tuple] = {}  # id(guard) -> (guard, the registers it reads): most edges share TRUE
     none = frozenset()
 
@@ -25,27 +23,25 @@ def live_registers(aut: Automaton) -> Automaton:
             hit = guarded[id(guard)] = (guard, frozenset(s for s in residual_symbols(guard) if is_register(s)))
         return hit[1]
 
+    # per node, per edge: (the registers it reads, those it (re)defines, its destination)
+    out: dict[int, list] = {}
+    preds: dict[int, list[int]] = {n.index: [] for n in aut.nodes}
     for n in aut.nodes:
+        mine = out[n.index] = []
         for e in n.eps:
             read = guard_registers(e.guard)
             if e.binds:
                 read = read.union(s for _, v in e.binds for s in v.coeffs if is_register(s))
-            uses[e.eid] = read
-            defs[e.eid] = frozenset((*(r for r, _ in e.binds), *e.fresh)) if e.binds or e.fresh else none
+            mine.append((read, frozenset((*(r for r, _ in e.binds), *e.fresh)) if e.binds or e.fresh else none, e.dst))
+            preds[e.dst].append(n.index)
         for e in n.acts:
             more = {s for s in (*e.time.coeffs, *_action_reads(aut, e)) if is_register(s)}
-            uses[e.eid] = guard_registers(e.guard).union(more) if more else guard_registers(e.guard)
-            defs[e.eid] = none
+            mine.append((guard_registers(e.guard).union(more) if more else guard_registers(e.guard), none, e.dst))
+            preds[e.dst].append(n.index)
     # the least fixpoint of live(n) = union over n's edges e of uses(e) | (live(e.dst) - defs(e)), by a
     # worklist: a node is recomputed only when a successor's set grew (a whole pass per change costs
     # (nodes x passes) on a long loop such as a tour's)
     live: dict[int, set] = {n.index: set() for n in aut.nodes}
-    preds: dict[int, list[int]] = {n.index: [] for n in aut.nodes}
-    out: dict[int, list] = {}  # node -> (what its edge reads, what it defines, its destination) per edge
-    for n in aut.nodes:
-        out[n.index] = [(uses[e.eid], defs[e.eid], e.dst) for e in (*n.eps, *n.acts)]
-        for e in (*n.eps, *n.acts):
-            preds[e.dst].append(n.index)
     work = [n.index for n in aut.nodes]  # popped from the end: the last nodes first, as the passes went
     queued = set(work)
     while work:
