@@ -958,8 +958,12 @@ class _Grounder(Evaluator):
         cache = self.memo("prefix answers", args, dict)
         hit = cache.get(key)
         if hit is not None and hit[1].isdisjoint(env):
+            frozen = self.frozen(env)
             for delta, r in hit[0]:
-                yield from super().conj(args, k, {**env, **delta}, state, self.both(acc, r))
+                env2 = {**env, **delta}
+                # its frozen form from its parts' (disjoint): a union keeps their hashes (a Fraction's is slow)
+                self.frozen_envs[id(env2)] = (env2, frozen | self.frozen(delta))
+                yield from super().conj(args, k, env2, state, self.both(acc, r))
             return
         answers: list | None = []
         bound: set = set()
