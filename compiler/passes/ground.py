@@ -131,7 +131,7 @@ def world_actions(model: ir.Model, steps) -> dict | None:
                                                      for e in f.effects if e.action is act):
             return None
         ga = GroundAction(act, tuple(objects[a] for a in step.args))
-        base, conditional = g.instantiate_effects(ga, act, start.ostate)
+        base, conditional = g.instantiate_effects(ga, act, start)
         if conditional or any(e.action is act for f in g.object_fluents for e in f.effects):
             return None
         pre = {**dict(zip(act.params, ga.args)), act.time: TIME}
@@ -727,8 +727,8 @@ class _Grounder(Evaluator):
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
             if is_false(guard):
                 continue
-            new_ostate = self.apply_object_effects(ga, act, ostate)
-            base, conditional = self.instantiate_effects(ga, act, ostate)
+            new_ostate = self.apply_object_effects(ga, act, state)
+            base, conditional = self.instantiate_effects(ga, act, state)
             # the action's effects depend on the object state it is grounded in (a value, a pattern or a
             # condition may read an object-valued fluent): an edge whose effects are not the action's
             # (Automaton.effects, the first state's) carries its own, so every edge's effects are its own
@@ -780,9 +780,10 @@ class _Grounder(Evaluator):
         return self.memo("effects of", act, lambda: {fl: mine for fl in self.model.fluents.values()
                                                      if (mine := [e for e in fl.effects if e.action is act])})
 
-    def apply_object_effects(self, ga, act, ostate) -> tuple:
+    def apply_object_effects(self, ga, act, state: GroundState) -> tuple:
+        """The object state after the ground action in `state` (whose time is not read)."""
         out = []
-        state = GroundState(ostate)
+        ostate = state.ostate
         effects = self.effects_of(act)
         for entry, fl in zip(ostate, self.object_fluents):
             if fl not in effects:  # its table as it is (a table is kept sorted)
@@ -800,7 +801,7 @@ class _Grounder(Evaluator):
                                            f"of {fl.name}, for {shown_action(ga)}); `tgolc interpret` runs it", e.span)
                     if not decided:
                         continue
-                    key = tuple(env[v] for v in fl.params)
+                    key = tuple([env[v] for v in fl.params])
                     val = self.value(e.value, {**env, e.time: TIME}, state)
                     if not isinstance(val, ir.Obj):
                         raise CompileError(f"the new value of {fl.name} must be an object known when the action is chosen", e.span)
@@ -816,12 +817,13 @@ class _Grounder(Evaluator):
         out = tuple(out)
         return self.ostates.setdefault(out, out)  # one tuple per object state: found by id (`ostate_number`)
 
-    def instantiate_effects(self, ga, act, ostate) -> tuple[Effects, list]:
+    def instantiate_effects(self, ga, act, state: GroundState) -> tuple[Effects, list]:
         """The effects that always apply, and the instances of conditional ones (effect, bindings,
-        (kind, what it makes)) whose conditions read the state or the time (`effect_cases`)."""
+        (kind, what it makes)) whose conditions read the state or the time (`effect_cases`), in
+        `state` (whose time is not read)."""
         eff = Effects([], [], [])
         conditional = []
-        state = GroundState(ostate)
+        ostate = state.ostate
         for fl, effects in self.effects_of(act).items():
             if fl in self.object_fluents:
                 continue
@@ -831,7 +833,7 @@ class _Grounder(Evaluator):
                     decided = None if id(e) in self.conditional else self.decided(e.when, env, ostate)
                     if decided is False:
                         continue
-                    key = tuple(env[v] for v in fl.params)
+                    key = tuple([env[v] for v in fl.params])
                     if e.kind == "value":
                         made = ("value", (fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
                     else:
