@@ -28,4 +28,4 @@ def without_dead_ends(aut: Automaton) -> Automaton:
     nodes = [n if all(e.dst in live for es in (n.eps, n.acts) for e in es) else
              Node(n.index, n.registers, n.ostate, n.final, [e for e in n.eps if e.dst in live],
                   [e for e in n.acts if e.dst in live], n.label) for n in aut.nodes]
-    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants, ids_kept=True)

@@ -101,7 +101,7 @@ def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DE
     aut = live_registers(without_dead_ends(static_literals(aut, deadline)))
     constants = sorted(_magnitudes(_numbers(model)) | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants,
-                     within=horizon if grounder.cut else None)
+                     within=horizon if grounder.cut else None, ids_kept=True)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
@@ -207,6 +207,7 @@ class _Grounder(Evaluator):
         self.bound_terms: dict[int, tuple] = {}  # id(a register or number bound) -> (it, its term): `bound_value`
         self.register_objects: dict[tuple, Register] = {}  # (variable, site, alternate) -> its one Register
         self.symbols: dict[object, Lin] = {}  # symbol -> its term (`symbol`)
+        self.now_term = self.symbol(NOW)  # (asked for at every `now`: NOW's hash is a Python call)
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
                             if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
@@ -858,7 +859,7 @@ class _Grounder(Evaluator):
         return lin
 
     def now(self, state: GroundState) -> Lin:
-        return self.symbol(NOW)
+        return self.now_term
 
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
         if fluent.sort == ir.NUMBER:  # its term by (name, key): a FluentSymbol made and hashed once per instance

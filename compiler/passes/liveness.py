@@ -67,7 +67,7 @@ def live_registers(aut: Automaton) -> Automaton:
         return hit
 
     nodes = [Node(n.index, ordered(live[n.index]), n.ostate, n.final, n.eps, n.acts, n.label) for n in aut.nodes]
-    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants, ids_kept=True)
 
 
 def _action_reads(aut: Automaton, e: ActEdge) -> set:

@@ -69,7 +69,7 @@ def static_literals(aut: Automaton, deadline: Deadline = NO_DEADLINE) -> Automat
         # a node none of whose edges changes is kept as it is (no pass changes a node once built)
         nodes.append(n if eps is n.eps and acts is n.acts else Node(n.index, n.registers, n.ostate, n.final, eps, acts,
                                                                    n.label))
-    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants)
+    return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants, ids_kept=True)
 
 
 def _simplified(args: tuple, simplify) -> list:

@@ -17,7 +17,7 @@ readers key their tables by it. An automaton is complete when it is built: every
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from fractions import Fraction
 
 from tgolc.compiler.semantics import ir
@@ -367,10 +367,15 @@ class Automaton:
     # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
     # complete when it is built (every pass builds a new one), so what is read off it never changes
     analyses: dict = field(default_factory=dict, compare=False, repr=False)
+    # a pass whose edges are all those of another automaton (kept, dropped or copied with their ids) says so:
+    # no edge to give an id then
+    ids_kept: InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, ids_kept: bool) -> None:
         """Give the edges without an id one: after the greatest id already given (edges a pass
         keeps from the automaton before keep theirs)."""
+        if ids_kept:
+            return
         for n in self.nodes:  # (a plain loop: most automata are built by passes that keep every edge's id)
             for e in n.eps:
                 if e.eid < 0:
