@@ -96,7 +96,7 @@ class Register:
         return h
 
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "_hash"}  # a copy's variable hashes anew
+        return {"var": self.var, "site": self.site, "alternate": self.alternate}  # a copy's variable hashes anew
 
 
 def register_order(registers) -> tuple:
@@ -137,6 +137,17 @@ class RLit:
 class RLin:
     lin: Lin  # lin op 0
     op: str  # <= < = !=
+
+    def __hash__(self) -> int:
+        """The dataclass's hash, computed once (a conjunction hashes its parts to drop repeats)."""
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.lin, self.op))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self) -> dict:
+        return {"lin": self.lin, "op": self.op}  # a copy hashes anew
 
 
 class _Cached:
