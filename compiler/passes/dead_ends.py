@@ -24,8 +24,11 @@ def without_dead_ends(aut: Automaton) -> Automaton:
             if m not in live:
                 live.add(m)
                 stack.append(m)
-    # a node whose edges all stay is kept as it is (no pass changes a node once built)
-    nodes = [n if all(e.dst in live for es in (n.eps, n.acts) for e in es) else
-             Node(n.index, n.registers, n.ostate, n.final, [e for e in n.eps if e.dst in live],
-                  [e for e in n.acts if e.dst in live], n.label) for n in aut.nodes]
+    nodes = []
+    for n in aut.nodes:
+        eps = [e for e in n.eps if e.dst in live]
+        acts = [e for e in n.acts if e.dst in live]
+        # a node whose edges all stay is kept as it is (no pass changes a node once built)
+        same = len(eps) == len(n.eps) and len(acts) == len(n.acts)
+        nodes.append(n if same else Node(n.index, n.registers, n.ostate, n.final, eps, acts, n.label))
     return Automaton(aut.model, nodes, aut.root, aut.effects, aut.registers, aut.constants, ids_kept=True)
