@@ -5,15 +5,24 @@
   TSPTW instance and a test whose quantifier rebinds a variable ground to the same automaton, edge
   for edge (guards, bindings, ids, order);
 * the evaluator's remembered comparison side (`Evaluator.term`, a chain `a <= x <= b`) and its one
-  residual per conjunction (`conjunction`) against the same programs, through the same comparison.
+  residual per conjunction (`conjunction`) against the same programs, through the same comparison;
+* the sizes `edge_constants` reads off the edges with whole numbers as ints, against the Fraction
+  formula over every corpus automaton; and the hashes registers and constraint residuals keep, which a
+  copy made by pickling must compute anew (its variable is another object).
 """
 from __future__ import annotations
+
+import pickle
+from fractions import Fraction
 
 import pytest
 from tgolc.compiler.api import load_model, load_model_text
 from tgolc.compiler.errors import TgolcError
 from tgolc.compiler.passes import ground as grounding
+from tgolc.compiler.semantics import ir
+from tgolc.compiler.semantics.automaton import NOW, ActEdge, RAnd, Register, RLin, ROr, edge_constants
 from tgolc.compiler.semantics.evaluate import Evaluator
+from tgolc.compiler.semantics.linear import Lin
 
 from tests.cases import COMPILED_CASES
 
@@ -96,3 +105,50 @@ def test_a_quantifier_that_rebinds_a_variable_grounds_alike(monkeypatch):
     cached, plain, _ = _both_ways(lambda: load_model_text(REBIND, "rebind.gol"), 4, monkeypatch)
     assert not cached.startswith("error"), cached
     assert cached == plain
+
+
+def _sizes(nodes) -> set:
+    """edge_constants by its definition: each linear term's |constant| + sum |coefficient|, in Fractions."""
+    lins = []
+
+    def walk(r):
+        if isinstance(r, RLin):
+            lins.append(r.lin)
+        elif isinstance(r, (RAnd, ROr)):
+            for a in r.args:
+                walk(a)
+
+    for n in nodes:
+        for e in (*n.eps, *n.acts):
+            walk(e.guard)
+            lins.extend(v for _, v in e.binds)
+            if isinstance(e, ActEdge):
+                lins.append(e.time)
+    return {abs(x.const) + sum(abs(c) for c in x.coeffs.values()) for x in lins}
+
+
+@pytest.mark.parametrize("case", COMPILED_CASES, ids=lambda c: c.id)
+def test_edge_constants_are_the_sizes_of_the_edges_terms(case):
+    try:
+        aut = grounding.ground(load_model(case.program), horizon=case.horizon)
+    except TgolcError:
+        return  # refused programs have no automaton
+    assert edge_constants(aut.nodes) == _sizes(aut.nodes)
+
+
+def test_sizes_with_fractions_and_whole_numbers_alike():
+    x = Register(ir.Var("x", ir.NUMBER, "real"), 0)
+    lins = [Lin({NOW: 1, x: -3}, 7), Lin({NOW: Fraction(1, 2)}, -1), Lin({x: 2}, Fraction(5, 3)), Lin({}, 2048)]
+    node = type("N", (), {"eps": [], "acts": []})()
+    node.eps = [type("E", (), {"guard": RAnd(tuple(RLin(v, "<=") for v in lins)), "binds": ()})()]
+    assert edge_constants([node]) == _sizes([node]) == {Fraction(11), Fraction(3, 2), Fraction(11, 3), Fraction(2048)}
+
+
+def test_a_copied_register_or_constraint_hashes_anew():
+    reg = Register(ir.Var("x", ir.NUMBER, "real"), 3)
+    con = RLin(Lin({reg: 1, NOW: -1}, 2), "<=")
+    hash(reg), hash(con)  # computed and kept
+    reg2, con2 = pickle.loads(pickle.dumps((reg, con)))
+    assert hash(reg2) == hash((reg2.var, reg2.site, reg2.alternate))  # not the kept hash of the original's variable
+    assert hash(con2) == hash((con2.lin, con2.op))
+    assert {reg2: 1}[Register(reg2.var, 3)] == 1 and con2 == RLin(Lin({reg2: 1, NOW: -1}, 2), "<=")

@@ -9,7 +9,7 @@ from fractions import Fraction
 
 from hypothesis import given
 from hypothesis import strategies as st
-from tgolc.compiler.semantics.linear import Lin, combine, replace
+from tgolc.compiler.semantics.linear import Lin, _whole, combine, replace, whole_int
 
 KEYS = st.sampled_from(["x", "y", "z", ("fl", "f", ()), 3])
 # small whole numbers come from a table of shared Fractions (linear._WHOLE): its edges and beyond
@@ -101,3 +101,20 @@ def test_whole_numbers_at_the_edges_of_the_table_are_exact():
                     combine(0, [(Lin.num(1), n)]), Lin({"x": n}, n) - Lin({"x": n}, 0)):
             _exact(lin)
             assert lin.const == n
+
+
+@given(LINS)
+def test_a_hash_is_that_of_its_constant_and_coefficients(a):
+    # whole numbers are hashed as ints (the same numeric hash): a Lin hashes as its plain form, whichever
+    # path made its Fractions (shared ones from the table or parsed ones)
+    assert hash(a) == hash((a.const, frozenset(a.coeffs.items())))
+    assert hash(Lin(dict(a.coeffs), a.const)) == hash(a)
+
+
+@given(NUMS)
+def test_whole_int_is_the_value_of_a_whole_number(x):
+    f = Fraction(x)
+    expected = f.numerator if f.denominator == 1 else None
+    assert whole_int(f) == expected
+    if expected is not None:
+        assert whole_int(_whole(expected)) == expected  # the table's shared Fraction, found by identity
