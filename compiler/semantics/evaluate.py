@@ -149,7 +149,8 @@ class Evaluator(ABC):
 
     def ground(self, node, env: Env) -> Iterable[Env]:
         """Env extended, in sort order, with values for the unbound object variables of `node`."""
-        unbound = [v for v in self.variables(node)[1] if v not in env]
+        names = self.variables(node)[1]
+        unbound = [v for v in names if v not in env] if names else None
         return self._assignments(unbound, env) if unbound else (env,)
 
     def ground_vars(self, variables: Iterable[ir.Var], env: Env) -> Iterable[Env]:
@@ -189,8 +190,9 @@ class Evaluator(ABC):
             return val
         elif kind is ir.Now:
             return self.now(state)
-        elif kind is ir.FluentVal:
-            return self.fluent_value(t.fluent, tuple([self.value(a, env, state) for a in t.args]), state)
+        elif kind is ir.FluentVal:  # (`loc`: no arguments, no comprehension)
+            key = tuple([self.value(a, env, state) for a in t.args]) if t.args else ()
+            return self.fluent_value(t.fluent, key, state)
         return self._value(t, env, state)
 
     def _value(self, t: ir.Term, env: Env, state):
