@@ -54,6 +54,10 @@ def _neg(a: Fraction) -> Fraction:
     return _whole(-a.numerator) if a.denominator == 1 else -a
 
 
+# the same, for code that sums exact coefficients itself (the arc encoder's column forms, arcs.py)
+plus, times, ZERO, ONE = _plus, _times, _ZERO, _ONE
+
+
 class Lin:
     """sum(coeff * x_i) + const, immutable and hashable. Unknowns are any hashable keys.
 

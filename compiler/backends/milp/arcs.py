@@ -67,7 +67,11 @@ from tgolc.compiler.semantics.automaton import (
     is_register,
     substitute_values,
 )
+from tgolc.compiler.semantics import linear
 from tgolc.compiler.semantics.linear import Lin
+
+_ZERO, _ONE = linear.ZERO, linear.ONE
+_START = object()  # `now` before any action in a column form (ArcEncoder.forms): a value, not a column
 
 # An action edge whose exactly proven wait (time - now) exceeds WAIT_MARGIN times its scale (ArcEncoder.scale:
 # 1 + the magnitudes of its time rows' columns, which bound their big-Ms) needs no MTZ row: the solvers'
@@ -320,6 +324,7 @@ class ArcEncoder:
         self._bound: dict[int, dict] = {}
         self._fresh: dict[int, frozenset] = {}
         self._at_start: dict[tuple[int, int], tuple[Lin, Lin]] = {}  # (edge, id(lin)) -> (lin, lin bound)
+        self._forms: dict[int, dict | None] = {}  # edge -> its symbols' column forms (`forms`)
         self.ways_in: dict[int, list] = {}
         for n in aut.nodes:
             for e in (*n.eps, *n.acts):
@@ -396,26 +401,90 @@ class ArcEncoder:
         return self._fresh[n]
 
     def lin(self, lin: Lin, e) -> tuple[dict[int, float], float]:
-        """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own."""
-        lin = _substituted(self.at_start(lin, e), self.slack(e))
+        """Columns and constant of an edge's linear expression: `now` its source's time, `time` its own.
+        The bindings are substituted first (at_start), then the slack and the columns in one pass over the
+        result, by the symbols' column forms (`forms`): the same sums, in the same order, as substituting
+        the slack (linear.replace) and mapping each symbol of the result to its column, since distinct
+        symbols have distinct columns (an edge whose `now` and `time` share one, a once-group's edge
+        back into its own group, takes those two steps)."""
+        lin = self.at_start(lin, e)
+        forms = self.forms(e)
+        if forms is None:
+            return self.columns(_substituted(lin, self.slack(e)), e)
+        acc: dict = {}  # column (or an unresolved register, or _START) -> exact coefficient
+        get, plus, times = acc.get, linear.plus, linear.times
+        const = lin.const
+        for sym, c in lin.coeffs.items():
+            form = forms.get(sym)
+            if form is None:
+                form = forms[sym] = ((sym, _ONE),), _ZERO  # a register: resolved below, as `columns` would
+            pairs, k = form
+            for key, v in pairs:
+                x = times(c, v)
+                old = get(key)
+                if old is None:
+                    acc[key] = x
+                elif (x := plus(old, x)):
+                    acc[key] = x
+                else:
+                    del acc[key]
+            if k:
+                const = plus(const, times(k, c))
         exact = self.b.exact  # Fractions in exact mode, else floats
         coeffs: dict[int, float] = {}
-        const = lin.const if exact else float(lin.const)
-        for sym, c in lin.coeffs.items():
-            c = c if exact else float(c)
-            if sym is NOW:
-                t = self.time_of(self.a.source[e.src])
-            elif sym is TIME:
-                t = self.T[self.key(e)]
-            elif not isinstance(e, ActEdge) and (sym in e.fresh or any(sym == r for r, _ in e.binds)):
-                t = self.reg(e.dst, sym)  # an action-free path reads what it binds as bound (chains.py)
+        const = const if exact else _float(const)
+        for key, c in acc.items():
+            c = c if exact else _float(c)
+            if key is _START:
+                const += c * self.start_value
             else:
-                t = self.reg(e.src, sym)
+                coeffs[key if isinstance(key, int) else self.column(key, e)] = c
+        return coeffs, const
+
+    def columns(self, lin: Lin, e) -> tuple[dict[int, float], float]:
+        """The columns and constant of a substituted expression of the edge (its symbols mapped by `column`)."""
+        exact = self.b.exact
+        coeffs: dict[int, float] = {}
+        const = lin.const if exact else _float(lin.const)
+        for sym, c in lin.coeffs.items():
+            t = self.column(sym, e)
+            c = c if exact else _float(c)
             if not isinstance(t, int):  # a value, not a column
                 const += c * t
             else:
                 coeffs[t] = coeffs.get(t, 0) + c
         return coeffs, const
+
+    def forms(self, e) -> dict | None:
+        """Per edge, once: `now`, `time` and the slack as (pairs of a column, or _START for `now` before any
+        action, and its coefficient), constant); None for an edge whose `now` and `time` are one column."""
+        if e.eid in self._forms:
+            return self._forms[e.eid]
+        source = self.a.source[e.src]
+        now = _START if source == "start" else self.T[source]
+        forms: dict | None = {NOW: (((now, _ONE),), _ZERO)}
+        if isinstance(e, ActEdge):
+            time = self.T[self.key(e)]
+            if time == now:
+                forms = None
+            else:
+                forms[TIME] = (((time, _ONE),), _ZERO)
+                for r, value in self.slack(e).items():
+                    pairs = tuple(((time if s is TIME else now if s is NOW else s), c) for s, c in value.coeffs.items())
+                    forms[r] = (pairs, value.const)
+        self._forms[e.eid] = forms
+        return forms
+
+    def column(self, sym, e) -> int | float:
+        """The column (or, for `now` before any action, the value) a symbol of the edge's substituted
+        expressions stands for."""
+        if sym is NOW:
+            return self.time_of(self.a.source[e.src])
+        if sym is TIME:
+            return self.T[self.key(e)]
+        if not isinstance(e, ActEdge) and (sym in e.fresh or any(sym == r for r, _ in e.binds)):
+            return self.reg(e.dst, sym)  # an action-free path reads what it binds as bound (chains.py)
+        return self.reg(e.src, sym)
 
     def key(self, e) -> object:
         return ("group", self.a.group_of[e.eid]) if e.eid in self.a.group_of else ("edge", e.eid)
@@ -589,16 +658,17 @@ class ArcEncoder:
         model's arc test a_i + d_ij > b_j). The time sources' lower bounds rise with the edges left,
         to a fixed point."""
         b = self.b
+        acts = {e.eid: (self.a.source[e.src], self.key(e), self.times[e.eid]) for e in edges if isinstance(e, ActEdge)}
         while True:
             low = {k: b.lower[c] for k, c in self.T.items()}
             low["start"] = self.start
-            kept = [e for e in edges if not isinstance(e, ActEdge) or
-                    not too_late(low[self.a.source[e.src]] + self.times[e.eid].wait, self.times[e.eid].hi)]
+            kept = [e for e in edges if e.eid not in acts or
+                    not too_late(low[(f := acts[e.eid])[0]] + f[2].wait, f[2].hi)]
             best: dict[object, float] = {}
             for e in kept:
-                if isinstance(e, ActEdge):
-                    k, tb = self.key(e), self.times[e.eid]
-                    best[k] = min(best.get(k, float("inf")), max(tb.lo, low[self.a.source[e.src]] + tb.wait))
+                if e.eid in acts:
+                    source, k, tb = acts[e.eid]
+                    best[k] = min(best.get(k, float("inf")), max(tb.lo, low[source] + tb.wait))
             raised = False
             for k, c in self.T.items():
                 # raised to a float sum less its allowance (encode.too_late), so as to cut off no exact time
@@ -636,7 +706,7 @@ class ArcEncoder:
         for sym, k in time.coeffs.items():
             if sym is not NOW and sym is not TIME:
                 lo, hi = self.ranges.get(sym, (-self.bound, self.bound))
-                ends.append(abs(float(k)) * max(abs(lo), abs(hi)))
+                ends.append(abs(_float(k)) * max(abs(lo), abs(hi)))
         return 1.0 + sum(ends)
 
     def proven_wait(self, e: ActEdge) -> Fraction:
@@ -645,13 +715,14 @@ class ArcEncoder:
         `now + dist + w` with `w >= 0`: dist), or a conjunct bounds `time - now` itself (`t >= now + 1`)."""
         time = self.at_start(e.time, e)
         parts = [(self.at_start(c.lin, e), c.op) for c in conjuncts(e.guard)]
-        found = [Fraction(0)]
+        found = [_ZERO]
         if time.coeffs.get(NOW) == 1:  # time = now + d, d without now: d's least value from single-symbol
             # bounds (a relaxation of the guard); d is time's other terms (read off, not built)
             alone: dict[object, list] = {}  # symbol -> the conjuncts a * sym + c op 0 over it alone, over `time`
             at_time = {TIME: time}
             for lin, op in parts:
-                lin = _substituted(lin, at_time)
+                if TIME in lin.coeffs:
+                    lin = substitute_values(lin, at_time)
                 if len(lin.coeffs) == 1:
                     (sym, a), = lin.coeffs.items()
                     alone.setdefault(sym, []).append((a, lin.const, op))
@@ -660,17 +731,18 @@ class ArcEncoder:
                 if sym is NOW:
                     continue
                 up = k > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
-                ends = [-c / a for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
+                ends = [_quotient(-c, a) for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
                 if not ends:
                     least = None
                     break
-                least += k * (max(ends) if up else min(ends))
+                least = linear.plus(least, linear.times(k, max(ends) if up else min(ends)))
             if least is not None:
                 found.append(least)
         for lin, _ in parts:  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
-            k = lin.coeffs.get(NOW)
-            if k is not None and len(lin.coeffs) == 2 and lin.coeffs.get(TIME) == -k and k > 0:
-                found.append(lin.const / k)
+            if len(lin.coeffs) == 2:
+                k = lin.coeffs.get(NOW)
+                if k is not None and lin.coeffs.get(TIME) == -k and k > 0:
+                    found.append(_quotient(lin.const, k))
         return max(found)
 
     def objective_row(self, edges: list, X: dict[int, int]) -> np.ndarray:
@@ -735,6 +807,17 @@ def _substituted(lin: Lin, values: dict) -> Lin:
     if not values or values.keys().isdisjoint(lin.coeffs):
         return lin
     return substitute_values(lin, values)
+
+
+def _quotient(a: Fraction, b: Fraction) -> Fraction:
+    """a / b, without Fraction's generic division when b is 1 or -1 (the common coefficients)."""
+    return a if b == 1 else -a if b == -1 else a / b
+
+
+def _float(x: Fraction) -> float:
+    """float(x), for a whole number without Fraction.__float__'s generic division (the same float: both
+    round the integer once)."""
+    return float(x.numerator) if x.denominator == 1 else float(x)
 
 
 def _shown(e) -> str:
