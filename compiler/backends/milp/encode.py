@@ -916,16 +916,20 @@ def reachable(nodes, start: int) -> set[int]:
 
 
 def exclusive_groups(uses: list, after: dict[int, set[int]]) -> list[list]:
-    """Split (edge, columns) pairs greedily into groups of edges none of which reaches another."""
-    groups: list[list] = []
+    """Split (edge, columns) pairs greedily into groups of edges none of which reaches another: each edge
+    joins the first group it is exclusive with. A group keeps its edges' sources and the union of the
+    states their ends reach, so that the test is two set look-ups, not one per edge of the group."""
+    groups: list[tuple[list, set, set]] = []  # (pairs, their sources, the states reachable from their ends)
     for e, ys in uses:
-        for g in groups:
-            if all(e.src not in after[f.dst] and f.src not in after[e.dst] for f, _ in g):
-                g.append((e, ys))
+        for pairs, sources, reached in groups:
+            if e.src not in reached and sources.isdisjoint(after[e.dst]):
+                pairs.append((e, ys))
+                sources.add(e.src)
+                reached |= after[e.dst]
                 break
         else:
-            groups.append([(e, ys)])
-    return groups
+            groups.append(([(e, ys)], {e.src}, set(after[e.dst])))
+    return [pairs for pairs, _, _ in groups]
 
 
 def _literals(guard) -> list[RLit]:
