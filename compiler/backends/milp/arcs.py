@@ -53,6 +53,7 @@ from tgolc.compiler.backends.milp.encode import (
 from tgolc.compiler.deadline import NO_DEADLINE, Deadline
 from tgolc.compiler.passes.horizon import action_bounds, analysis, once_groups
 from tgolc.compiler.passes.timebounds import conjuncts, edge_bounds, time_bound
+from tgolc.compiler.semantics import linear
 from tgolc.compiler.semantics.automaton import (
     NOW,
     TIME,
@@ -67,7 +68,6 @@ from tgolc.compiler.semantics.automaton import (
     is_register,
     substitute_values,
 )
-from tgolc.compiler.semantics import linear
 from tgolc.compiler.semantics.linear import Lin
 
 _ZERO, _ONE = linear.ZERO, linear.ONE
