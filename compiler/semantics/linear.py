@@ -55,7 +55,7 @@ def _neg(a: Fraction) -> Fraction:
 
 
 # the same, for code that sums exact coefficients itself (the arc encoder's column forms, arcs.py)
-plus, times, ZERO, ONE = _plus, _times, _ZERO, _ONE
+plus, times, neg, ZERO, ONE = _plus, _times, _neg, _ZERO, _ONE
 
 
 class Lin:

@@ -730,8 +730,8 @@ class ArcEncoder:
             for sym, k in time.coeffs.items():
                 if sym is NOW:
                     continue
-                up = k > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
-                ends = [_quotient(-c, a) for a, c, op in alone.get(sym, ()) if op == "=" or (a < 0) == up]
+                up = k.numerator > 0  # the least d needs sym's lower end: a conjunct a * sym + c <= 0 with a < 0 gives it, -c/a
+                ends = [_quotient(linear.neg(c), a) for a, c, op in alone.get(sym, ()) if op == "=" or (a.numerator < 0) == up]
                 if not ends:
                     least = None
                     break
@@ -740,8 +740,8 @@ class ArcEncoder:
                 found.append(least)
         for lin, _ in parts:  # k (now - time) + c <= 0 with k > 0: time - now >= c / k
             if len(lin.coeffs) == 2:
-                k = lin.coeffs.get(NOW)
-                if k is not None and lin.coeffs.get(TIME) == -k and k > 0:
+                k, t = lin.coeffs.get(NOW), lin.coeffs.get(TIME)
+                if k is not None and t is not None and k.numerator > 0 and not linear.plus(t, k):
                     found.append(_quotient(lin.const, k))
         return max(found)
 
