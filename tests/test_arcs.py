@@ -245,3 +245,68 @@ def test_every_mip_start_is_a_tour_the_program_allows(inst, program):
         t = max(t + inst.d(here, j), inst.window(j)[0] if j else t)
         assert t <= inst.window(j)[1]
         here = j
+
+
+@st.composite
+def fractional_instances(draw):
+    """Instances whose distances and windows are fractions (rc_205.2's decimals), so that the model's
+    sums are not all whole numbers."""
+    n = draw(st.integers(2, 4))
+    num = st.integers(0, 90).map(lambda k: f"{k}/7")
+    dist = [[("0" if i == j else draw(num)) for j in range(n + 1)] for i in range(n + 1)]
+    windows = [("0", str(draw(st.integers(30, 80))))]
+    for _ in range(n):
+        a = draw(st.integers(0, 40))
+        windows.append((f"{a}/3", f"{a + draw(st.integers(0, 40))}/3"))
+    return Instance("fractional", tuple(map(tuple, dist)), tuple(windows))
+
+
+@fixed(20)
+@given(st.one_of(instances(), fractional_instances()), st.sampled_from(["compact", "standard"]), st.booleans())
+def test_the_one_pass_columns_are_those_of_the_two_substitutions(inst, program, exact):
+    """ArcEncoder.lin substitutes an edge's slack and maps its symbols to columns in one pass over the
+    column forms (ArcEncoder.forms): the same coefficients and constant, in the same order (a big-M's
+    float sum over them depends on it), as substituting the slack into the expression and mapping each
+    symbol of the result (ArcEncoder.columns), on every guard conjunct and time of every edge."""
+    from tgolc.compiler.backends.milp.arcs import ArcEncoder, _substituted
+    from tgolc.compiler.passes.timebounds import conjuncts
+    from tgolc.compiler.result import Objective
+
+    aut = compress(ground(_model(inst, program)))
+    enc = ArcEncoder(aut, Objective.of(None), exact=exact)
+    model = enc.build()
+    compared = 0
+    for cols in model.edge_cols.values():
+        for e, _ in cols:
+            for lin in [c.lin for c in conjuncts(e.guard)] + ([e.time] if hasattr(e, "time") else []):
+                one = enc.lin(lin, e)
+                two = enc.columns(_substituted(enc.at_start(lin, e), enc.slack(e)), e)
+                assert list(one[0].items()) == list(two[0].items()) and one[1] == two[1], (lin, one, two)
+                assert all(type(c) is type(d) for c, d in zip(one[0].values(), two[0].values()))
+                compared += 1
+    assert compared
+
+
+@fixed(300, scaled=False)  # no solver: a few milliseconds for all
+@given(st.integers(2, 8).flatmap(lambda n: st.tuples(
+    st.just(n), st.lists(st.sets(st.integers(0, n - 1), max_size=2), min_size=n, max_size=n),
+    st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=12))))
+def test_exclusive_groups_put_each_edge_in_the_first_group_it_is_exclusive_with(case):
+    """encode.exclusive_groups (one big-M row per group, arcs.py and encode.py) against its definition:
+    an edge joins the first group none of whose edges reaches it or is reached from it."""
+    from types import SimpleNamespace
+
+    from tgolc.compiler.backends.milp.encode import exclusive_groups
+
+    n, reach, pairs = case
+    after = {i: reach[i] | {i} for i in range(n)}  # a state reaches itself (encode.reachable)
+    uses = [(SimpleNamespace(src=s, dst=d), [k]) for k, (s, d) in enumerate(pairs)]
+    expected: list[list] = []
+    for e, ys in uses:
+        for g in expected:
+            if all(e.src not in after[f.dst] and f.src not in after[e.dst] for f, _ in g):
+                g.append((e, ys))
+                break
+        else:
+            expected.append([(e, ys)])
+    assert [[ys for _, ys in g] for g in exclusive_groups(uses, after)] == [[ys for _, ys in g] for g in expected]

@@ -802,10 +802,15 @@ class ArcEncoder:
 
 
 def _substituted(lin: Lin, values: dict) -> Lin:
-    """substitute_values(lin, values), answering the common case (no symbol of lin among the values:
-    lin itself) without building anything."""
+    """substitute_values(lin, values), answering the common cases without building anything: no symbol
+    of lin among the values (lin itself), and lin one of them alone (its value: an action's time `t`, a
+    register's copy `r = t`)."""
     if not values or values.keys().isdisjoint(lin.coeffs):
         return lin
+    if len(lin.coeffs) == 1 and not lin.const:
+        (sym, c), = lin.coeffs.items()
+        if c == 1:
+            return values[sym]
     return substitute_values(lin, values)
 
 
