@@ -457,17 +457,17 @@ class ArcEncoder:
 
     def forms(self, e) -> dict | None:
         """Per edge, once: `now`, `time` and the slack as (pairs of a column, or _START for `now` before any
-        action, and its coefficient), constant); None for an edge whose `now` and `time` are one column."""
+        action, and its coefficient), constant); None for an edge whose `now` and `time` are one column (or
+        have none: `columns` then says which is missing, if the edge's expressions read it)."""
         if e.eid in self._forms:
             return self._forms[e.eid]
-        source = self.a.source[e.src]
-        now = _START if source == "start" else self.T[source]
-        forms: dict | None = {NOW: (((now, _ONE),), _ZERO)}
-        if isinstance(e, ActEdge):
-            time = self.T[self.key(e)]
-            if time == now:
-                forms = None
-            else:
+        source = self.a.source.get(e.src)
+        now = _START if source == "start" else self.T.get(source)
+        time = self.T.get(self.key(e)) if isinstance(e, ActEdge) else None
+        forms: dict | None = None
+        if now is not None and (time is None) == (not isinstance(e, ActEdge)) and time != now:
+            forms = {NOW: (((now, _ONE),), _ZERO)}
+            if time is not None:
                 forms[TIME] = (((time, _ONE),), _ZERO)
                 for r, value in self.slack(e).items():
                     pairs = tuple(((time if s is TIME else now if s is NOW else s), c) for s, c in value.coeffs.items())
