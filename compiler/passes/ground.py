@@ -99,9 +99,9 @@ def ground(model: ir.Model, max_nodes: int = 200_000, deadline: Deadline = NO_DE
     for ga, (_, effects) in (world or {}).items():
         aut.effects.setdefault(ga, effects)
     aut = live_registers(without_dead_ends(static_literals(aut, deadline)))
-    constants = sorted({abs(c) for c in _numbers(model)} | edge_constants(aut.nodes))
+    constants = sorted(_magnitudes(_numbers(model)) | edge_constants(aut.nodes))
     return Automaton(aut.model, aut.nodes, aut.root, aut.effects, aut.registers, constants,
-                     within=horizon if grounder.cut else None)
+                     within=horizon if grounder.cut else None, ids_kept=True)
 
 
 def objective_lin(model: ir.Model, obj: ir.Objective) -> Lin:
@@ -131,7 +131,7 @@ def world_actions(model: ir.Model, steps) -> dict | None:
                                                      for e in f.effects if e.action is act):
             return None
         ga = GroundAction(act, tuple(objects[a] for a in step.args))
-        base, conditional = g.instantiate_effects(ga, act, start.ostate)
+        base, conditional = g.instantiate_effects(ga, act, start)
         if conditional or any(e.action is act for f in g.object_fluents for e in f.effects):
             return None
         pre = {**dict(zip(act.params, ga.args)), act.time: TIME}
@@ -140,6 +140,13 @@ def world_actions(model: ir.Model, steps) -> dict | None:
 
 
 _PLAIN = (ir.Obj, Register, Fraction, int)  # bindings whose equal values evaluate alike in every state (GroundState)
+
+
+def _distinct_variables(pattern: tuple) -> tuple | None:
+    """The variables of a pattern that is distinct variables only, else None."""
+    if all(isinstance(t, ir.VarRef) for t in pattern) and len({t.var for t in pattern}) == len(pattern):
+        return tuple(t.var for t in pattern)
+    return None
 
 
 def _reads_object_fluent(f: ir.Formula, g: _Grounder) -> bool:
@@ -176,6 +183,10 @@ class _Grounder(Evaluator):
         # per continuation (by id, the stack kept alive): (its number, its return frames); and what it needs
         self.stack_ids: dict[int, tuple] = {}
         self.interned: dict[tuple, int] = {}
+        self.frozen_envs: dict[int, tuple] = {}  # id(bindings) -> (bindings, frozen): `frozen`
+        self.ostate_numbers: dict[tuple, int] = {}  # object state -> its number; and by id: `ostate_number`
+        self.ostate_ids: dict[int, tuple] = {}
+        self.ostates: dict[tuple, tuple] = {}  # object state -> the one tuple of it that actions give
         self.needs: dict[int, tuple] = {}
         self.deadline = deadline
         self.nodes: list[Node] = []
@@ -192,8 +203,11 @@ class _Grounder(Evaluator):
         self.deferred: dict[int, tuple] = {}  # id(edge) -> (edge, configs of the higher branches' locks)
         self.copies: dict[tuple, Register] = {}  # (register, k) -> its k-th copy for concurrent branches
         self.object_fluents = [f for f in model.fluents.values() if not f.relational and f.sort != ir.NUMBER]
-        self.object_tables: dict[tuple, dict] = {}  # object state -> fluent name -> its values by key
+        self.object_tables: dict[int, tuple] = {}  # id(object state) -> (it, fluent name -> its values by key)
+        self.bound_terms: dict[int, tuple] = {}  # id(a register or number bound) -> (it, its term): `bound_value`
+        self.register_objects: dict[tuple, Register] = {}  # (variable, site, alternate) -> its one Register
         self.symbols: dict[object, Lin] = {}  # symbol -> its term (`symbol`)
+        self.now_term = self.symbol(NOW)  # (asked for at every `now`: NOW's hash is a Python call)
         # effects whose condition reads the state or the action's time: each case is an action edge of its own
         self.conditional = {id(e) for f in model.fluents.values() for e in f.effects
                             if not isinstance(e.when, ir.TrueF) and not self.static_formula(e.when, e.time)}
@@ -235,16 +249,21 @@ class _Grounder(Evaluator):
         """The node of a configuration; None when it is left out (its return stack needs more actions
         than the horizon)."""
         stack, env, ostate = config
-        key = self.config_key(config)
-        if key in self.index:
-            return self.index[key]
-        if self.depth(stack) > MAX_RETURN_FRAMES and self.beyond_horizon(stack):
-            return None
-        if len(self.nodes) >= self.max_nodes:
+        sid, depth = (0, 0) if stack is None else _fold(stack, self.stack_ids, (0, 0), self.push_id)
+        key = (sid, self.frozen(env), self.ostate_number(ostate))
+        i = len(self.nodes)
+        if depth <= MAX_RETURN_FRAMES:  # the common case: a new configuration is a node (one look-up)
+            if self.index.setdefault(key, i) != i:
+                return self.index[key]
+        else:
+            if key in self.index:
+                return self.index[key]
+            if self.beyond_horizon(stack):
+                return None
+            self.index[key] = i
+        if i >= self.max_nodes:
             raise CompileError(f"grounding the program gives more than {self.max_nodes} control states", None,
                                hint=self.size_hint())
-        i = len(self.nodes)
-        self.index[key] = i
         self.nodes.append(Node(i, (), ostate, label=self.label(stack)))  # its registers: passes/liveness.py
         self.configs.append(config)
         return i
@@ -298,7 +317,25 @@ class _Grounder(Evaluator):
 
     def config_key(self, config) -> tuple:
         stack, env, ostate = config
-        return (self.stack_id(stack), _freeze(env), ostate)
+        return (self.stack_id(stack), self.frozen(env), self.ostate_number(ostate))
+
+    def ostate_number(self, ostate: tuple) -> int:
+        """A number per distinct object state, found by the tuple's id when it was seen (the tuple kept
+        alive): hashing an object state hashes every value in it."""
+        hit = self.ostate_ids.get(id(ostate))
+        if hit is not None and hit[0] is ostate:
+            return hit[1]
+        number = self.ostate_numbers.setdefault(ostate, len(self.ostate_numbers))
+        self.ostate_ids[id(ostate)] = (ostate, number)
+        return number
+
+    def frozen(self, env: dict) -> frozenset:
+        """_freeze(env), once per bindings (by id, the bindings kept alive: never changed once made, and
+        a move without bindings of its own passes its source's on)."""
+        hit = self.frozen_envs.get(id(env))
+        if hit is None:
+            hit = self.frozen_envs[id(env)] = (env, _freeze(env))
+        return hit[1]
 
     def stack_id(self, stack) -> int:
         """A number per distinct continuation, hash-consed: the key of a stack is its top item's and the
@@ -312,7 +349,7 @@ class _Grounder(Evaluator):
     def push_id(self, stack, below: tuple[int, int]) -> tuple[int, int]:
         item = stack[0]
         if isinstance(item, tuple):
-            key = ("restore", _freeze(item[1]))
+            key = ("restore", self.frozen(item[1]))
         elif isinstance(item, _Frame):
             key = ("frame", item.kind, id(item.node), item.lock, _freeze(item.env),
                    tuple(None if t is None else (self.stack_id(t[0]), _freeze(t[1])) for t in item.threads))
@@ -382,9 +419,10 @@ class _Grounder(Evaluator):
             case ir.Call(proc=p, args=args):
                 tail = _is_tail(rest)
                 self.nontail_recursion |= not tail and prog in self.recursive_calls
+                state = GroundState(ostate)
                 for env2 in self.ground(prog, env):
                     try:
-                        vals = [self.value(a, env2, GroundState(ostate)) for a in args]
+                        vals = [self.value(a, env2, state) for a in args]
                     except Undefined:
                         continue
                     callee, binds = {}, []
@@ -589,6 +627,8 @@ class _Grounder(Evaluator):
 
     def resolve_priorities(self) -> None:
         """The guards of the edges that lock a lower-priority branch: no higher branch can step."""
+        if not self.deferred:  # no guard changes (`emit` keeps no edge without action whose guard is false)
+            return
         memo: dict[int, object] = {}
         for edge, _ in list(self.deferred.values()):
             self.guard_now(edge, memo)
@@ -660,30 +700,36 @@ class _Grounder(Evaluator):
     def register(self, var: ir.Var, site, alternate: bool = False) -> Register:
         """The register of a variable at a site (a pi, a quantifier or a call): the sites are numbered
         in the order grounding first meets them, so names and their order are the same in every run."""
-        reg = Register(var, self.memo("site", site, lambda: next(self.sites)), alternate)
-        if reg not in self.registers:
-            self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
+        key = (var, self.memo("site", site, lambda: next(self.sites)), alternate)
+        reg = self.register_objects.get(key)
+        if reg is None:  # one object per register: bindings to it are then alike by identity (`bound_value`)
+            reg = self.register_objects[key] = Register(*key)
+            if reg not in self.registers:
+                self.registers[reg] = f"{var.name}@{getattr(site, 'span', None)}"
         return reg
 
     # ------------------------------------------------------------------ actions
     def act(self, prog: ir.Act, rest, env, ostate) -> list[_Move]:
         out = []
         state = GroundState(ostate)
+        act = prog.action
+        numeric = self.memo("numeric params", act, lambda: any(p.sort == ir.NUMBER for p in act.params))
         for env2 in self.ground(prog, env):
             try:
-                args = tuple(self.value(a, env2, state) for a in prog.args)
+                args = tuple([self.value(a, env2, state) for a in prog.args])
                 time = self.value(prog.time, env2, state)
             except Undefined:
                 continue
-            act = prog.action
-            args = known_numeric_arguments(act, args, prog.span)
+            if numeric:
+                args = known_numeric_arguments(act, args, prog.span)
             ga = GroundAction(act, args)
-            pre = {**dict(zip(act.params, args)), act.time: TIME}
+            pre = dict(zip(act.params, args))
+            pre[act.time] = TIME
             guard = r_or([g for _, g in self.holds(act.poss, pre, GroundState(ostate, time))])
             if is_false(guard):
                 continue
-            new_ostate = self.apply_object_effects(ga, act, ostate)
-            base, conditional = self.instantiate_effects(ga, act, ostate)
+            new_ostate = self.apply_object_effects(ga, act, state)
+            base, conditional = self.instantiate_effects(ga, act, state)
             # the action's effects depend on the object state it is grounded in (a value, a pattern or a
             # condition may read an object-valued fluent): an edge whose effects are not the action's
             # (Automaton.effects, the first state's) carries its own, so every edge's effects are its own
@@ -720,19 +766,25 @@ class _Grounder(Evaluator):
             yield r_and([case for case, _ in choice]), effects
 
     def matches(self, e: ir.Effect, ga: GroundAction, state: GroundState):
-        """The bindings of the fluent's parameters under which the effect applies to the ground action."""
+        """The bindings of the fluent's parameters under which the effect applies to the ground action.
+        A pattern of distinct variables (`after travel(i, j, t)`, the common case) binds them to the
+        arguments as match_row would, without matching term by term."""
+        plain = self.memo("plain pattern", e, lambda: _distinct_variables(e.pattern))
+        if plain is not None:
+            env = {v: a if type(a) is ir.Obj else self.binding(a) for v, a in zip(plain, ga.args)}
+            return self.ground_vars(e.fluent.params, env)
         m = self.match_row(e.pattern, ga.args, {}, state)
-        if m is not None:
-            yield from self.ground_vars(e.fluent.params, m[0])
+        return () if m is None else self.ground_vars(e.fluent.params, m[0])
 
     def effects_of(self, act: ir.Action) -> dict[ir.Fluent, list[ir.Effect]]:
         """The effects of an action, per fluent (in the model's order) that has any."""
         return self.memo("effects of", act, lambda: {fl: mine for fl in self.model.fluents.values()
                                                      if (mine := [e for e in fl.effects if e.action is act])})
 
-    def apply_object_effects(self, ga, act, ostate) -> tuple:
+    def apply_object_effects(self, ga, act, state: GroundState) -> tuple:
+        """The object state after the ground action in `state` (whose time is not read)."""
         out = []
-        state = GroundState(ostate)
+        ostate = state.ostate
         effects = self.effects_of(act)
         for entry, fl in zip(ostate, self.object_fluents):
             if fl not in effects:  # its table as it is (a table is kept sorted)
@@ -750,23 +802,29 @@ class _Grounder(Evaluator):
                                            f"of {fl.name}, for {shown_action(ga)}); `tgolc interpret` runs it", e.span)
                     if not decided:
                         continue
-                    key = tuple(env[v] for v in fl.params)
+                    key = tuple([env[v] for v in fl.params])
                     val = self.value(e.value, {**env, e.time: TIME}, state)
                     if not isinstance(val, ir.Obj):
                         raise CompileError(f"the new value of {fl.name} must be an object known when the action is chosen", e.span)
                     if key in new and new[key] != val:
                         raise CompileError(f"two effects give {fl.name} different values after {ga}", e.span)
                     new[key] = val
-            table.update(new)
-            out.append((name, tuple(sorted(table.items(), key=str))))
-        return tuple(out)
+            if new.keys() <= table.keys():  # values changed in place: the table stays in its (sorted) order
+                table.update(new)
+                out.append((name, tuple(table.items())))
+            else:
+                table.update(new)
+                out.append((name, tuple(sorted(table.items(), key=str))))
+        out = tuple(out)
+        return self.ostates.setdefault(out, out)  # one tuple per object state: found by id (`ostate_number`)
 
-    def instantiate_effects(self, ga, act, ostate) -> tuple[Effects, list]:
+    def instantiate_effects(self, ga, act, state: GroundState) -> tuple[Effects, list]:
         """The effects that always apply, and the instances of conditional ones (effect, bindings,
-        (kind, what it makes)) whose conditions read the state or the time (`effect_cases`)."""
+        (kind, what it makes)) whose conditions read the state or the time (`effect_cases`), in
+        `state` (whose time is not read)."""
         eff = Effects([], [], [])
         conditional = []
-        state = GroundState(ostate)
+        ostate = state.ostate
         for fl, effects in self.effects_of(act).items():
             if fl in self.object_fluents:
                 continue
@@ -776,7 +834,7 @@ class _Grounder(Evaluator):
                     decided = None if id(e) in self.conditional else self.decided(e.when, env, ostate)
                     if decided is False:
                         continue
-                    key = tuple(env[v] for v in fl.params)
+                    key = tuple([env[v] for v in fl.params])
                     if e.kind == "value":
                         made = ("value", (fl.name, key, self.value(e.value, {**env, e.time: TIME}, state)))
                     else:
@@ -801,15 +859,19 @@ class _Grounder(Evaluator):
         return lin
 
     def now(self, state: GroundState) -> Lin:
-        return self.symbol(NOW)
+        return self.now_term
 
     def fluent_value(self, fluent: ir.Fluent, key: tuple, state: GroundState):
-        if fluent.sort == ir.NUMBER:
-            return self.symbol(FluentSymbol(fluent.name, key))
-        tables = self.object_tables.get(state.ostate)
-        if tables is None:  # the object state as dictionaries, once per object state
-            tables = self.object_tables[state.ostate] = {name: dict(table) for name, table in state.ostate}
-        return tables[fluent.name][key]
+        if fluent.sort == ir.NUMBER:  # its term by (name, key): a FluentSymbol made and hashed once per instance
+            lin = self.symbols.get((fluent.name, key))
+            if lin is None:
+                lin = self.symbols[(fluent.name, key)] = self.symbol(FluentSymbol(fluent.name, key))
+            return lin
+        ostate = state.ostate
+        hit = self.object_tables.get(id(ostate))  # by id (the tuple kept alive): hashing an object state costs more
+        if hit is None or hit[0] is not ostate:  # the object state as dictionaries, once per object state
+            hit = self.object_tables[id(ostate)] = (ostate, {name: dict(table) for name, table in ostate})
+        return hit[1][fluent.name][key]
 
     def fluent_atom(self, a: ir.Atom, env: Env, state: GroundState):
         try:
@@ -828,13 +890,21 @@ class _Grounder(Evaluator):
     def bound_value(self, val, state: GroundState):
         if type(val) is ir.Obj:  # the common case first
             return val
-        if isinstance(val, Register):
-            return self.symbol(val)
         if isinstance(val, TimeSymbol):
             return state.time if state.time is not None else self.symbol(TIME)
-        if isinstance(val, (Fraction, int)):
-            return self.num(val)
-        return val
+        # a register's or a number's term by the binding's id (kept alive with it): hashing a Register or a
+        # Fraction is a Python call, a Fraction's a modular inverse
+        hit = self.bound_terms.get(id(val))
+        if hit is not None and hit[0] is val:
+            return hit[1]
+        if isinstance(val, Register):
+            term = self.symbol(val)
+        elif isinstance(val, (Fraction, int)):
+            term = self.num(val)
+        else:
+            return val
+        self.bound_terms[id(val)] = (val, term)
+        return term
 
     def binding(self, val):
         return val.const if isinstance(val, Lin) and val.is_const else val
@@ -877,17 +947,26 @@ class _Grounder(Evaluator):
         rest of the conjunction runs on each, in the order the evaluator's own conj gives. Only
         bindings to objects, registers and numbers are a key (_PLAIN): the action's time (TIME) is the
         state's, and an equal linear term may list its symbols in another order."""
-        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args))
+        k = self.memo("state-free prefix", args, lambda: self.state_free_prefix(args)) if i == 0 else 0
+        if not k:  # (not a generator itself: the evaluator's conj is returned as it is)
+            return super().conj(args, i, env, state, acc)
         free = self.memo("prefix vars", args, lambda: tuple(dict.fromkeys(v for a in args[:k] for v in self.free_vars(a))))
         key = tuple((v, env[v]) for v in free if v in env)
-        if i != 0 or not k or not all(isinstance(val, _PLAIN) for _, val in key):
-            yield from super().conj(args, i, env, state, acc)
-            return
+        if not all(isinstance(val, _PLAIN) for _, val in key):
+            return super().conj(args, i, env, state, acc)
+        return self.prefix_conj(args, k, key, env, state, acc)
+
+    def prefix_conj(self, args, k: int, key: tuple, env, state: GroundState, acc):
+        """conj with the answers of args[:k] cached under `key` (the bindings of their variables)."""
         cache = self.memo("prefix answers", args, dict)
         hit = cache.get(key)
         if hit is not None and hit[1].isdisjoint(env):
+            frozen = self.frozen(env)
             for delta, r in hit[0]:
-                yield from super().conj(args, k, {**env, **delta}, state, self.both(acc, r))
+                env2 = {**env, **delta}
+                # its frozen form from its parts' (disjoint): a union keeps their hashes (a Fraction's is slow)
+                self.frozen_envs[id(env2)] = (env2, frozen | self.frozen(delta))
+                yield from super().conj(args, k, env2, state, self.both(acc, r))
             return
         answers: list | None = []
         bound: set = set()
@@ -1257,6 +1336,19 @@ def _bindings(variables, env) -> tuple:
         if isinstance(val, (ir.Obj, Fraction)):
             out.append((v.name, val))
     return tuple(out)
+
+
+def _magnitudes(numbers) -> set:
+    """{abs(x) for x in numbers}, the whole ones taken as ints (a distance table has thousands, and a
+    Fraction's abs and hash cost microseconds each)."""
+    whole: set[int] = set()
+    other = set()
+    for x in numbers:
+        if type(x) is Fraction and x.denominator == 1:
+            whole.add(abs(x.numerator))
+        else:
+            other.add(abs(x))
+    return other | {Fraction(n) for n in whole}
 
 
 def _numbers(model: ir.Model):

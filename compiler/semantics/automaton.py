@@ -17,12 +17,12 @@ readers key their tables by it. An automaton is complete when it is built: every
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from fractions import Fraction
 
 from tgolc.compiler.semantics import ir
 from tgolc.compiler.semantics.ir import GroundAction
-from tgolc.compiler.semantics.linear import Lin, ground_truth, replace
+from tgolc.compiler.semantics.linear import Lin, ground_truth, replace, whole_int
 
 
 # ---- the symbols of linear expressions
@@ -87,6 +87,17 @@ class Register:
     def __repr__(self) -> str:
         return f"{self.var.name}#{self.site}{'b' if self.alternate else ''}"
 
+    def __hash__(self) -> int:
+        """The dataclass's hash, computed once (a register keys the coefficients of every term over it)."""
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.var, self.site, self.alternate))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self) -> dict:
+        return {"var": self.var, "site": self.site, "alternate": self.alternate}  # a copy's variable hashes anew
+
 
 def register_order(registers) -> tuple:
     """Registers in an order that is the same in every run (sets of them are not: their hashes are
@@ -126,6 +137,17 @@ class RLit:
 class RLin:
     lin: Lin  # lin op 0
     op: str  # <= < = !=
+
+    def __hash__(self) -> int:
+        """The dataclass's hash, computed once (a conjunction hashes its parts to drop repeats)."""
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.lin, self.op))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self) -> dict:
+        return {"lin": self.lin, "op": self.op}  # a copy hashes anew
 
 
 class _Cached:
@@ -248,11 +270,17 @@ def substitute_residual(r: Residual, lookup: Callable[[object], Lin | None],
 
 def residual_symbols(r: Residual) -> set:
     """The symbols a residual's constraints mention."""
-    if isinstance(r, RLin):
+    kind = type(r)
+    if kind is RLin:
         return set(r.lin.coeffs)
-    if isinstance(r, (RAnd, ROr)):
-        return set().union(*(residual_symbols(a) for a in r.args)) if r.args else set()
-    return set()
+    out: set = set()
+    if kind is RAnd or kind is ROr:
+        for a in r.args:  # mostly literals and constraints: those without a call
+            if type(a) is RLin:
+                out.update(a.lin.coeffs)
+            elif type(a) is not RLit:
+                out |= residual_symbols(a)
+    return out
 
 
 # ---- the automaton
@@ -350,12 +378,26 @@ class Automaton:
     # the analyses of this automaton (compiler/passes/horizon.py), each computed once: an automaton is
     # complete when it is built (every pass builds a new one), so what is read off it never changes
     analyses: dict = field(default_factory=dict, compare=False, repr=False)
+    # a pass whose edges are all those of another automaton (kept, dropped or copied with their ids) says so:
+    # no edge to give an id then
+    ids_kept: InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, ids_kept: bool) -> None:
         """Give the edges without an id one: after the greatest id already given (edges a pass
         keeps from the automaton before keep theirs)."""
+        if ids_kept:
+            return
+        for n in self.nodes:  # (a plain loop: most automata are built by passes that keep every edge's id)
+            for e in n.eps:
+                if e.eid < 0:
+                    return self._number_edges()
+            for e in n.acts:
+                if e.eid < 0:
+                    return self._number_edges()
+
+    def _number_edges(self) -> None:
         edges = [e for n in self.nodes for e in (*n.eps, *n.acts)]
-        nxt = max((e.eid for e in edges), default=-1) + 1
+        nxt = max(e.eid for e in edges) + 1
         for e in edges:
             if e.eid < 0:
                 e.eid = nxt
@@ -371,18 +413,26 @@ def edge_constants(nodes: list[Node]) -> set:
     """The sizes of the linear expressions the MILP will see (`a(1 + 1 + ... + 1)` has time 10, though
     its largest literal is 1): each one's constant plus its coefficients, so the model's time bound
     covers every time a program can state."""
-    out = set()
+    whole: set[int] = set()  # the whole sizes as ints (Fraction arithmetic and hashing cost microseconds)
+    out: set[Fraction] = set()
     seen: set[int] = set()  # ids of the Lins and residuals done (edges share them; the nodes keep them alive)
 
     def add(lin: Lin) -> None:
         if id(lin) in seen:
             return
         seen.add(id(lin))
-        const, coeffs = lin.const, lin.coeffs.values()
-        if const.denominator == 1 and all(c.denominator == 1 for c in coeffs):  # whole numbers: no Fraction arithmetic
-            out.add(Fraction(abs(const.numerator) + sum(abs(c.numerator) for c in coeffs)))
-        else:
-            out.add(abs(const) + sum(abs(c) for c in coeffs))
+        size = whole_int(lin.const)
+        if size is not None:
+            size = abs(size)
+            for c in lin.coeffs.values():
+                n = whole_int(c)
+                if n is None:
+                    break
+                size += abs(n)
+            else:
+                whole.add(size)
+                return
+        out.add(abs(lin.const) + sum(abs(c) for c in lin.coeffs.values()))
 
     def walk(r) -> None:
         if isinstance(r, RLin):
@@ -399,4 +449,4 @@ def edge_constants(nodes: list[Node]) -> set:
                 add(v)
             if isinstance(e, ActEdge):
                 add(e.time)
-    return out
+    return out | {Fraction(n) for n in whole}

@@ -14,10 +14,21 @@ _WHOLE = tuple(map(Fraction, range(-_SMALL, _SMALL + 1)))  # _WHOLE[n + _SMALL] 
 _ZERO = _WHOLE[_SMALL]
 _ONE = _WHOLE[_SMALL + 1]
 _MINUS_ONE = _WHOLE[_SMALL - 1]
+# id of a shared Fraction -> its int: the value of a shared one by a look-up (numerator and denominator are
+# properties, Python calls); the table keeps them alive, so no other object has their ids
+_WHOLE_INT = {id(f): n for n, f in zip(range(-_SMALL, _SMALL + 1), _WHOLE)}
 
 
 def _whole(n: int) -> Fraction:
     return _WHOLE[n + _SMALL] if -_SMALL <= n <= _SMALL else Fraction(n)
+
+
+def whole_int(a: Fraction) -> int | None:
+    """a as an int when it is a whole number, else None."""
+    n = _WHOLE_INT.get(id(a))
+    if n is not None:
+        return n
+    return a.numerator if a.denominator == 1 else None
 
 
 def _fraction(x) -> Fraction:
@@ -29,12 +40,18 @@ def _fraction(x) -> Fraction:
 
 
 def _plus(a: Fraction, b: Fraction) -> Fraction:
+    x, y = _WHOLE_INT.get(id(a)), _WHOLE_INT.get(id(b))
+    if x is not None and y is not None:
+        return _whole(x + y)
     if a.denominator == 1 == b.denominator:
         return _whole(a.numerator + b.numerator)
     return a + b
 
 
 def _minus(a: Fraction, b: Fraction) -> Fraction:
+    x, y = _WHOLE_INT.get(id(a)), _WHOLE_INT.get(id(b))
+    if x is not None and y is not None:
+        return _whole(x - y)
     if a.denominator == 1 == b.denominator:
         return _whole(a.numerator - b.numerator)
     return a - b
@@ -51,7 +68,14 @@ def _times(a: Fraction, b: Fraction) -> Fraction:
 
 
 def _neg(a: Fraction) -> Fraction:
+    x = _WHOLE_INT.get(id(a))
+    if x is not None:
+        return _WHOLE[_SMALL - x]
     return _whole(-a.numerator) if a.denominator == 1 else -a
+
+
+# the same, for code that sums exact coefficients itself (the arc encoder's column forms, arcs.py)
+plus, times, neg, ZERO, ONE = _plus, _times, _neg, _ZERO, _ONE
 
 
 class Lin:
@@ -130,8 +154,8 @@ class Lin:
         return isinstance(other, Lin) and self.coeffs == other.coeffs and self.const == other.const
 
     def __hash__(self) -> int:
-        if self._hash is None:
-            self._hash = hash((self.const, frozenset(self.coeffs.items())))
+        if self._hash is None:  # hash((const, frozenset(coeffs.items()))), a whole number hashed as its int (equal)
+            self._hash = hash((_hashable(self.const), frozenset((k, _hashable(v)) for k, v in self.coeffs.items())))
         return self._hash
 
     def __repr__(self) -> str:
@@ -139,6 +163,12 @@ class Lin:
             return str(self.const)
         terms = [f"{v}*{k}" for k, v in self.coeffs.items()]
         return " + ".join(terms) + (f" + {self.const}" if self.const else "")
+
+
+def _hashable(a: Fraction):
+    """a, or its int when it is whole: the same hash (Python's numeric hash) without Fraction's modular inverse."""
+    n = whole_int(a)
+    return a if n is None else n
 
 
 def _accumulate(coeffs: dict, more: dict, negate: bool = False) -> None:
