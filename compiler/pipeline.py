@@ -393,7 +393,9 @@ class _Run:
                                lambda: encode_arcs(self.aut, self.goal, horizon, 0.0, deadline=self.deadline,
                                                    pruning=self.pruning))
         except TimeLimitReached as e:
-            found = self.searched_answer(outcome, horizon, bounded, e.message) if path else None
+            why = e.message if self.deadline.expired() else \
+                f"the time limit of {self.deadline.seconds:g} s left too little time to build and solve the MILP"
+            found = self.searched_answer(outcome, horizon, bounded, why) if path else None
             if found is None:
                 raise
             return found

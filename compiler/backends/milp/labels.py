@@ -595,7 +595,12 @@ def _guard_parts(guard, e, rows: list | None = None, literals: list | None = Non
             literals.append((guard, (guard.fluent, guard.key)))
         case RAnd(args=args):
             for a in args:
-                _guard_parts(a, e, rows, literals)
+                if type(a) is RLin and a.op == "<=":  # the common conjuncts without a call each
+                    rows.append((a.lin, "<="))
+                elif type(a) is RLit:
+                    literals.append((a, (a.fluent, a.key)))
+                else:
+                    _guard_parts(a, e, rows, literals)
         case ROr(args=args):
             if args:
                 raise Refused(f"edge {_shown(e)}'s guard has a disjunction: a choice of its own")
