@@ -29,6 +29,8 @@ PASSES = (
     ("tgolc.compiler.passes.chains", "compress"),
     ("tgolc.compiler.pipeline", "analyse"),
     ("tgolc.compiler.pipeline", "choose_encoding"),
+    ("tgolc.compiler.pipeline", "_Run.exact_search"),  # the exact search over the arc model (labels.py)
+    ("tgolc.compiler.pipeline", "_Run.proven_answer"),  # its path re-timed exactly, when it proves
     ("tgolc.compiler.passes.timebounds", "time_bound"),
     ("tgolc.compiler.passes.timebounds", "edge_bounds"),
     ("tgolc.compiler.backends.milp.arcs", "ArcEncoder.__init__"),
