@@ -450,3 +450,18 @@ def edge_constants(nodes: list[Node]) -> set:
             if isinstance(e, ActEdge):
                 add(e.time)
     return out | {Fraction(n) for n in whole}
+
+
+def closed_over_eps(nodes: list[Node], sets: dict[int, set]) -> dict[int, set]:
+    """`sets` (state -> a set) made closed along action-free edges, in place: every state's set takes in
+    the sets of the states with an action-free edge into it, to a fixed point (what reaches a state
+    through its action edges, or the start, carried on through the tests after it)."""
+    changed = True
+    while changed:
+        changed = False
+        for n in nodes:
+            for e in n.eps:
+                if not sets[n.index] <= sets[e.dst]:
+                    sets[e.dst] |= sets[n.index]
+                    changed = True
+    return sets

@@ -23,6 +23,7 @@ from tgolc.compiler.semantics.automaton import (
     RLin,
     RLit,
     ROr,
+    closed_over_eps,
     is_register,
 )
 from tgolc.compiler.semantics.linear import Lin
@@ -93,14 +94,7 @@ def _time_sources(aut: Automaton, group_of: dict[int, int]) -> tuple[dict, set[i
     for n in nodes:
         for e in n.acts:
             sources[e.dst].add(key(e))
-    changed = True
-    while changed:
-        changed = False
-        for n in nodes:
-            for e in n.eps:
-                if not sources[n.index] <= sources[e.dst]:
-                    sources[e.dst] |= sources[n.index]
-                    changed = True
+    closed_over_eps(nodes, sources)
     source, sinks = {}, set()
     for n in nodes:
         if len(sources[n.index]) > 1:

@@ -41,6 +41,7 @@ from tgolc.compiler.semantics.automaton import (
     RLin,
     RLit,
     ROr,
+    closed_over_eps,
     r_and,
     r_or,
 )
@@ -786,14 +787,7 @@ class Encoder:
         for n in nodes:
             for e in n.acts:
                 last[e.dst].add(group_of.get(e.eid, "other"))
-        changed = True
-        while changed:
-            changed = False
-            for n in nodes:
-                for e in n.eps:
-                    if not last[n.index] <= last[e.dst]:
-                        last[e.dst] |= last[n.index]
-                        changed = True
+        closed_over_eps(nodes, last)
         taken = [e for n in nodes for e in n.acts if by_edge.get(e.eid) and times[e.eid] is not None]
         span: dict[int, tuple[float, float]] = {}
         for e in taken:
