@@ -17,7 +17,7 @@ from tgolc.compiler import pipeline
 from tgolc.compiler.api import compile_file, compile_model, load_model_text
 from tgolc.compiler.backends.milp import labels
 from tgolc.compiler.backends.milp.arcform import ArcForm, supports
-from tgolc.compiler.backends.milp.arcs import ArcEncoder, encode_arcs
+from tgolc.compiler.backends.milp.arcs import encode_arcs
 from tgolc.compiler.deadline import NO_DEADLINE
 from tgolc.compiler.errors import TimeLimitReached
 from tgolc.compiler.result import Objective
@@ -50,7 +50,7 @@ def _searched(case) -> bool:
     aut = _automaton(model, case.horizon)
     goal = Objective.word("makespan")
     return supports(aut, goal) is None and \
-        labels.refusal(ArcEncoder(aut, goal, case.horizon, times=False), goal, case.horizon) is None
+        labels.refusal(ArcForm(aut, goal), goal, case.horizon) is None
 
 
 SEARCHED = [c for c in COMPILED_CASES if _searched(c)]
@@ -150,7 +150,7 @@ def test_objectives_other_than_makespan_and_none_are_refused(objective):
     model = load_model_text(text, "n20.gol")
     goal = pipeline.objective_for(model, objective, text=text)[1]
     aut = _automaton(model)
-    assert labels.refusal(ArcEncoder(aut, goal, None, times=False), goal) is not None
+    assert labels.refusal(ArcForm(aut, goal), goal) is not None
     r = compile_model(model, objective=objective, text=text)
     assert "proof" not in r.stats
 

@@ -107,10 +107,9 @@ class ArcEncoder(ArcForm):
 
     def __init__(self, aut: Automaton, objective, max_actions: int | None = None, margin: float = EPS,
                  deadline: Deadline = NO_DEADLINE, exact: bool = False, pruning: bool = True,
-                 start_path=None, times: bool = True):
+                 start_path=None):
         """`start_path`: the exact search's outcome (labels.Outcome) when it ran, whose path (if any) is the
-        MIP start instead of the float search's; `times` False: no time bounds (bound_times), for the exact
-        search, which reads only the analysis and the substitutions."""
+        MIP start instead of the float search's (the search itself reads only the ArcForm)."""
         self.args = (aut, objective, max_actions, margin, deadline)
         self.start_path = start_path
         self.pruning = pruning  # False: the exact path's model, no arc dropped on a float bound (encode.exact_times)
@@ -122,8 +121,7 @@ class ArcEncoder(ArcForm):
         model = aut.model
         self.start = float(model.start)
         self.start_value = Fraction(model.start) if exact else self.start  # `now` before any action, in rows
-        if times:
-            self.bound_times()
+        self.bound_times()
         self.R: dict[tuple[int, object], int] = {}
         self.T: dict[object, int] = {}
         self._slack: dict[int, dict] = {}
